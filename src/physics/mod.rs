@@ -1,0 +1,5 @@
+//! Physics: contact sub-models and the 1-D normal-collision equation (physics.md §2–§8, §12).
+
+pub mod collision;
+pub mod contact;
+pub mod params;

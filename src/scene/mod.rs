@@ -1,0 +1,281 @@
+//! The resolved scene: one fully evaluated sweep point in SI units.
+//!
+//! The checker (`crate::dsl`) turns a `.scn` file into a [`Scenario`] holding one [`Scene`]
+//! per sweep point. Everything downstream (physics, engine, measurements, tables, report)
+//! reads only these plain structs. Their serde form is canonical (fixed field order,
+//! shortest round-trip floats), so the pipeline hashes parts of it into stage keys.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A checked scenario file: its source and its sweep points, in sweep order.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Scenario {
+    /// `name = "…"` of the file.
+    pub name: String,
+    /// Path the scenario was read from (`<embedded quickstart>` for the built-in default).
+    pub path: PathBuf,
+    /// The scenario text exactly as read (shown in the report, hashed for provenance).
+    pub source: String,
+    /// `seed = N` (default 0).
+    pub seed: u64,
+    /// Names of swept variables, in declaration order (outermost sweep first).
+    pub swept: Vec<String>,
+    /// Names of all `let` variables, in declaration order (swept ones included).
+    pub lets: Vec<String>,
+    /// One resolved scene per sweep point; a file without sweeps has exactly one.
+    pub points: Vec<Scene>,
+}
+
+/// One sweep point, fully resolved, SI units.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Scene {
+    /// Index of this point in [`Scenario::points`].
+    pub point: usize,
+    /// `seed` of the scenario (the same for every point; per-fine streams derive from it).
+    pub seed: u64,
+    /// Value of every `let` variable at this point, in declaration order.
+    pub variables: Vec<Variable>,
+    /// The scene's scales (`d_l`, `d_f`, `g`, `t_g`, `v_g`, `t_c`), physics.md §14.1.
+    pub scales: Scales,
+    /// The large particle: the bed sphere or the collision / pair target.
+    pub large: Particle,
+    /// The fine particle: the percolating fine or the collision / pair projectile.
+    pub fine: Particle,
+    /// The fine–large contact model, one sub-model per slot.
+    pub contact: ContactSpec,
+    /// The static bed (percolation only).
+    pub bed: Option<BedSpec>,
+    /// The experiment this scenario runs.
+    pub experiment: Experiment,
+    /// Requested measurements, in file order.
+    pub measures: Vec<Measure>,
+}
+
+/// A `let` variable's value at one sweep point.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub value: VariableValue,
+    /// True if a `sweep` sets this variable.
+    pub swept: bool,
+}
+
+/// Scalars are stored in SI; model values (and strings) by their canonical text,
+/// e.g. `jkr(bond_dmt = 8)`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum VariableValue {
+    Number(f64),
+    Text(String),
+}
+
+/// Scales available in scenario files (physics.md §14.1).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Scales {
+    /// Diameter of the large particle, m.
+    pub d_l: f64,
+    /// Diameter of the fine particle, m.
+    pub d_f: f64,
+    /// Gravitational acceleration (magnitude, acting along −z), m/s².
+    pub g: f64,
+    /// `t_g = sqrt(d_l/g)`, s.
+    pub t_g: f64,
+    /// `v_g = sqrt(g d_l)`, m/s.
+    pub v_g: f64,
+    /// Elastic Hertz contact time of a fine hitting a fixed large sphere head-on at v_g:
+    /// `t_c = 3.2181 (m_f²/(K² v_g))^{1/5}`, s.
+    pub t_c: f64,
+}
+
+/// A particle species, SI.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Particle {
+    /// Name in the file (`particle NAME {…}`).
+    pub name: String,
+    /// Name of its material block.
+    pub material: String,
+    /// Diameter, m.
+    pub diameter: f64,
+    /// Density, kg/m³.
+    pub density: f64,
+    /// Young's modulus, Pa.
+    pub young: f64,
+    /// Poisson ratio.
+    pub poisson: f64,
+}
+
+impl Particle {
+    pub fn radius(&self) -> f64 {
+        0.5 * self.diameter
+    }
+    /// `m = ρ π d³/6`.
+    pub fn mass(&self) -> f64 {
+        self.density * std::f64::consts::PI * self.diameter.powi(3) / 6.0
+    }
+    /// Moment of inertia of a solid sphere, `I = 0.4 m R²`.
+    pub fn inertia(&self) -> f64 {
+        0.4 * self.mass() * self.radius().powi(2)
+    }
+}
+
+/// The contact model between fine and large particles: LAMMPS-style slots (STYLE.md).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ContactSpec {
+    pub normal: NormalSpec,
+    /// `None`: no normal damping (elastic).
+    pub damping: Option<DampingSpec>,
+    /// `None`: frictionless.
+    pub tangential: Option<TangentialSpec>,
+    /// `None`: no rolling resistance (no rolling history, no rolling torque).
+    pub rolling: Option<RollingSpec>,
+    /// `None`: no twisting resistance.
+    pub twisting: Option<TwistingSpec>,
+}
+
+/// Normal elastic/cohesive law (physics.md §2). Cohesion is always stored as the
+/// surface energy σ (J/m²); Bond-number inputs are converted by the checker (§2.3, §2.4).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum NormalSpec {
+    Hertz,
+    Dmt { surface_energy: f64 },
+    Jkr { surface_energy: f64 },
+}
+
+/// Normal damping (physics.md §3).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum DampingSpec {
+    /// `restitution(e)`: η_n = C δ^{1/4} from the Hertz stiffness (§3.1, §14.3).
+    Restitution { restitution: f64 },
+}
+
+/// Tangential model (physics.md §4).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum TangentialSpec {
+    /// `mindlin(friction = μ, damping = x_γt)`; k_t = 8 G_eff (§14.4).
+    Mindlin { friction: f64, damping: f64 },
+}
+
+/// Rolling resistance (physics.md §5).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum RollingSpec {
+    /// `sds(friction = μ_r, stiffness = k_r, damping = γ_r)`; `None` = the §14.4 defaults.
+    Sds {
+        friction: f64,
+        stiffness: Option<f64>,
+        damping: Option<f64>,
+    },
+}
+
+/// Twisting resistance (physics.md §6).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum TwistingSpec {
+    /// `marshall`; `lammps_stiffness = true` selects k_tw = 0.5·8G_eff·a² instead of 4 G_eff a³.
+    Marshall { lammps_stiffness: bool },
+}
+
+/// The static bed (percolation).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum BedSpec {
+    /// `bed { particle, box, solid_fraction }`: random packing by particle growth (§9).
+    Generate {
+        box_size: [f64; 3],
+        solid_fraction: f64,
+    },
+    /// `bed { from = "file"  box = [Lx, Ly, Lz] }`: an existing packing.
+    File {
+        /// Absolute path (a relative `from` is resolved against the scenario's folder).
+        path: PathBuf,
+        box_size: [f64; 3],
+        /// blake3 of the file's bytes (hex), so that editing the file changes the bed key.
+        content_hash: String,
+    },
+}
+
+/// Velocity-Verlet ordering (physics.md §7).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// §7.2, the default.
+    #[default]
+    Synchronized,
+    /// §7.1.
+    Standard,
+}
+
+/// The experiment block.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum Experiment {
+    /// `collision { target, projectile, speeds }`: the 1-D normal-collision equation with the
+    /// two-body reduced mass (§14.2).
+    Collision { speeds: Vec<f64> },
+    /// `pair { target, projectile, drop, offset, until, dt }`: one fine onto one fixed sphere.
+    Pair {
+        drop: f64,
+        offset: f64,
+        until: f64,
+        dt: f64,
+        integrator: Integrator,
+    },
+    /// `percolation { fines, count, release, until, dt }`.
+    Percolation {
+        count: usize,
+        release: f64,
+        until: f64,
+        dt: f64,
+        integrator: Integrator,
+    },
+}
+
+impl Experiment {
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            Experiment::Collision { .. } => "collision",
+            Experiment::Pair { .. } => "pair",
+            Experiment::Percolation { .. } => "percolation",
+        }
+    }
+}
+
+/// A `measure NAME {…}` line, resolved.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum Measure {
+    /// e_eff against impact speed (collision).
+    Restitution,
+    /// v_cr by bracketing and bisection (collision).
+    CriticalVelocity,
+    /// Static normal force law sampled at the given overlaps, m (collision).
+    ForceCurve { overlaps: Vec<f64> },
+    /// Sampled motion of the fine (pair).
+    Trajectory,
+    /// rebound / stick / slide_trap / slide_detach (pair).
+    Outcome,
+    /// PDF of trap heights below `below` (m, z = 0 at the bed top) and λ.
+    TrapDepth { below: f64, bins: usize },
+    /// Collisions per d_l of descent.
+    Collisions,
+    /// Share of trapped fines resting on exactly one bed sphere.
+    ContactFraction,
+    /// PDF of the horizontal speed of free fines below z0.
+    HorizontalVelocity { bins: usize },
+    /// P_t = ∫₀^{v_cr} PDF(v_hor) and the collisional prediction of 1/λ.
+    TrappingProbability,
+    /// Snapshots of all fines at the given times, s.
+    Positions { at: Vec<f64> },
+}
+
+impl Measure {
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            Measure::Restitution => "restitution",
+            Measure::CriticalVelocity => "critical_velocity",
+            Measure::ForceCurve { .. } => "force_curve",
+            Measure::Trajectory => "trajectory",
+            Measure::Outcome => "outcome",
+            Measure::TrapDepth { .. } => "trap_depth",
+            Measure::Collisions => "collisions",
+            Measure::ContactFraction => "contact_fraction",
+            Measure::HorizontalVelocity { .. } => "horizontal_velocity",
+            Measure::TrappingProbability => "trapping_probability",
+            Measure::Positions { .. } => "positions",
+        }
+    }
+}
