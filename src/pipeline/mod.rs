@@ -1,1 +1,78 @@
-//! (stub)
+//! The pipeline around the stages: plan the stage graph of every sweep point, run each
+//! stage through the content-addressed cache, then assemble the run's tables and report.
+
+pub mod key;
+pub mod progress;
+pub mod runner;
+pub mod stage;
+pub mod store;
+mod assemble;
+mod execute;
+
+pub use assemble::{RunOutputs, write_outputs};
+pub use key::StageKey;
+pub use progress::Progress;
+pub use runner::{Runner, StageError, StageRecord};
+pub use stage::{PlannedStage, StageKind, plan_scene};
+pub use store::Store;
+
+use std::path::PathBuf;
+
+use crate::measure::MeasureOutput;
+use crate::scene::Scenario;
+
+/// Options of one run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder (`reports/<name>/` by default).
+    pub out_dir: PathBuf,
+    /// Cache root.
+    pub cache_dir: PathBuf,
+}
+
+/// The outputs of one planned stage.
+#[derive(Clone, Debug)]
+pub struct StageOutput {
+    pub kind: StageKind,
+    pub point: usize,
+    pub key: StageKey,
+    pub output: MeasureOutput,
+    /// Seconds the stage took when it was computed (the cached value on a hit).
+    pub compute_seconds: f64,
+}
+
+/// Plan every sweep point (for `percolate plan` and `check`).
+pub fn plan(scenario: &Scenario) -> Vec<PlannedStage> {
+    scenario.points.iter().flat_map(plan_scene).collect()
+}
+
+/// Run every stage of every point (cached), returning their outputs and the stage records.
+pub fn run_stages(
+    scenario: &Scenario,
+    store: &Store,
+    progress: &Progress,
+) -> Result<(Vec<StageOutput>, Vec<StageRecord>, Vec<String>), StageError> {
+    let mut runner = Runner::new(store, progress);
+    let mut outputs = Vec::new();
+    for planned in plan(scenario) {
+        let scene = &scenario.points[planned.point];
+        let kind = planned.kind.clone();
+        let artifacts = runner.run(kind.name(), Some(planned.point), planned.key, |progress| {
+            let output = execute::execute(&kind, scene, progress)?;
+            execute::to_artifacts(&output)
+        })?;
+        let output = execute::from_artifacts(&artifacts).map_err(|message| StageError {
+            stage: kind.name().to_string(),
+            point: Some(planned.point),
+            message,
+        })?;
+        outputs.push(StageOutput {
+            kind,
+            point: planned.point,
+            key: planned.key,
+            output,
+            compute_seconds: artifacts.compute_seconds,
+        });
+    }
+    Ok((outputs, runner.records, runner.warnings))
+}

@@ -1,0 +1,17 @@
+//! `measure critical_velocity`: v_cr, the smallest head-on impact speed that rebounds
+//! (physics.md §12), in m/s and in units of v_g = √(g d_l).
+
+use super::{MeasureOutput, Scalar};
+use crate::physics::collision::NormalCollision;
+use crate::scene::Scene;
+
+pub fn critical_velocity(scene: &Scene) -> MeasureOutput {
+    let v_cr = NormalCollision::from_scene(scene).critical_velocity().v_cr;
+    MeasureOutput {
+        tables: vec![],
+        scalars: vec![
+            ("v_cr_ms".into(), Scalar::Number(v_cr)),
+            ("v_cr_vg".into(), Scalar::Number(v_cr / scene.scales.v_g)),
+        ],
+    }
+}

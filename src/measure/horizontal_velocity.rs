@@ -1,0 +1,88 @@
+//! `measure horizontal_velocity { bins }`: the PDF of the horizontal speed
+//! `v_hor = √(v_x² + v_y²)` of free fines below z0 (physics.md §11.4, §14.7), sampled every
+//! 100 Δt by the engine; the variant that keeps in-contact samples is reported beside it.
+
+use super::{MeasureOutput, Scalar};
+use crate::tables::Table;
+
+/// PDF over `bins` equal bins of v_hor/v_g on [0, max]; returns (centres, pdf_free, pdf_all).
+pub fn pdf(v_hor_vg: &[f64], z_dl: &[f64], in_contact: &[bool], z0_dl: f64, bins: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let below: Vec<(f64, bool)> =
+        v_hor_vg.iter().zip(z_dl).zip(in_contact).filter(|((_, z), _)| **z < z0_dl).map(|((v, _), c)| (*v, *c)).collect();
+    let max = below.iter().map(|(v, _)| *v).fold(0.0f64, f64::max);
+    let top = if max > 0.0 { max * (1.0 + 1e-12) } else { 1.0 };
+    let width = top / bins as f64;
+    let histogram = |keep: &dyn Fn(bool) -> bool| {
+        let mut counts = vec![0usize; bins];
+        let mut total = 0usize;
+        for &(v, contact) in &below {
+            if keep(contact) {
+                counts[((v / width) as usize).min(bins - 1)] += 1;
+                total += 1;
+            }
+        }
+        counts.iter().map(|&c| if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 }).collect::<Vec<_>>()
+    };
+    let centres = (0..bins).map(|i| (i as f64 + 0.5) * width).collect();
+    (centres, histogram(&|contact| !contact), histogram(&|_| true))
+}
+
+/// The centre of the fullest bin.
+pub fn peak(centres: &[f64], pdf: &[f64]) -> f64 {
+    let mut best = (f64::NAN, 0.0);
+    for (&c, &p) in centres.iter().zip(pdf) {
+        if p > best.1 {
+            best = (c, p);
+        }
+    }
+    best.0
+}
+
+/// Empirical CDF of the free samples below z0 at `v_cr_vg`: the trapping probability per
+/// collision `P_t = ∫₀^{v_cr} PDF(v_hor)` (§11.4).
+pub fn cdf_at(v_hor_vg: &[f64], z_dl: &[f64], in_contact: &[bool], z0_dl: f64, v_cr_vg: f64) -> f64 {
+    let free: Vec<f64> = v_hor_vg
+        .iter()
+        .zip(z_dl)
+        .zip(in_contact)
+        .filter(|((_, z), c)| **z < z0_dl && !**c)
+        .map(|((v, _), _)| *v)
+        .collect();
+    if free.is_empty() {
+        return f64::NAN;
+    }
+    free.iter().filter(|&&v| v < v_cr_vg).count() as f64 / free.len() as f64
+}
+
+pub fn output(point: usize, centres: Vec<f64>, pdf_free: Vec<f64>, pdf_all: Vec<f64>) -> MeasureOutput {
+    let v_peak = peak(&centres, &pdf_free);
+    let table = Table::new()
+        .u64("point", vec![point as u64; centres.len()])
+        .f64("v_hor_vg", centres)
+        .f64("pdf", pdf_free)
+        .f64("pdf_with_contacts", pdf_all);
+    MeasureOutput {
+        tables: vec![("horizontal_velocity".into(), table)],
+        scalars: vec![("v_hor_peak_vg".into(), Scalar::Number(v_peak))],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pdf_integrates_to_one_and_cdf_counts() {
+        let v: Vec<f64> = (0..1000).map(|i| i as f64 / 1000.0).collect();
+        let z = vec![-5.0; 1000];
+        let contact: Vec<bool> = (0..1000).map(|i| i % 10 == 0).collect();
+        let (c, free, all) = pdf(&v, &z, &contact, -2.0, 20);
+        let width = c[1] - c[0];
+        assert!((free.iter().sum::<f64>() * width - 1.0).abs() < 1e-12);
+        assert!((all.iter().sum::<f64>() * width - 1.0).abs() < 1e-12);
+        // 900 free samples, those below 0.25: i in 0..250 not multiple of 10 → 225.
+        assert!((cdf_at(&v, &z, &contact, -2.0, 0.25) - 225.0 / 900.0).abs() < 1e-15);
+        // Samples above z0 are ignored.
+        assert!(cdf_at(&v, &vec![0.0; 1000], &contact, -2.0, 0.25).is_nan());
+    }
+}

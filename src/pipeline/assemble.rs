@@ -1,0 +1,155 @@
+//! Assemble a run: the summary table (one row per sweep point), the per-measurement tables
+//! (all points concatenated), `run.json`, and the report. Every file is written to a
+//! temporary name and renamed into place.
+
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+use crate::measure::Scalar;
+use crate::report;
+use crate::scene::{Scenario, VariableValue};
+use crate::tables::{self, Table};
+
+use super::StageOutput;
+use super::runner::StageRecord;
+
+/// Everything a run produced, as plain data (the report reads this).
+pub struct RunOutputs<'a> {
+    pub scenario: &'a Scenario,
+    pub stages: &'a [StageOutput],
+    pub records: &'a [StageRecord],
+    /// One row per sweep point.
+    pub summary: Table,
+    /// Per-measurement tables with every point's rows, by name, in first-appearance order.
+    pub tables: Vec<(String, Table)>,
+}
+
+#[derive(Serialize)]
+struct RunJson<'a> {
+    scenario: &'a str,
+    stages: &'a [StageRecord],
+}
+
+/// Build the summary and combined tables, write them, `run.json` and the report.
+/// Returns the paths written.
+pub fn write_outputs(
+    scenario: &Scenario,
+    stages: &[StageOutput],
+    records: &[StageRecord],
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, String> {
+    let summary = summary_table(scenario, stages)?;
+    let combined = combined_tables(stages)?;
+    let outputs = RunOutputs { scenario, stages, records, summary, tables: combined };
+    let mut written = Vec::new();
+    let mut write_table = |name: &str, table: &Table| -> Result<(), String> {
+        let path = out_dir.join(format!("{name}.parquet"));
+        tables::write_parquet(table, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+        written.push(path);
+        Ok(())
+    };
+    write_table("summary", &outputs.summary)?;
+    for (name, table) in &outputs.tables {
+        write_table(name, table)?;
+    }
+    let run_json = serde_json::to_vec_pretty(&RunJson { scenario: &scenario.name, stages: records })
+        .map_err(|e| e.to_string())?;
+    let run_path = out_dir.join("run.json");
+    report::write_atomic(&run_path, &run_json).map_err(|e| format!("{}: {e}", run_path.display()))?;
+    written.push(run_path);
+    written.extend(report::write_report(&outputs, out_dir)?);
+    Ok(written)
+}
+
+fn summary_table(scenario: &Scenario, stages: &[StageOutput]) -> Result<Table, String> {
+    let points = scenario.points.len();
+    let mut table = Table::new().u64("point", (0..points as u64).collect());
+    // One column per `let` variable, SI value or canonical model text.
+    for (index, name) in scenario.lets.iter().enumerate() {
+        let values: Vec<&VariableValue> = scenario.points.iter().map(|p| &p.variables[index].value).collect();
+        if values.iter().all(|v| matches!(v, VariableValue::Number(_))) {
+            let numbers = values
+                .iter()
+                .map(|v| match v {
+                    VariableValue::Number(x) => *x,
+                    VariableValue::Text(_) => unreachable!(),
+                })
+                .collect();
+            table = table.f64(name, numbers);
+        } else {
+            let texts = values
+                .iter()
+                .map(|v| match v {
+                    VariableValue::Number(x) => format!("{x}"),
+                    VariableValue::Text(t) => t.clone(),
+                })
+                .collect();
+            table = table.string(name, texts);
+        }
+    }
+    // One column per scalar result, in first-appearance order; absent → NaN or "".
+    let mut names: Vec<(String, bool)> = Vec::new();
+    for stage in stages {
+        for (name, value) in &stage.output.scalars {
+            if !names.iter().any(|(n, _)| n == name) {
+                names.push((name.clone(), matches!(value, Scalar::Number(_))));
+            }
+        }
+    }
+    for (name, numeric) in names {
+        let lookup = |point: usize| {
+            stages
+                .iter()
+                .filter(|s| s.point == point)
+                .flat_map(|s| s.output.scalars.iter())
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| v.clone())
+        };
+        if numeric {
+            let column = (0..points)
+                .map(|p| match lookup(p) {
+                    Some(Scalar::Number(x)) => x,
+                    _ => f64::NAN,
+                })
+                .collect();
+            table = table.f64(&name, column);
+        } else {
+            let column = (0..points)
+                .map(|p| match lookup(p) {
+                    Some(Scalar::Text(t)) => t,
+                    Some(Scalar::Number(x)) => format!("{x}"),
+                    None => String::new(),
+                })
+                .collect();
+            table = table.string(&name, column);
+        }
+    }
+    let wall = (0..points)
+        .map(|p| stages.iter().filter(|s| s.point == p).map(|s| s.compute_seconds).sum())
+        .collect();
+    Ok(table.f64("wall_s", wall))
+}
+
+fn combined_tables(stages: &[StageOutput]) -> Result<Vec<(String, Table)>, String> {
+    let mut names: Vec<String> = Vec::new();
+    for stage in stages {
+        for (name, _) in &stage.output.tables {
+            if !names.contains(name) {
+                names.push(name.clone());
+            }
+        }
+    }
+    names
+        .into_iter()
+        .map(|name| {
+            let parts: Vec<Table> = stages
+                .iter()
+                .flat_map(|s| s.output.tables.iter())
+                .filter(|(n, _)| *n == name)
+                .map(|(_, t)| t.clone())
+                .collect();
+            let table = Table::concat(&parts).map_err(|e| format!("table {name}: {e}"))?;
+            Ok((name, table))
+        })
+        .collect()
+}
