@@ -13,6 +13,10 @@ use crate::tables::{self, Table};
 use super::StageOutput;
 use super::runner::StageRecord;
 
+/// Tables whose name starts with this are stage-internal (e.g. the engine's raw v_hor
+/// samples): cached, read by measurements, not written to the report folder.
+pub const RAW_PREFIX: &str = "raw_";
+
 /// Everything a run produced, as plain data (the report reads this).
 pub struct RunOutputs<'a> {
     pub scenario: &'a Scenario,
@@ -100,7 +104,7 @@ fn summary_table(scenario: &Scenario, stages: &[StageOutput]) -> Result<Table, S
         let lookup = |point: usize| {
             stages
                 .iter()
-                .filter(|s| s.point == point)
+                .filter(|s| s.points.contains(&point))
                 .flat_map(|s| s.output.scalars.iter())
                 .find(|(n, _)| *n == name)
                 .map(|(_, v)| v.clone())
@@ -125,7 +129,7 @@ fn summary_table(scenario: &Scenario, stages: &[StageOutput]) -> Result<Table, S
         }
     }
     let wall = (0..points)
-        .map(|p| stages.iter().filter(|s| s.point == p).map(|s| s.compute_seconds).sum())
+        .map(|p| stages.iter().filter(|s| s.points.contains(&p)).map(|s| s.compute_seconds).sum())
         .collect();
     Ok(table.f64("wall_s", wall))
 }
@@ -134,7 +138,7 @@ fn combined_tables(stages: &[StageOutput]) -> Result<Vec<(String, Table)>, Strin
     let mut names: Vec<String> = Vec::new();
     for stage in stages {
         for (name, _) in &stage.output.tables {
-            if !names.contains(name) {
+            if !names.contains(name) && !name.starts_with(RAW_PREFIX) {
                 names.push(name.clone());
             }
         }
@@ -145,7 +149,7 @@ fn combined_tables(stages: &[StageOutput]) -> Result<Vec<(String, Table)>, Strin
             let parts: Vec<Table> = stages
                 .iter()
                 .flat_map(|s| s.output.tables.iter())
-                .filter(|(n, _)| *n == name)
+                .filter(|(n, _)| *n == name && !n.starts_with(RAW_PREFIX))
                 .map(|(_, t)| t.clone())
                 .collect();
             let table = Table::concat(&parts).map_err(|e| format!("table {name}: {e}"))?;

@@ -8,24 +8,36 @@ use crate::tables::{self, Table};
 
 use super::progress::Progress;
 use super::stage::StageKind;
+use super::stages;
 use super::store::Artifacts;
 
-pub fn execute(kind: &StageKind, scene: &Scene, _progress: &Progress) -> Result<MeasureOutput, String> {
+pub fn execute(
+    kind: &StageKind,
+    scene: &Scene,
+    inputs: &[&MeasureOutput],
+    progress: &Progress,
+) -> Result<MeasureOutput, String> {
     Ok(match kind {
         StageKind::Restitution => measure::restitution::restitution(scene),
         StageKind::CriticalVelocity => measure::critical_velocity::critical_velocity(scene),
         StageKind::ForceCurve => measure::force_curve::force_curve(scene),
-        StageKind::SolverAccuracy => {
-            let rows = accuracy_table(scene);
-            let table = Table::new()
-                .u64("point", vec![scene.point as u64; rows.len()])
-                .f64("rtol", rows.iter().map(|r| r.rtol).collect())
-                .f64("steps_per_solve", rows.iter().map(|r| r.steps_per_solve).collect())
-                .f64("seconds_per_solve", rows.iter().map(|r| r.seconds_per_solve).collect())
-                .f64("error_e_eff_bo0", rows.iter().map(|r| r.error_e_eff_bo0).collect());
-            MeasureOutput { tables: vec![("solver_accuracy".into(), table)], scalars: vec![] }
-        }
+        StageKind::SolverAccuracy => solver_accuracy(scene),
+        StageKind::Bed => stages::bed(scene)?,
+        StageKind::Pair => stages::pair(scene)?,
+        StageKind::Percolation => stages::percolation(scene, inputs[0], progress)?,
+        StageKind::PercolationMeasure(m) => stages::percolation_measure(m, scene, inputs)?,
     })
+}
+
+fn solver_accuracy(scene: &Scene) -> MeasureOutput {
+    let rows = accuracy_table(scene);
+    let table = Table::new()
+        .u64("point", vec![scene.point as u64; rows.len()])
+        .f64("rtol", rows.iter().map(|r| r.rtol).collect())
+        .f64("steps_per_solve", rows.iter().map(|r| r.steps_per_solve).collect())
+        .f64("seconds_per_solve", rows.iter().map(|r| r.seconds_per_solve).collect())
+        .f64("error_e_eff_bo0", rows.iter().map(|r| r.error_e_eff_bo0).collect());
+    MeasureOutput { tables: vec![("solver_accuracy".into(), table)], scalars: vec![] }
 }
 
 const SCALARS: &str = "scalars.json";

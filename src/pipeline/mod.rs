@@ -8,6 +8,7 @@ pub mod stage;
 pub mod store;
 mod assemble;
 mod execute;
+mod stages;
 
 pub use assemble::{RunOutputs, write_outputs};
 pub use key::StageKey;
@@ -34,16 +35,39 @@ pub struct RunOptions {
 #[derive(Clone, Debug)]
 pub struct StageOutput {
     pub kind: StageKind,
+    /// The point that planned it first (a shared stage, like the bed, serves several).
     pub point: usize,
+    /// Every sweep point whose results depend on this stage.
+    pub points: Vec<usize>,
     pub key: StageKey,
     pub output: MeasureOutput,
     /// Seconds the stage took when it was computed (the cached value on a hit).
     pub compute_seconds: f64,
 }
 
-/// Plan every sweep point (for `percolate plan` and `check`).
+/// Plan every sweep point (for `percolate plan` and `check`); shared stages appear once.
 pub fn plan(scenario: &Scenario) -> Vec<PlannedStage> {
-    scenario.points.iter().flat_map(plan_scene).collect()
+    let mut plan = Vec::new();
+    for scene in &scenario.points {
+        stage::plan_scene_into(scene, &mut plan);
+    }
+    plan
+}
+
+/// For each planned stage, the sweep points that need it (directly or through a consumer).
+fn points_served(scenario: &Scenario, plan: &[PlannedStage]) -> Vec<Vec<usize>> {
+    let mut served = vec![Vec::new(); plan.len()];
+    for scene in &scenario.points {
+        let own = stage::plan_scene(scene);
+        for planned in own {
+            if let Some(index) = plan.iter().position(|s| s.key == planned.key) {
+                if !served[index].contains(&scene.point) {
+                    served[index].push(scene.point);
+                }
+            }
+        }
+    }
+    served
 }
 
 /// Run every stage of every point (cached), returning their outputs and the stage records.
@@ -53,12 +77,15 @@ pub fn run_stages(
     progress: &Progress,
 ) -> Result<(Vec<StageOutput>, Vec<StageRecord>, Vec<String>), StageError> {
     let mut runner = Runner::new(store, progress);
-    let mut outputs = Vec::new();
-    for planned in plan(scenario) {
+    let plan = plan(scenario);
+    let served = points_served(scenario, &plan);
+    let mut outputs: Vec<StageOutput> = Vec::with_capacity(plan.len());
+    for (index, planned) in plan.iter().enumerate() {
         let scene = &scenario.points[planned.point];
         let kind = planned.kind.clone();
+        let inputs: Vec<&MeasureOutput> = planned.inputs.iter().map(|&i| &outputs[i].output).collect();
         let artifacts = runner.run(kind.name(), Some(planned.point), planned.key, |progress| {
-            let output = execute::execute(&kind, scene, progress)?;
+            let output = execute::execute(&kind, scene, &inputs, progress)?;
             execute::to_artifacts(&output)
         })?;
         let output = execute::from_artifacts(&artifacts).map_err(|message| StageError {
@@ -69,6 +96,7 @@ pub fn run_stages(
         outputs.push(StageOutput {
             kind,
             point: planned.point,
+            points: served[index].clone(),
             key: planned.key,
             output,
             compute_seconds: artifacts.compute_seconds,
