@@ -1,1 +1,261 @@
-//! (stub)
+//! Diagnostics: problems found in a scenario, as values, rendered once like rustc.
+//!
+//! ```text
+//! scenarios/x.scn:9:41: error: unknown key `yung` in `material`
+//!   |
+//! 9 | material glass { density = 2500 kg/m^3  yung = 1e7 Pa  poisson = 0.17 }
+//!   |                                         ^^^^
+//!   = help: did you mean `young`?
+//! ```
+
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+impl Severity {
+    fn label(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        }
+    }
+}
+
+/// One problem at one place of one source.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub file: PathBuf,
+    /// Byte range in the source.
+    pub span: Range<usize>,
+    /// 1-based line of `span.start`.
+    pub line: usize,
+    /// 1-based column (in characters) of `span.start`.
+    pub column: usize,
+    pub message: String,
+    pub hints: Vec<String>,
+}
+
+/// A set of diagnostics with the sources they point into.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    pub items: Vec<Diagnostic>,
+    /// `(display path, text)` of every source a diagnostic may point into.
+    pub sources: Vec<(PathBuf, String)>,
+}
+
+/// 1-based line and column (in characters) of byte offset `at`.
+pub fn line_column(source: &str, at: usize) -> (usize, usize) {
+    let at = at.min(source.len());
+    let before = &source[..at];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, source[line_start..at].chars().count() + 1)
+}
+
+impl Diagnostics {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Registers a source; diagnostics for `file` are rendered with its lines.
+    pub fn add_source(&mut self, file: &Path, text: &str) {
+        if !self.sources.iter().any(|(f, _)| f == file) {
+            self.sources.push((file.to_path_buf(), text.to_string()));
+        }
+    }
+
+    fn source(&self, file: &Path) -> Option<&str> {
+        self.sources
+            .iter()
+            .find(|(f, _)| f == file)
+            .map(|(_, s)| s.as_str())
+    }
+
+    /// Adds a diagnostic at `span` of the registered source `file`, computing line and column.
+    pub fn push(
+        &mut self,
+        severity: Severity,
+        file: &Path,
+        span: Range<usize>,
+        message: impl Into<String>,
+        hints: Vec<String>,
+    ) {
+        let (line, column) = self
+            .source(file)
+            .map_or((1, 1), |s| line_column(s, span.start));
+        self.items.push(Diagnostic {
+            severity,
+            file: file.to_path_buf(),
+            span,
+            line,
+            column,
+            message: message.into(),
+            hints,
+        });
+    }
+
+    pub fn error(&mut self, file: &Path, span: Range<usize>, message: impl Into<String>) {
+        self.push(Severity::Error, file, span, message, Vec::new());
+    }
+
+    pub fn error_with(
+        &mut self,
+        file: &Path,
+        span: Range<usize>,
+        message: impl Into<String>,
+        hints: Vec<String>,
+    ) {
+        self.push(Severity::Error, file, span, message, hints);
+    }
+
+    pub fn extend(&mut self, other: Diagnostics) {
+        for (f, s) in &other.sources {
+            self.add_source(f, s);
+        }
+        self.items.extend(other.items);
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    pub fn has_errors(&self) -> bool {
+        self.items.iter().any(|d| d.severity == Severity::Error)
+    }
+
+    /// Sorts by source order (sources in registration order, then position) and drops
+    /// repeats of the same message at the same place (a sweep reports each problem once).
+    pub fn normalize(&mut self) {
+        let order = |f: &Path| self.sources.iter().position(|(s, _)| s == f);
+        let mut keyed: Vec<_> = self
+            .items
+            .drain(..)
+            .enumerate()
+            .map(|(i, d)| ((order(&d.file), d.span.start, d.span.end, i), d))
+            .collect();
+        keyed.sort_by_key(|a| a.0);
+        for (_, d) in keyed {
+            let repeat = self.items.iter().any(|e| {
+                e.file == d.file
+                    && e.span == d.span
+                    && e.message == d.message
+                    && e.severity == d.severity
+            });
+            if !repeat {
+                self.items.push(d);
+            }
+        }
+    }
+
+    /// Renders every diagnostic: `FILE:LINE:COL: error: message`, the source line, a caret
+    /// line under the span, then `= help:` lines.
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        for d in &self.items {
+            out.push_str(&format!(
+                "{}:{}:{}: {}: {}\n",
+                d.file.display(),
+                d.line,
+                d.column,
+                d.severity.label(),
+                d.message
+            ));
+            if let Some(source) = self.source(&d.file) {
+                let start = d.span.start.min(source.len());
+                let line_start = source[..start].rfind('\n').map_or(0, |i| i + 1);
+                let line_end = source[start..]
+                    .find('\n')
+                    .map_or(source.len(), |i| start + i);
+                let text = source[line_start..line_end].trim_end_matches('\r');
+                let number = d.line.to_string();
+                let gutter = " ".repeat(number.len());
+                let end = d.span.end.clamp(start, line_end);
+                let pad = source[line_start..start].chars().count();
+                let width = source[start..end].chars().count().max(1);
+                out.push_str(&format!("{gutter} |\n{number} | {text}\n"));
+                out.push_str(&format!(
+                    "{gutter} | {}{}\n",
+                    " ".repeat(pad),
+                    "^".repeat(width)
+                ));
+            }
+            for h in &d.hints {
+                out.push_str(&format!("  = help: {h}\n"));
+            }
+        }
+        out
+    }
+}
+
+impl fmt::Display for Diagnostics {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render())
+    }
+}
+
+impl std::error::Error for Diagnostics {}
+
+/// Levenshtein distance, for "did you mean".
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+/// The closest candidate to `word`, if it is close enough to be a plausible typo
+/// (distance at most a third of the word's length, at least 1).
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<String> {
+    let limit = (word.chars().count() / 3).max(1);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(&word.to_lowercase(), &c.to_lowercase()), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| format!("did you mean `{c}`?"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn renders_caret_under_span() {
+        let mut d = Diagnostics::new();
+        let f = Path::new("a.scn");
+        d.add_source(f, "let x = 1\nlet y = zz\n");
+        d.error_with(f, 18..20, "undefined variable `zz`", vec!["x".into()]);
+        assert_eq!(
+            d.render(),
+            "a.scn:2:9: error: undefined variable `zz`\n  |\n2 | let y = zz\n  |         ^^\n  = help: x\n"
+        );
+    }
+
+    #[test]
+    fn suggests_close_names_only() {
+        assert_eq!(edit_distance("yung", "young"), 1);
+        assert_eq!(
+            did_you_mean("yung", ["density", "young"]),
+            Some("did you mean `young`?".into())
+        );
+        assert_eq!(did_you_mean("xyz", ["density", "young"]), None);
+    }
+}

@@ -1,1 +1,157 @@
-//! (stub)
+//! The scenario language: parse ([`parse`]) → check the structure and evaluate every sweep
+//! point with dimensional analysis ([`check`], [`eval`], [`sweep`]) → [`Scenario`].
+//! Keys, models and measurements come from one [`registry`].
+
+pub mod check;
+pub mod eval;
+pub mod parse;
+pub mod registry;
+pub mod sweep;
+pub mod syntax;
+
+use crate::diag::{Diagnostics, did_you_mean};
+use crate::scene::Scenario;
+use std::path::{Path, PathBuf};
+
+/// The embedded default scenario (`percolate run` without a file).
+pub const QUICKSTART: &str = include_str!("../../scenarios/quickstart.scn");
+
+/// Reads and checks a scenario file. `overrides` are `--set NAME=VALUE` strings.
+pub fn load_file(path: &Path, overrides: &[String]) -> Result<Scenario, Diagnostics> {
+    match std::fs::read_to_string(path) {
+        Ok(source) => load_source(path, &source, overrides),
+        Err(e) => {
+            let mut d = Diagnostics::new();
+            d.add_source(path, "");
+            d.error(path, 0..0, format!("cannot read scenario: {e}"));
+            Err(d)
+        }
+    }
+}
+
+/// Checks scenario text read from `path` (which names it in diagnostics and resolves
+/// relative paths such as a bed's `from`).
+pub fn load_source(
+    path: &Path,
+    source: &str,
+    overrides: &[String],
+) -> Result<Scenario, Diagnostics> {
+    let mut d = Diagnostics::new();
+    d.add_source(path, source);
+    let file = match parse::parse_file(source) {
+        Ok(f) => f,
+        Err(e) => {
+            d.error(path, e.span, e.message);
+            return Err(d);
+        }
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut checked = check::structure(&file, path, dir, &mut d);
+    apply_overrides(&mut checked.prog, overrides, &mut d);
+    let points = if d.has_errors() {
+        Vec::new()
+    } else {
+        check::points(&checked, &mut d)
+    };
+    d.normalize();
+    if d.has_errors() {
+        return Err(d);
+    }
+    let prog = &checked.prog;
+    Ok(Scenario {
+        name: checked.name.clone().unwrap_or_default(),
+        path: path.to_path_buf(),
+        source: source.to_string(),
+        seed: points.first().map_or(0, |p| p.seed),
+        swept: prog
+            .sweeps
+            .iter()
+            .flat_map(|s| s.names.iter().map(|n| n.name.clone()))
+            .collect(),
+        lets: prog.lets.iter().map(|l| l.name.name.clone()).collect(),
+        points,
+    })
+}
+
+/// `--set NAME=VALUE`: VALUE, an expression, replaces the `let`'s value. Overriding a swept
+/// variable fixes it (its sweep is dropped); one in a zipped sweep cannot be overridden.
+fn apply_overrides(prog: &mut eval::Program, overrides: &[String], d: &mut Diagnostics) {
+    for (i, o) in overrides.iter().enumerate() {
+        let file = PathBuf::from(format!("--set #{}", i + 1));
+        d.add_source(&file, o);
+        let Some((name, value)) = o.split_once('=') else {
+            d.error_with(
+                &file,
+                0..o.len(),
+                format!("`--set {o}` is not NAME=VALUE"),
+                vec!["e.g. `--set Bo=4`".into()],
+            );
+            continue;
+        };
+        let name_span = (name.len() - name.trim_start().len())..name.trim_end().len();
+        let name = name.trim();
+        let Some(li) = prog.let_index(name) else {
+            let hints = did_you_mean(name, prog.lets.iter().map(|l| l.name.name.as_str()))
+                .into_iter()
+                .collect();
+            d.error_with(
+                &file,
+                name_span,
+                format!("`--set` of `{name}`, which no `let` defines"),
+                hints,
+            );
+            continue;
+        };
+        let offset = name.len() + (o.len() - o.trim_start().len()) + 1;
+        let offset = o.find('=').map_or(offset, |p| p + 1);
+        match parse::parse_expr(value) {
+            Ok(mut e) => {
+                shift(&mut e, offset);
+                if let Some(si) = prog
+                    .sweeps
+                    .iter()
+                    .position(|s| s.names.iter().any(|n| n.name == name))
+                {
+                    if prog.sweeps[si].zipped {
+                        d.error(
+                            &file,
+                            name_span,
+                            format!("`{name}` is part of a zipped sweep and cannot be set alone"),
+                        );
+                        continue;
+                    }
+                    prog.sweeps.remove(si);
+                }
+                prog.files.push(file);
+                let def = &mut prog.lets[li];
+                def.value = e;
+                def.file = prog.files.len() - 1;
+            }
+            Err(e) => d.error(&file, e.span.start + offset..e.span.end + offset, e.message),
+        }
+    }
+}
+
+/// Moves every span of `e` by `by` bytes (an override's value sits after `NAME=`).
+fn shift(e: &mut syntax::Expr, by: usize) {
+    use syntax::ExprKind::*;
+    e.span = e.span.start + by..e.span.end + by;
+    match &mut e.kind {
+        List(v) | Tuple(v) => v.iter_mut().for_each(|x| shift(x, by)),
+        Call { callee, args } => {
+            callee.span = callee.span.start + by..callee.span.end + by;
+            for a in args {
+                if let Some(n) = &mut a.name {
+                    n.span = n.span.start + by..n.span.end + by;
+                }
+                shift(&mut a.value, by);
+            }
+        }
+        Neg(x) => shift(x, by),
+        Binary { lhs, rhs, .. } => {
+            shift(lhs, by);
+            shift(rhs, by);
+        }
+        Number(_) | Str(_) | Name(_) => {}
+    }
+}

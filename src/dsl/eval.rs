@@ -1,0 +1,916 @@
+//! Evaluation of expressions at one sweep point, with dimensional analysis.
+//!
+//! Evaluation is lazy and memoised: `let`s, the scales (`d_l`, `t_c` …) and the particle and
+//! material keys they need are nodes computed on first use, so `diameter = d_l / 7` works in
+//! any order, and a node met again while it is being computed is a cycle.
+
+use super::registry::{self, Kind};
+use super::syntax::*;
+use crate::diag::{Diagnostics, did_you_mean};
+use crate::physics::params::PairConstants;
+use crate::scene::Particle;
+use crate::units::{self, DIMENSIONLESS, Dim, Quantity};
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+/// A value of the language.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Quantity(Quantity),
+    List(Vec<Value>),
+    Tuple(Vec<Value>),
+    Text(String),
+    Bool(bool),
+    Model(ModelValue),
+}
+
+impl Value {
+    /// Words for messages.
+    pub fn describe(&self) -> String {
+        match self {
+            Value::Quantity(q) => q.dim.describe(),
+            Value::List(_) => "a list".into(),
+            Value::Tuple(_) => "a tuple".into(),
+            Value::Text(_) => "a string".into(),
+            Value::Bool(_) => "a boolean".into(),
+            Value::Model(m) => format!("the model `{}`", m.name),
+        }
+    }
+
+    /// Canonical text: SI numbers in shortest round-trip form, models as `jkr(bond_dmt = 8)`.
+    pub fn canonical(&self) -> String {
+        let join = |v: &[Value]| {
+            v.iter()
+                .map(Value::canonical)
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match self {
+            Value::Quantity(q) => format!("{}", q.value),
+            Value::List(v) => format!("[{}]", join(v)),
+            Value::Tuple(v) => format!("({})", join(v)),
+            Value::Text(s) => format!("{s:?}"),
+            Value::Bool(b) => b.to_string(),
+            Value::Model(m) => m.canonical(),
+        }
+    }
+}
+
+/// A model value, e.g. `dmt(bond = 8)`: the registry entry and its named arguments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelValue {
+    pub name: &'static str,
+    /// Arguments as given (positional ones under their parameter name), in file order.
+    pub args: Vec<(&'static str, Value)>,
+    pub positional: bool,
+}
+
+impl ModelValue {
+    pub fn spec(&self) -> &'static registry::Model {
+        registry::model(self.name).expect("model values come from the registry")
+    }
+    pub fn canonical(&self) -> String {
+        if self.args.is_empty() {
+            return self.name.to_string();
+        }
+        let args: Vec<String> = self
+            .args
+            .iter()
+            .map(|(n, v)| {
+                if self.positional {
+                    v.canonical()
+                } else {
+                    format!("{n} = {}", v.canonical())
+                }
+            })
+            .collect();
+        format!("{}({})", self.name, args.join(", "))
+    }
+    pub fn arg(&self, name: &str) -> Option<&Value> {
+        self.args.iter().find(|(n, _)| *n == name).map(|(_, v)| v)
+    }
+    pub fn number(&self, name: &str) -> Option<f64> {
+        match self.arg(name) {
+            Some(Value::Quantity(q)) => Some(q.value),
+            _ => None,
+        }
+    }
+}
+
+/// A source an expression comes from: index into [`Program::files`].
+pub type FileId = usize;
+
+/// A `let` definition (possibly replaced by a `--set`).
+#[derive(Clone, Debug)]
+pub struct LetDef {
+    pub name: Ident,
+    pub value: Expr,
+    pub file: FileId,
+}
+
+/// A `sweep` line.
+#[derive(Clone, Debug)]
+pub struct SweepDef {
+    pub names: Vec<Ident>,
+    pub zipped: bool,
+    pub value: Expr,
+    pub span: Span,
+}
+
+/// A block's settings by key (first definition of each key).
+#[derive(Clone, Debug, Default)]
+pub struct BlockDef {
+    pub names: Vec<Ident>,
+    pub span: Span,
+    pub settings: Vec<Setting>,
+}
+
+impl BlockDef {
+    pub fn get(&self, key: &str) -> Option<&Setting> {
+        self.settings.iter().find(|s| s.key.name == key)
+    }
+}
+
+/// The checked structure of a file that evaluation reads.
+#[derive(Clone, Debug, Default)]
+pub struct Program {
+    pub files: Vec<PathBuf>,
+    pub lets: Vec<LetDef>,
+    pub sweeps: Vec<SweepDef>,
+    pub gravity: Option<Expr>,
+    pub materials: Vec<(String, BlockDef)>,
+    pub particles: Vec<(String, BlockDef)>,
+    /// Names of the large and the fine particle, once known.
+    pub large: Option<String>,
+    pub fine: Option<String>,
+}
+
+impl Program {
+    pub fn material(&self, name: &str) -> Option<&BlockDef> {
+        self.materials
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, b)| b)
+    }
+    pub fn particle(&self, name: &str) -> Option<&BlockDef> {
+        self.particles
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, b)| b)
+    }
+    pub fn let_index(&self, name: &str) -> Option<usize> {
+        self.lets.iter().position(|l| l.name.name == name)
+    }
+}
+
+/// A lazily computed value.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+enum Node {
+    Let(usize),
+    Sweep(usize),
+    Scale(&'static str),
+    /// A key of a particle block.
+    ParticleKey(String, &'static str),
+    /// A key of a material block.
+    MaterialKey(String, &'static str),
+}
+
+impl Node {
+    fn label(&self) -> String {
+        match self {
+            Node::Let(_) | Node::Sweep(_) => String::new(),
+            Node::Scale(s) => format!("`{s}`"),
+            Node::ParticleKey(p, k) => format!("`{k}` of particle `{p}`"),
+            Node::MaterialKey(m, k) => format!("`{k}` of material `{m}`"),
+        }
+    }
+}
+
+/// Default gravity, physics.md §1.
+pub const STANDARD_GRAVITY: f64 = 9.8;
+
+/// Evaluates expressions at one sweep point. `choice[s]` is the element of sweep `s`.
+pub struct Evaluator<'a> {
+    prog: &'a Program,
+    choice: &'a [usize],
+    /// Swept let → (sweep, component of a zipped tuple).
+    swept: HashMap<&'a str, (usize, Option<usize>)>,
+    memo: HashMap<Node, Option<Value>>,
+    stack: Vec<(Node, String)>,
+    pub diags: &'a mut Diagnostics,
+}
+
+impl<'a> Evaluator<'a> {
+    /// `choice` empty: every `let` takes its own value (used to count sweep elements).
+    pub fn new(prog: &'a Program, choice: &'a [usize], diags: &'a mut Diagnostics) -> Self {
+        let mut swept = HashMap::new();
+        if !choice.is_empty() {
+            for (s, sw) in prog.sweeps.iter().enumerate() {
+                for (j, n) in sw.names.iter().enumerate() {
+                    swept.insert(n.name.as_str(), (s, sw.zipped.then_some(j)));
+                }
+            }
+        }
+        Evaluator {
+            prog,
+            choice,
+            swept,
+            memo: HashMap::new(),
+            stack: Vec::new(),
+            diags,
+        }
+    }
+
+    pub fn error(&mut self, file: FileId, span: Span, msg: impl Into<String>) {
+        let f = self.prog.files[file].clone();
+        self.diags.error(&f, span, msg);
+    }
+    pub fn error_with(
+        &mut self,
+        file: FileId,
+        span: Span,
+        msg: impl Into<String>,
+        hints: Vec<String>,
+    ) {
+        let f = self.prog.files[file].clone();
+        self.diags.error_with(&f, span, msg, hints);
+    }
+
+    /// Value of `let` number `i` at this point.
+    pub fn let_value(&mut self, i: usize) -> Option<Value> {
+        let span = self.prog.lets[i].name.span.clone();
+        self.node(Node::Let(i), span, 0)
+    }
+
+    /// A scale (`d_l`, `d_f`, `g`, `t_g`, `v_g`, `t_c`), SI.
+    pub fn scale(&mut self, name: &'static str, span: Span, file: FileId) -> Option<f64> {
+        match self.node(Node::Scale(name), span, file)? {
+            Value::Quantity(q) => Some(q.value),
+            _ => None,
+        }
+    }
+
+    /// A resolved particle (diameter, material values), `None` if anything is missing or wrong.
+    pub fn particle(&mut self, name: &str) -> Option<Particle> {
+        let def = self.prog.particle(name)?;
+        let material = match &def.get("material")?.value.kind {
+            ExprKind::Name(m) => m.clone(),
+            _ => return None,
+        };
+        let diameter = self.checked_key(Node::ParticleKey(name.into(), "diameter"));
+        let density = self.checked_key(Node::MaterialKey(material.clone(), "density"));
+        let young = self.checked_key(Node::MaterialKey(material.clone(), "young"));
+        let poisson = self.checked_key(Node::MaterialKey(material.clone(), "poisson"));
+        Some(Particle {
+            name: name.into(),
+            material,
+            diameter: diameter?,
+            density: density?,
+            young: young?,
+            poisson: poisson?,
+        })
+    }
+
+    /// Evaluates a particle or material key and checks it against the registry.
+    fn checked_key(&mut self, node: Node) -> Option<f64> {
+        let (block, name, key) = match &node {
+            Node::ParticleKey(p, k) => ("particle", self.prog.particle(p), *k),
+            Node::MaterialKey(m, k) => ("material", self.prog.material(m), *k),
+            _ => unreachable!(),
+        };
+        let setting = name?.get(key)?.clone();
+        let spec = registry::block(block)
+            .and_then(|b| b.key(key))
+            .expect("registry key");
+        let v = self.node(node, setting.value.span.clone(), 0)?;
+        self.expect_scalar(spec, &v, setting.value.span.clone(), 0)
+    }
+
+    /// Checks that `v` is one quantity of `key`'s dimension, in its range.
+    pub fn expect_scalar(
+        &mut self,
+        key: &registry::Key,
+        v: &Value,
+        span: Span,
+        file: FileId,
+    ) -> Option<f64> {
+        let Kind::Quantity(dim) = key.kind else {
+            unreachable!("scalar key")
+        };
+        let q = self.expect_dim(key.name, dim, v, span.clone(), file)?;
+        self.expect_range(key, q, span, file)
+    }
+
+    pub fn expect_dim(
+        &mut self,
+        what: &str,
+        dim: Dim,
+        v: &Value,
+        span: Span,
+        file: FileId,
+    ) -> Option<f64> {
+        match v {
+            Value::Quantity(q) if q.dim == dim => Some(q.value),
+            other => {
+                self.error(
+                    file,
+                    span,
+                    format!(
+                        "expected {} for `{what}`, found {}",
+                        dim.describe(),
+                        other.describe()
+                    ),
+                );
+                None
+            }
+        }
+    }
+
+    pub fn expect_range(
+        &mut self,
+        key: &registry::Key,
+        x: f64,
+        span: Span,
+        file: FileId,
+    ) -> Option<f64> {
+        if key.range.contains(x) {
+            Some(x)
+        } else {
+            self.error(
+                file,
+                span,
+                format!(
+                    "`{}` must satisfy {}, found {x}",
+                    key.name,
+                    key.range.describe(key.name)
+                ),
+            );
+            None
+        }
+    }
+
+    fn node(&mut self, node: Node, use_span: Span, use_file: FileId) -> Option<Value> {
+        if let Some(v) = self.memo.get(&node) {
+            return v.clone();
+        }
+        if let Some(pos) = self.stack.iter().position(|(n, _)| *n == node) {
+            let mut chain: Vec<String> = self.stack[pos..].iter().map(|(_, l)| l.clone()).collect();
+            chain.push(self.stack[pos].1.clone());
+            self.error(use_file, use_span, format!("cycle: {}", chain.join(" → ")));
+            self.memo.insert(node, None);
+            return None;
+        }
+        let label = match &node {
+            Node::Let(i) => format!("`{}`", self.prog.lets[*i].name.name),
+            Node::Sweep(s) => format!("`{}`", self.prog.sweeps[*s].names[0].name),
+            n => n.label(),
+        };
+        self.stack.push((node.clone(), label));
+        let v = self.compute(&node);
+        self.stack.pop();
+        // A cycle may have stored `None` for this node meanwhile; keep the first verdict.
+        self.memo.entry(node).or_insert(v).clone()
+    }
+
+    fn compute(&mut self, node: &Node) -> Option<Value> {
+        let prog = self.prog;
+        match node {
+            Node::Let(i) => {
+                let def = &prog.lets[*i];
+                match self.swept.get(def.name.name.as_str()).copied() {
+                    Some((s, component)) => self.swept_value(s, component),
+                    None => self.eval(&def.value, def.file),
+                }
+            }
+            Node::Sweep(s) => self.eval(&prog.sweeps[*s].value, 0),
+            Node::Scale(name) => self.compute_scale(name).map(Value::Quantity),
+            Node::ParticleKey(p, k) => {
+                let s = prog.particle(p)?.get(k)?;
+                self.eval(&s.value, 0)
+            }
+            Node::MaterialKey(m, k) => {
+                let s = prog.material(m)?.get(k)?;
+                self.eval(&s.value, 0)
+            }
+        }
+    }
+
+    /// Element `choice[s]` of sweep `s` (component `component` of a zipped tuple). A literal
+    /// list is evaluated element by element, so elements may use the other swept values.
+    fn swept_value(&mut self, s: usize, component: Option<usize>) -> Option<Value> {
+        let sw = &self.prog.sweeps[s];
+        let k = self.choice[s];
+        let element = match &sw.value.kind {
+            ExprKind::List(items) => {
+                let item = &items[k];
+                match (&item.kind, component) {
+                    (ExprKind::Tuple(parts), Some(j)) if parts.len() == sw.names.len() => {
+                        return self.eval(&parts[j], 0);
+                    }
+                    _ => self.eval(item, 0)?,
+                }
+            }
+            _ => match self.node(Node::Sweep(s), sw.value.span.clone(), 0)? {
+                Value::List(items) => items.get(k)?.clone(),
+                _ => return None,
+            },
+        };
+        match component {
+            None => Some(element),
+            Some(j) => match element {
+                Value::Tuple(parts) if parts.len() == sw.names.len() => Some(parts[j].clone()),
+                _ => None, // reported when the sweep is counted
+            },
+        }
+    }
+
+    fn compute_scale(&mut self, name: &str) -> Option<Quantity> {
+        let prog = self.prog;
+        let q = |v, d| Some(Quantity::new(v, d));
+        match name {
+            "g" => match &prog.gravity {
+                Some(e) => {
+                    let v = self.eval(e, 0)?;
+                    let key = &registry::TOP_LEVEL[2];
+                    let g =
+                        self.expect_dim("gravity", units::ACCELERATION, &v, e.span.clone(), 0)?;
+                    q(
+                        self.expect_range(key, g, e.span.clone(), 0)?,
+                        units::ACCELERATION,
+                    )
+                }
+                None => q(STANDARD_GRAVITY, units::ACCELERATION),
+            },
+            "d_l" | "d_f" => {
+                let p = if name == "d_l" {
+                    prog.large.clone()?
+                } else {
+                    prog.fine.clone()?
+                };
+                let d = self.checked_key(Node::ParticleKey(p, "diameter"))?;
+                q(d, units::LENGTH)
+            }
+            "t_g" => {
+                let (d, g) = self.dl_g()?;
+                q((d / g).sqrt(), units::TIME)
+            }
+            "v_g" => {
+                let (d, g) = self.dl_g()?;
+                q((d * g).sqrt(), units::VELOCITY)
+            }
+            "t_c" => {
+                let large = self.particle(&prog.large.clone()?)?;
+                let fine = self.particle(&prog.fine.clone()?)?;
+                let (d, g) = self.dl_g()?;
+                let pc = PairConstants::new(&large, &fine);
+                q(
+                    pc.hertz_contact_time(pc.fine_mass, (g * d).sqrt()),
+                    units::TIME,
+                )
+            }
+            _ => None,
+        }
+    }
+
+    fn dl_g(&mut self) -> Option<(f64, f64)> {
+        let d = self.node(Node::Scale("d_l"), 0..0, 0);
+        let g = self.node(Node::Scale("g"), 0..0, 0);
+        match (d?, g?) {
+            (Value::Quantity(d), Value::Quantity(g)) => Some((d.value, g.value)),
+            _ => None,
+        }
+    }
+
+    /// Evaluates an expression of source `file`.
+    pub fn eval(&mut self, e: &Expr, file: FileId) -> Option<Value> {
+        match &e.kind {
+            ExprKind::Number(x) => Some(Value::Quantity(Quantity::number(*x))),
+            ExprKind::Str(s) => Some(Value::Text(s.clone())),
+            ExprKind::Name(n) => self.name(n, e.span.clone(), file),
+            ExprKind::List(items) => {
+                let vals: Vec<Option<Value>> = items.iter().map(|i| self.eval(i, file)).collect();
+                vals.into_iter()
+                    .collect::<Option<Vec<_>>>()
+                    .map(Value::List)
+            }
+            ExprKind::Tuple(items) => {
+                let vals: Vec<Option<Value>> = items.iter().map(|i| self.eval(i, file)).collect();
+                vals.into_iter()
+                    .collect::<Option<Vec<_>>>()
+                    .map(Value::Tuple)
+            }
+            ExprKind::Neg(x) => {
+                let v = self.eval(x, file)?;
+                self.map_numbers(&v, e.span.clone(), file, &|q| {
+                    Ok(Quantity::new(-q.value, q.dim))
+                })
+            }
+            ExprKind::Binary { op, lhs, rhs } => {
+                let (l, r) = (self.eval(lhs, file), self.eval(rhs, file));
+                self.binary(*op, &l?, &r?, e.span.clone(), file)
+            }
+            ExprKind::Call { callee, args } => self.call(callee, args, e.span.clone(), file),
+        }
+    }
+
+    fn name(&mut self, n: &str, span: Span, file: FileId) -> Option<Value> {
+        if let Some(i) = self.prog.let_index(n) {
+            return self.node(Node::Let(i), span, file);
+        }
+        if let Some((s, _)) = registry::SCALES.iter().find(|(s, _)| *s == n) {
+            return self.node(Node::Scale(s), span, file);
+        }
+        match n {
+            "true" => return Some(Value::Bool(true)),
+            "false" => return Some(Value::Bool(false)),
+            _ => {}
+        }
+        if let Some(m) = registry::model(n) {
+            return self.model(m, &[], span, file);
+        }
+        if let Some(u) = units::unit(n) {
+            return Some(Value::Quantity(Quantity::new(u.factor, u.dim)));
+        }
+        let mut candidates: Vec<&str> = self
+            .prog
+            .lets
+            .iter()
+            .map(|l| l.name.name.as_str())
+            .collect();
+        candidates.extend(registry::SCALES.iter().map(|(s, _)| *s));
+        candidates.extend(registry::MODELS.iter().map(|m| m.name));
+        candidates.extend(units::UNITS.iter().map(|u| u.symbol));
+        let hints = did_you_mean(n, candidates).into_iter().collect();
+        self.error_with(file, span, format!("undefined variable `{n}`"), hints);
+        None
+    }
+
+    fn call(&mut self, callee: &Ident, args: &[Arg], span: Span, file: FileId) -> Option<Value> {
+        if let Some(m) = registry::model(&callee.name) {
+            return self.model(m, args, span, file);
+        }
+        let Some((_, usage)) = registry::FUNCTIONS.iter().find(|(f, _)| *f == callee.name) else {
+            let mut candidates: Vec<&str> = registry::FUNCTIONS.iter().map(|(f, _)| *f).collect();
+            candidates.extend(registry::MODELS.iter().map(|m| m.name));
+            let hints = did_you_mean(&callee.name, candidates).into_iter().collect();
+            self.error_with(
+                file,
+                callee.span.clone(),
+                format!("unknown function or model `{}`", callee.name),
+                hints,
+            );
+            return None;
+        };
+        let arity = if callee.name == "sqrt" { 1 } else { 3 };
+        if args.len() != arity || args.iter().any(|a| a.name.is_some()) {
+            self.error_with(
+                file,
+                span,
+                format!(
+                    "`{}` takes {arity} positional argument{}",
+                    callee.name,
+                    if arity == 1 { "" } else { "s" }
+                ),
+                vec![format!("usage: {usage}")],
+            );
+            return None;
+        }
+        let vals: Vec<Option<Value>> = args.iter().map(|a| self.eval(&a.value, file)).collect();
+        let vals: Vec<Value> = vals.into_iter().collect::<Option<_>>()?;
+        if callee.name == "sqrt" {
+            return self.map_numbers(&vals[0], span, file, &|q| match q.dim.sqrt() {
+                Some(d) if q.value >= 0.0 => Ok(Quantity::new(q.value.sqrt(), d)),
+                Some(_) => Err("square root of a negative number".into()),
+                None => Err(format!(
+                    "square root of {} has no dimension",
+                    q.dim.describe()
+                )),
+            });
+        }
+        // linspace / logspace
+        let scalar = |this: &mut Self, v: &Value, a: &Arg| match v {
+            Value::Quantity(q) => Some(*q),
+            other => {
+                this.error(
+                    file,
+                    a.value.span.clone(),
+                    format!("expected a number, found {}", other.describe()),
+                );
+                None
+            }
+        };
+        let (a, b, n) = (
+            scalar(self, &vals[0], &args[0]),
+            scalar(self, &vals[1], &args[1]),
+            scalar(self, &vals[2], &args[2]),
+        );
+        let (a, b, n) = (a?, b?, n?);
+        if a.dim != b.dim {
+            self.error(
+                file,
+                span,
+                format!(
+                    "`{}` ends differ in dimension: {} and {}",
+                    callee.name,
+                    a.dim.describe(),
+                    b.dim.describe()
+                ),
+            );
+            return None;
+        }
+        if !n.dim.is_dimensionless() || n.value.fract() != 0.0 || n.value < 2.0 {
+            self.error(
+                file,
+                args[2].value.span.clone(),
+                "the count must be a whole number ≥ 2",
+            );
+            return None;
+        }
+        let n = n.value as usize;
+        let log = callee.name == "logspace";
+        if log && (a.value <= 0.0 || b.value <= 0.0) {
+            self.error(
+                file,
+                span,
+                "`logspace` ends must be positive (they are the values, not exponents)",
+            );
+            return None;
+        }
+        let values = (0..n).map(|i| {
+            let t = i as f64 / (n - 1) as f64;
+            let x = if log {
+                (a.value.ln() + t * (b.value.ln() - a.value.ln())).exp()
+            } else {
+                a.value + t * (b.value - a.value)
+            };
+            // Exact endpoints: logspace(0.01, 3, n) starts at 0.01 and ends at 3.
+            let x = if i == 0 {
+                a.value
+            } else if i == n - 1 {
+                b.value
+            } else {
+                x
+            };
+            Value::Quantity(Quantity::new(x, a.dim))
+        });
+        Some(Value::List(values.collect()))
+    }
+
+    /// Builds a model value, checking its arguments against the registry.
+    fn model(
+        &mut self,
+        m: &'static registry::Model,
+        args: &[Arg],
+        span: Span,
+        file: FileId,
+    ) -> Option<Value> {
+        let mut ok = true;
+        let mut out: Vec<(&'static str, Value)> = Vec::new();
+        let positional = m.positional && args.iter().any(|a| a.name.is_none());
+        for (i, a) in args.iter().enumerate() {
+            let key = match &a.name {
+                Some(n) => match m.param(&n.name) {
+                    Some(k) => k,
+                    None => {
+                        let hints = did_you_mean(&n.name, m.params.iter().map(|k| k.name))
+                            .into_iter()
+                            .collect();
+                        self.error_with(
+                            file,
+                            n.span.clone(),
+                            format!("`{}` has no parameter `{}`", m.name, n.name),
+                            hints,
+                        );
+                        ok = false;
+                        continue;
+                    }
+                },
+                None if m.positional && i < m.params.len() => &m.params[i],
+                None => {
+                    let names: Vec<String> = m
+                        .params
+                        .iter()
+                        .map(|k| format!("`{} = …`", k.name))
+                        .collect();
+                    self.error_with(
+                        file,
+                        a.value.span.clone(),
+                        format!("`{}` takes named parameters", m.name),
+                        if names.is_empty() {
+                            vec![]
+                        } else {
+                            vec![format!("write {}", names.join(" or "))]
+                        },
+                    );
+                    ok = false;
+                    continue;
+                }
+            };
+            if out.iter().any(|(n, _)| *n == key.name) {
+                self.error(
+                    file,
+                    a.value.span.clone(),
+                    format!("parameter `{}` given twice", key.name),
+                );
+                ok = false;
+                continue;
+            }
+            let Some(v) = self.eval(&a.value, file) else {
+                ok = false;
+                continue;
+            };
+            let checked = match key.kind {
+                Kind::Quantity(_) => self
+                    .expect_scalar(key, &v, a.value.span.clone(), file)
+                    .is_some(),
+                Kind::Bool => {
+                    let b = matches!(v, Value::Bool(_));
+                    if !b {
+                        self.error(
+                            file,
+                            a.value.span.clone(),
+                            format!(
+                                "expected `true` or `false` for `{}`, found {}",
+                                key.name,
+                                v.describe()
+                            ),
+                        );
+                    }
+                    b
+                }
+                _ => true,
+            };
+            ok &= checked;
+            out.push((key.name, v));
+        }
+        for k in m.params.iter().filter(|k| k.required) {
+            if !out.iter().any(|(n, _)| *n == k.name) && ok {
+                self.error_with(
+                    file,
+                    span.clone(),
+                    format!("`{}` needs `{}`", m.name, k.name),
+                    vec![format!("write `{}({} = …)`", m.name, k.name)],
+                );
+                ok = false;
+            }
+        }
+        if !m.one_of.is_empty() && ok {
+            let given = out.iter().filter(|(n, _)| m.one_of.contains(n)).count();
+            if given != 1 {
+                let choices: Vec<String> = m.one_of.iter().map(|n| format!("`{n}`")).collect();
+                self.error(
+                    file,
+                    span,
+                    format!("`{}` needs exactly one of {}", m.name, choices.join(", ")),
+                );
+                ok = false;
+            }
+        }
+        ok.then_some({
+            Value::Model(ModelValue {
+                name: m.name,
+                args: out,
+                positional,
+            })
+        })
+    }
+
+    /// Applies `f` to every number of `v` (element-wise on lists).
+    fn map_numbers(
+        &mut self,
+        v: &Value,
+        span: Span,
+        file: FileId,
+        f: &dyn Fn(Quantity) -> Result<Quantity, String>,
+    ) -> Option<Value> {
+        match v {
+            Value::Quantity(q) => match f(*q) {
+                Ok(q) => Some(Value::Quantity(q)),
+                Err(msg) => {
+                    self.error(file, span, msg);
+                    None
+                }
+            },
+            Value::List(items) => {
+                let mut out = Vec::with_capacity(items.len());
+                for i in items {
+                    out.push(self.map_numbers(i, span.clone(), file, f)?);
+                }
+                Some(Value::List(out))
+            }
+            other => {
+                self.error(
+                    file,
+                    span,
+                    format!("expected a number, found {}", other.describe()),
+                );
+                None
+            }
+        }
+    }
+
+    /// `l op r` with lists broadcast element-wise.
+    fn binary(
+        &mut self,
+        op: BinOp,
+        l: &Value,
+        r: &Value,
+        span: Span,
+        file: FileId,
+    ) -> Option<Value> {
+        match (l, r) {
+            (Value::Quantity(a), Value::Quantity(b)) => match arith(op, *a, *b) {
+                Ok(q) => Some(Value::Quantity(q)),
+                Err(msg) => {
+                    self.error(file, span, msg);
+                    None
+                }
+            },
+            (Value::List(a), Value::List(b)) => {
+                if a.len() != b.len() {
+                    self.error(
+                        file,
+                        span,
+                        format!("lists of different lengths ({} and {})", a.len(), b.len()),
+                    );
+                    return None;
+                }
+                let mut out = Vec::new();
+                for (x, y) in a.iter().zip(b) {
+                    out.push(self.binary(op, x, y, span.clone(), file)?);
+                }
+                Some(Value::List(out))
+            }
+            (Value::List(a), b @ Value::Quantity(_)) => {
+                let mut out = Vec::new();
+                for x in a {
+                    out.push(self.binary(op, x, b, span.clone(), file)?);
+                }
+                Some(Value::List(out))
+            }
+            (a @ Value::Quantity(_), Value::List(b)) => {
+                let mut out = Vec::new();
+                for y in b {
+                    out.push(self.binary(op, a, y, span.clone(), file)?);
+                }
+                Some(Value::List(out))
+            }
+            (a, b) => {
+                let bad = if matches!(a, Value::Quantity(_) | Value::List(_)) {
+                    b
+                } else {
+                    a
+                };
+                self.error(
+                    file,
+                    span,
+                    format!("cannot compute with {}", bad.describe()),
+                );
+                None
+            }
+        }
+    }
+}
+
+/// Arithmetic on quantities: `+ -` need equal dimensions, `^` a plain-number exponent
+/// (a whole one unless the base is a plain number).
+fn arith(op: BinOp, a: Quantity, b: Quantity) -> Result<Quantity, String> {
+    Ok(match op {
+        BinOp::Add | BinOp::Sub => {
+            if a.dim != b.dim {
+                return Err(format!(
+                    "cannot {} {} and {}",
+                    if op == BinOp::Add { "add" } else { "subtract" },
+                    a.dim.describe(),
+                    b.dim.describe()
+                ));
+            }
+            let v = if op == BinOp::Add {
+                a.value + b.value
+            } else {
+                a.value - b.value
+            };
+            Quantity::new(v, a.dim)
+        }
+        BinOp::Mul => Quantity::new(a.value * b.value, a.dim.times(b.dim)),
+        BinOp::Div => Quantity::new(a.value / b.value, a.dim.per(b.dim)),
+        BinOp::Pow => {
+            if !b.dim.is_dimensionless() {
+                return Err(format!(
+                    "an exponent must be a number, found {}",
+                    b.dim.describe()
+                ));
+            }
+            if a.dim == DIMENSIONLESS {
+                Quantity::number(a.value.powf(b.value))
+            } else if b.value.fract() == 0.0 && b.value.abs() <= 12.0 {
+                Quantity::new(a.value.powi(b.value as i32), a.dim.powi(b.value as i32))
+            } else {
+                return Err(format!(
+                    "{} can only be raised to a whole power",
+                    a.dim.describe()
+                ));
+            }
+        }
+    })
+}

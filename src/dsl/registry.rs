@@ -1,0 +1,829 @@
+//! The one registry of the language: blocks and their keys, contact models and their
+//! parameters, measurements and the experiment each belongs to. The checker, the
+//! "did you mean" hints and `percolate check`'s listing all read it.
+
+use crate::units::*;
+
+/// What a key's value must be.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// One quantity of this dimension.
+    Quantity(Dim),
+    /// A list of quantities of this dimension (one quantity is a list of one).
+    Quantities(Dim),
+    /// A list of exactly three quantities of this dimension.
+    Vector3(Dim),
+    /// A whole number.
+    Integer,
+    /// A string.
+    Text,
+    /// The name of a `particle` block.
+    Particle,
+    /// The name of a `material` block.
+    Material,
+    /// One of these bare words.
+    Choice(&'static [&'static str]),
+    /// A model value of this contact slot.
+    Model(Slot),
+    /// `true` or `false`.
+    Bool,
+}
+
+impl Kind {
+    /// Words for messages and the listing.
+    pub fn describe(self) -> String {
+        match self {
+            Kind::Quantity(d) => d.describe(),
+            Kind::Quantities(d) => format!("a list of {}", plural(d)),
+            Kind::Vector3(d) => format!("a list of three {}", plural(d)),
+            Kind::Integer => "a whole number".into(),
+            Kind::Text => "a string".into(),
+            Kind::Particle => "the name of a particle".into(),
+            Kind::Material => "the name of a material".into(),
+            Kind::Choice(c) => format!("one of {}", quoted(c)),
+            Kind::Model(s) => format!("a {} model ({})", s.keyword(), quoted(&s.models())),
+            Kind::Bool => "`true` or `false`".into(),
+        }
+    }
+}
+
+fn plural(d: Dim) -> String {
+    let w = d.describe();
+    let w = w
+        .strip_prefix("a ")
+        .or_else(|| w.strip_prefix("an "))
+        .unwrap_or(&w);
+    match w.split_once(' ') {
+        Some((noun, rest)) => format!("{noun}s {rest}"),
+        None => format!("{w}s"),
+    }
+}
+
+fn quoted(words: &[&str]) -> String {
+    words
+        .iter()
+        .map(|w| format!("`{w}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// An interval a value must lie in; `None` ends are open to infinity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// Lower bound and whether it is included.
+    pub lo: Option<(f64, bool)>,
+    /// Upper bound and whether it is included.
+    pub hi: Option<(f64, bool)>,
+}
+
+impl Range {
+    pub const ANY: Range = Range { lo: None, hi: None };
+    pub const POSITIVE: Range = Range {
+        lo: Some((0.0, false)),
+        hi: None,
+    };
+    pub const NON_NEGATIVE: Range = Range {
+        lo: Some((0.0, true)),
+        hi: None,
+    };
+    pub const AT_LEAST_ONE: Range = Range {
+        lo: Some((1.0, true)),
+        hi: None,
+    };
+
+    pub fn contains(&self, x: f64) -> bool {
+        let lo_ok = self
+            .lo
+            .is_none_or(|(l, inc)| if inc { x >= l } else { x > l });
+        let hi_ok = self
+            .hi
+            .is_none_or(|(h, inc)| if inc { x <= h } else { x < h });
+        lo_ok && hi_ok && x.is_finite()
+    }
+
+    /// `0 < e ≤ 1`, `friction ≥ 0` (bounds in SI).
+    pub fn describe(&self, symbol: &str) -> String {
+        let op = |inc: bool| if inc { "≤" } else { "<" };
+        match (self.lo, self.hi) {
+            (Some((l, li)), Some((h, hi))) => format!("{l} {} {symbol} {} {h}", op(li), op(hi)),
+            (Some((l, li)), None) => format!("{symbol} {} {l}", if li { "≥" } else { ">" }),
+            (None, Some((h, hi))) => format!("{symbol} {} {h}", op(hi)),
+            (None, None) => format!("{symbol} finite"),
+        }
+    }
+}
+
+/// A key of a block, a model parameter or a measurement parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Key {
+    pub name: &'static str,
+    pub kind: Kind,
+    pub required: bool,
+    /// Default, as text in the language (evaluated at each sweep point).
+    pub default: Option<&'static str>,
+    pub range: Range,
+    pub doc: &'static str,
+}
+
+const fn key(name: &'static str, kind: Kind, range: Range, doc: &'static str) -> Key {
+    Key {
+        name,
+        kind,
+        required: true,
+        default: None,
+        range,
+        doc,
+    }
+}
+const fn optional(name: &'static str, kind: Kind, range: Range, doc: &'static str) -> Key {
+    Key {
+        name,
+        kind,
+        required: false,
+        default: None,
+        range,
+        doc,
+    }
+}
+const fn with_default(
+    name: &'static str,
+    kind: Kind,
+    default: &'static str,
+    range: Range,
+    doc: &'static str,
+) -> Key {
+    Key {
+        name,
+        kind,
+        required: false,
+        default: Some(default),
+        range,
+        doc,
+    }
+}
+
+/// A block of the file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Block {
+    pub keyword: &'static str,
+    /// How many names follow the keyword (`material glass` 1, `contact a b` 2, `bed` 0).
+    pub names: usize,
+    pub keys: &'static [Key],
+    /// True for the experiment blocks, of which a file has exactly one.
+    pub experiment: bool,
+    pub doc: &'static str,
+}
+
+impl Block {
+    pub fn key(&self, name: &str) -> Option<&'static Key> {
+        self.keys.iter().find(|k| k.name == name)
+    }
+}
+
+const DT: Key = key(
+    "dt",
+    Kind::Quantity(TIME),
+    Range::POSITIVE,
+    "time step, e.g. `0.1 t_c`",
+);
+const UNTIL: Key = key(
+    "until",
+    Kind::Quantity(TIME),
+    Range::POSITIVE,
+    "simulated time",
+);
+const INTEGRATOR: Key = with_default(
+    "integrator",
+    Kind::Choice(&["synchronized", "standard"]),
+    "synchronized",
+    Range::ANY,
+    "velocity-Verlet ordering (physics.md §7)",
+);
+const SOLID_FRACTION: Range = Range {
+    lo: Some((0.0, false)),
+    hi: Some((0.64, true)),
+};
+
+/// Top-level settings (`name = "…"` …).
+pub const TOP_LEVEL: &[Key] = &[
+    key(
+        "name",
+        Kind::Text,
+        Range::ANY,
+        "scenario name; reports go to reports/<name>/",
+    ),
+    with_default(
+        "seed",
+        Kind::Integer,
+        "0",
+        Range::NON_NEGATIVE,
+        "random seed",
+    ),
+    with_default(
+        "gravity",
+        Kind::Quantity(ACCELERATION),
+        "9.8 m/s^2",
+        Range::POSITIVE,
+        "magnitude of gravity along −z; the scale `g`",
+    ),
+];
+
+pub const BLOCKS: &[Block] = &[
+    Block {
+        keyword: "material",
+        names: 1,
+        experiment: false,
+        doc: "a material: `material NAME { … }`",
+        keys: &[
+            key(
+                "density",
+                Kind::Quantity(DENSITY),
+                Range::POSITIVE,
+                "density",
+            ),
+            key(
+                "young",
+                Kind::Quantity(PRESSURE),
+                Range::POSITIVE,
+                "Young's modulus",
+            ),
+            key(
+                "poisson",
+                Kind::Quantity(DIMENSIONLESS),
+                Range {
+                    lo: Some((-1.0, false)),
+                    hi: Some((0.5, false)),
+                },
+                "Poisson ratio",
+            ),
+        ],
+    },
+    Block {
+        keyword: "particle",
+        names: 1,
+        experiment: false,
+        doc: "a particle species: `particle NAME { … }`",
+        keys: &[
+            key("material", Kind::Material, Range::ANY, "its material block"),
+            key(
+                "diameter",
+                Kind::Quantity(LENGTH),
+                Range::POSITIVE,
+                "diameter",
+            ),
+        ],
+    },
+    Block {
+        keyword: "contact",
+        names: 2,
+        experiment: false,
+        doc: "the contact model between two particles: `contact A B { … }`",
+        keys: &[
+            key(
+                "normal",
+                Kind::Model(Slot::Normal),
+                Range::ANY,
+                "normal elastic/cohesive law",
+            ),
+            optional(
+                "damping",
+                Kind::Model(Slot::Damping),
+                Range::ANY,
+                "normal damping; none if absent",
+            ),
+            optional(
+                "tangential",
+                Kind::Model(Slot::Tangential),
+                Range::ANY,
+                "sliding friction; frictionless if absent",
+            ),
+            optional(
+                "rolling",
+                Kind::Model(Slot::Rolling),
+                Range::ANY,
+                "rolling resistance",
+            ),
+            optional(
+                "twisting",
+                Kind::Model(Slot::Twisting),
+                Range::ANY,
+                "twisting resistance",
+            ),
+        ],
+    },
+    Block {
+        keyword: "bed",
+        names: 0,
+        experiment: false,
+        doc: "the static bed: generated (`particle box solid_fraction`) or read (`from box`)",
+        keys: &[
+            optional("particle", Kind::Particle, Range::ANY, "the bed's particle"),
+            key(
+                "box",
+                Kind::Vector3(LENGTH),
+                Range::POSITIVE,
+                "box size [Lx, Ly, Lz]",
+            ),
+            optional(
+                "solid_fraction",
+                Kind::Quantity(DIMENSIONLESS),
+                SOLID_FRACTION,
+                "target φ",
+            ),
+            optional(
+                "from",
+                Kind::Text,
+                Range::ANY,
+                "CSV file of an existing packing",
+            ),
+        ],
+    },
+    Block {
+        keyword: "collision",
+        names: 0,
+        experiment: true,
+        doc: "head-on normal collision, the 1-D overlap equation",
+        keys: &[
+            key("target", Kind::Particle, Range::ANY, "the large particle"),
+            key(
+                "projectile",
+                Kind::Particle,
+                Range::ANY,
+                "the fine particle",
+            ),
+            key(
+                "speeds",
+                Kind::Quantities(VELOCITY),
+                Range::POSITIVE,
+                "impact speeds",
+            ),
+        ],
+    },
+    Block {
+        keyword: "pair",
+        names: 0,
+        experiment: true,
+        doc: "one fine dropped onto one fixed large sphere",
+        keys: &[
+            key(
+                "target",
+                Kind::Particle,
+                Range::ANY,
+                "the fixed large particle",
+            ),
+            key(
+                "projectile",
+                Kind::Particle,
+                Range::ANY,
+                "the fine, released from rest",
+            ),
+            key(
+                "drop",
+                Kind::Quantity(LENGTH),
+                Range::NON_NEGATIVE,
+                "fall height above first contact",
+            ),
+            key(
+                "offset",
+                Kind::Quantity(LENGTH),
+                Range::ANY,
+                "horizontal offset from the target's axis",
+            ),
+            UNTIL,
+            DT,
+            INTEGRATOR,
+        ],
+    },
+    Block {
+        keyword: "percolation",
+        names: 0,
+        experiment: true,
+        doc: "fines percolating through the static bed",
+        keys: &[
+            key("fines", Kind::Particle, Range::ANY, "the fine particle"),
+            key(
+                "count",
+                Kind::Integer,
+                Range::AT_LEAST_ONE,
+                "number of fines",
+            ),
+            key(
+                "release",
+                Kind::Quantity(LENGTH),
+                Range::ANY,
+                "release height above the highest bed centre",
+            ),
+            UNTIL,
+            DT,
+            INTEGRATOR,
+        ],
+    },
+];
+
+/// The block called `keyword`.
+pub fn block(keyword: &str) -> Option<&'static Block> {
+    BLOCKS.iter().find(|b| b.keyword == keyword)
+}
+
+/// The slots of a contact model (LAMMPS `pair_style granular`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    Normal,
+    Damping,
+    Tangential,
+    Rolling,
+    Twisting,
+}
+
+impl Slot {
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Slot::Normal => "normal",
+            Slot::Damping => "damping",
+            Slot::Tangential => "tangential",
+            Slot::Rolling => "rolling",
+            Slot::Twisting => "twisting",
+        }
+    }
+    pub fn models(self) -> Vec<&'static str> {
+        MODELS
+            .iter()
+            .filter(|m| m.slot == self)
+            .map(|m| m.name)
+            .collect()
+    }
+}
+
+/// A contact sub-model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    pub name: &'static str,
+    pub slot: Slot,
+    pub params: &'static [Key],
+    /// Parameters of which exactly one must be given (the ways to set the cohesion).
+    pub one_of: &'static [&'static str],
+    /// Whether the first parameter may be given without its name (`restitution(0.8)`).
+    pub positional: bool,
+    pub doc: &'static str,
+}
+
+impl Model {
+    pub fn param(&self, name: &str) -> Option<&'static Key> {
+        self.params.iter().find(|k| k.name == name)
+    }
+}
+
+const BOND: Key = optional(
+    "bond",
+    Kind::Quantity(DIMENSIONLESS),
+    Range::NON_NEGATIVE,
+    "",
+);
+const BOND_DMT: Key = optional(
+    "bond_dmt",
+    Kind::Quantity(DIMENSIONLESS),
+    Range::NON_NEGATIVE,
+    "",
+);
+const SURFACE_ENERGY_KEY: Key = optional(
+    "surface_energy",
+    Kind::Quantity(SURFACE_ENERGY),
+    Range::NON_NEGATIVE,
+    "σ",
+);
+const COHESION: &[&str] = &["bond", "surface_energy", "bond_dmt"];
+
+pub const MODELS: &[Model] = &[
+    Model {
+        name: "hertz",
+        slot: Slot::Normal,
+        params: &[],
+        one_of: &[],
+        positional: false,
+        doc: "Hertz, no cohesion (§2.1)",
+    },
+    Model {
+        name: "dmt",
+        slot: Slot::Normal,
+        params: &[
+            Key {
+                doc: "Bond number F_c/W: σ = Bo m_f g/(4π r_eff)",
+                ..BOND
+            },
+            SURFACE_ENERGY_KEY,
+            Key {
+                doc: "same as `bond` for DMT",
+                ..BOND_DMT
+            },
+        ],
+        one_of: COHESION,
+        positional: false,
+        doc: "Hertz plus constant pull-off 4πσ r_eff (§2.2)",
+    },
+    Model {
+        name: "jkr",
+        slot: Slot::Normal,
+        params: &[
+            Key {
+                doc: "pull-off Bond number: σ = Bo m_f g/(3π r_eff)",
+                ..BOND
+            },
+            SURFACE_ENERGY_KEY,
+            Key {
+                doc: "DMT-equivalent Bond number: σ = Bo m_f g/(4π r_eff)",
+                ..BOND_DMT
+            },
+        ],
+        one_of: COHESION,
+        positional: false,
+        doc: "JKR with hysteresis (§2.4)",
+    },
+    Model {
+        name: "restitution",
+        slot: Slot::Damping,
+        params: &[key(
+            "e",
+            Kind::Quantity(DIMENSIONLESS),
+            Range {
+                lo: Some((0.0, false)),
+                hi: Some((1.0, true)),
+            },
+            "normal restitution of a Hertz impact (§3)",
+        )],
+        one_of: &[],
+        positional: true,
+        doc: "constant-restitution damping η_n = C δ^{1/4} (§3.1)",
+    },
+    Model {
+        name: "mindlin",
+        slot: Slot::Tangential,
+        params: &[
+            key(
+                "friction",
+                Kind::Quantity(DIMENSIONLESS),
+                Range::NON_NEGATIVE,
+                "sliding friction μ",
+            ),
+            with_default(
+                "damping",
+                Kind::Quantity(DIMENSIONLESS),
+                "0",
+                Range::NON_NEGATIVE,
+                "tangential damping multiplier x_γt",
+            ),
+        ],
+        one_of: &[],
+        positional: false,
+        doc: "Mindlin spring with history, k_t = 8 G_eff (§4)",
+    },
+    Model {
+        name: "sds",
+        slot: Slot::Rolling,
+        params: &[
+            key(
+                "friction",
+                Kind::Quantity(DIMENSIONLESS),
+                Range::NON_NEGATIVE,
+                "rolling friction μ_r",
+            ),
+            optional(
+                "stiffness",
+                Kind::Quantity(SURFACE_ENERGY),
+                Range::POSITIVE,
+                "k_r in N/m; default k_t a",
+            ),
+            optional(
+                "damping",
+                Kind::Quantity(DAMPING_COEFFICIENT),
+                Range::NON_NEGATIVE,
+                "γ_r in N s/m; default half of critical",
+            ),
+        ],
+        one_of: &[],
+        positional: false,
+        doc: "rolling spring–dashpot–slider (§5)",
+    },
+    Model {
+        name: "marshall",
+        slot: Slot::Twisting,
+        params: &[with_default(
+            "lammps_stiffness",
+            Kind::Bool,
+            "false",
+            Range::ANY,
+            "use LAMMPS's k_tw = 0.5·8G_eff·a² instead of 4 G_eff a³",
+        )],
+        one_of: &[],
+        positional: false,
+        doc: "Marshall twisting (§6)",
+    },
+];
+
+pub fn model(name: &str) -> Option<&'static Model> {
+    MODELS.iter().find(|m| m.name == name)
+}
+
+/// A measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measure {
+    pub name: &'static str,
+    /// The experiment block it belongs to.
+    pub experiment: &'static str,
+    pub params: &'static [Key],
+    pub doc: &'static str,
+}
+
+impl Measure {
+    pub fn param(&self, name: &str) -> Option<&'static Key> {
+        self.params.iter().find(|k| k.name == name)
+    }
+}
+
+const BINS: Range = Range::AT_LEAST_ONE;
+
+pub const MEASURES: &[Measure] = &[
+    Measure {
+        name: "restitution",
+        experiment: "collision",
+        params: &[],
+        doc: "e_eff against impact speed",
+    },
+    Measure {
+        name: "critical_velocity",
+        experiment: "collision",
+        params: &[],
+        doc: "v_cr, the smallest speed that rebounds",
+    },
+    Measure {
+        name: "force_curve",
+        experiment: "collision",
+        params: &[with_default(
+            "overlap",
+            Kind::Quantities(LENGTH),
+            "linspace(-0.002, 0.01, 241) * d_f",
+            Range::ANY,
+            "overlaps to sample",
+        )],
+        doc: "static normal force against overlap",
+    },
+    Measure {
+        name: "trajectory",
+        experiment: "pair",
+        params: &[],
+        doc: "sampled motion of the fine",
+    },
+    Measure {
+        name: "outcome",
+        experiment: "pair",
+        params: &[],
+        doc: "rebound, stick, slide_trap or slide_detach",
+    },
+    Measure {
+        name: "trap_depth",
+        experiment: "percolation",
+        params: &[
+            with_default("below", Kind::Quantity(LENGTH), "-2 d_l", Range::ANY, "z0"),
+            with_default("bins", Kind::Integer, "40", BINS, "histogram bins"),
+        ],
+        doc: "PDF of trap depths below z0 and λ",
+    },
+    Measure {
+        name: "collisions",
+        experiment: "percolation",
+        params: &[],
+        doc: "collisions per d_l",
+    },
+    Measure {
+        name: "contact_fraction",
+        experiment: "percolation",
+        params: &[],
+        doc: "share of trapped fines on one sphere",
+    },
+    Measure {
+        name: "horizontal_velocity",
+        experiment: "percolation",
+        params: &[with_default(
+            "bins",
+            Kind::Integer,
+            "60",
+            BINS,
+            "histogram bins",
+        )],
+        doc: "PDF of the horizontal speed of free fines",
+    },
+    Measure {
+        name: "trapping_probability",
+        experiment: "percolation",
+        params: &[],
+        doc: "P_t and the collisional prediction of 1/λ",
+    },
+    Measure {
+        name: "positions",
+        experiment: "percolation",
+        params: &[key(
+            "at",
+            Kind::Quantities(TIME),
+            Range::NON_NEGATIVE,
+            "snapshot times",
+        )],
+        doc: "positions of all fines at given times",
+    },
+];
+
+pub fn measure(name: &str) -> Option<&'static Measure> {
+    MEASURES.iter().find(|m| m.name == name)
+}
+
+/// Scales every scenario may use (physics.md §14.1).
+pub const SCALES: &[(&str, &str)] = &[
+    ("d_l", "diameter of the large particle"),
+    ("d_f", "diameter of the fine particle"),
+    ("g", "gravity, 9.8 m/s^2 unless `gravity =` says otherwise"),
+    ("t_g", "sqrt(d_l/g)"),
+    ("v_g", "sqrt(g d_l)"),
+    (
+        "t_c",
+        "Hertz contact time of a fine hitting the large sphere at v_g",
+    ),
+];
+
+/// Functions of the expression language.
+pub const FUNCTIONS: &[(&str, &str)] = &[
+    ("sqrt", "sqrt(x)"),
+    (
+        "linspace",
+        "linspace(a, b, n): n values evenly spaced from a to b",
+    ),
+    (
+        "logspace",
+        "logspace(a, b, n): n values geometrically spaced from a to b",
+    ),
+];
+
+fn describe_key(out: &mut String, k: &Key) {
+    let need = match (k.required, k.default) {
+        (true, _) => "required".to_string(),
+        (false, Some(d)) => format!("default {d}"),
+        (false, None) => "optional".to_string(),
+    };
+    let range = if k.range == Range::ANY {
+        String::new()
+    } else {
+        format!(", {}", k.range.describe(k.name))
+    };
+    out.push_str(&format!(
+        "    {:<16} {} ({need}{range})",
+        k.name,
+        k.kind.describe()
+    ));
+    if !k.doc.is_empty() {
+        out.push_str(&format!(" — {}", k.doc));
+    }
+    out.push('\n');
+}
+
+/// A human listing of the language: blocks and keys, models, measurements, scales.
+pub fn describe() -> String {
+    let mut out = String::from("Top-level settings:\n");
+    for k in TOP_LEVEL {
+        describe_key(&mut out, k);
+    }
+    out.push_str("\nBlocks:\n");
+    for b in BLOCKS {
+        out.push_str(&format!("  {} — {}\n", b.keyword, b.doc));
+        for k in b.keys {
+            describe_key(&mut out, k);
+        }
+    }
+    out.push_str("\nContact models:\n");
+    for m in MODELS {
+        out.push_str(&format!(
+            "  {} [{}] — {}\n",
+            m.name,
+            m.slot.keyword(),
+            m.doc
+        ));
+        if !m.one_of.is_empty() {
+            out.push_str(&format!("    exactly one of {}\n", quoted(m.one_of)));
+        }
+        for k in m.params {
+            describe_key(&mut out, k);
+        }
+    }
+    out.push_str("\nMeasurements:\n");
+    for m in MEASURES {
+        out.push_str(&format!("  {} [{}] — {}\n", m.name, m.experiment, m.doc));
+        for k in m.params {
+            describe_key(&mut out, k);
+        }
+    }
+    out.push_str("\nScales:\n");
+    for (s, d) in SCALES {
+        out.push_str(&format!("    {s:<16} {d}\n"));
+    }
+    out.push_str("\nFunctions:\n");
+    for (s, d) in FUNCTIONS {
+        out.push_str(&format!("    {s:<16} {d}\n"));
+    }
+    out
+}

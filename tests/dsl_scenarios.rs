@@ -1,0 +1,322 @@
+//! Every reference scenario loads without diagnostics, with the right sweep points and
+//! resolved values.
+
+use percolate::dsl;
+use percolate::scene::*;
+use std::path::Path;
+
+fn load(name: &str) -> Scenario {
+    let path = Path::new("scenarios").join(format!("{name}.scn"));
+    dsl::load_file(&path, &[]).unwrap_or_else(|d| panic!("{name}:\n{d}"))
+}
+
+fn var<'a>(s: &'a Scene, name: &str) -> &'a VariableValue {
+    &s.variables.iter().find(|v| v.name == name).unwrap().value
+}
+
+/// σ per unit DMT Bond number for the baseline, physics.md §2.3: 7.619048e-4 J/m² (7 digits).
+const SIGMA_PER_BO: f64 = 7.619048e-4;
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    ((a - b) / b).abs() <= rel
+}
+
+#[test]
+fn every_reference_scenario_loads() {
+    for entry in std::fs::read_dir("scenarios").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "scn") {
+            let s =
+                dsl::load_file(&path, &[]).unwrap_or_else(|d| panic!("{}:\n{d}", path.display()));
+            assert!(!s.points.is_empty());
+        }
+    }
+    // The shared copies are the reference; ours must be identical.
+    let shared = Path::new("/work/shared/scenarios");
+    if shared.exists() {
+        for entry in std::fs::read_dir(shared).unwrap() {
+            let path = entry.unwrap().path();
+            let ours = Path::new("scenarios").join(path.file_name().unwrap());
+            assert_eq!(
+                std::fs::read_to_string(&path).unwrap(),
+                std::fs::read_to_string(ours).unwrap()
+            );
+        }
+    }
+}
+
+#[test]
+fn point_counts() {
+    for (name, n) in [
+        ("critical-velocity", 21),
+        ("two-particle", 4),
+        ("bond-friction", 63),
+        ("dmt-vs-jkr", 12),
+        ("contact-laws", 3),
+        ("stiffness", 25),
+        ("collision-model", 21),
+        ("quickstart", 1),
+    ] {
+        let s = load(name);
+        assert_eq!(s.points.len(), n, "{name}");
+        for (i, p) in s.points.iter().enumerate() {
+            assert_eq!(p.point, i);
+        }
+    }
+}
+
+#[test]
+fn quickstart_resolved_values() {
+    let s = load("quickstart");
+    assert_eq!(s.name, "quickstart");
+    assert_eq!(s.seed, 1);
+    assert_eq!(s.lets, ["Bo", "mu"]);
+    let p = &s.points[0];
+    let Some(BedSpec::Generate {
+        box_size,
+        solid_fraction,
+    }) = &p.bed
+    else {
+        panic!()
+    };
+    // [8, 8, 16] * 4 mm: exact up to the rounding of 4e-3 * 8.
+    for (a, b) in box_size.iter().zip([0.032, 0.032, 0.064]) {
+        assert!(close(*a, b, 1e-15), "{a} vs {b}");
+    }
+    assert_eq!(*solid_fraction, 0.6);
+    assert!((p.scales.d_f - 4e-3 / 7.0).abs() < 1e-18);
+    assert_eq!(p.scales.g, 9.8);
+    // t_c ≈ 9.6e-5 s for the baseline (physics.md §14.1, a rounded value: 2% here), and
+    // exactly 3.2181 (m_f²/(K² v_g))^{1/5} from the §1 table's 7-digit m_f, K and v_g (1e-5).
+    assert!(close(p.scales.t_c, 9.6e-5, 0.02), "{}", p.scales.t_c);
+    let t_c = 3.218065 * (2.442443e-7f64.powi(2) / (1.085462e5f64.powi(2) * 0.197990)).powf(0.2);
+    assert!(close(p.scales.t_c, t_c, 1e-5), "{} vs {t_c}", p.scales.t_c);
+    let Experiment::Percolation {
+        count,
+        dt,
+        until,
+        release,
+        integrator,
+    } = p.experiment
+    else {
+        panic!()
+    };
+    assert_eq!(count, 1000);
+    assert!(close(dt, 0.1 * p.scales.t_c, 1e-15));
+    assert!(close(until, 500.0 * (4e-3f64 / 9.8).sqrt(), 1e-15));
+    assert!(close(release, 4e-3 + 4e-3 / 7.0, 1e-15));
+    assert_eq!(integrator, Integrator::Synchronized);
+    let NormalSpec::Dmt { surface_energy } = p.contact.normal else {
+        panic!()
+    };
+    assert!(
+        close(surface_energy, 8.0 * SIGMA_PER_BO, 1e-6),
+        "{surface_energy}"
+    );
+    assert_eq!(
+        p.contact.damping,
+        Some(DampingSpec::Restitution { restitution: 0.8 })
+    );
+    assert_eq!(
+        p.contact.tangential,
+        Some(TangentialSpec::Mindlin {
+            friction: 0.1,
+            damping: 0.0
+        })
+    );
+    assert_eq!(
+        p.contact.rolling,
+        Some(RollingSpec::Sds {
+            friction: 0.5,
+            stiffness: None,
+            damping: None
+        })
+    );
+    assert_eq!(
+        p.contact.twisting,
+        Some(TwistingSpec::Marshall {
+            lammps_stiffness: false
+        })
+    );
+    assert_eq!(p.large.young, 1e7);
+    assert_eq!(
+        p.measures,
+        [
+            Measure::TrapDepth {
+                below: -2.0 * 4e-3,
+                bins: 40
+            },
+            Measure::Collisions,
+            Measure::ContactFraction
+        ]
+    );
+    assert_eq!(*var(p, "Bo"), VariableValue::Number(8.0));
+    // The embedded default is the same text.
+    assert_eq!(dsl::QUICKSTART, s.source);
+}
+
+#[test]
+fn two_particle_is_zipped() {
+    let s = load("two-particle");
+    assert_eq!(s.swept, ["Bo", "e_n", "mu"]);
+    let p = &s.points[3];
+    assert_eq!(*var(p, "Bo"), VariableValue::Number(3.0));
+    assert_eq!(*var(p, "e_n"), VariableValue::Number(0.2));
+    assert_eq!(*var(p, "mu"), VariableValue::Number(0.02));
+    assert!(p.variables.iter().all(|v| v.swept));
+    assert_eq!(
+        p.contact.damping,
+        Some(DampingSpec::Restitution { restitution: 0.2 })
+    );
+    // `diameter = d_l / 7` of the fine is resolved lazily.
+    assert!((p.fine.diameter - 4e-3 / 7.0).abs() < 1e-18);
+    let Experiment::Pair { drop, offset, .. } = p.experiment else {
+        panic!()
+    };
+    assert!(close(drop, 0.25 * 4e-3 / 7.0, 1e-15));
+    assert!(close(offset, 2e-3, 1e-15));
+}
+
+#[test]
+fn dmt_vs_jkr_law_sees_the_points_bond_number() {
+    let s = load("dmt-vs-jkr");
+    // Bo = [2, 4, …] outer, law inner: point 3 is Bo = 4, jkr.
+    let p = &s.points[3];
+    assert_eq!(*var(p, "Bo"), VariableValue::Number(4.0));
+    assert_eq!(
+        *var(p, "law"),
+        VariableValue::Text("jkr(bond_dmt = 4)".into())
+    );
+    let NormalSpec::Jkr { surface_energy } = p.contact.normal else {
+        panic!()
+    };
+    assert!(
+        close(surface_energy, 4.0 * SIGMA_PER_BO, 1e-6),
+        "{surface_energy}"
+    );
+    let NormalSpec::Dmt {
+        surface_energy: dmt,
+    } = s.points[2].contact.normal
+    else {
+        panic!()
+    };
+    assert_eq!(dmt, surface_energy);
+}
+
+#[test]
+fn critical_velocity_speeds_are_logspaced_in_v_g() {
+    let s = load("critical-velocity");
+    assert_eq!(s.swept, ["Bo", "e_n"]);
+    let p = &s.points[4]; // Bo = 1, e_n = 0.6
+    assert_eq!(*var(p, "Bo"), VariableValue::Number(1.0));
+    assert_eq!(*var(p, "e_n"), VariableValue::Number(0.6));
+    let Experiment::Collision { speeds } = &p.experiment else {
+        panic!()
+    };
+    let v_g = (9.8f64 * 4e-3).sqrt();
+    assert_eq!(speeds.len(), 40);
+    assert!(close(speeds[0], 0.01 * v_g, 1e-15));
+    assert!(close(speeds[39], 3.0 * v_g, 1e-15));
+    let ratio = (3.0f64 / 0.01).powf(1.0 / 39.0);
+    assert!(close(speeds[1] / speeds[0], ratio, 1e-12));
+    assert!(p.measures == [Measure::Restitution, Measure::CriticalVelocity]);
+}
+
+#[test]
+fn contact_laws_models_and_force_curve() {
+    let s = load("contact-laws");
+    let laws: Vec<_> = s.points.iter().map(|p| var(p, "law").clone()).collect();
+    assert_eq!(
+        laws,
+        [
+            "hertz",
+            "dmt(surface_energy = 0.003)",
+            "jkr(surface_energy = 0.003)"
+        ]
+        .map(|t| VariableValue::Text(t.into()))
+    );
+    assert_eq!(
+        s.points[1].contact.normal,
+        NormalSpec::Dmt {
+            surface_energy: 0.003
+        }
+    );
+    let Measure::ForceCurve { overlaps } = &s.points[0].measures[0] else {
+        panic!()
+    };
+    assert_eq!(overlaps.len(), 241);
+    assert!(close(overlaps[0], -0.002 * 4e-3 / 7.0, 1e-15));
+    let Experiment::Collision { speeds } = &s.points[0].experiment else {
+        panic!()
+    };
+    assert_eq!(speeds, &[0.15]);
+}
+
+#[test]
+fn stiffness_sweeps_young_and_t_c_follows() {
+    let s = load("stiffness");
+    assert_eq!(s.points[0].large.young, 1e6);
+    assert_eq!(s.points[24].large.young, 1e8);
+    // t_c ∝ K^{-2/5} ∝ E^{-2/5}.
+    let r = s.points[0].scales.t_c / s.points[24].scales.t_c;
+    assert!(close(r, 100f64.powf(0.4), 1e-12));
+}
+
+#[test]
+fn overrides_replace_a_let() {
+    let path = Path::new("scenarios/quickstart.scn");
+    let s = dsl::load_file(path, &["Bo=4".into(), "mu = 2 * 0.1".into()]).unwrap();
+    let p = &s.points[0];
+    let NormalSpec::Dmt { surface_energy } = p.contact.normal else {
+        panic!()
+    };
+    assert!(close(surface_energy, 4.0 * SIGMA_PER_BO, 1e-6));
+    assert_eq!(
+        p.contact.tangential,
+        Some(TangentialSpec::Mindlin {
+            friction: 0.2,
+            damping: 0.0
+        })
+    );
+    // A swept variable set on the command line is fixed: its sweep disappears.
+    let s = dsl::load_file(
+        Path::new("scenarios/critical-velocity.scn"),
+        &["Bo=3".into()],
+    )
+    .unwrap();
+    assert_eq!(s.points.len(), 3);
+    assert_eq!(*var(&s.points[0], "Bo"), VariableValue::Number(3.0));
+}
+
+#[test]
+fn overrides_are_checked_like_the_file() {
+    let path = Path::new("scenarios/quickstart.scn");
+    let err = dsl::load_file(path, &["Boo=4".into()])
+        .unwrap_err()
+        .render();
+    assert_eq!(
+        err,
+        "--set #1:1:1: error: `--set` of `Boo`, which no `let` defines\n  |\n1 | Boo=4\n  | ^^^\n  = help: did you mean `Bo`?\n"
+    );
+    let err = dsl::load_file(path, &["mu=1 m".into()])
+        .unwrap_err()
+        .render();
+    // Reported where the value is used.
+    assert!(
+        err.contains(
+            "quickstart.scn:22:35: error: expected a number for `friction`, found a length (m)"
+        ),
+        "{err}"
+    );
+    let err = dsl::load_file(path, &["mu=-1".into()])
+        .unwrap_err()
+        .render();
+    assert!(
+        err.contains("`friction` must satisfy friction ≥ 0, found -1"),
+        "{err}"
+    );
+    let err = dsl::load_file(path, &["mu=(1".into()])
+        .unwrap_err()
+        .render();
+    assert!(err.contains("--set #1:1:"), "{err}");
+}
