@@ -449,8 +449,17 @@ fn param_keys(
     head: Span,
 ) -> Vec<Setting> {
     let mut out: Vec<Setting> = Vec::new();
+    // Required keys that an unknown key probably misspells: not reported missing as well.
+    let mut misspelt: Vec<&str> = Vec::new();
     for s in body {
         if !keys.iter().any(|k| k.name == s.key.name) {
+            if let Some(k) = keys
+                .iter()
+                .min_by_key(|k| crate::diag::edit_distance(&s.key.name, k.name))
+                && did_you_mean(&s.key.name, [k.name]).is_some()
+            {
+                misspelt.push(k.name);
+            }
             let hints = did_you_mean(&s.key.name, keys.iter().map(|k| k.name))
                 .into_iter()
                 .collect();
@@ -466,7 +475,10 @@ fn param_keys(
             out.push(s.clone());
         }
     }
-    for k in keys.iter().filter(|k| k.required) {
+    for k in keys
+        .iter()
+        .filter(|k| k.required && !misspelt.contains(&k.name))
+    {
         if !out.iter().any(|s| s.key.name == k.name) {
             d.error_with(
                 path,
@@ -763,10 +775,12 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
             ),
         );
     }
-    let contact = match (&c.contact, &large, &fine, &scales) {
-        (Some(ct), Some(l), Some(f), Some(s)) => contact(ev, ct, l, f, s.g),
+    let pair = match (&large, &fine, &scales) {
+        (Some(l), Some(f), Some(s)) => Some((l, f, s.g)),
         _ => None,
     };
+    // Evaluated even without valid particles, so that its own errors are reported too.
+    let contact = c.contact.as_ref().and_then(|ct| contact(ev, ct, pair));
     let bed = c.bed.as_ref().and_then(|b| bed(ev, b, c.bed_file.as_ref()));
     let experiment = c
         .experiment
@@ -855,9 +869,7 @@ fn slot_model(
 fn contact(
     ev: &mut Evaluator,
     ct: &BlockDef,
-    large: &Particle,
-    fine: &Particle,
-    g: f64,
+    pair: Option<(&Particle, &Particle, f64)>,
 ) -> Option<ContactSpec> {
     use registry::Slot::*;
     let normal = slot_model(ev, ct, Normal);
@@ -865,6 +877,7 @@ fn contact(
     let tangential = slot_model(ev, ct, Tangential);
     let rolling = slot_model(ev, ct, Rolling);
     let twisting = slot_model(ev, ct, Twisting);
+    let (large, fine, g) = pair?;
     let pc = PairConstants::new(large, fine);
     let weight = pc.fine_mass * g;
     let normal = normal?.map(|m| {

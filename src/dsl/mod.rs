@@ -48,11 +48,9 @@ pub fn load_source(
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut checked = check::structure(&file, path, dir, &mut d);
     apply_overrides(&mut checked.prog, overrides, &mut d);
-    let points = if d.has_errors() {
-        Vec::new()
-    } else {
-        check::points(&checked, &mut d)
-    };
+    // Values are checked even after structural errors, so that one run reports everything;
+    // whatever is missing or misnamed evaluates to nothing, silently.
+    let points = check::points(&checked, &mut d);
     d.normalize();
     if d.has_errors() {
         return Err(d);

@@ -47,6 +47,20 @@ pub fn parse_expr(source: &str) -> Result<Expr, ParseError> {
     }
 }
 
+/// Children of `p` without punctuation.
+fn inner(p: Pair<Rule>) -> impl Iterator<Item = Pair<Rule>> {
+    p.into_inner().filter(|q| {
+        !matches!(
+            q.as_rule(),
+            Rule::equals
+                | Rule::comma
+                | Rule::close_paren
+                | Rule::close_bracket
+                | Rule::close_brace
+        )
+    })
+}
+
 fn span(p: &Pair<Rule>) -> Span {
     p.as_span().start()..p.as_span().end()
 }
@@ -62,7 +76,7 @@ fn item(p: Pair<Rule>) -> Item {
     let s = span(&p);
     match p.as_rule() {
         Rule::let_def => {
-            let mut it = p.into_inner();
+            let mut it = inner(p);
             let name = ident(it.next().unwrap());
             Item::Let {
                 name,
@@ -70,11 +84,11 @@ fn item(p: Pair<Rule>) -> Item {
             }
         }
         Rule::sweep => {
-            let mut it = p.into_inner();
+            let mut it = inner(p);
             let head = it.next().unwrap();
             let zipped = head.as_rule() == Rule::sweep_names;
             let names = if zipped {
-                head.into_inner().map(ident).collect()
+                inner(head).map(ident).collect()
             } else {
                 vec![ident(head)]
             };
@@ -86,7 +100,7 @@ fn item(p: Pair<Rule>) -> Item {
             }
         }
         Rule::measure => {
-            let mut it = p.into_inner();
+            let mut it = inner(p);
             let name = ident(it.next().unwrap());
             let body = it.next().map(body);
             Item::Measure {
@@ -99,7 +113,7 @@ fn item(p: Pair<Rule>) -> Item {
             let mut kind = None;
             let mut names = Vec::new();
             let mut settings = Vec::new();
-            for q in p.into_inner() {
+            for q in inner(p) {
                 match q.as_rule() {
                     Rule::block_kind => kind = Some(ident(q)),
                     Rule::name => names.push(ident(q)),
@@ -120,11 +134,11 @@ fn item(p: Pair<Rule>) -> Item {
 }
 
 fn body(p: Pair<Rule>) -> Vec<Setting> {
-    p.into_inner().map(setting).collect()
+    inner(p).map(setting).collect()
 }
 
 fn setting(p: Pair<Rule>) -> Setting {
-    let mut it = p.into_inner();
+    let mut it = inner(p);
     let key = ident(it.next().unwrap());
     Setting {
         key,
@@ -147,7 +161,7 @@ fn binary(op: BinOp, lhs: Expr, rhs: Expr) -> Expr {
 fn expr(p: Pair<Rule>) -> Expr {
     match p.as_rule() {
         Rule::expr | Rule::product => {
-            let mut it = p.into_inner();
+            let mut it = inner(p);
             let mut acc = expr(it.next().unwrap());
             while let Some(q) = it.next() {
                 match q.as_rule() {
@@ -161,7 +175,7 @@ fn expr(p: Pair<Rule>) -> Expr {
                         acc = binary(op, acc, expr(it.next().unwrap()));
                     }
                     Rule::juxtaposed => {
-                        acc = binary(BinOp::Mul, acc, expr(q.into_inner().next().unwrap()));
+                        acc = binary(BinOp::Mul, acc, expr(inner(q).next().unwrap()));
                     }
                     _ => acc = binary(BinOp::Mul, acc, expr(q)),
                 }
@@ -170,7 +184,7 @@ fn expr(p: Pair<Rule>) -> Expr {
         }
         Rule::unary => {
             let s = span(&p);
-            let parts: Vec<_> = p.into_inner().collect();
+            let parts: Vec<_> = inner(p).collect();
             let negs = parts.iter().filter(|q| q.as_rule() == Rule::neg).count();
             let mut e = expr(parts.into_iter().last().unwrap());
             for _ in 0..negs {
@@ -182,7 +196,7 @@ fn expr(p: Pair<Rule>) -> Expr {
             e
         }
         Rule::power => {
-            let mut it = p.into_inner();
+            let mut it = inner(p);
             let base = expr(it.next().unwrap());
             match it.next() {
                 Some(exp) => binary(BinOp::Pow, base, expr(exp)),
@@ -195,9 +209,9 @@ fn expr(p: Pair<Rule>) -> Expr {
         },
         Rule::string => {
             let s = span(&p);
-            let inner = p.into_inner().next().map_or("", |q| q.as_str()).to_string();
+            let text = inner(p).next().map_or("", |q| q.as_str()).to_string();
             Expr {
-                kind: ExprKind::Str(inner),
+                kind: ExprKind::Str(text),
                 span: s,
             }
         }
@@ -208,13 +222,13 @@ fn expr(p: Pair<Rule>) -> Expr {
         Rule::list => {
             let s = span(&p);
             Expr {
-                kind: ExprKind::List(p.into_inner().map(expr).collect()),
+                kind: ExprKind::List(inner(p).map(expr).collect()),
                 span: s,
             }
         }
         Rule::paren => {
             let s = span(&p);
-            let mut elems: Vec<Expr> = p.into_inner().map(expr).collect();
+            let mut elems: Vec<Expr> = inner(p).map(expr).collect();
             if elems.len() == 1 {
                 let mut e = elems.pop().unwrap();
                 e.span = s;
@@ -228,13 +242,13 @@ fn expr(p: Pair<Rule>) -> Expr {
         }
         Rule::call => {
             let s = span(&p);
-            let mut it = p.into_inner();
+            let mut it = inner(p);
             let callee = ident(it.next().unwrap().into_inner().next().unwrap());
             let args = it
                 .map(|a| {
-                    let inner = a.into_inner().next().unwrap();
-                    if inner.as_rule() == Rule::named_arg {
-                        let mut n = inner.into_inner();
+                    let arg = inner(a).next().unwrap();
+                    if arg.as_rule() == Rule::named_arg {
+                        let mut n = inner(arg);
                         let name = ident(n.next().unwrap());
                         Arg {
                             name: Some(name),
@@ -243,7 +257,7 @@ fn expr(p: Pair<Rule>) -> Expr {
                     } else {
                         Arg {
                             name: None,
-                            value: expr(inner),
+                            value: expr(arg),
                         }
                     }
                 })
@@ -272,8 +286,12 @@ fn describe(rule: &Rule) -> Option<&'static str> {
         Rule::expr | Rule::product | Rule::unary | Rule::power | Rule::juxtaposed => {
             "an expression"
         }
-        Rule::add_op => "`+`",
-        Rule::mul_op => "an operator",
+        Rule::add_op | Rule::mul_op => "an operator",
+        Rule::equals => "`=`",
+        Rule::comma => "`,`",
+        Rule::close_paren => "`)`",
+        Rule::close_bracket => "`]`",
+        Rule::close_brace => "`}`",
         Rule::neg => "`-`",
         Rule::number => "a number",
         Rule::string => "a string",
@@ -354,6 +372,6 @@ mod tests {
     #[test]
     fn error_says_what_was_expected() {
         let e = parse_file("let x 3").unwrap_err();
-        assert!(e.message.contains("expected a name"), "{}", e.message);
+        assert_eq!(e.message, "syntax error: expected `=`, found `3`");
     }
 }

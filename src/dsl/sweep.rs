@@ -9,6 +9,7 @@ use crate::diag::Diagnostics;
 /// expression is evaluated with every `let` at its own value.
 pub fn counts(prog: &Program, d: &mut Diagnostics) -> Option<Vec<usize>> {
     let mut out = Vec::new();
+    let before = d.items.len();
     let mut ev = Evaluator::new(prog, &[], d);
     for sw in &prog.sweeps {
         let n = sw.names.len();
@@ -65,7 +66,7 @@ pub fn counts(prog: &Program, d: &mut Diagnostics) -> Option<Vec<usize>> {
         }
         out.push(elements.len());
     }
-    (!ev.diags.has_errors()).then_some(out)
+    (ev.diags.items.len() == before).then_some(out)
 }
 
 /// Every combination of indices, the first sweep varying slowest.
