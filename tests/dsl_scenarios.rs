@@ -320,3 +320,52 @@ fn overrides_are_checked_like_the_file() {
         .render();
     assert!(err.contains("--set #1:1:"), "{err}");
 }
+
+#[test]
+fn registry_listing_names_every_model_and_measure() {
+    let text = dsl::registry::describe();
+    for word in [
+        "hertz",
+        "dmt",
+        "jkr",
+        "restitution",
+        "mindlin",
+        "sds",
+        "marshall",
+        "trap_depth",
+        "positions",
+        "bond_dmt",
+    ] {
+        assert!(text.contains(word), "{word}");
+    }
+}
+
+#[test]
+fn bed_from_file_is_hashed_and_missing_file_is_an_error() {
+    let dir = std::env::temp_dir().join(format!("percolate-dsl-bed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bed.csv"), "x,y,z\n0,0,0\n").unwrap();
+    let source = std::fs::read_to_string("scenarios/quickstart.scn")
+        .unwrap()
+        .replace("solid_fraction = 0.6", "from = \"bed.csv\"");
+    let s = dsl::load_source(&dir.join("q.scn"), &source, &[]).unwrap_or_else(|d| panic!("{d}"));
+    let Some(BedSpec::File {
+        path, content_hash, ..
+    }) = &s.points[0].bed
+    else {
+        panic!()
+    };
+    assert_eq!(path, &dir.join("bed.csv"));
+    assert_eq!(
+        content_hash,
+        &blake3::hash(b"x,y,z\n0,0,0\n").to_hex().to_string()
+    );
+    let err = dsl::load_source(
+        &dir.join("q.scn"),
+        &source.replace("bed.csv", "nope.csv"),
+        &[],
+    )
+    .unwrap_err();
+    assert!(err.render().contains("cannot read bed file"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
