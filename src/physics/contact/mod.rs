@@ -65,3 +65,6 @@ pub trait ContactVisitor {
     type Output;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> Self::Output;
 }
+
+pub mod damping;
+pub mod normal;

@@ -1,0 +1,62 @@
+//! DMT: Hertz plus a constant pull-off inside the contact (physics.md §2.2).
+
+use super::NormalModel;
+use super::hertz::{hertz_contact_radius, hertz_force};
+use crate::physics::params::PairConstants;
+use std::f64::consts::PI;
+
+/// DMT pull-off force `F_c = 4π σ r_eff` (§2.2), N.
+#[inline]
+pub fn dmt_pull_off_force(surface_energy: f64, effective_radius: f64) -> f64 {
+    4.0 * PI * surface_energy * effective_radius
+}
+
+/// DMT elastic force `F_ne = K δ^{3/2} − F_c` for δ > 0, 0 for δ ≤ 0 (jump of F_c at δ = 0, §2.2).
+#[inline]
+pub fn dmt_force(stiffness: f64, pull_off: f64, overlap: f64) -> f64 {
+    if overlap > 0.0 {
+        hertz_force(stiffness, overlap) - pull_off
+    } else {
+        0.0
+    }
+}
+
+/// DMT with surface energy σ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dmt {
+    /// K, N m^-3/2.
+    pub stiffness: f64,
+    /// r_eff, m.
+    pub effective_radius: f64,
+    /// F_c = 4πσr_eff, N.
+    pub pull_off: f64,
+}
+
+impl Dmt {
+    pub fn new(c: &PairConstants, surface_energy: f64) -> Self {
+        Dmt {
+            stiffness: c.hertz_stiffness,
+            effective_radius: c.effective_radius,
+            pull_off: dmt_pull_off_force(surface_energy, c.effective_radius),
+        }
+    }
+}
+
+impl NormalModel for Dmt {
+    #[inline]
+    fn elastic_force(&self, overlap: f64) -> f64 {
+        dmt_force(self.stiffness, self.pull_off, overlap)
+    }
+    #[inline]
+    fn contact_radius(&self, overlap: f64) -> f64 {
+        hertz_contact_radius(self.effective_radius, overlap)
+    }
+    /// `F_n0 = |F_ne + 2F_c| = K δ^{3/2} + F_c` (§4; σ = 0 gives K δ^{3/2}).
+    #[inline]
+    fn cap_force(&self, elastic: f64, _damping: f64) -> f64 {
+        (elastic + 2.0 * self.pull_off).abs()
+    }
+    fn pull_off_force(&self) -> f64 {
+        self.pull_off
+    }
+}

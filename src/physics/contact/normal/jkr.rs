@@ -1,0 +1,118 @@
+//! JKR in the LAMMPS convention (physics.md §2.4), E ≡ E_eff, R ≡ r_eff.
+
+use super::NormalModel;
+use crate::physics::params::PairConstants;
+use std::f64::consts::PI;
+
+/// JKR overlap of contact radius a: `δ = a²/R − 2√(πσa/E)` (§2.4).
+#[inline]
+pub fn jkr_overlap(a: f64, r: f64, e: f64, sigma: f64) -> f64 {
+    a * a / r - 2.0 * (PI * sigma * a / e).sqrt()
+}
+
+/// JKR force of contact radius a: `F_ne = 4Ea³/(3R) − √(16πσE a³)` (§2.4).
+#[inline]
+pub fn jkr_force_of_radius(a: f64, r: f64, e: f64, sigma: f64) -> f64 {
+    let a3 = a * a * a;
+    4.0 * e * a3 / (3.0 * r) - (16.0 * PI * sigma * e * a3).sqrt()
+}
+
+/// Contact radius on the stable branch (a > a_d) for overlap δ: the LAMMPS closed form
+/// (§2.4: t0…t6), polished by two Newton steps on δ(a) because the closed form carries
+/// ~1e-8 relative round-off.
+#[inline]
+pub fn jkr_contact_radius(overlap: f64, r: f64, e: f64, sigma: f64) -> f64 {
+    let dr = overlap * r;
+    let t0 = sigma * sigma * r.powi(4) * e;
+    let t1 = 27.0 * PI * PI * t0;
+    let t2 = 8.0 * dr * dr * dr * e * e * e;
+    let t3 = 4.0 * dr * dr * e;
+    let t4 = (t1 + t2 + 3.0 * 3f64.sqrt() * PI * (t0 * (t1 + 2.0 * t2)).max(0.0).sqrt()).cbrt();
+    let t5 = t3 / t4 + t4 / e;
+    let t6 = (2.0 * dr + t5).max(0.0).sqrt();
+    let mut a = (t6
+        + (4.0 * dr - t5 + 6.0 * 6f64.sqrt() * PI * sigma * r * r / (e * t6))
+            .max(0.0)
+            .sqrt())
+        / 6f64.sqrt();
+    if sigma > 0.0 {
+        // Newton on δ(a) − δ; dδ/da = 2a/R − √(πσ/(E a)) > 0 on the stable branch.
+        for _ in 0..2 {
+            let slope = 2.0 * a / r - (PI * sigma / (e * a)).sqrt();
+            if slope > 0.0 {
+                a -= (jkr_overlap(a, r, e, sigma) - overlap) / slope;
+            }
+        }
+    }
+    a
+}
+
+/// JKR pull-off force `F_c,JKR = 3πσR` (§2.4), N.
+#[inline]
+pub fn jkr_pull_off_force(sigma: f64, r: f64) -> f64 {
+    3.0 * PI * sigma * r
+}
+
+/// Separation overlap magnitude `δ_c = (3π²σ²R/(16E²))^{1/3}` (LAMMPS `pulloff_distance`, §2.4).
+#[inline]
+pub fn jkr_pull_off_distance(sigma: f64, r: f64, e: f64) -> f64 {
+    (3.0 * PI * PI * sigma * sigma * r / (16.0 * e * e)).cbrt()
+}
+
+/// JKR with surface energy σ and its hysteresis (contact persists down to δ = −δ_c).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jkr {
+    /// E_eff, Pa.
+    pub modulus: f64,
+    /// r_eff, m.
+    pub effective_radius: f64,
+    /// σ, J/m².
+    pub surface_energy: f64,
+    /// δ_c, m.
+    pub pull_off_distance: f64,
+}
+
+impl Jkr {
+    pub fn new(c: &PairConstants, surface_energy: f64) -> Self {
+        Jkr {
+            modulus: c.effective_modulus,
+            effective_radius: c.effective_radius,
+            surface_energy,
+            pull_off_distance: jkr_pull_off_distance(
+                surface_energy,
+                c.effective_radius,
+                c.effective_modulus,
+            ),
+        }
+    }
+}
+
+impl NormalModel for Jkr {
+    /// Force on the stable branch, valid for an existing contact (δ > −δ_c).
+    #[inline]
+    fn elastic_force(&self, overlap: f64) -> f64 {
+        let a = self.contact_radius(overlap);
+        jkr_force_of_radius(a, self.effective_radius, self.modulus, self.surface_energy)
+    }
+    #[inline]
+    fn contact_radius(&self, overlap: f64) -> f64 {
+        jkr_contact_radius(
+            overlap,
+            self.effective_radius,
+            self.modulus,
+            self.surface_energy,
+        )
+    }
+    #[inline]
+    fn separation_overlap(&self) -> f64 {
+        -self.pull_off_distance
+    }
+    /// `F_n0 = |F_JKR(a) + 6πσR|` (§4).
+    #[inline]
+    fn cap_force(&self, elastic: f64, _damping: f64) -> f64 {
+        (elastic + 2.0 * self.pull_off_force()).abs()
+    }
+    fn pull_off_force(&self) -> f64 {
+        jkr_pull_off_force(self.surface_energy, self.effective_radius)
+    }
+}

@@ -1,0 +1,319 @@
+//! The 1-D normal-collision equation against the independent reference solver
+//! (`/work/shared/reference/`, SciPy DOP853 at rtol 1e-12, m = m_eff) and analytic results.
+
+use percolate::physics::collision::{NormalCollision, accuracy_table, force_curve};
+use percolate::physics::params::PairConstants;
+use percolate::scene::*;
+use std::f64::consts::PI;
+
+const REFERENCE: &str = "/work/shared/reference";
+
+/// Baseline scene of physics.md §1 (d_l = 4 mm, R = 7, ρ = 2500, ν = 0.17, g = 9.8).
+fn scene(young: f64, normal: NormalSpec, e_n: Option<f64>) -> Scene {
+    let d_l = 4e-3;
+    let d_f = d_l / 7.0;
+    let g = 9.8;
+    let particle = |name: &str, d: f64| Particle {
+        name: name.into(),
+        material: "glass".into(),
+        diameter: d,
+        density: 2500.0,
+        young,
+        poisson: 0.17,
+    };
+    let large = particle("large", d_l);
+    let fine = particle("fine", d_f);
+    let c = PairConstants::new(&large, &fine);
+    let v_g = (g * d_l).sqrt();
+    Scene {
+        point: 0,
+        seed: 0,
+        variables: vec![],
+        scales: Scales {
+            d_l,
+            d_f,
+            g,
+            t_g: (d_l / g).sqrt(),
+            v_g,
+            t_c: c.hertz_contact_time(c.fine_mass, v_g),
+        },
+        large,
+        fine,
+        contact: ContactSpec {
+            normal,
+            damping: e_n.map(|restitution| DampingSpec::Restitution { restitution }),
+            tangential: None,
+            rolling: None,
+            twisting: None,
+        },
+        bed: None,
+        experiment: Experiment::Collision { speeds: vec![] },
+        measures: vec![],
+    }
+}
+
+/// σ from the DMT Bond number, `σ = Bo m_f g/(4π r_eff)` (§2.3).
+fn surface_energy(bond: f64) -> f64 {
+    let s = scene(1e7, NormalSpec::Hertz, None);
+    let c = PairConstants::new(&s.large, &s.fine);
+    bond * c.fine_mass * s.scales.g / (4.0 * PI * c.effective_radius)
+}
+
+fn dmt(young: f64, bond: f64, e_n: f64) -> Scene {
+    scene(
+        young,
+        NormalSpec::Dmt {
+            surface_energy: surface_energy(bond),
+        },
+        Some(e_n),
+    )
+}
+
+/// Rows of a reference CSV (comment lines start with '#'; first other line is the header).
+fn csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(format!("{REFERENCE}/{name}")).unwrap();
+    let mut lines = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty());
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn restitution_matches_reference_table() {
+    // Tolerance 1e-4 (issue #2); the reference is good to 2e-11 and our rtol is 1e-10.
+    let (header, rows) = csv("e_eff_vs_v0_en0.8_E1e7.csv");
+    let mut worst = 0.0f64;
+    for (col, name) in header.iter().enumerate().skip(2) {
+        let bond: f64 = name.trim_start_matches("e_eff_Bo").parse().unwrap();
+        let s = dmt(1e7, bond, 0.8);
+        let collision = NormalCollision::from_scene(&s);
+        for row in &rows {
+            let v0: f64 = row[1].parse().unwrap();
+            let expected: f64 = row[col].parse().unwrap();
+            let got = collision.solve(v0);
+            assert_eq!(got.stuck, expected == 0.0, "Bo {bond} v0 {v0}");
+            worst = worst.max((got.e_eff - expected).abs());
+        }
+    }
+    println!("max |Δe_eff| over the table = {worst:.3e}");
+    assert!(worst <= 1e-4, "max |Δe_eff| = {worst}");
+}
+
+fn check_v_cr_table(file: &str, scene_of: impl Fn(&str, f64) -> Scene) {
+    let (header, rows) = csv(file);
+    let mut worst = 0.0f64;
+    for row in &rows {
+        let bond: f64 = row[0].parse().unwrap();
+        for (col, name) in header.iter().enumerate().skip(1) {
+            let s = scene_of(name, bond);
+            let expected: f64 = row[col].parse::<f64>().unwrap() * s.scales.v_g;
+            let got = NormalCollision::from_scene(&s).critical_velocity();
+            worst = worst.max((got.v_cr / expected - 1.0).abs());
+        }
+    }
+    println!("{file}: max relative Δv_cr = {worst:.3e}");
+    // 0.5 % (issue #2); bisection stops at a relative bracket of 1e-4.
+    assert!(worst <= 5e-3, "relative Δv_cr = {worst}");
+}
+
+#[test]
+fn critical_velocity_matches_reference_over_e_n() {
+    check_v_cr_table("v_cr_vs_Bo_en_E1e7.csv", |name, bond| {
+        dmt(
+            1e7,
+            bond,
+            name.trim_start_matches("vcr_en").parse().unwrap(),
+        )
+    });
+}
+
+#[test]
+fn critical_velocity_matches_reference_over_young() {
+    check_v_cr_table("v_cr_vs_Bo_E_en0.8.csv", |name, bond| {
+        dmt(name.trim_start_matches("vcr_E").parse().unwrap(), bond, 0.8)
+    });
+}
+
+#[test]
+fn critical_velocity_is_zero_without_cohesion() {
+    let v =
+        NormalCollision::from_scene(&scene(1e7, NormalSpec::Hertz, Some(0.5))).critical_velocity();
+    assert_eq!((v.v_cr, v.solves), (0.0, 0));
+}
+
+#[test]
+fn hertz_restitution_is_exact_for_every_speed() {
+    // §3.4: the Bo = 0 equation is a linear oscillator in disguise, e_eff = e_n exactly;
+    // at rtol 1e-10 the solve should be good to ~1e-9.
+    for e_n in [0.2, 0.4, 0.6, 0.8, 0.95] {
+        let c = NormalCollision::from_scene(&scene(1e7, NormalSpec::Hertz, Some(e_n)));
+        for v0 in [1e-3, 1e-2, 0.15, 1.0, 5.0] {
+            let s = c.solve(v0);
+            assert!(!s.stuck);
+            assert!(
+                (s.e_eff - e_n).abs() < 1e-8,
+                "e_n {e_n} v0 {v0}: {}",
+                s.e_eff
+            );
+        }
+    }
+}
+
+#[test]
+fn contact_time_and_max_overlap_match_reference() {
+    // Reference to 1e-10; the closed form (elastic) to 2e-13; tolerance 1e-7 relative.
+    let (_, rows) = csv("hertz_collision_duration_v0.15.csv");
+    for row in rows {
+        let case = &row[0];
+        let e_n = if case.starts_with("elastic") {
+            None
+        } else {
+            Some(case.split("e_n=").nth(1).unwrap()[..3].parse().unwrap())
+        };
+        let s = NormalCollision::from_scene(&scene(1e7, NormalSpec::Hertz, e_n)).solve(0.15);
+        let duration: f64 = row[1].parse().unwrap();
+        let overlap: f64 = row[2].parse().unwrap();
+        let e: f64 = row[4].parse().unwrap();
+        assert!(
+            (s.contact_time / duration - 1.0).abs() < 1e-7,
+            "{case}: {s:?}"
+        );
+        assert!(
+            (s.max_overlap / overlap - 1.0).abs() < 1e-7,
+            "{case}: {s:?}"
+        );
+        assert!((s.e_eff - e).abs() < 1e-8, "{case}: {s:?}");
+    }
+}
+
+#[test]
+fn jkr_test_vectors() {
+    // physics.md §2.4, E = 1e7, Bo = 16 (σ = 1.2190e-2 rounded; the vectors use the exact
+    // σ = 16 × 7.619048e-4): values given to 8 digits, so 1e-6 relative.
+    let sigma = surface_energy(16.0);
+    let s = scene(
+        1e7,
+        NormalSpec::Jkr {
+            surface_energy: sigma,
+        },
+        None,
+    );
+    let curve = force_curve(&s, &[0.0, 1e-6]);
+    let unloading: Vec<_> = curve.iter().filter(|c| c.branch == "unloading").collect();
+    assert_eq!(unloading.len(), 2);
+    assert!(
+        (unloading[0].force / -2.553167e-5 - 1.0).abs() < 1e-6,
+        "{curve:?}"
+    );
+    assert!(
+        (unloading[1].force / 8.768012e-5 - 1.0).abs() < 1e-6,
+        "{curve:?}"
+    );
+    let c = PairConstants::new(&s.large, &s.fine);
+    use percolate::physics::contact::normal::jkr::jkr_contact_radius;
+    let (r, e) = (c.effective_radius, c.effective_modulus);
+    assert!((jkr_contact_radius(0.0, r, e, sigma) / 1.2297066e-5 - 1.0).abs() < 1e-6);
+    assert!((jkr_contact_radius(1e-6, r, e, sigma) / 2.1176391e-5 - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn jkr_force_curve_branches_and_pull_off() {
+    let sigma = surface_energy(16.0);
+    let s = scene(
+        1e7,
+        NormalSpec::Jkr {
+            surface_energy: sigma,
+        },
+        None,
+    );
+    let c = PairConstants::new(&s.large, &s.fine);
+    let r = c.effective_radius;
+    let delta_c = (3.0 * PI * PI * sigma * sigma * r / (16.0 * c.effective_modulus.powi(2))).cbrt();
+    assert!((delta_c / 1.37e-7 - 1.0).abs() < 5e-3); // §2.4 quotes 1.37e-7 m for Bo = 16
+    let overlaps: Vec<f64> = (0..=2000)
+        .map(|i| -2.0 * delta_c + i as f64 * 2e-9)
+        .collect();
+    let curve = force_curve(&s, &overlaps);
+    let loading: Vec<_> = curve.iter().filter(|c| c.branch == "loading").collect();
+    let unloading: Vec<_> = curve.iter().filter(|c| c.branch == "unloading").collect();
+    assert!(loading.iter().all(|c| c.overlap > 0.0));
+    let lowest = unloading
+        .iter()
+        .map(|c| c.overlap)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest > -delta_c && lowest < -delta_c + 2e-9,
+        "separation at −δ_c"
+    );
+    // The unloading branch reaches its minimum −3πσR at separation (§2.4): the force at the
+    // lowest sampled overlap is within the sampling step of it.
+    let min_force = unloading
+        .iter()
+        .map(|c| c.force)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        (min_force / (-3.0 * PI * sigma * r) - 1.0).abs() < 1e-3,
+        "{min_force}"
+    );
+    // First touch: F(0) = −(8/3)πσR (§2.4).
+    let f0 = force_curve(&s, &[0.0])[0].force;
+    assert!((f0 / (-8.0 / 3.0 * PI * sigma * r) - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn dmt_force_curve_jumps_by_pull_off() {
+    let sigma = 0.003;
+    let s = scene(
+        1e7,
+        NormalSpec::Dmt {
+            surface_energy: sigma,
+        },
+        None,
+    );
+    let c = PairConstants::new(&s.large, &s.fine);
+    let curve = force_curve(&s, &[-1e-7, 1e-12, 1e-6]);
+    assert_eq!(curve.len(), 3);
+    assert_eq!(curve[0].force, 0.0);
+    assert!((curve[1].force + 4.0 * PI * sigma * c.effective_radius).abs() < 1e-12);
+    let hertz = c.hertz_stiffness * 1e-9;
+    assert!((curve[2].force - (hertz - 4.0 * PI * sigma * c.effective_radius)).abs() < 1e-15);
+}
+
+#[test]
+fn jkr_collision_sticks_at_low_speed_and_rebounds_fast() {
+    let s = scene(
+        1e7,
+        NormalSpec::Jkr {
+            surface_energy: surface_energy(8.0),
+        },
+        Some(0.8),
+    );
+    let col = NormalCollision::from_scene(&s);
+    let v = col.critical_velocity();
+    assert!(v.v_cr > 0.0);
+    assert!(col.solve(0.9 * v.v_cr).stuck);
+    assert!(!col.solve(1.1 * v.v_cr).stuck);
+    // JKR with the DMT-equivalent σ: pull-off is 0.75 F_c,DMT, so v_cr lies below DMT's.
+    let v_dmt = NormalCollision::from_scene(&dmt(1e7, 8.0, 0.8)).critical_velocity();
+    println!("v_cr jkr {:.5e} dmt {:.5e}", v.v_cr, v_dmt.v_cr);
+    assert!(v.v_cr < v_dmt.v_cr);
+}
+
+#[test]
+fn accuracy_table_error_falls_with_tolerance() {
+    let rows = accuracy_table(&dmt(1e7, 8.0, 0.8));
+    for r in &rows {
+        println!("{r:?}");
+    }
+    assert!(rows.len() >= 3);
+    assert!(rows.last().unwrap().error_e_eff_bo0 < 1e-9);
+    assert!(rows[0].error_e_eff_bo0 > rows.last().unwrap().error_e_eff_bo0);
+    assert!(
+        rows.windows(2)
+            .all(|w| w[1].steps_per_solve > w[0].steps_per_solve)
+    );
+}
