@@ -67,4 +67,11 @@ pub trait ContactVisitor {
 }
 
 pub mod damping;
+mod frozen;
 pub mod normal;
+pub mod rolling;
+pub mod slot;
+pub mod tangential;
+pub mod twisting;
+
+pub use frozen::{ContactHistory, FrozenLaw, visit_contact_law};

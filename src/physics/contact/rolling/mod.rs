@@ -1,0 +1,33 @@
+//! Rolling slot: rolling resistance torque (physics.md §5).
+
+pub mod sds;
+
+pub use sds::Sds;
+
+use super::slot::SlotInput;
+use glam::DVec3;
+
+/// A rolling-resistance model: the pseudo-force F_r (torque `r_eff n × F_r`), with history.
+pub trait RollingModel: Copy + std::fmt::Debug + Send + Sync + 'static {
+    type History: Copy + Default + Send + Sync + std::fmt::Debug + PartialEq;
+    /// Pseudo-force F_r; updates the spring.
+    fn pseudo_force(&self, input: &SlotInput, history: &mut Self::History) -> DVec3;
+    /// Elastic spring below `(1 − margin)` of its cap μ_r F_n0.
+    fn below_cap(&self, input: &SlotInput, history: &Self::History, margin: f64) -> bool;
+}
+
+/// No rolling resistance: no torque, no history.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NoRolling;
+
+impl RollingModel for NoRolling {
+    type History = ();
+    #[inline(always)]
+    fn pseudo_force(&self, _: &SlotInput, _: &mut ()) -> DVec3 {
+        DVec3::ZERO
+    }
+    #[inline(always)]
+    fn below_cap(&self, _: &SlotInput, _: &(), _: f64) -> bool {
+        true
+    }
+}

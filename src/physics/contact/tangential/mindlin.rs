@@ -1,0 +1,85 @@
+//! Mindlin tangential spring with history and Coulomb cap (physics.md §4, LAMMPS
+//! `tangential mindlin`), with the two-stage rotation of the synchronized Verlet (§7.2.4).
+
+use super::TangentialModel;
+use crate::physics::contact::slot::{SlotInput, rotate_into_tangent_plane};
+use glam::DVec3;
+
+/// Coulomb cap: if `|F_t| > μ F_n0`, scale F_t onto the cap and reset the spring to the
+/// capped elastic part, `ξ = −(F_t − F_td)/(k_t a)` (§4 step 4). Returns (F_t, ξ).
+#[inline]
+pub fn coulomb_cap(
+    force: DVec3,
+    damping_force: DVec3,
+    spring_stiffness: f64,
+    cap: f64,
+    xi: DVec3,
+) -> (DVec3, DVec3) {
+    let magnitude = force.length();
+    if magnitude <= cap {
+        return (force, xi);
+    }
+    let capped = if magnitude > 0.0 {
+        force * (cap / magnitude)
+    } else {
+        DVec3::ZERO
+    };
+    let xi = if spring_stiffness > 0.0 {
+        -(capped - damping_force) / spring_stiffness
+    } else {
+        DVec3::ZERO
+    };
+    (capped, xi)
+}
+
+/// `mindlin(friction = μ, damping = x_γt)`, k_t = 8 G_eff (§14.4); force `−k_t a ξ − η_t v_t,rel`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mindlin {
+    /// k_t, Pa (the spring is k_t a, N/m).
+    pub stiffness: f64,
+    /// μ.
+    pub friction: f64,
+    /// x_γt.
+    pub damping_ratio: f64,
+}
+
+impl TangentialModel for Mindlin {
+    /// The spring ξ (m), kept in the tangent plane.
+    type History = DVec3;
+
+    #[inline]
+    fn friction(&self) -> f64 {
+        self.friction
+    }
+    #[inline]
+    fn damping_ratio(&self) -> f64 {
+        self.damping_ratio
+    }
+
+    /// §4 steps 1–4 with §7.2.4: rotate ⊥ n_half, `ξ += Δt v_t,rel`, rotate ⊥ n_full (and the
+    /// dashpot velocity with it), `F_t = −k_t a ξ − η_t v_t,rel`, cap at μ F_n0.
+    #[inline]
+    fn force(&self, input: &SlotInput, xi: &mut DVec3) -> DVec3 {
+        let k = self.stiffness * input.contact_radius;
+        let cap = self.friction * input.cap_force;
+        let (rotated, _) = rotate_into_tangent_plane(*xi, input.n_half, k, cap);
+        let incremented = rotated + input.dt * input.slip;
+        let (spring, turned) = rotate_into_tangent_plane(incremented, input.n_full, k, cap);
+        let slip = if turned {
+            rotate_into_tangent_plane(input.slip, input.n_full, 1.0, 0.0).0
+        } else {
+            input.slip
+        };
+        let damping_force = -input.tangential_damping * slip;
+        let force = -k * spring + damping_force;
+        let (force, spring) = coulomb_cap(force, damping_force, k, cap, spring);
+        *xi = spring;
+        force
+    }
+
+    #[inline]
+    fn below_cap(&self, input: &SlotInput, xi: &DVec3, margin: f64) -> bool {
+        let k = self.stiffness * input.contact_radius;
+        (k * *xi).length() <= (1.0 - margin) * self.friction * input.cap_force
+    }
+}
