@@ -1,1 +1,11 @@
-//! (stub)
+//! The engine: integrates fines against fixed large spheres.
+//!
+//! - [`fine`]: the state of one fine and its active contacts (fixed capacity, typed history).
+//! - [`integrator`]: the single-fine step (velocity Verlet, synchronized by default, §7),
+//!   generic over the frozen [`ContactLaw`](crate::physics::contact::ContactLaw) and fed by
+//!   any neighbour structure; shared by the pair experiment and the percolation engine.
+//! - [`pair`]: the two-particle experiment (one fine dropped onto one fixed sphere, §10, §14.6).
+
+pub mod fine;
+pub mod integrator;
+pub mod pair;

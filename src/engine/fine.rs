@@ -1,0 +1,119 @@
+//! State of one fine and its set of active contacts.
+
+use glam::DVec3;
+
+/// Translational and rotational state of a fine, with the force and torque of the last
+/// force evaluation (velocity Verlet needs F(t) at the start of a step, §7.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FineState {
+    /// Centre, m.
+    pub position: DVec3,
+    /// m/s.
+    pub velocity: DVec3,
+    /// rad/s.
+    pub angular_velocity: DVec3,
+    /// Total force (contacts + gravity) at the last evaluation, N.
+    pub force: DVec3,
+    /// Total torque about the centre at the last evaluation, N m.
+    pub torque: DVec3,
+}
+
+impl FineState {
+    /// A fine at rest at `position`; call [`crate::engine::integrator::initial_forces`]
+    /// (or set `force`) before the first step.
+    pub fn at_rest(position: DVec3) -> Self {
+        FineState {
+            position,
+            ..Default::default()
+        }
+    }
+}
+
+/// Most contacts one fine can hold at once. A fine among spheres 7× its size touches at
+/// most a handful; overflowing is reported by the step, never silent.
+pub const MAX_CONTACTS: usize = 12;
+
+/// The fine's active contacts: sphere id and the law's per-contact history, allocation-free.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActiveContacts<H> {
+    ids: [u32; MAX_CONTACTS],
+    history: [H; MAX_CONTACTS],
+    len: usize,
+}
+
+impl<H: Copy + Default> Default for ActiveContacts<H> {
+    fn default() -> Self {
+        ActiveContacts {
+            ids: [0; MAX_CONTACTS],
+            history: [H::default(); MAX_CONTACTS],
+            len: 0,
+        }
+    }
+}
+
+impl<H: Copy + Default> ActiveContacts<H> {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Sphere ids of the active contacts.
+    pub fn ids(&self) -> &[u32] {
+        &self.ids[..self.len]
+    }
+    /// Histories, in the order of [`ids`](Self::ids).
+    pub fn histories(&self) -> &[H] {
+        &self.history[..self.len]
+    }
+    /// (id, history) pairs.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, &H)> {
+        self.ids().iter().copied().zip(self.histories())
+    }
+    /// History of the contact with sphere `id`, if active.
+    pub fn get(&self, id: u32) -> Option<&H> {
+        self.position(id).map(|k| &self.history[k])
+    }
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    #[inline]
+    pub(crate) fn position(&self, id: u32) -> Option<usize> {
+        self.ids[..self.len].iter().position(|&i| i == id)
+    }
+
+    /// Append a new contact with empty history; `None` when full.
+    #[inline]
+    pub(crate) fn push(&mut self, id: u32) -> Option<usize> {
+        if self.len == MAX_CONTACTS {
+            return None;
+        }
+        self.ids[self.len] = id;
+        self.history[self.len] = H::default();
+        self.len += 1;
+        Some(self.len - 1)
+    }
+
+    #[inline]
+    pub(crate) fn history_mut(&mut self, k: usize) -> &mut H {
+        &mut self.history[k]
+    }
+
+    /// Keep only the contacts whose bit is set in `kept` (order preserved).
+    #[inline]
+    pub(crate) fn retain_mask(&mut self, kept: u32) {
+        let mut w = 0;
+        for r in 0..self.len {
+            if kept & (1 << r) != 0 {
+                self.ids[w] = self.ids[r];
+                self.history[w] = self.history[r];
+                w += 1;
+            }
+        }
+        self.len = w;
+    }
+}

@@ -1,0 +1,162 @@
+//! One time step of one fine against fixed spheres: LAMMPS velocity Verlet (§7.1) with the
+//! synchronized contact frame of Vyas et al. (§7.2) by default.
+
+use super::fine::{ActiveContacts, FineState, MAX_CONTACTS};
+use crate::physics::contact::{ContactLaw, Kinematics};
+use crate::scene::Integrator;
+use glam::DVec3;
+
+/// Constants of a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepParams {
+    /// Δt, s.
+    pub dt: f64,
+    /// Gravitational acceleration vector (0, 0, −g), m/s².
+    pub gravity: DVec3,
+    /// m_f, kg.
+    pub fine_mass: f64,
+    /// I_f = 0.4 m_f R_f², kg m².
+    pub fine_inertia: f64,
+    /// R_f, m.
+    pub fine_radius: f64,
+    /// Radius of the fixed spheres, m.
+    pub sphere_radius: f64,
+    /// §7.2 (default) or §7.1.
+    pub integrator: Integrator,
+    /// When `Some(margin)`, the step also reports whether every contact's springs are below
+    /// their caps by that relative margin (the at-rest test of §14.5); costs one more slot
+    /// evaluation per contact, so ask only when needed.
+    pub cap_margin: Option<f64>,
+}
+
+/// What happened during a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepEvents {
+    /// Active contacts at the start of the step.
+    pub contacts_before: usize,
+    /// Active contacts at the end.
+    pub contacts_after: usize,
+    /// Contacts formed during the step.
+    pub new_contacts: usize,
+    /// Largest overlap among the active contacts (−∞ without contact), m.
+    pub max_overlap: f64,
+    /// Every contact below its caps (only when `cap_margin` is set; false without contacts).
+    pub below_caps: bool,
+    /// Some contact could not be stored ([`MAX_CONTACTS`] reached): its force was dropped.
+    pub overflow: bool,
+}
+
+/// Contact forces at the current state (first force evaluation before the first step,
+/// with the velocities taken as they are): fills `fine.force`/`fine.torque`.
+pub fn initial_forces<L: ContactLaw>(
+    law: &L,
+    fine: &mut FineState,
+    contacts: &mut ActiveContacts<L::History>,
+    spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
+    params: &StepParams,
+) -> StepEvents {
+    let mut p = *params;
+    p.dt = 0.0;
+    contact_forces(law, fine, contacts, spheres, &p, 0.0)
+}
+
+/// Advance one fine by Δt. `spheres` must call its argument once per candidate sphere with
+/// its id and centre (periodic image already applied); candidates need only include spheres
+/// within `R_f + R_s + law.reach()` of the fine. Allocation-free.
+///
+/// 1. `v ← v + Δt F/(2m)`, `x ← x + Δt v`, `ω ← ω + Δt τ/(2I)`;
+/// 2. contact forces at x(t+Δt) with v, ω at t+Δt/2 (frame n_half of §7.2), plus m g;
+/// 3. `v ← v + Δt F/(2m)`, `ω ← ω + Δt τ/(2I)`.
+#[inline]
+pub fn step<L: ContactLaw>(
+    law: &L,
+    fine: &mut FineState,
+    contacts: &mut ActiveContacts<L::History>,
+    spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
+    params: &StepParams,
+) -> StepEvents {
+    let half = 0.5 * params.dt;
+    fine.velocity += half / params.fine_mass * fine.force;
+    fine.position += params.dt * fine.velocity;
+    fine.angular_velocity += half / params.fine_inertia * fine.torque;
+    let events = contact_forces(law, fine, contacts, spheres, params, params.dt);
+    fine.velocity += half / params.fine_mass * fine.force;
+    fine.angular_velocity += half / params.fine_inertia * fine.torque;
+    events
+}
+
+/// Force evaluation: contacts (created, updated, broken) and gravity. `dt` is the
+/// history increment (0 for the initial evaluation); `frame_dt` sets n_half.
+#[inline]
+fn contact_forces<L: ContactLaw>(
+    law: &L,
+    fine: &mut FineState,
+    contacts: &mut ActiveContacts<L::History>,
+    mut spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
+    params: &StepParams,
+    frame_dt: f64,
+) -> StepEvents {
+    let mut events = StepEvents {
+        contacts_before: contacts.len(),
+        max_overlap: f64::NEG_INFINITY,
+        ..Default::default()
+    };
+    let mut force = params.fine_mass * params.gravity;
+    let mut torque = DVec3::ZERO;
+    let mut kept: u32 = 0;
+    let mut all_below = true;
+    let reach_radius = params.fine_radius + params.sphere_radius;
+    let (x, v, w) = (fine.position, fine.velocity, fine.angular_velocity);
+    let synchronized = params.integrator == Integrator::Synchronized;
+    spheres(&mut |id, centre| {
+        let separation = x - centre;
+        let r = separation.length();
+        let overlap = reach_radius - r;
+        let existing = contacts.position(id);
+        if !law.touching(overlap, existing.is_some()) {
+            return;
+        }
+        let slot = match existing {
+            Some(k) => k,
+            None => match contacts.push(id) {
+                Some(k) => {
+                    events.new_contacts += 1;
+                    k
+                }
+                None => {
+                    events.overflow = true;
+                    return;
+                }
+            },
+        };
+        let n_full = separation / r;
+        let n_half = if synchronized {
+            (separation - 0.5 * frame_dt * v).normalize()
+        } else {
+            n_full
+        };
+        let kinematics = Kinematics {
+            overlap,
+            n_full,
+            n_half,
+            velocity: v,
+            angular_velocity: w,
+            dt: params.dt,
+        };
+        let out = law.compute(&kinematics, contacts.history_mut(slot));
+        if let Some(margin) = params.cap_margin {
+            all_below &= law.below_caps(&kinematics, &contacts.histories()[slot], margin);
+        }
+        force += out.force;
+        torque += out.torque;
+        kept |= 1 << slot;
+        events.max_overlap = events.max_overlap.max(overlap);
+    });
+    const _: () = assert!(MAX_CONTACTS <= 32);
+    contacts.retain_mask(kept);
+    fine.force = force;
+    fine.torque = torque;
+    events.contacts_after = contacts.len();
+    events.below_caps = params.cap_margin.is_some() && all_below && !contacts.is_empty();
+    events
+}
