@@ -220,7 +220,7 @@ fn simulate<L: ContactLaw>(
         } else {
             SAMPLE_FLIGHT
         };
-        if changed || steps % sample_every == 0 {
+        if changed || steps.is_multiple_of(sample_every) {
             trajectory.push(row(t, &fine, reach, touching));
         }
         if touching && events.below_caps && t - anchor_time >= window {
