@@ -65,3 +65,13 @@ pub trait ContactVisitor {
     type Output;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> Self::Output;
 }
+
+pub mod damping;
+mod frozen;
+pub mod normal;
+pub mod rolling;
+pub mod slot;
+pub mod tangential;
+pub mod twisting;
+
+pub use frozen::{ContactHistory, FrozenLaw, visit_contact_law};
