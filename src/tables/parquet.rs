@@ -1,0 +1,61 @@
+//! Parquet encoding of a [`Table`]: deterministic bytes, atomic files.
+
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+
+use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::WriterProperties;
+
+use super::{Table, TableError, write_atomic};
+
+/// Fixed instead of the library's default so that the bytes do not change when only the
+/// Parquet crate is upgraded (the file holds no timestamps otherwise).
+const CREATED_BY: &str = concat!("percolate ", env!("CARGO_PKG_VERSION"));
+
+/// Encodes `table` as a complete Parquet file in memory: one row group, zstd level 3.
+/// The same table always gives the same bytes.
+pub fn parquet_bytes(table: &Table) -> Result<Vec<u8>, TableError> {
+    let props = WriterProperties::builder()
+        .set_created_by(CREATED_BY.to_string())
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
+        .build();
+    let batch = table.to_record_batch();
+    let mut writer = ArrowWriter::try_new(Vec::new(), Arc::new(table.schema()), Some(props))?;
+    writer.write(&batch)?;
+    Ok(writer.into_inner()?)
+}
+
+/// Writes `table` to `path` (temporary file in the same folder, then rename; parent folders
+/// are created), so a reader never sees a half-written file.
+pub fn write_parquet(table: &Table, path: &Path) -> Result<(), TableError> {
+    let bytes = parquet_bytes(table)?;
+    write_atomic(path, &bytes).map_err(|source| TableError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Reads a Parquet file of the supported column types back into a [`Table`] (all row groups).
+pub fn read_parquet(path: &Path) -> Result<Table, TableError> {
+    let io = |source| TableError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = File::open(path).map_err(io)?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file)?;
+    let schema = builder.schema().clone();
+    let reader = builder.build()?;
+    let mut parts = Vec::new();
+    for batch in reader {
+        parts.push(Table::from_record_batch(&batch?)?);
+    }
+    if parts.is_empty() {
+        // No row groups: keep the columns with zero rows.
+        let empty = arrow_array::RecordBatch::new_empty(schema);
+        return Table::from_record_batch(&empty);
+    }
+    Table::concat(&parts)
+}
