@@ -212,3 +212,36 @@ fn markdown_prints_aligned_rounded_rows_and_truncates() {
     assert_eq!(lines[5], "*(2 of 3 rows shown)*");
     assert!(markdown(&sample(), 10, 3).contains("ünïcode \\| pipe"));
 }
+
+#[test]
+fn reads_files_of_other_writers_with_nullable_floats_and_large_or_view_strings() {
+    use std::sync::Arc;
+
+    use arrow_array::{ArrayRef, Float64Array, LargeStringArray, RecordBatch, StringViewArray};
+    use arrow_schema::{Field, Schema};
+    use parquet::arrow::ArrowWriter;
+
+    // pyarrow marks every column nullable; polars writes large or view strings.
+    let schema = Arc::new(Schema::new(vec![
+        Field::new("x", DataType::Float64, true),
+        Field::new("state", DataType::LargeUtf8, false),
+        Field::new("law", DataType::Utf8View, false),
+    ]));
+    let columns: Vec<ArrayRef> = vec![
+        Arc::new(Float64Array::from(vec![1.5, 2.5])),
+        Arc::new(LargeStringArray::from(vec!["trapped", "free"])),
+        Arc::new(StringViewArray::from(vec!["hertz", "jkr(bond = 3)"])),
+    ];
+    let batch = RecordBatch::try_new(schema.clone(), columns).unwrap();
+    let dir = scratch("foreign");
+    let path = dir.join("bed.parquet");
+    let mut writer = ArrowWriter::try_new(fs::File::create(&path).unwrap(), schema, None).unwrap();
+    writer.write(&batch).unwrap();
+    writer.close().unwrap();
+
+    let t = read_parquet(&path).unwrap();
+    assert_eq!(t.floats("x").unwrap(), [1.5, 2.5]);
+    assert_eq!(t.column_f64("x"), None, "nullable in the file → OptF64");
+    assert_eq!(t.column_string("state").unwrap(), ["trapped", "free"]);
+    assert_eq!(t.column_string("law").unwrap(), ["hertz", "jkr(bond = 3)"]);
+}

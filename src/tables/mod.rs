@@ -20,8 +20,8 @@ pub use parquet::{parquet_bytes, read_parquet, write_parquet};
 use std::sync::Arc;
 
 use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, RecordBatchOptions,
-    StringArray, UInt64Array,
+    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, LargeStringArray, RecordBatch,
+    RecordBatchOptions, StringArray, StringViewArray, UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
 
@@ -228,6 +228,16 @@ impl Table {
         string, push_string, column_string, String, Str
     );
 
+    /// Column `name` as floats whether it was written nullable or not (nulls become NaN):
+    /// for reading files made by other tools, which mark every column nullable.
+    pub fn floats(&self, name: &str) -> Option<Vec<f64>> {
+        match &self.column(name)?.data {
+            ColumnData::F64(v) => Some(v.clone()),
+            ColumnData::OptF64(v) => Some(v.iter().map(|x| x.unwrap_or(f64::NAN)).collect()),
+            _ => None,
+        }
+    }
+
     /// Adds a column at the end; its length must equal the row count of the columns already
     /// present, and its name must be new.
     pub fn push_column(&mut self, name: &str, data: ColumnData) -> Result<(), TableError> {
@@ -340,6 +350,21 @@ impl Table {
                 ),
                 DataType::Utf8 => ColumnData::Str(
                     any.downcast_ref::<StringArray>()
+                        .ok_or_else(unsupported)?
+                        .iter()
+                        .map(|s| s.unwrap_or_default().to_string())
+                        .collect(),
+                ),
+                // Other writers (polars, pyarrow) may choose the large or view string types.
+                DataType::LargeUtf8 => ColumnData::Str(
+                    any.downcast_ref::<LargeStringArray>()
+                        .ok_or_else(unsupported)?
+                        .iter()
+                        .map(|s| s.unwrap_or_default().to_string())
+                        .collect(),
+                ),
+                DataType::Utf8View => ColumnData::Str(
+                    any.downcast_ref::<StringViewArray>()
                         .ok_or_else(unsupported)?
                         .iter()
                         .map(|s| s.unwrap_or_default().to_string())
