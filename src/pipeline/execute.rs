@@ -45,7 +45,7 @@ const SCALARS: &str = "scalars.json";
 pub fn to_artifacts(output: &MeasureOutput) -> Result<Artifacts, String> {
     let mut artifacts = Artifacts::default();
     for (name, table) in &output.tables {
-        let bytes = tables::to_parquet_bytes(table).map_err(|e| e.to_string())?;
+        let bytes = tables::parquet_bytes(table).map_err(|e| e.to_string())?;
         artifacts.insert(&format!("{name}.parquet"), bytes);
     }
     let scalars = serde_json::to_vec(&output.scalars).map_err(|e| e.to_string())?;
@@ -57,7 +57,7 @@ pub fn from_artifacts(artifacts: &Artifacts) -> Result<MeasureOutput, String> {
     let mut output = MeasureOutput::default();
     for (file, bytes) in &artifacts.files {
         if let Some(name) = file.strip_suffix(".parquet") {
-            let table = tables::from_parquet_bytes(bytes).map_err(|e| format!("{file}: {e}"))?;
+            let table = tables::table_from_parquet_bytes(bytes).map_err(|e| format!("{file}: {e}"))?;
             output.tables.push((name.to_string(), table));
         }
     }

@@ -183,7 +183,7 @@ fn implied_measures(scene: &Scene) -> Vec<Measure> {
 /// Append the stages of one scene to `plan`, in dependency order. Stages with equal keys
 /// (e.g. one bed shared by every sweep point) are planned once.
 pub fn plan_scene_into(scene: &Scene, plan: &mut Vec<PlannedStage>) {
-    let mut add = |kind: StageKind, inputs: Vec<usize>, plan: &mut Vec<PlannedStage>| -> usize {
+    let add = |kind: StageKind, inputs: Vec<usize>, plan: &mut Vec<PlannedStage>| -> usize {
         let keys: Vec<StageKey> = inputs.iter().map(|&i| plan[i].key).collect();
         let key = kind.key(scene, &keys);
         if let Some(existing) = plan.iter().position(|s| s.key == key) {

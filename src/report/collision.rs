@@ -2,10 +2,9 @@
 //! against Bo per restitution, the force law per contact law, and the solver's cost
 //! against its error.
 
-use std::path::PathBuf;
-
 use super::context::{self, Section};
-use super::plot::{self, Figure, Series, Style};
+use super::context::new_figure;
+use super::plot::{Figure, Series, Style};
 use crate::pipeline::RunOutputs;
 use crate::tables::{self, Table};
 
@@ -17,7 +16,7 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
 
     if let Some(table) = context::table(outputs, "restitution") {
         for (figure_label, series_points) in &groups.by_figure {
-            let mut figure = Figure::new(
+            let mut figure = new_figure(
                 &format!("Effective restitution against impact speed{}", context::suffix(figure_label)),
                 "impact speed v0 / v_g",
                 "effective restitution e_eff",
@@ -34,7 +33,7 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
     if outputs.summary.column_f64("v_cr_vg").is_some() && outputs.scenario.points.len() > 1 {
         let (x_name, curves) = &groups.by_curve;
         let v_cr = outputs.summary.column_f64("v_cr_vg").unwrap_or_default();
-        let mut figure = Figure::new(
+        let mut figure = new_figure(
             "Critical sticking velocity",
             &match x_name {
                 Some(name) => format!("{name}"),
@@ -52,7 +51,7 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
     }
 
     if let Some(table) = context::table(outputs, "force_curve") {
-        let mut figure = Figure::new(
+        let mut figure = new_figure(
             "Normal force against overlap",
             "overlap δ / d_f",
             "normal force F_n / fine weight m_f g",

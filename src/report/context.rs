@@ -9,6 +9,11 @@ use crate::pipeline::RunOutputs;
 use crate::scene::{Experiment, Scenario, VariableValue};
 use crate::tables::{self, Table};
 
+/// A figure with a title and labelled axes (units in the labels); everything else default.
+pub fn new_figure(title: &str, x_label: &str, y_label: &str) -> Figure {
+    Figure { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), ..Figure::default() }
+}
+
 /// A titled block of Markdown in the report.
 #[derive(Clone, Debug, Serialize)]
 pub struct Section {

@@ -132,3 +132,7 @@ pub fn write_figure(figure: &Figure, path: &Path) -> Result<(), ReportError> {
         message: format!("{}: {e}", path.display()),
     })
 }
+
+pub mod collision;
+pub mod context;
+pub use context::write_report;

@@ -15,7 +15,7 @@ mod parquet;
 
 pub use atomic::write_atomic;
 pub use markdown::{format_significant, markdown};
-pub use parquet::{parquet_bytes, read_parquet, write_parquet};
+pub use parquet::{parquet_bytes, read_parquet, table_from_parquet_bytes, write_parquet};
 
 use std::sync::Arc;
 
@@ -375,6 +375,26 @@ impl Table {
             table.push_column(name, data)?;
         }
         Ok(table)
+    }
+
+    /// The rows where `keep` is true (`keep` has one entry per row).
+    pub fn filter(&self, keep: &[bool]) -> Table {
+        fn pick<T: Clone>(values: &[T], keep: &[bool]) -> Vec<T> {
+            values.iter().zip(keep).filter(|(_, k)| **k).map(|(v, _)| v.clone()).collect()
+        }
+        let mut out = Table::new();
+        for column in &self.columns {
+            let data = match &column.data {
+                ColumnData::F64(v) => ColumnData::F64(pick(v, keep)),
+                ColumnData::OptF64(v) => ColumnData::OptF64(pick(v, keep)),
+                ColumnData::I64(v) => ColumnData::I64(pick(v, keep)),
+                ColumnData::U64(v) => ColumnData::U64(pick(v, keep)),
+                ColumnData::Bool(v) => ColumnData::Bool(pick(v, keep)),
+                ColumnData::Str(v) => ColumnData::Str(pick(v, keep)),
+            };
+            out.push_column(&column.name, data).expect("same names, equal lengths");
+        }
+        out
     }
 
     /// Stacks tables row-wise (one table per sweep point → one file). All must have the same

@@ -8,6 +8,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
+use parquet::file::reader::ChunkReader;
 
 use super::{Table, TableError, write_atomic};
 
@@ -45,7 +46,16 @@ pub fn read_parquet(path: &Path) -> Result<Table, TableError> {
         source,
     };
     let file = File::open(path).map_err(io)?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file)?;
+    decode(file)
+}
+
+/// Decodes a complete Parquet file held in memory (a cache entry).
+pub fn table_from_parquet_bytes(bytes: &[u8]) -> Result<Table, TableError> {
+    decode(bytes::Bytes::copy_from_slice(bytes))
+}
+
+fn decode<R: ChunkReader + 'static>(source: R) -> Result<Table, TableError> {
+    let builder = ParquetRecordBatchReaderBuilder::try_new(source)?;
     let schema = builder.schema().clone();
     let reader = builder.build()?;
     let mut parts = Vec::new();
