@@ -1,0 +1,80 @@
+//! Geometric checks shared by generated and loaded beds (physics.md §9, acceptance test).
+
+use super::Bed;
+use super::cells::CellList;
+use glam::DVec3;
+
+/// Relative overlap tolerance for a loaded bed: pairs with `d_ij − r_ij > 1e-6 d_ij` are
+/// rejected. Why strict: the narrowest three-sphere throat leaves a fine only 0.0059 d_l per
+/// side (physics.md §9.5), so overlaps far below that must not create geometric traps.
+pub const OVERLAP_TOLERANCE: f64 = 1e-6;
+
+/// Calls `f(i, j, r)` for every pair `i < j` (with every periodic image of `j`) whose centre
+/// distance `r` is below `cutoff`. Needs `cutoff ≤ Lx, Ly`.
+pub fn for_each_pair_within(
+    centres: &[DVec3],
+    box_xy: [f64; 2],
+    cutoff: f64,
+    mut f: impl FnMut(usize, usize, f64),
+) {
+    let cells = CellList::new(centres, box_xy, cutoff);
+    let cutoff2 = cutoff * cutoff;
+    cells.for_each_pair(|i, j, shift| {
+        let r2 = (centres[i] - centres[j] - shift).length_squared();
+        if r2 < cutoff2 {
+            f(i, j, r2.sqrt());
+        }
+    });
+}
+
+/// Overlap of one pair in units of its mean diameter: `(R_i + R_j − r) / ((d_i + d_j)/2)`.
+#[inline]
+pub fn relative_overlap(d_i: f64, d_j: f64, r: f64) -> f64 {
+    let d_pair = 0.5 * (d_i + d_j);
+    (d_pair - r) / d_pair
+}
+
+/// Largest pair overlap of the bed in units of the pair's mean diameter (0 if none overlap),
+/// with the pair that has it.
+pub fn max_overlap(bed: &Bed) -> (f64, Option<(usize, usize)>) {
+    let mut worst = (0.0, None);
+    if bed.is_empty() {
+        return worst;
+    }
+    let cutoff = bed.max_diameter();
+    for_each_pair_within(
+        &bed.centres,
+        [bed.box_size[0], bed.box_size[1]],
+        cutoff,
+        |i, j, r| {
+            let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+            if ov > worst.0 {
+                worst = (ov, Some((i, j)));
+            }
+        },
+    );
+    worst
+}
+
+/// All pairs `(i, j, overlap)` with `i < j` overlapping by more than `tolerance` (relative),
+/// sorted by `(i, j)` so that the first is the one a user finds first in the file.
+pub fn overlapping_pairs(bed: &Bed, tolerance: f64) -> Vec<(usize, usize, f64)> {
+    let mut pairs = Vec::new();
+    if bed.is_empty() {
+        return pairs;
+    }
+    let cutoff = bed.max_diameter();
+    for_each_pair_within(
+        &bed.centres,
+        [bed.box_size[0], bed.box_size[1]],
+        cutoff,
+        |i, j, r| {
+            let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+            if ov > tolerance {
+                pairs.push((i, j, ov));
+            }
+        },
+    );
+    pairs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    pairs
+}

@@ -1,0 +1,165 @@
+//! Measurements of a bed for its report section (physics.md §9.5).
+
+use super::Bed;
+use super::checks::{for_each_pair_within, relative_overlap};
+use std::f64::consts::PI;
+
+/// Pairs closer than this gap (in units of d) count as contacts (physics.md §9.5).
+pub const CONTACT_GAP: f64 = 1e-6;
+/// Distance kept from the top and the bottom when measuring the interior solid fraction (d).
+pub const INTERIOR_MARGIN: f64 = 2.0;
+/// g(r) is measured for r in (0, RDF_RANGE] d.
+pub const RDF_RANGE: f64 = 4.0;
+/// Bin width of g(r) (d).
+pub const RDF_BIN: f64 = 0.02;
+/// Bin width of φ(z) (d).
+pub const PROFILE_BIN: f64 = 0.05;
+
+/// What the report says about a bed. Lengths are in units of the mean diameter d.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BedStats {
+    /// Number of spheres.
+    pub count: usize,
+    /// Σ sphere volumes / (Lx Ly Lz).
+    pub solid_fraction_box: f64,
+    /// Solid fraction of the slab `[bottom + 2d, top − 2d]` (exact sphere–slab volumes),
+    /// away from the wall layering; the whole height if the bed is lower than 4 d.
+    pub solid_fraction_interior: f64,
+    /// Largest pair overlap `(d_ij − r_ij)/d_ij`, 0 if no pair overlaps.
+    pub max_overlap: f64,
+    /// 2 × (pairs with gap below [`CONTACT_GAP`] d) / count.
+    pub mean_contact_number: f64,
+    /// Radial distribution function `(r/d, g)` at bin centres, r in (0, 4] d, measured around
+    /// spheres at least 4 d from the top and bottom (all spheres if there are none), with the
+    /// interior number density `φ_interior / (π d³/6)`.
+    pub rdf: Vec<(f64, f64)>,
+    /// Solid fraction profile `(z/d, φ)` at bin centres, z = 0 at the top of the bed
+    /// (physics.md §0), negative downward; exact sphere–slab volumes in bins of 0.05 d.
+    pub phi_profile: Vec<(f64, f64)>,
+}
+
+/// Volume of the sphere (centre height `zc`, radius `r`) between the planes `a < b`:
+/// `∫ π (r² − (z − zc)²) dz = π [r² t − t³/3]` from `t₁ = max(a − zc, −r)` to `t₂ = min(b − zc, r)`.
+pub fn sphere_slab_volume(zc: f64, r: f64, a: f64, b: f64) -> f64 {
+    let t1 = (a - zc).max(-r);
+    let t2 = (b - zc).min(r);
+    if t2 <= t1 {
+        return 0.0;
+    }
+    let primitive = |t: f64| r * r * t - t * t * t / 3.0;
+    PI * (primitive(t2) - primitive(t1))
+}
+
+/// Measures a bed: counts, solid fractions, overlaps, contacts, g(r) and φ(z).
+pub fn stats(bed: &Bed) -> BedStats {
+    let count = bed.len();
+    let [lx, ly, lz] = bed.box_size;
+    let area = lx * ly;
+    if count == 0 {
+        return BedStats {
+            count,
+            solid_fraction_box: 0.0,
+            solid_fraction_interior: 0.0,
+            max_overlap: 0.0,
+            mean_contact_number: 0.0,
+            rdf: Vec::new(),
+            phi_profile: Vec::new(),
+        };
+    }
+    let d = bed.mean_diameter();
+    let (top, bottom) = (bed.top(), bed.bottom());
+    let volumes: f64 = bed.diameters.iter().map(|di| PI / 6.0 * di.powi(3)).sum();
+
+    let (slab_lo, slab_hi) = if top - bottom > 2.0 * INTERIOR_MARGIN * d {
+        (bottom + INTERIOR_MARGIN * d, top - INTERIOR_MARGIN * d)
+    } else {
+        (bottom, top)
+    };
+    let slab_solid: f64 = bed
+        .centres
+        .iter()
+        .zip(&bed.diameters)
+        .map(|(c, di)| sphere_slab_volume(c.z, 0.5 * di, slab_lo, slab_hi))
+        .sum();
+    let solid_fraction_interior = slab_solid / (area * (slab_hi - slab_lo));
+
+    // Pair statistics in one pass over pairs within max(4 d, d_max + gap).
+    let d_max = bed.max_diameter();
+    // The cell list needs cutoff ≤ Lx, Ly: a narrower box shortens g(r).
+    let rdf_range = (RDF_RANGE * d).min(lx).min(ly);
+    let cutoff = rdf_range
+        .max(d_max * (1.0 + 2.0 * CONTACT_GAP))
+        .min(lx)
+        .min(ly);
+    let reference: Vec<bool> = bed
+        .centres
+        .iter()
+        .map(|c| c.z - RDF_RANGE * d >= bottom + 0.5 * d && c.z + RDF_RANGE * d <= top - 0.5 * d)
+        .collect();
+    let all_reference = !reference.iter().any(|&r| r);
+    let is_reference = |i: usize| all_reference || reference[i];
+    let bins = (rdf_range / d / RDF_BIN + 1e-9).floor() as usize;
+    let mut histogram = vec![0u64; bins];
+    let mut max_overlap: f64 = 0.0;
+    let mut contacts = 0usize;
+    for_each_pair_within(&bed.centres, [lx, ly], cutoff, |i, j, r| {
+        let (di, dj) = (bed.diameters[i], bed.diameters[j]);
+        let overlap = relative_overlap(di, dj, r);
+        max_overlap = max_overlap.max(overlap);
+        if overlap > -CONTACT_GAP {
+            contacts += 1;
+        }
+        let k = (r / d / RDF_BIN) as usize;
+        if k < bins {
+            histogram[k] += is_reference(i) as u64 + is_reference(j) as u64;
+        }
+    });
+    let references = if all_reference {
+        count
+    } else {
+        reference.iter().filter(|&&r| r).count()
+    };
+    let density = solid_fraction_interior / (PI / 6.0 * d.powi(3));
+    let rdf = histogram
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| {
+            let (r0, r1) = (k as f64 * RDF_BIN * d, (k + 1) as f64 * RDF_BIN * d);
+            let shell = 4.0 / 3.0 * PI * (r1.powi(3) - r0.powi(3));
+            (
+                (k as f64 + 0.5) * RDF_BIN,
+                n as f64 / (references as f64 * density * shell),
+            )
+        })
+        .collect();
+
+    let profile_bins = ((top - bottom) / (PROFILE_BIN * d)).ceil().max(1.0) as usize;
+    let mut solid = vec![0.0; profile_bins];
+    for (c, di) in bed.centres.iter().zip(&bed.diameters) {
+        let r = 0.5 * di;
+        let first = (((c.z - r - bottom) / (PROFILE_BIN * d)).floor().max(0.0)) as usize;
+        let last = (((c.z + r - bottom) / (PROFILE_BIN * d)).ceil() as usize).min(profile_bins);
+        for (k, s) in solid.iter_mut().enumerate().take(last).skip(first) {
+            let a = bottom + k as f64 * PROFILE_BIN * d;
+            *s += sphere_slab_volume(c.z, r, a, a + PROFILE_BIN * d);
+        }
+    }
+    let phi_profile = solid
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let z = bottom + (k as f64 + 0.5) * PROFILE_BIN * d;
+            ((z - top) / d, s / (area * PROFILE_BIN * d))
+        })
+        .collect();
+
+    BedStats {
+        count,
+        solid_fraction_box: volumes / (lx * ly * lz),
+        solid_fraction_interior,
+        max_overlap,
+        mean_contact_number: 2.0 * contacts as f64 / count as f64,
+        rdf,
+        phi_profile,
+    }
+}
