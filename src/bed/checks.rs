@@ -75,6 +75,6 @@ pub fn overlapping_pairs(bed: &Bed, tolerance: f64) -> Vec<(usize, usize, f64)> 
             }
         },
     );
-    pairs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    pairs.sort_by_key(|a| (a.0, a.1));
     pairs
 }

@@ -7,7 +7,7 @@
 
 use super::cells::wrap_coordinate;
 use super::checks::{OVERLAP_TOLERANCE, overlapping_pairs};
-use super::{Bed, BedError};
+use super::{Bed, BedError, OverlapError};
 use arrow_array::{Array, Float32Array, Float64Array};
 use glam::DVec3;
 use std::fmt::Write as _;
@@ -256,7 +256,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
     }
     let overlaps = overlapping_pairs(&bed, OVERLAP_TOLERANCE);
     if let Some(&(i, j, overlap)) = overlaps.first() {
-        return Err(BedError::Overlap {
+        return Err(BedError::Overlap(Box::new(OverlapError {
             path: path.to_path_buf(),
             row_a: i + 1,
             row_b: j + 1,
@@ -267,7 +267,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
             overlap,
             tolerance: OVERLAP_TOLERANCE,
             more: overlaps.len() - 1,
-        });
+        })));
     }
     Ok(bed)
 }

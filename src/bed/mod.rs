@@ -166,29 +166,35 @@ pub enum BedError {
         row_bottom: usize,
         row_top: usize,
     },
-    #[error(
-        "bed file {}: data rows {row_a} and {row_b} overlap by {overlap:.3e} d (allowed: {tolerance:.0e} d): \
-         row {row_a} at ({:.6e}, {:.6e}, {:.6e}) m with diameter {d_a} m, \
-         row {row_b} at ({:.6e}, {:.6e}, {:.6e}) m with diameter {d_b} m (x, y after wrapping){}",
-        .path.display(),
-        .centre_a.x, .centre_a.y, .centre_a.z,
-        .centre_b.x, .centre_b.y, .centre_b.z,
-        more_suffix(*.more)
-    )]
-    Overlap {
-        path: PathBuf,
-        row_a: usize,
-        row_b: usize,
-        centre_a: DVec3,
-        centre_b: DVec3,
-        d_a: f64,
-        d_b: f64,
-        /// Overlap in units of the pair's mean diameter.
-        overlap: f64,
-        tolerance: f64,
-        /// Further overlapping pairs not named.
-        more: usize,
-    },
+    #[error("{0}")]
+    Overlap(Box<OverlapError>),
+}
+
+/// Two spheres of a loaded bed that overlap (boxed: it is the largest error).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "bed file {}: data rows {row_a} and {row_b} overlap by {overlap:.3e} d (allowed: {tolerance:.0e} d): \
+     row {row_a} at ({:.6e}, {:.6e}, {:.6e}) m with diameter {d_a} m, \
+     row {row_b} at ({:.6e}, {:.6e}, {:.6e}) m with diameter {d_b} m (x, y after wrapping){}",
+    .path.display(),
+    .centre_a.x, .centre_a.y, .centre_a.z,
+    .centre_b.x, .centre_b.y, .centre_b.z,
+    more_suffix(*.more)
+)]
+pub struct OverlapError {
+    pub path: PathBuf,
+    /// 1-based data rows of the first overlapping pair (in row order).
+    pub row_a: usize,
+    pub row_b: usize,
+    pub centre_a: DVec3,
+    pub centre_b: DVec3,
+    pub d_a: f64,
+    pub d_b: f64,
+    /// Overlap in units of the pair's mean diameter.
+    pub overlap: f64,
+    pub tolerance: f64,
+    /// Further overlapping pairs not named.
+    pub more: usize,
 }
 
 fn line_suffix(line: Option<usize>) -> String {
