@@ -94,7 +94,11 @@ pub fn stats(bed: &Bed) -> BedStats {
     let reference: Vec<bool> = bed
         .centres
         .iter()
-        .map(|c| c.z - RDF_RANGE * d >= bottom + 0.5 * d && c.z + RDF_RANGE * d <= top - 0.5 * d)
+        .map(|c| {
+            // 1e-9 d of slack so that round-off does not drop a layer exactly at the limit.
+            let room = RDF_RANGE * d + 0.5 * d - 1e-9 * d;
+            c.z - room >= bottom && c.z + room <= top
+        })
         .collect();
     let all_reference = !reference.iter().any(|&r| r);
     let is_reference = |i: usize| all_reference || reference[i];
