@@ -94,3 +94,32 @@ fn paper_bed_has_9387_spheres_without_overlap() {
         s.solid_fraction_box, s.solid_fraction_interior, s.max_overlap, s.mean_contact_number
     );
 }
+
+#[test]
+fn invalid_inputs_say_what_would_be_valid() {
+    let box_size = [8.0 * D_L, 8.0 * D_L, 16.0 * D_L];
+    let message = bed::generate(box_size, 0.7, D_L, 1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("(0, 0.62]") && message.contains("0.7"),
+        "{message}"
+    );
+    let message = bed::generate([2.0 * D_L, 8.0 * D_L, 16.0 * D_L], 0.6, D_L, 1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("in x") && message.contains("at least 3"),
+        "{message}"
+    );
+    let message = bed::generate(box_size, 0.6, -1.0, 1)
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("positive"), "{message}");
+    // Two layers of at most 3 × 3 spheres cannot hold round(0.6 · 18 / (π/6)) = 21.
+    let error = bed::generate([3.0 * D_L, 3.0 * D_L, 2.0 * D_L], 0.6, D_L, 1).unwrap_err();
+    assert!(
+        matches!(error, bed::BedError::NotConverged { .. }),
+        "{error}"
+    );
+}

@@ -132,6 +132,9 @@ fn wrap_index(k: i64, n: usize, length: f64) -> (usize, f64) {
 /// Wraps a coordinate into `[0, length)`; `rem_euclid` alone may return `length` by rounding.
 #[inline]
 pub fn wrap_coordinate(x: f64, length: f64) -> f64 {
+    if (0.0..length).contains(&x) {
+        return x;
+    }
     let w = x.rem_euclid(length);
     if w >= length { 0.0 } else { w }
 }

@@ -106,7 +106,8 @@ pub fn generate(
     let mut phi = START_SOLID_FRACTION.min(solid_fraction);
     while phi < solid_fraction - 1e-12 {
         schedule.push(phi);
-        phi += SOLID_FRACTION_STEP;
+        // Round to the step's decimals so that φ_k reads 0.51, not 0.5100000000000001.
+        phi = ((phi + SOLID_FRACTION_STEP) * 1e9).round() / 1e9;
     }
     for phi_k in schedule {
         let d_k = (phi_k / solid_fraction).cbrt();

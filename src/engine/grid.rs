@@ -256,7 +256,10 @@ impl BedGrid {
         if wrapped.z < self.z0 {
             return self.bottom - wrapped.z - self.fine_radius - self.guard;
         }
-        let cell = self.cell_of(wrapped).expect("inside the grid's z range");
+        let Some(cell) = self.cell_of(wrapped) else {
+            // Only a NaN position gets here: no free flight for it.
+            return 0.0;
+        };
         // Unlisted spheres are at least R_j + R_f + margin away: their clearance ≥ margin.
         let mut near = self.margin;
         for &id in self.items(cell) {
@@ -269,6 +272,16 @@ impl BedGrid {
         } else {
             (self.cell_floor[cell] as f64).max(self.margin - self.guard)
         }
+    }
+
+    /// Highest bed-sphere surface (m): z = 0 of the paper's convention.
+    pub fn top(&self) -> f64 {
+        self.top
+    }
+
+    /// Lowest bed-sphere surface (m).
+    pub fn bottom(&self) -> f64 {
+        self.bottom
     }
 
     /// Fine radius the grid was built for (m).
