@@ -4,8 +4,11 @@
 //! - [`integrator`]: the single-fine step (velocity Verlet, synchronized by default, §7),
 //!   generic over the frozen [`ContactLaw`](crate::physics::contact::ContactLaw) and fed by
 //!   any neighbour structure; shared by the pair experiment and the percolation engine.
+//! - [`grid`]: the static neighbour structure of the bed (candidate spheres per cell, and a
+//!   conservative clearance for exact free flight).
 //! - [`pair`]: the two-particle experiment (one fine dropped onto one fixed sphere, §10, §14.6).
 
 pub mod fine;
+pub mod grid;
 pub mod integrator;
 pub mod pair;
