@@ -62,3 +62,36 @@ fn paper_drop_rebounds_in_all_four_cases() {
         );
     }
 }
+
+#[test]
+fn standard_ordering_gives_the_same_short_drop_outcomes() {
+    // §7.1 vs §7.2: the synchronized frame matters for static friction at large size ratio,
+    // but these four outcomes are far from their boundaries and must not change.
+    for (bond, e_n, mu) in CASES {
+        let mut s = pair_scene(bond, e_n, mu, 0.25);
+        let sync = run_pair(&s).unwrap();
+        if let percolate::scene::Experiment::Pair { integrator, .. } = &mut s.experiment {
+            *integrator = percolate::scene::Integrator::Standard;
+        }
+        let standard = run_pair(&s).unwrap();
+        println!(
+            "Bo {bond} e_n {e_n} mu {mu}: synchronized {} ({:.2}°), standard {} ({:.2}°)",
+            sync.outcome.as_str(),
+            sync.slide_angle_deg,
+            standard.outcome.as_str(),
+            standard.slide_angle_deg
+        );
+        assert_eq!(sync.outcome, standard.outcome);
+    }
+}
+
+#[test]
+fn trajectory_is_sampled_densely_in_contact() {
+    let r = run_pair(&pair_scene(8.0, 0.2, 0.02, 0.25)).unwrap();
+    let rows = &r.trajectory;
+    assert!(rows.windows(2).all(|w| w[1].t_s > w[0].t_s));
+    let in_contact = rows.iter().filter(|r| r.in_contact).count();
+    // ~0.18 s of sliding at dt ≈ 9.6e-6 s, sampled every 10 steps.
+    assert!(in_contact > 1000, "{in_contact}");
+    assert!(rows.iter().all(|r| r.in_contact == (r.overlap_m > 0.0)));
+}

@@ -462,3 +462,123 @@ fn sds_rolling_resistance_decelerates_a_spinning_fine() {
     );
     assert!(omega_late.abs() < 1e-2 * omega0, "{omega_late}");
 }
+
+/// Head-on impact that reports adhesion: stuck iff the velocity reverses on the unloading
+/// side while still in contact (the 1-D criterion, §12).
+struct Sticks {
+    scene: Scene,
+    v0: f64,
+    dt: f64,
+    phase: f64,
+}
+
+impl ContactVisitor for Sticks {
+    type Output = bool;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> bool {
+        let p = params(&self.scene, self.dt, false);
+        let gap = self.v0 * self.dt * (1.0 + self.phase);
+        let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, reach(&self.scene) + gap));
+        fine.velocity = DVec3::new(0.0, 0.0, -self.v0);
+        let mut contacts = ActiveContacts::new();
+        initial_forces(&law, &mut fine, &mut contacts, target, &p);
+        let mut touched = false;
+        loop {
+            let vz = fine.velocity.z;
+            let ev = step(&law, &mut fine, &mut contacts, target, &p);
+            touched |= ev.contacts_after > 0;
+            if touched && ev.contacts_after == 0 {
+                return false;
+            }
+            if ev.contacts_after > 0 && vz > 0.0 && fine.velocity.z <= 0.0 {
+                return true;
+            }
+        }
+    }
+}
+
+/// Median 3-D sticking threshold over 16 contact phases, by bisection on v0.
+fn threshold_3d(s: &Scene, dt: f64, guess: f64) -> f64 {
+    let mostly_sticks = |v0: f64| {
+        (0..16)
+            .filter(|&k| {
+                let run = Sticks {
+                    scene: s.clone(),
+                    v0,
+                    dt,
+                    phase: k as f64 / 16.0,
+                };
+                visit_contact_law(s, run)
+            })
+            .count()
+            >= 8
+    };
+    let (mut lo, mut hi) = (0.5 * guess, 2.0 * guess);
+    assert!(mostly_sticks(lo) && !mostly_sticks(hi));
+    while hi - lo > 1e-4 * hi {
+        let mid = 0.5 * (lo + hi);
+        if mostly_sticks(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn sticking_threshold_converges_to_the_1d_critical_velocity() {
+    // §8: at Δt ≈ 1e-5 s (≈ 0.1 t_c) the median DEM threshold lies +0.7 % (e_n = 0.8) and
+    // +16–19 % (e_n = 0.2) above the 1-D v_cr, halving with each halving of Δt. Bounds: 2 %
+    // and 25 % at 0.1 t_c, and a deviation that falls by at least 1.5× per halving.
+    for (e_n, bound) in [(0.8, 0.02), (0.2, 0.25)] {
+        let s = scene(
+            1e7,
+            normal_only(dmt(8.0), Some(e_n)),
+            Experiment::Collision { speeds: vec![] },
+        );
+        let v_cr = NormalCollision::with_mass(&s, s.fine.mass())
+            .critical_velocity()
+            .v_cr;
+        let deviations: Vec<f64> = [1.0, 2.0, 4.0]
+            .iter()
+            .map(|k| threshold_3d(&s, 0.1 * s.scales.t_c / k, v_cr) / v_cr - 1.0)
+            .collect();
+        println!(
+            "e_n {e_n}: v_cr(1-D, m_f) = {v_cr:.5e} m/s; 3-D threshold at dt = 0.1, 0.05, 0.025 t_c: {:+.2?} %",
+            deviations.iter().map(|d| 100.0 * d).collect::<Vec<_>>()
+        );
+        assert!(deviations[0].abs() < bound);
+        assert!(
+            deviations.windows(2).all(|w| w[1].abs() * 1.5 < w[0].abs()),
+            "{deviations:?}"
+        );
+    }
+}
+
+struct HistorySize;
+impl ContactVisitor for HistorySize {
+    type Output = usize;
+    fn visit<L: ContactLaw + 'static>(self, _law: L) -> usize {
+        std::mem::size_of::<L::History>()
+    }
+}
+
+#[test]
+fn absent_sub_models_carry_no_history() {
+    let bare = scene(
+        1e7,
+        normal_only(dmt(4.0), Some(0.8)),
+        Experiment::Collision { speeds: vec![] },
+    );
+    assert_eq!(visit_contact_law(&bare, HistorySize), 0);
+    let full = scene(
+        1e7,
+        full_contact(4.0, 0.8, 0.3),
+        Experiment::Collision { speeds: vec![] },
+    );
+    // ξ (3 f64) + ξ_r (3 f64) + ξ_tw (1 f64).
+    assert_eq!(visit_contact_law(&full, HistorySize), 7 * 8);
+    let mut friction_only = bare.clone();
+    friction_only.contact.tangential = full.contact.tangential.clone();
+    assert_eq!(visit_contact_law(&friction_only, HistorySize), 3 * 8);
+}
