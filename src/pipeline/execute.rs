@@ -34,10 +34,22 @@ fn solver_accuracy(scene: &Scene) -> MeasureOutput {
     let table = Table::new()
         .u64("point", vec![scene.point as u64; rows.len()])
         .f64("rtol", rows.iter().map(|r| r.rtol).collect())
-        .f64("steps_per_solve", rows.iter().map(|r| r.steps_per_solve).collect())
-        .f64("seconds_per_solve", rows.iter().map(|r| r.seconds_per_solve).collect())
-        .f64("error_e_eff_bo0", rows.iter().map(|r| r.error_e_eff_bo0).collect());
-    MeasureOutput { tables: vec![("solver_accuracy".into(), table)], scalars: vec![] }
+        .f64(
+            "steps_per_solve",
+            rows.iter().map(|r| r.steps_per_solve).collect(),
+        )
+        .f64(
+            "seconds_per_solve",
+            rows.iter().map(|r| r.seconds_per_solve).collect(),
+        )
+        .f64(
+            "error_e_eff_bo0",
+            rows.iter().map(|r| r.error_e_eff_bo0).collect(),
+        );
+    MeasureOutput {
+        tables: vec![("solver_accuracy".into(), table)],
+        scalars: vec![],
+    }
 }
 
 const SCALARS: &str = "scalars.json";
@@ -48,7 +60,12 @@ pub fn to_artifacts(output: &MeasureOutput) -> Result<Artifacts, String> {
         let bytes = tables::parquet_bytes(table).map_err(|e| e.to_string())?;
         artifacts.insert(&format!("{name}.parquet"), bytes);
     }
-    let scalars = serde_json::to_vec(&output.scalars).map_err(|e| e.to_string())?;
+    let stored: Vec<(&str, StoredScalar)> = output
+        .scalars
+        .iter()
+        .map(|(n, v)| (n.as_str(), StoredScalar::from(v)))
+        .collect();
+    let scalars = serde_json::to_vec(&stored).map_err(|e| e.to_string())?;
     artifacts.insert(SCALARS, scalars);
     Ok(artifacts)
 }
@@ -57,11 +74,40 @@ pub fn from_artifacts(artifacts: &Artifacts) -> Result<MeasureOutput, String> {
     let mut output = MeasureOutput::default();
     for (file, bytes) in &artifacts.files {
         if let Some(name) = file.strip_suffix(".parquet") {
-            let table = tables::table_from_parquet_bytes(bytes).map_err(|e| format!("{file}: {e}"))?;
+            let table =
+                tables::table_from_parquet_bytes(bytes).map_err(|e| format!("{file}: {e}"))?;
             output.tables.push((name.to_string(), table));
         }
     }
     let scalars = artifacts.get(SCALARS).ok_or("missing scalars.json")?;
-    output.scalars = serde_json::from_slice::<Vec<(String, Scalar)>>(scalars).map_err(|e| e.to_string())?;
+    let stored = serde_json::from_slice::<Vec<(String, StoredScalar)>>(scalars)
+        .map_err(|e| e.to_string())?;
+    output.scalars = stored.into_iter().map(|(n, v)| (n, v.into())).collect();
     Ok(output)
+}
+
+/// A scalar as stored in the cache: numbers by their IEEE bits, so NaN (a result that does
+/// not apply) and ±∞ (e.g. λ when nothing traps) round-trip exactly; JSON has no NaN.
+#[derive(serde::Serialize, serde::Deserialize)]
+enum StoredScalar {
+    Bits(u64),
+    Text(String),
+}
+
+impl From<&Scalar> for StoredScalar {
+    fn from(value: &Scalar) -> Self {
+        match value {
+            Scalar::Number(x) => StoredScalar::Bits(x.to_bits()),
+            Scalar::Text(t) => StoredScalar::Text(t.clone()),
+        }
+    }
+}
+
+impl From<StoredScalar> for Scalar {
+    fn from(value: StoredScalar) -> Self {
+        match value {
+            StoredScalar::Bits(b) => Scalar::Number(f64::from_bits(b)),
+            StoredScalar::Text(t) => Scalar::Text(t),
+        }
+    }
 }

@@ -3,6 +3,10 @@
 
 use serde::Serialize;
 
+/// Version of the cache entry layout (artifact names, scalar encoding) shared by all
+/// stages; bumping it invalidates every entry at once.
+pub const CACHE_FORMAT: u32 = 2;
+
 /// A 32-byte blake3 stage key.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct StageKey([u8; 32]);
@@ -11,6 +15,7 @@ impl StageKey {
     pub fn builder(stage: &str, version: u32) -> KeyBuilder {
         let mut hasher = blake3::Hasher::new();
         hasher.update(b"percolate-stage\0");
+        hasher.update(&CACHE_FORMAT.to_le_bytes());
         let mut builder = KeyBuilder { hasher };
         builder = builder.text(stage);
         builder.hasher.update(&version.to_le_bytes());
@@ -64,12 +69,40 @@ mod tests {
 
     #[test]
     fn every_part_changes_the_key() {
-        let base = StageKey::builder("collision", 1).value("v", &[1.0, 2.0]).finish();
-        assert_eq!(base, StageKey::builder("collision", 1).value("v", &[1.0, 2.0]).finish());
-        assert_ne!(base, StageKey::builder("collision", 2).value("v", &[1.0, 2.0]).finish());
-        assert_ne!(base, StageKey::builder("collisio", 1).value("v", &[1.0, 2.0]).finish());
-        assert_ne!(base, StageKey::builder("collision", 1).value("v", &[1.0, 2.5]).finish());
-        assert_ne!(base, StageKey::builder("collision", 1).value("v", &[1.0, 2.0]).input(&base).finish());
+        let base = StageKey::builder("collision", 1)
+            .value("v", &[1.0, 2.0])
+            .finish();
+        assert_eq!(
+            base,
+            StageKey::builder("collision", 1)
+                .value("v", &[1.0, 2.0])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collision", 2)
+                .value("v", &[1.0, 2.0])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collisio", 1)
+                .value("v", &[1.0, 2.0])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collision", 1)
+                .value("v", &[1.0, 2.5])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collision", 1)
+                .value("v", &[1.0, 2.0])
+                .input(&base)
+                .finish()
+        );
         // Length prefixes: moving a boundary between parts changes the key.
         assert_ne!(
             StageKey::builder("s", 1).text("ab").text("c").finish(),

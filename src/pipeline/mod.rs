@@ -1,14 +1,14 @@
 //! The pipeline around the stages: plan the stage graph of every sweep point, run each
 //! stage through the content-addressed cache, then assemble the run's tables and report.
 
+mod assemble;
+mod execute;
 pub mod key;
 pub mod progress;
 pub mod runner;
 pub mod stage;
-pub mod store;
-mod assemble;
-mod execute;
 mod stages;
+pub mod store;
 
 pub use assemble::{RunOutputs, write_outputs};
 pub use key::StageKey;
@@ -45,6 +45,14 @@ pub struct StageOutput {
     pub compute_seconds: f64,
 }
 
+/// What [`run_stages`] returns: every stage's outputs, the records for `run.json`, and the
+/// warnings (e.g. corrupt cache entries that were recomputed).
+pub struct StagesRun {
+    pub outputs: Vec<StageOutput>,
+    pub records: Vec<StageRecord>,
+    pub warnings: Vec<String>,
+}
+
 /// Plan every sweep point (for `percolate plan` and `check`); shared stages appear once.
 pub fn plan(scenario: &Scenario) -> Vec<PlannedStage> {
     let mut plan = Vec::new();
@@ -60,10 +68,10 @@ fn points_served(scenario: &Scenario, plan: &[PlannedStage]) -> Vec<Vec<usize>> 
     for scene in &scenario.points {
         let own = stage::plan_scene(scene);
         for planned in own {
-            if let Some(index) = plan.iter().position(|s| s.key == planned.key) {
-                if !served[index].contains(&scene.point) {
-                    served[index].push(scene.point);
-                }
+            if let Some(index) = plan.iter().position(|s| s.key == planned.key)
+                && !served[index].contains(&scene.point)
+            {
+                served[index].push(scene.point);
             }
         }
     }
@@ -75,7 +83,7 @@ pub fn run_stages(
     scenario: &Scenario,
     store: &Store,
     progress: &Progress,
-) -> Result<(Vec<StageOutput>, Vec<StageRecord>, Vec<String>), StageError> {
+) -> Result<StagesRun, StageError> {
     let mut runner = Runner::new(store, progress);
     let plan = plan(scenario);
     let served = points_served(scenario, &plan);
@@ -83,24 +91,30 @@ pub fn run_stages(
     for (index, planned) in plan.iter().enumerate() {
         let scene = &scenario.points[planned.point];
         let kind = planned.kind.clone();
-        let inputs: Vec<&MeasureOutput> = planned.inputs.iter().map(|&i| &outputs[i].output).collect();
-        let artifacts = runner.run(kind.name(), Some(planned.point), planned.key, |progress| {
-            let output = execute::execute(&kind, scene, &inputs, progress)?;
-            execute::to_artifacts(&output)
-        })?;
-        let output = execute::from_artifacts(&artifacts).map_err(|message| StageError {
-            stage: kind.name().to_string(),
-            point: Some(planned.point),
-            message,
-        })?;
+        let inputs: Vec<&MeasureOutput> =
+            planned.inputs.iter().map(|&i| &outputs[i].output).collect();
+        let (output, compute_seconds) = runner.run(
+            kind.name(),
+            Some(planned.point),
+            planned.key,
+            |progress| {
+                let output = execute::execute(&kind, scene, &inputs, progress)?;
+                execute::to_artifacts(&output)
+            },
+            execute::from_artifacts,
+        )?;
         outputs.push(StageOutput {
             kind,
             point: planned.point,
             points: served[index].clone(),
             key: planned.key,
             output,
-            compute_seconds: artifacts.compute_seconds,
+            compute_seconds,
         });
     }
-    Ok((outputs, runner.records, runner.warnings))
+    Ok(StagesRun {
+        outputs,
+        records: runner.records,
+        warnings: runner.warnings,
+    })
 }

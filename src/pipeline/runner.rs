@@ -30,7 +30,11 @@ pub struct StageError {
 impl std::fmt::Display for StageError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.point {
-            Some(p) => write!(f, "stage `{}` failed at sweep point {p}: {}", self.stage, self.message),
+            Some(p) => write!(
+                f,
+                "stage `{}` failed at sweep point {p}: {}",
+                self.stage, self.message
+            ),
             None => write!(f, "stage `{}` failed: {}", self.stage, self.message),
         }
     }
@@ -45,51 +49,73 @@ pub struct Runner<'a> {
 
 impl<'a> Runner<'a> {
     pub fn new(store: &'a Store, progress: &'a Progress) -> Self {
-        Runner { store, records: Vec::new(), warnings: Vec::new(), progress }
+        Runner {
+            store,
+            records: Vec::new(),
+            warnings: Vec::new(),
+            progress,
+        }
     }
 
     pub fn progress(&self) -> &Progress {
         self.progress
     }
 
-    /// Return the cached outputs of `key`, or compute, store and return them.
-    pub fn run(
+    /// Return the cached outputs of `key` decoded by `decode`, or compute, store, decode and
+    /// return them. An entry that fails verification or decoding is recomputed.
+    pub fn run<T>(
         &mut self,
         stage: &str,
         point: Option<usize>,
         key: StageKey,
         compute: impl FnOnce(&Progress) -> Result<Artifacts, String>,
-    ) -> Result<Artifacts, StageError> {
+        decode: impl Fn(&Artifacts) -> Result<T, String>,
+    ) -> Result<(T, f64), StageError> {
         let started = Instant::now();
-        match self.store.get(&key) {
-            Lookup::Hit(artifacts) => {
-                self.finish(stage, point, key, true, started);
-                return Ok(artifacts);
-            }
-            Lookup::Miss => {}
-            Lookup::Corrupt(why) => {
-                let message = format!("cache entry of `{stage}` is corrupt ({why}); recomputing");
-                self.progress.warn(&message);
-                self.warnings.push(message);
-            }
+        let problem = match self.store.get(&key) {
+            Lookup::Hit(artifacts) => match decode(&artifacts) {
+                Ok(value) => {
+                    self.finish(stage, point, key, true, started);
+                    return Ok((value, artifacts.compute_seconds));
+                }
+                Err(why) => Some(format!("unreadable content ({why})")),
+            },
+            Lookup::Miss => None,
+            Lookup::Corrupt(why) => Some(why),
+        };
+        if let Some(why) = problem {
+            let message = format!("cache entry of `{stage}` is corrupt ({why}); recomputing");
+            self.progress.warn(&message);
+            self.warnings.push(message);
         }
-        self.progress.stage_started(stage, point);
-        let mut artifacts = compute(self.progress).map_err(|message| StageError {
+        let fail = |message| StageError {
             stage: stage.to_string(),
             point,
             message,
-        })?;
+        };
+        self.progress.stage_started(stage, point);
+        let mut artifacts = compute(self.progress).map_err(fail)?;
         artifacts.compute_seconds = started.elapsed().as_secs_f64();
+        let value = decode(&artifacts).map_err(fail)?;
         if let Err(e) = self.store.put(stage, &key, &artifacts) {
-            let message = format!("could not write the cache entry of `{stage}` ({e}); continuing without it");
+            let message = format!(
+                "could not write the cache entry of `{stage}` ({e}); continuing without it"
+            );
             self.progress.warn(&message);
             self.warnings.push(message);
         }
         self.finish(stage, point, key, false, started);
-        Ok(artifacts)
+        Ok((value, artifacts.compute_seconds))
     }
 
-    fn finish(&mut self, stage: &str, point: Option<usize>, key: StageKey, hit: bool, started: Instant) {
+    fn finish(
+        &mut self,
+        stage: &str,
+        point: Option<usize>,
+        key: StageKey,
+        hit: bool,
+        started: Instant,
+    ) {
         let record = StageRecord {
             stage: stage.to_string(),
             point,

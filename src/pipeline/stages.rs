@@ -1,8 +1,9 @@
 //! Compute functions of the bed, pair and percolation stages and of the percolation
 //! measurements: pure functions from a scene and their inputs' outputs to tables.
 
+use crate::engine::pair::TrajectoryRow;
 use crate::measure::{self, MeasureOutput, Scalar};
-use crate::scene::{Measure, Scene};
+use crate::scene::{BedSpec, Experiment, Measure, Scene};
 use crate::tables::Table;
 
 use super::progress::Progress;
@@ -10,20 +11,211 @@ use super::progress::Progress;
 /// Name of the engine's raw v_hor sample table (not written to the report folder).
 pub const RAW_SAMPLES: &str = "raw_horizontal_samples";
 
-pub fn bed(_scene: &Scene) -> Result<MeasureOutput, String> {
-    Err("the bed stage is not available yet".into())
+/// The static bed: generated (physics.md §9) or loaded, with its acceptance numbers.
+pub fn bed(scene: &Scene) -> Result<MeasureOutput, String> {
+    let built = match &scene.bed {
+        Some(BedSpec::Generate {
+            box_size,
+            solid_fraction,
+        }) => crate::bed::generate(*box_size, *solid_fraction, scene.large.diameter, scene.seed),
+        Some(BedSpec::File { path, box_size, .. }) => {
+            crate::bed::load(path, *box_size, Some(scene.large.diameter))
+        }
+        None => return Err("the percolation experiment needs a `bed { … }` block".into()),
+    }
+    .map_err(|e| e.to_string())?;
+    let stats = crate::bed::stats(&built);
+    let d_l = scene.scales.d_l;
+    let bed_table = Table::new()
+        .f64("x_m", built.centres.iter().map(|c| c.x).collect())
+        .f64("y_m", built.centres.iter().map(|c| c.y).collect())
+        .f64("z_m", built.centres.iter().map(|c| c.z).collect())
+        .f64("diameter_m", built.diameters.clone());
+    let rdf = Table::new()
+        .f64("r_d", stats.rdf.iter().map(|r| r.0).collect())
+        .f64("g", stats.rdf.iter().map(|r| r.1).collect());
+    let phi = Table::new()
+        .f64("z_d", stats.phi_profile.iter().map(|r| r.0).collect())
+        .f64("phi", stats.phi_profile.iter().map(|r| r.1).collect());
+    let number = Scalar::Number;
+    Ok(MeasureOutput {
+        tables: vec![
+            ("bed".into(), bed_table),
+            ("bed_rdf".into(), rdf),
+            ("bed_phi".into(), phi),
+        ],
+        scalars: vec![
+            ("bed_spheres".into(), number(stats.count as f64)),
+            (
+                "bed_solid_fraction_interior".into(),
+                number(stats.solid_fraction_interior),
+            ),
+            ("bed_max_overlap_d".into(), number(stats.max_overlap)),
+            (
+                "bed_mean_contacts".into(),
+                number(stats.mean_contact_number),
+            ),
+            ("bed_height_dl".into(), number(built.height() / d_l)),
+        ],
+    })
 }
 
-pub fn pair(_scene: &Scene) -> Result<MeasureOutput, String> {
-    Err("the pair experiment is not available yet".into())
+/// Rebuild the bed from the bed stage's table (the percolation stage's input).
+#[allow(dead_code)] // used by the percolation stage (engine lands next)
+pub fn bed_from_output(scene: &Scene, output: &MeasureOutput) -> Result<crate::bed::Bed, String> {
+    let t = table(output, "bed")?;
+    let (x, y, z) = (f64s(t, "x_m")?, f64s(t, "y_m")?, f64s(t, "z_m")?);
+    let box_size = match &scene.bed {
+        Some(BedSpec::Generate { box_size, .. }) | Some(BedSpec::File { box_size, .. }) => {
+            *box_size
+        }
+        None => return Err("no bed".into()),
+    };
+    Ok(crate::bed::Bed {
+        centres: (0..x.len())
+            .map(|i| glam::DVec3::new(x[i], y[i], z[i]))
+            .collect(),
+        diameters: f64s(t, "diameter_m")?.to_vec(),
+        box_size,
+    })
 }
 
-pub fn percolation(_scene: &Scene, _bed: &MeasureOutput, _progress: &Progress) -> Result<MeasureOutput, String> {
+fn trajectory_table(point: usize, rows: &[TrajectoryRow]) -> Table {
+    let col = |f: &dyn Fn(&TrajectoryRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    Table::new()
+        .u64("point", vec![point as u64; rows.len()])
+        .f64("t_s", col(&|r| r.t_s))
+        .f64("x_m", col(&|r| r.position[0]))
+        .f64("y_m", col(&|r| r.position[1]))
+        .f64("z_m", col(&|r| r.position[2]))
+        .f64("vx", col(&|r| r.velocity[0]))
+        .f64("vy", col(&|r| r.velocity[1]))
+        .f64("vz", col(&|r| r.velocity[2]))
+        .f64("wx", col(&|r| r.angular_velocity[0]))
+        .f64("wy", col(&|r| r.angular_velocity[1]))
+        .f64("wz", col(&|r| r.angular_velocity[2]))
+        .f64("overlap_m", col(&|r| r.overlap_m))
+        .bool("in_contact", rows.iter().map(|r| r.in_contact).collect())
+}
+
+/// The fall the paper states for its two-particle figure (physics.md §10): 2 d_f.
+pub const PAPER_DROP_DF: f64 = 2.0;
+
+/// The pair experiment at the scenario's geometry and, for comparison, at the paper's
+/// stated fall of 2 d_f (physics.md §10: the two disagree, and the report says why).
+pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
+    let Experiment::Pair { drop, offset, .. } = scene.experiment else {
+        return Err("not a pair scene".into());
+    };
+    let mut paper_scene = scene.clone();
+    if let Experiment::Pair {
+        drop: ref mut d, ..
+    } = paper_scene.experiment
+    {
+        *d = PAPER_DROP_DF * scene.scales.d_f;
+    }
+    let run = crate::engine::pair::run_pair(scene).map_err(|e| e.to_string())?;
+    let paper = crate::engine::pair::run_pair(&paper_scene).map_err(|e| e.to_string())?;
+    let g = scene.scales.g;
+    let reach = scene.large.radius() + scene.fine.radius();
+    // Free fall from rest: impact speed √(2 g drop); its normal part along the contact normal,
+    // whose polar angle has sin θ = offset/(R_l + R_f).
+    let impact = |d: f64| {
+        (
+            (2.0 * g * d).sqrt(),
+            (2.0 * g * d).sqrt() * (1.0 - (offset / reach).powi(2)).sqrt(),
+        )
+    };
+    let rows = [
+        ("scenario", drop, &run),
+        ("paper", PAPER_DROP_DF * scene.scales.d_f, &paper),
+    ];
+    let outcomes = Table::new()
+        .u64("point", vec![scene.point as u64; 2])
+        .string("geometry", rows.iter().map(|r| r.0.to_string()).collect())
+        .f64("drop_m", rows.iter().map(|r| r.1).collect())
+        .f64(
+            "impact_speed_ms",
+            rows.iter().map(|r| impact(r.1).0).collect(),
+        )
+        .f64(
+            "impact_normal_ms",
+            rows.iter().map(|r| impact(r.1).1).collect(),
+        )
+        .string(
+            "outcome",
+            rows.iter()
+                .map(|r| r.2.outcome.as_str().to_string())
+                .collect(),
+        )
+        .f64(
+            "contact_time_s",
+            rows.iter().map(|r| r.2.contact_time_s).collect(),
+        )
+        .f64(
+            "slide_angle_deg",
+            rows.iter().map(|r| r.2.slide_angle_deg).collect(),
+        )
+        .f64(
+            "rest_angle_deg",
+            rows.iter()
+                .map(|r| r.2.rest_angle_deg.unwrap_or(f64::NAN))
+                .collect(),
+        );
+    let mut output = MeasureOutput {
+        tables: vec![("pair_outcomes".into(), outcomes)],
+        scalars: vec![],
+    };
+    if scene.measures.contains(&Measure::Trajectory) {
+        output.tables.push((
+            "trajectory".into(),
+            trajectory_table(scene.point, &run.trajectory),
+        ));
+        output.tables.push((
+            "raw_trajectory_paper".into(),
+            trajectory_table(scene.point, &paper.trajectory),
+        ));
+    }
+    if scene.measures.contains(&Measure::Outcome) {
+        output.scalars = vec![
+            (
+                "outcome".into(),
+                Scalar::Text(run.outcome.as_str().to_string()),
+            ),
+            ("contact_time_s".into(), Scalar::Number(run.contact_time_s)),
+            (
+                "slide_angle_deg".into(),
+                Scalar::Number(run.slide_angle_deg),
+            ),
+            (
+                "rest_angle_deg".into(),
+                Scalar::Number(run.rest_angle_deg.unwrap_or(f64::NAN)),
+            ),
+            ("settled".into(), Scalar::Text(run.settled.to_string())),
+            (
+                "outcome_paper_drop".into(),
+                Scalar::Text(paper.outcome.as_str().to_string()),
+            ),
+        ];
+    }
+    Ok(output)
+}
+
+pub fn percolation(
+    _scene: &Scene,
+    _bed: &MeasureOutput,
+    _progress: &Progress,
+) -> Result<MeasureOutput, String> {
     Err("percolation is not available yet: checking and planning work, the engine lands in issue #4".into())
 }
 
 fn table<'a>(output: &'a MeasureOutput, name: &str) -> Result<&'a Table, String> {
-    output.tables.iter().find(|(n, _)| n == name).map(|(_, t)| t).ok_or_else(|| format!("input table `{name}` missing"))
+    output
+        .tables
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, t)| t)
+        .ok_or_else(|| format!("input table `{name}` missing"))
 }
 
 fn scalar(outputs: &[&MeasureOutput], name: &str) -> Result<f64, String> {
@@ -38,15 +230,20 @@ fn scalar(outputs: &[&MeasureOutput], name: &str) -> Result<f64, String> {
 }
 
 fn f64s<'a>(t: &'a Table, name: &str) -> Result<&'a [f64], String> {
-    t.column_f64(name).ok_or_else(|| format!("column `{name}` missing"))
+    t.column_f64(name)
+        .ok_or_else(|| format!("column `{name}` missing"))
 }
 
 /// A percolation measurement. Inputs: `[bed, run]`, or for trapping_probability
 /// `[run, critical_velocity, the other measurements…]`.
-pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureOutput]) -> Result<MeasureOutput, String> {
+pub fn percolation_measure(
+    measure: &Measure,
+    scene: &Scene,
+    inputs: &[&MeasureOutput],
+) -> Result<MeasureOutput, String> {
     let d_l = scene.scales.d_l;
     let dt = match scene.experiment {
-        crate::scene::Experiment::Percolation { dt, .. } => dt,
+        Experiment::Percolation { dt, .. } => dt,
         _ => return Err("not a percolation scene".into()),
     };
     if let Measure::TrappingProbability = measure {
@@ -58,7 +255,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
         let p_t = measure::horizontal_velocity::cdf_at(
             f64s(samples, "v_hor_vg")?,
             f64s(samples, "z_dl")?,
-            samples.column_bool("in_contact").ok_or("column `in_contact` missing")?,
+            samples
+                .column_bool("in_contact")
+                .ok_or("column `in_contact` missing")?,
             z0_dl,
             v_cr_vg,
         );
@@ -67,7 +266,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
     let (bed, run) = (inputs[0], inputs[1]);
     let fines = table(run, "fines")?;
     let z = f64s(fines, "z_dl")?;
-    let state = fines.column_string("state").ok_or("column `state` missing")?;
+    let state = fines
+        .column_string("state")
+        .ok_or("column `state` missing")?;
     let z_bottom_dl = -scalar(&[bed], "bed_height_dl")?;
     Ok(match measure {
         Measure::TrapDepth { below, bins } => {
@@ -89,7 +290,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
             output
         }
         Measure::ContactFraction => {
-            let contacts = fines.column_u64("contacts_at_end").ok_or("column `contacts_at_end` missing")?;
+            let contacts = fines
+                .column_u64("contacts_at_end")
+                .ok_or("column `contacts_at_end` missing")?;
             let (fraction, _) = measure::contact_fraction::single_contact_fraction(state, contacts);
             measure::contact_fraction::output(fraction)
         }
@@ -98,7 +301,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
             let (centres, free, all) = measure::horizontal_velocity::pdf(
                 f64s(samples, "v_hor_vg")?,
                 f64s(samples, "z_dl")?,
-                samples.column_bool("in_contact").ok_or("column `in_contact` missing")?,
+                samples
+                    .column_bool("in_contact")
+                    .ok_or("column `in_contact` missing")?,
                 trap_depth_z0(scene) / d_l,
                 *bins,
             );
@@ -106,9 +311,17 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
         }
         Measure::Positions { .. } => {
             let snapshots = table(run, "positions")?;
-            MeasureOutput { tables: vec![("positions".into(), snapshots.clone())], scalars: vec![] }
+            MeasureOutput {
+                tables: vec![("positions".into(), snapshots.clone())],
+                scalars: vec![],
+            }
         }
-        other => return Err(format!("`{}` is not a percolation measurement", other.keyword())),
+        other => {
+            return Err(format!(
+                "`{}` is not a percolation measurement",
+                other.keyword()
+            ));
+        }
     })
 }
 
