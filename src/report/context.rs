@@ -145,7 +145,8 @@ pub fn point_groups(scenario: &Scenario) -> PointGroups {
     }
     PointGroups {
         by_figure,
-        by_curve: (x_name, curves),
+        x_name,
+        curves,
     }
 }
 
