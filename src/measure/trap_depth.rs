@@ -206,7 +206,7 @@ mod tests {
     fn truncated_mle_inverts_its_mean() {
         let length = 30.0;
         for lambda in [1.0, 5.3, 20.0, 100.0] {
-            let mean = lambda - length / (length / lambda as f64).exp_m1();
+            let mean = lambda - length / (length / lambda).exp_m1();
             let depths = vec![mean; 3];
             assert!((truncated_lambda(&depths, length) / lambda - 1.0).abs() < 1e-9);
         }

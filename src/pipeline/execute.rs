@@ -39,20 +39,30 @@ fn solver_accuracy(scene: &Scene) -> MeasureOutput {
             rows.iter().map(|r| r.steps_per_solve).collect(),
         )
         .f64(
-            "seconds_per_solve",
-            rows.iter().map(|r| r.seconds_per_solve).collect(),
-        )
-        .f64(
             "error_e_eff_bo0",
             rows.iter().map(|r| r.error_e_eff_bo0).collect(),
         );
+    // Wall-clock timings are not reproducible: they stay out of the published tables and
+    // reach the report only through the stage-internal table.
+    let timing = Table::new()
+        .f64("rtol", rows.iter().map(|r| r.rtol).collect())
+        .f64(
+            "seconds_per_solve",
+            rows.iter().map(|r| r.seconds_per_solve).collect(),
+        );
     MeasureOutput {
-        tables: vec![("solver_accuracy".into(), table)],
+        tables: vec![
+            ("solver_accuracy".into(), table),
+            (SOLVER_TIMING.into(), timing),
+        ],
         scalars: vec![],
     }
 }
 
 const SCALARS: &str = "scalars.json";
+
+/// Stage-internal table of the solver's seconds per solve (see [`super::assemble::RAW_PREFIX`]).
+pub const SOLVER_TIMING: &str = "raw_solver_timing";
 
 pub fn to_artifacts(output: &MeasureOutput) -> Result<Artifacts, String> {
     let mut artifacts = Artifacts::default();

@@ -2,7 +2,7 @@
 //! stage through the content-addressed cache, then assemble the run's tables and report.
 
 mod assemble;
-mod execute;
+pub mod execute;
 pub mod key;
 pub mod progress;
 pub mod runner;

@@ -50,7 +50,7 @@ impl StageKind {
             StageKind::Restitution => 1,
             StageKind::CriticalVelocity => 1,
             StageKind::ForceCurve => 1,
-            StageKind::SolverAccuracy => 1,
+            StageKind::SolverAccuracy => 2,
             StageKind::Bed => 1,
             StageKind::Pair => 1,
             StageKind::Percolation => 1,

@@ -6,6 +6,7 @@ use super::context::{self, Section};
 use super::context::{ReportParts, new_figure};
 use super::plot::{Series, Style};
 use crate::pipeline::RunOutputs;
+use crate::pipeline::execute::SOLVER_TIMING;
 use crate::tables::{self, Table};
 
 /// Figures (written as SVG next to the report) and extra sections for a collision run.
@@ -93,7 +94,20 @@ pub fn build(outputs: &RunOutputs) -> Result<ReportParts, String> {
 
     if let Some(table) = context::table(outputs, "solver_accuracy") {
         let first_point = table_points(table).first().copied().unwrap_or(0);
-        let rows = filter_point(table, first_point);
+        let mut rows = filter_point(table, first_point);
+        // Seconds per solve come from the stage-internal timing table (not reproducible,
+        // so not in solver_accuracy.parquet).
+        let timing = outputs
+            .stages
+            .iter()
+            .find(|s| {
+                s.point == first_point && s.output.tables.iter().any(|(n, _)| n == SOLVER_TIMING)
+            })
+            .and_then(|s| s.output.tables.iter().find(|(n, _)| n == SOLVER_TIMING))
+            .and_then(|(_, t)| t.column_f64("seconds_per_solve"));
+        if let Some(seconds) = timing.filter(|s| s.len() == rows.len()) {
+            rows = rows.f64("seconds_per_solve", seconds.to_vec());
+        }
         sections.push(Section {
             title: "Cost against error of the normal-collision solver".into(),
             body: format!(
