@@ -204,7 +204,7 @@ mod tests {
 
     #[test]
     fn truncated_mle_inverts_its_mean() {
-        let length = 30.0;
+        let length: f64 = 30.0;
         for lambda in [1.0, 5.3, 20.0, 100.0] {
             let mean = lambda - length / (length / lambda).exp_m1();
             let depths = vec![mean; 3];
