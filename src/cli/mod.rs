@@ -39,6 +39,8 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// List the language: blocks and their keys, contact models, measurements, scales.
+    List,
     /// Print the stages of a scenario with their keys and whether the cache holds them.
     Plan {
         file: PathBuf,
@@ -99,6 +101,10 @@ pub fn main() -> i32 {
         }
         Command::Check { files, common } => check(&files, &common),
         Command::Plan { file, common } => plan(&file, &common),
+        Command::List => {
+            print!("{}", dsl::registry::describe());
+            0
+        }
     }
 }
 

@@ -53,9 +53,13 @@ fn plural(d: Dim) -> String {
         .strip_prefix("a ")
         .or_else(|| w.strip_prefix("an "))
         .unwrap_or(&w);
+    let plural_of = |noun: &str| match noun.strip_suffix('y') {
+        Some(stem) => format!("{stem}ies"),
+        None => format!("{noun}s"),
+    };
     match w.split_once(' ') {
-        Some((noun, rest)) => format!("{noun}s {rest}"),
-        None => format!("{w}s"),
+        Some((noun, rest)) => format!("{} {rest}", plural_of(noun)),
+        None => plural_of(w),
     }
 }
 
