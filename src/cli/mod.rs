@@ -79,8 +79,16 @@ pub fn main() -> i32 {
         }
     };
     match cli.command {
-        Command::Run { files, common, out, threads } => {
-            let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build() {
+        Command::Run {
+            files,
+            common,
+            out,
+            threads,
+        } => {
+            let pool = match rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+            {
                 Ok(p) => p,
                 Err(e) => {
                     eprintln!("error: cannot start {threads:?} threads: {e}");
@@ -98,7 +106,11 @@ pub fn main() -> i32 {
 fn load(file: Option<&Path>, common: &Common) -> Result<Scenario, i32> {
     let loaded = match file {
         Some(path) => dsl::load_file(path, &common.set),
-        None => dsl::load_source(Path::new("<embedded>/quickstart.scn"), dsl::QUICKSTART, &common.set),
+        None => dsl::load_source(
+            Path::new("<embedded>/quickstart.scn"),
+            dsl::QUICKSTART,
+            &common.set,
+        ),
     };
     loaded.map_err(|diagnostics| {
         eprint!("{}", diagnostics.render());
@@ -140,7 +152,8 @@ fn run(files: &[PathBuf], common: &Common, out: Option<&Path>) -> i32 {
             scenario.points.len(),
             if scenario.points.len() == 1 { "" } else { "s" }
         ));
-        let (outputs, records, _warnings) = match pipeline::run_stages(scenario, &store, &progress) {
+        let (outputs, records, _warnings) = match pipeline::run_stages(scenario, &store, &progress)
+        {
             Ok(r) => r,
             Err(e) => {
                 progress.end_work();
@@ -162,7 +175,11 @@ fn run(files: &[PathBuf], common: &Common, out: Option<&Path>) -> i32 {
                 ));
             }
             Err(e) => {
-                eprintln!("error: {}: writing outputs to {}: {e}", scenario.path.display(), out_dir.display());
+                eprintln!(
+                    "error: {}: writing outputs to {}: {e}",
+                    scenario.path.display(),
+                    out_dir.display()
+                );
                 code = 1;
             }
         }
@@ -190,8 +207,17 @@ fn describe(scenario: &Scenario) -> String {
         scenario.name,
         first.experiment.keyword(),
         scenario.points.len(),
-        if scenario.swept.is_empty() { String::new() } else { format!(" (sweep over {})", scenario.swept.join(", ")) },
-        first.measures.iter().map(|m| m.keyword()).collect::<Vec<_>>().join(", "),
+        if scenario.swept.is_empty() {
+            String::new()
+        } else {
+            format!(" (sweep over {})", scenario.swept.join(", "))
+        },
+        first
+            .measures
+            .iter()
+            .map(|m| m.keyword())
+            .collect::<Vec<_>>()
+            .join(", "),
     );
     let stages = pipeline::plan(scenario);
     let mut names: Vec<&str> = Vec::new();
@@ -200,7 +226,12 @@ fn describe(scenario: &Scenario) -> String {
             names.push(s.kind.name());
         }
     }
-    text += &format!("  stages      {} per point ({} in all): {}\n", names.len(), stages.len(), names.join(" → "));
+    text += &format!(
+        "  stages      {} per point ({} in all): {}\n",
+        names.len(),
+        stages.len(),
+        names.join(" → ")
+    );
     text
 }
 
@@ -212,8 +243,18 @@ fn plan(file: &Path, common: &Common) -> i32 {
     let store = Store::new(common.cache_dir());
     println!("{:<6} {:<22} {:<12} {}", "point", "stage", "key", "cache");
     for stage in pipeline::plan(&scenario) {
-        let status = if store.contains(&stage.key) { "hit" } else { "miss" };
-        println!("{:<6} {:<22} {:<12} {}", stage.point, stage.kind.name(), stage.key.short(), status);
+        let status = if store.contains(&stage.key) {
+            "hit"
+        } else {
+            "miss"
+        };
+        println!(
+            "{:<6} {:<22} {:<12} {}",
+            stage.point,
+            stage.kind.name(),
+            stage.key.short(),
+            status
+        );
     }
     0
 }

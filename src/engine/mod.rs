@@ -7,8 +7,11 @@
 //! - [`grid`]: the static neighbour structure of the bed (candidate spheres per cell, and a
 //!   conservative clearance for exact free flight).
 //! - [`pair`]: the two-particle experiment (one fine dropped onto one fixed sphere, §10, §14.6).
+//! - [`percolation`]: the percolation experiment (many independent fines through the bed,
+//!   with exact free flight and retirement, §10, §14.5, issue #5).
 
 pub mod fine;
 pub mod grid;
 pub mod integrator;
 pub mod pair;
+pub mod percolation;

@@ -18,8 +18,14 @@ pub fn collisions_per_dl(
     z_bottom_dl: f64,
     debounce_s: f64,
 ) -> (f64, f64) {
-    let descent: f64 = fine_z_end_dl.iter().map(|&z| (z0_dl - z.max(z_bottom_dl)).max(0.0)).sum();
-    let below = event_z_dl.iter().zip(event_free_before_s).filter(|(z, _)| **z < z0_dl);
+    let descent: f64 = fine_z_end_dl
+        .iter()
+        .map(|&z| (z0_dl - z.max(z_bottom_dl)).max(0.0))
+        .sum();
+    let below = event_z_dl
+        .iter()
+        .zip(event_free_before_s)
+        .filter(|(z, _)| **z < z0_dl);
     let (mut all, mut debounced) = (0usize, 0usize);
     for (_, &free) in below {
         all += 1;
@@ -27,7 +33,11 @@ pub fn collisions_per_dl(
             debounced += 1;
         }
     }
-    if descent > 0.0 { (all as f64 / descent, debounced as f64 / descent) } else { (f64::NAN, f64::NAN) }
+    if descent > 0.0 {
+        (all as f64 / descent, debounced as f64 / descent)
+    } else {
+        (f64::NAN, f64::NAN)
+    }
 }
 
 pub fn output(k_dl: f64, k_dl_debounced: f64) -> MeasureOutput {

@@ -4,15 +4,26 @@
 use super::{MeasureOutput, Scalar};
 
 pub fn single_contact_fraction(state: &[String], contacts_at_end: &[u64]) -> (f64, usize) {
-    let trapped: Vec<u64> =
-        state.iter().zip(contacts_at_end).filter(|(s, _)| *s == "trapped").map(|(_, &c)| c).collect();
+    let trapped: Vec<u64> = state
+        .iter()
+        .zip(contacts_at_end)
+        .filter(|(s, _)| *s == "trapped")
+        .map(|(_, &c)| c)
+        .collect();
     let single = trapped.iter().filter(|&&c| c == 1).count();
-    let fraction = if trapped.is_empty() { f64::NAN } else { single as f64 / trapped.len() as f64 };
+    let fraction = if trapped.is_empty() {
+        f64::NAN
+    } else {
+        single as f64 / trapped.len() as f64
+    };
     (fraction, trapped.len())
 }
 
 pub fn output(fraction: f64) -> MeasureOutput {
-    MeasureOutput { tables: vec![], scalars: vec![("single_contact_fraction".into(), Scalar::Number(fraction))] }
+    MeasureOutput {
+        tables: vec![],
+        scalars: vec![("single_contact_fraction".into(), Scalar::Number(fraction))],
+    }
 }
 
 #[cfg(test)]
@@ -21,7 +32,9 @@ mod tests {
 
     #[test]
     fn fraction_of_trapped_on_one_sphere() {
-        let state: Vec<String> = ["trapped", "trapped", "exited", "trapped"].map(String::from).to_vec();
+        let state: Vec<String> = ["trapped", "trapped", "exited", "trapped"]
+            .map(String::from)
+            .to_vec();
         let (f, n) = single_contact_fraction(&state, &[1, 2, 0, 1]);
         assert_eq!(n, 3);
         assert!((f - 2.0 / 3.0).abs() < 1e-15);

@@ -21,9 +21,21 @@ pub fn force_curve(scene: &Scene) -> MeasureOutput {
     let table = Table::new()
         .u64("point", vec![scene.point as u64; samples.len()])
         .f64("overlap_m", samples.iter().map(|s| s.overlap).collect())
-        .f64("overlap_df", samples.iter().map(|s| s.overlap / d_f).collect())
+        .f64(
+            "overlap_df",
+            samples.iter().map(|s| s.overlap / d_f).collect(),
+        )
         .f64("force_n", samples.iter().map(|s| s.force).collect())
-        .f64("force_over_weight", samples.iter().map(|s| s.force / weight).collect())
-        .string("branch", samples.iter().map(|s| s.branch.to_string()).collect());
-    MeasureOutput { tables: vec![("force_curve".into(), table)], scalars: vec![] }
+        .f64(
+            "force_over_weight",
+            samples.iter().map(|s| s.force / weight).collect(),
+        )
+        .string(
+            "branch",
+            samples.iter().map(|s| s.branch.to_string()).collect(),
+        );
+    MeasureOutput {
+        tables: vec![("force_curve".into(), table)],
+        scalars: vec![],
+    }
 }

@@ -6,9 +6,20 @@ use super::{MeasureOutput, Scalar};
 use crate::tables::Table;
 
 /// PDF over `bins` equal bins of v_hor/v_g on [0, max]; returns (centres, pdf_free, pdf_all).
-pub fn pdf(v_hor_vg: &[f64], z_dl: &[f64], in_contact: &[bool], z0_dl: f64, bins: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    let below: Vec<(f64, bool)> =
-        v_hor_vg.iter().zip(z_dl).zip(in_contact).filter(|((_, z), _)| **z < z0_dl).map(|((v, _), c)| (*v, *c)).collect();
+pub fn pdf(
+    v_hor_vg: &[f64],
+    z_dl: &[f64],
+    in_contact: &[bool],
+    z0_dl: f64,
+    bins: usize,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let below: Vec<(f64, bool)> = v_hor_vg
+        .iter()
+        .zip(z_dl)
+        .zip(in_contact)
+        .filter(|((_, z), _)| **z < z0_dl)
+        .map(|((v, _), c)| (*v, *c))
+        .collect();
     let max = below.iter().map(|(v, _)| *v).fold(0.0f64, f64::max);
     let top = if max > 0.0 { max * (1.0 + 1e-12) } else { 1.0 };
     let width = top / bins as f64;
@@ -21,10 +32,23 @@ pub fn pdf(v_hor_vg: &[f64], z_dl: &[f64], in_contact: &[bool], z0_dl: f64, bins
                 total += 1;
             }
         }
-        counts.iter().map(|&c| if total > 0 { c as f64 / (total as f64 * width) } else { 0.0 }).collect::<Vec<_>>()
+        counts
+            .iter()
+            .map(|&c| {
+                if total > 0 {
+                    c as f64 / (total as f64 * width)
+                } else {
+                    0.0
+                }
+            })
+            .collect::<Vec<_>>()
     };
     let centres = (0..bins).map(|i| (i as f64 + 0.5) * width).collect();
-    (centres, histogram(&|contact| !contact), histogram(&|_| true))
+    (
+        centres,
+        histogram(&|contact| !contact),
+        histogram(&|_| true),
+    )
 }
 
 /// The centre of the fullest bin.
@@ -40,7 +64,13 @@ pub fn peak(centres: &[f64], pdf: &[f64]) -> f64 {
 
 /// Empirical CDF of the free samples below z0 at `v_cr_vg`: the trapping probability per
 /// collision `P_t = ∫₀^{v_cr} PDF(v_hor)` (§11.4).
-pub fn cdf_at(v_hor_vg: &[f64], z_dl: &[f64], in_contact: &[bool], z0_dl: f64, v_cr_vg: f64) -> f64 {
+pub fn cdf_at(
+    v_hor_vg: &[f64],
+    z_dl: &[f64],
+    in_contact: &[bool],
+    z0_dl: f64,
+    v_cr_vg: f64,
+) -> f64 {
     let free: Vec<f64> = v_hor_vg
         .iter()
         .zip(z_dl)
@@ -54,7 +84,12 @@ pub fn cdf_at(v_hor_vg: &[f64], z_dl: &[f64], in_contact: &[bool], z0_dl: f64, v
     free.iter().filter(|&&v| v < v_cr_vg).count() as f64 / free.len() as f64
 }
 
-pub fn output(point: usize, centres: Vec<f64>, pdf_free: Vec<f64>, pdf_all: Vec<f64>) -> MeasureOutput {
+pub fn output(
+    point: usize,
+    centres: Vec<f64>,
+    pdf_free: Vec<f64>,
+    pdf_all: Vec<f64>,
+) -> MeasureOutput {
     let v_peak = peak(&centres, &pdf_free);
     let table = Table::new()
         .u64("point", vec![point as u64; centres.len()])

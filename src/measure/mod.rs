@@ -1,12 +1,12 @@
 //! Measurements: each turns physics or engine output into tables and summary scalars.
 //! One file per measurement; every one returns a plain [`MeasureOutput`].
 
-pub mod critical_velocity;
-pub mod force_curve;
-pub mod restitution;
 pub mod collisions;
 pub mod contact_fraction;
+pub mod critical_velocity;
+pub mod force_curve;
 pub mod horizontal_velocity;
+pub mod restitution;
 pub mod trap_depth;
 pub mod trapping_probability;
 

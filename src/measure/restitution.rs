@@ -23,8 +23,20 @@ pub fn restitution(scene: &Scene) -> MeasureOutput {
         .f64("v0_vg", solutions.iter().map(|s| s.v0 / v_g).collect())
         .f64("e_eff", solutions.iter().map(|s| s.e_eff).collect())
         .bool("stuck", solutions.iter().map(|s| s.stuck).collect())
-        .f64("contact_time_s", solutions.iter().map(|s| s.contact_time).collect())
-        .f64("max_overlap_m", solutions.iter().map(|s| s.max_overlap).collect())
-        .u64("solver_steps", solutions.iter().map(|s| s.steps as u64).collect());
-    MeasureOutput { tables: vec![("restitution".into(), table)], scalars: vec![] }
+        .f64(
+            "contact_time_s",
+            solutions.iter().map(|s| s.contact_time).collect(),
+        )
+        .f64(
+            "max_overlap_m",
+            solutions.iter().map(|s| s.max_overlap).collect(),
+        )
+        .u64(
+            "solver_steps",
+            solutions.iter().map(|s| s.steps as u64).collect(),
+        );
+    MeasureOutput {
+        tables: vec![("restitution".into(), table)],
+        scalars: vec![],
+    }
 }

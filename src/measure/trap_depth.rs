@@ -27,7 +27,13 @@ pub struct TrapDepth {
 }
 
 /// `z_dl`, `state` are the columns of `fines`; `z_bottom_dl` the bed bottom; `z0_dl` = below.
-pub fn estimate(z_dl: &[f64], state: &[String], z0_dl: f64, z_bottom_dl: f64, bins: usize) -> TrapDepth {
+pub fn estimate(
+    z_dl: &[f64],
+    state: &[String],
+    z0_dl: f64,
+    z_bottom_dl: f64,
+    bins: usize,
+) -> TrapDepth {
     let length = z0_dl - z_bottom_dl;
     let count = |s: &str| state.iter().filter(|x| *x == s).count();
     let mut depths = Vec::new();
@@ -45,10 +51,24 @@ pub fn estimate(z_dl: &[f64], state: &[String], z0_dl: f64, z_bottom_dl: f64, bi
         }
     }
     let n = depths.len();
-    let inv_lambda = if exposure > 0.0 { n as f64 / exposure } else { f64::NAN };
-    let inv_lambda_err = if exposure > 0.0 { (n as f64).sqrt() / exposure } else { f64::NAN };
+    let inv_lambda = if exposure > 0.0 {
+        n as f64 / exposure
+    } else {
+        f64::NAN
+    };
+    let inv_lambda_err = if exposure > 0.0 {
+        (n as f64).sqrt() / exposure
+    } else {
+        f64::NAN
+    };
     let lambda_dl = 1.0 / inv_lambda;
-    let passed = n + count("exited") + z_dl.iter().zip(state).filter(|(z, s)| *s == "free" && **z < z0_dl).count();
+    let passed = n
+        + count("exited")
+        + z_dl
+            .iter()
+            .zip(state)
+            .filter(|(z, s)| *s == "free" && **z < z0_dl)
+            .count();
     let width = length / bins as f64;
     let mut counts = vec![0usize; bins];
     for &s in &depths {
@@ -60,9 +80,17 @@ pub fn estimate(z_dl: &[f64], state: &[String], z0_dl: f64, z_bottom_dl: f64, bi
         .enumerate()
         .map(|(i, &c)| {
             let s = (i as f64 + 0.5) * width;
-            let pdf = if passed > 0 { c as f64 / (passed as f64 * width) } else { 0.0 };
+            let pdf = if passed > 0 {
+                c as f64 / (passed as f64 * width)
+            } else {
+                0.0
+            };
             // The fitted density of depths among the fines that passed z0: e^{−s/λ}/λ.
-            let fit = if lambda_dl.is_finite() { (-s / lambda_dl).exp() / lambda_dl } else { 0.0 };
+            let fit = if lambda_dl.is_finite() {
+                (-s / lambda_dl).exp() / lambda_dl
+            } else {
+                0.0
+            };
             (z0_dl - s, pdf, fit)
         })
         .collect();
@@ -94,7 +122,11 @@ pub fn truncated_lambda(depths: &[f64], length: f64) -> f64 {
     let (mut lo, mut hi) = (1e-9 * length, 1e9 * length);
     for _ in 0..200 {
         let mid = (lo * hi).sqrt();
-        if model(mid) < mean { lo = mid } else { hi = mid }
+        if model(mid) < mean {
+            lo = mid
+        } else {
+            hi = mid
+        }
         if hi / lo < 1.0 + 1e-13 {
             break;
         }
@@ -116,7 +148,10 @@ pub fn output(point: usize, result: &TrapDepth) -> MeasureOutput {
             ("lambda_dl".into(), number(result.lambda_dl)),
             ("inv_lambda".into(), number(result.inv_lambda)),
             ("inv_lambda_err".into(), number(result.inv_lambda_err)),
-            ("lambda_truncated_dl".into(), number(result.lambda_truncated_dl)),
+            (
+                "lambda_truncated_dl".into(),
+                number(result.lambda_truncated_dl),
+            ),
             ("trapped".into(), number(result.trapped as f64)),
             ("exited".into(), number(result.exited as f64)),
             ("free".into(), number(result.free as f64)),
@@ -150,9 +185,17 @@ mod tests {
         }
         let r = estimate(&z, &state, z0, z0 - length, 40);
         let se = r.lambda_dl / (r.trapped_below as f64).sqrt();
-        assert!((r.lambda_dl - lambda).abs() < 4.0 * se, "{} vs {lambda} ± {se}", r.lambda_dl);
+        assert!(
+            (r.lambda_dl - lambda).abs() < 4.0 * se,
+            "{} vs {lambda} ± {se}",
+            r.lambda_dl
+        );
         // The truncated MLE (exits ignored) also targets λ.
-        assert!((r.lambda_truncated_dl - lambda).abs() < 6.0 * se, "{}", r.lambda_truncated_dl);
+        assert!(
+            (r.lambda_truncated_dl - lambda).abs() < 6.0 * se,
+            "{}",
+            r.lambda_truncated_dl
+        );
         // The PDF matches its fit in the first bins (counts ~ 2000/bin: 10 % is > 4 σ).
         for &(_, pdf, fit) in &r.histogram[..4] {
             assert!((pdf / fit - 1.0).abs() < 0.1, "{pdf} vs {fit}");

@@ -13,7 +13,10 @@ pub fn output(p_t: f64, k_dl: f64) -> MeasureOutput {
         tables: vec![],
         scalars: vec![
             ("p_t".into(), Scalar::Number(p_t)),
-            ("collision_prediction".into(), Scalar::Number(collision_prediction(k_dl, p_t))),
+            (
+                "collision_prediction".into(),
+                Scalar::Number(collision_prediction(k_dl, p_t)),
+            ),
         ],
     }
 }

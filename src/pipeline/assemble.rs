@@ -44,7 +44,13 @@ pub fn write_outputs(
 ) -> Result<Vec<PathBuf>, String> {
     let summary = summary_table(scenario, stages)?;
     let combined = combined_tables(stages)?;
-    let outputs = RunOutputs { scenario, stages, records, summary, tables: combined };
+    let outputs = RunOutputs {
+        scenario,
+        stages,
+        records,
+        summary,
+        tables: combined,
+    };
     let mut written = Vec::new();
     let mut write_table = |name: &str, table: &Table| -> Result<(), String> {
         let path = out_dir.join(format!("{name}.parquet"));
@@ -56,10 +62,14 @@ pub fn write_outputs(
     for (name, table) in &outputs.tables {
         write_table(name, table)?;
     }
-    let run_json = serde_json::to_vec_pretty(&RunJson { scenario: &scenario.name, stages: records })
-        .map_err(|e| e.to_string())?;
+    let run_json = serde_json::to_vec_pretty(&RunJson {
+        scenario: &scenario.name,
+        stages: records,
+    })
+    .map_err(|e| e.to_string())?;
     let run_path = out_dir.join("run.json");
-    report::write_atomic(&run_path, &run_json).map_err(|e| format!("{}: {e}", run_path.display()))?;
+    report::write_atomic(&run_path, &run_json)
+        .map_err(|e| format!("{}: {e}", run_path.display()))?;
     written.push(run_path);
     written.extend(report::write_report(&outputs, out_dir)?);
     Ok(written)
@@ -70,7 +80,11 @@ fn summary_table(scenario: &Scenario, stages: &[StageOutput]) -> Result<Table, S
     let mut table = Table::new().u64("point", (0..points as u64).collect());
     // One column per `let` variable, SI value or canonical model text.
     for (index, name) in scenario.lets.iter().enumerate() {
-        let values: Vec<&VariableValue> = scenario.points.iter().map(|p| &p.variables[index].value).collect();
+        let values: Vec<&VariableValue> = scenario
+            .points
+            .iter()
+            .map(|p| &p.variables[index].value)
+            .collect();
         if values.iter().all(|v| matches!(v, VariableValue::Number(_))) {
             let numbers = values
                 .iter()
@@ -129,7 +143,13 @@ fn summary_table(scenario: &Scenario, stages: &[StageOutput]) -> Result<Table, S
         }
     }
     let wall = (0..points)
-        .map(|p| stages.iter().filter(|s| s.points.contains(&p)).map(|s| s.compute_seconds).sum())
+        .map(|p| {
+            stages
+                .iter()
+                .filter(|s| s.points.contains(&p))
+                .map(|s| s.compute_seconds)
+                .sum()
+        })
         .collect();
     Ok(table.f64("wall_s", wall))
 }

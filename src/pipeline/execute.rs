@@ -34,10 +34,22 @@ fn solver_accuracy(scene: &Scene) -> MeasureOutput {
     let table = Table::new()
         .u64("point", vec![scene.point as u64; rows.len()])
         .f64("rtol", rows.iter().map(|r| r.rtol).collect())
-        .f64("steps_per_solve", rows.iter().map(|r| r.steps_per_solve).collect())
-        .f64("seconds_per_solve", rows.iter().map(|r| r.seconds_per_solve).collect())
-        .f64("error_e_eff_bo0", rows.iter().map(|r| r.error_e_eff_bo0).collect());
-    MeasureOutput { tables: vec![("solver_accuracy".into(), table)], scalars: vec![] }
+        .f64(
+            "steps_per_solve",
+            rows.iter().map(|r| r.steps_per_solve).collect(),
+        )
+        .f64(
+            "seconds_per_solve",
+            rows.iter().map(|r| r.seconds_per_solve).collect(),
+        )
+        .f64(
+            "error_e_eff_bo0",
+            rows.iter().map(|r| r.error_e_eff_bo0).collect(),
+        );
+    MeasureOutput {
+        tables: vec![("solver_accuracy".into(), table)],
+        scalars: vec![],
+    }
 }
 
 const SCALARS: &str = "scalars.json";
@@ -57,11 +69,13 @@ pub fn from_artifacts(artifacts: &Artifacts) -> Result<MeasureOutput, String> {
     let mut output = MeasureOutput::default();
     for (file, bytes) in &artifacts.files {
         if let Some(name) = file.strip_suffix(".parquet") {
-            let table = tables::table_from_parquet_bytes(bytes).map_err(|e| format!("{file}: {e}"))?;
+            let table =
+                tables::table_from_parquet_bytes(bytes).map_err(|e| format!("{file}: {e}"))?;
             output.tables.push((name.to_string(), table));
         }
     }
     let scalars = artifacts.get(SCALARS).ok_or("missing scalars.json")?;
-    output.scalars = serde_json::from_slice::<Vec<(String, Scalar)>>(scalars).map_err(|e| e.to_string())?;
+    output.scalars =
+        serde_json::from_slice::<Vec<(String, Scalar)>>(scalars).map_err(|e| e.to_string())?;
     Ok(output)
 }

@@ -64,12 +64,40 @@ mod tests {
 
     #[test]
     fn every_part_changes_the_key() {
-        let base = StageKey::builder("collision", 1).value("v", &[1.0, 2.0]).finish();
-        assert_eq!(base, StageKey::builder("collision", 1).value("v", &[1.0, 2.0]).finish());
-        assert_ne!(base, StageKey::builder("collision", 2).value("v", &[1.0, 2.0]).finish());
-        assert_ne!(base, StageKey::builder("collisio", 1).value("v", &[1.0, 2.0]).finish());
-        assert_ne!(base, StageKey::builder("collision", 1).value("v", &[1.0, 2.5]).finish());
-        assert_ne!(base, StageKey::builder("collision", 1).value("v", &[1.0, 2.0]).input(&base).finish());
+        let base = StageKey::builder("collision", 1)
+            .value("v", &[1.0, 2.0])
+            .finish();
+        assert_eq!(
+            base,
+            StageKey::builder("collision", 1)
+                .value("v", &[1.0, 2.0])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collision", 2)
+                .value("v", &[1.0, 2.0])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collisio", 1)
+                .value("v", &[1.0, 2.0])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collision", 1)
+                .value("v", &[1.0, 2.5])
+                .finish()
+        );
+        assert_ne!(
+            base,
+            StageKey::builder("collision", 1)
+                .value("v", &[1.0, 2.0])
+                .input(&base)
+                .finish()
+        );
         // Length prefixes: moving a boundary between parts changes the key.
         assert_ne!(
             StageKey::builder("s", 1).text("ab").text("c").finish(),

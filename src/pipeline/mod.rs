@@ -1,14 +1,14 @@
 //! The pipeline around the stages: plan the stage graph of every sweep point, run each
 //! stage through the content-addressed cache, then assemble the run's tables and report.
 
+mod assemble;
+mod execute;
 pub mod key;
 pub mod progress;
 pub mod runner;
 pub mod stage;
-pub mod store;
-mod assemble;
-mod execute;
 mod stages;
+pub mod store;
 
 pub use assemble::{RunOutputs, write_outputs};
 pub use key::StageKey;
@@ -83,7 +83,8 @@ pub fn run_stages(
     for (index, planned) in plan.iter().enumerate() {
         let scene = &scenario.points[planned.point];
         let kind = planned.kind.clone();
-        let inputs: Vec<&MeasureOutput> = planned.inputs.iter().map(|&i| &outputs[i].output).collect();
+        let inputs: Vec<&MeasureOutput> =
+            planned.inputs.iter().map(|&i| &outputs[i].output).collect();
         let artifacts = runner.run(kind.name(), Some(planned.point), planned.key, |progress| {
             let output = execute::execute(&kind, scene, &inputs, progress)?;
             execute::to_artifacts(&output)

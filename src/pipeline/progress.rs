@@ -15,12 +15,20 @@ pub struct Progress {
 
 impl Progress {
     pub fn new(quiet: bool) -> Self {
-        Progress { quiet, terminal: std::io::stderr().is_terminal(), bar: Mutex::new(None) }
+        Progress {
+            quiet,
+            terminal: std::io::stderr().is_terminal(),
+            bar: Mutex::new(None),
+        }
     }
 
     /// A progress reporter that prints nothing (tests, library use).
     pub fn silent() -> Self {
-        Progress { quiet: true, terminal: false, bar: Mutex::new(None) }
+        Progress {
+            quiet: true,
+            terminal: false,
+            bar: Mutex::new(None),
+        }
     }
 
     pub fn is_quiet(&self) -> bool {
@@ -33,7 +41,10 @@ impl Progress {
         if self.quiet {
             return;
         }
-        let point = record.point.map(|p| format!(" point {p}")).unwrap_or_default();
+        let point = record
+            .point
+            .map(|p| format!(" point {p}"))
+            .unwrap_or_default();
         let status = if record.hit { "cached" } else { "ran" };
         self.println(&format!(
             "  {:<22}{:<10} {:<7} {:>9.3} s  {}",

@@ -30,7 +30,11 @@ pub struct StageError {
 impl std::fmt::Display for StageError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.point {
-            Some(p) => write!(f, "stage `{}` failed at sweep point {p}: {}", self.stage, self.message),
+            Some(p) => write!(
+                f,
+                "stage `{}` failed at sweep point {p}: {}",
+                self.stage, self.message
+            ),
             None => write!(f, "stage `{}` failed: {}", self.stage, self.message),
         }
     }
@@ -45,7 +49,12 @@ pub struct Runner<'a> {
 
 impl<'a> Runner<'a> {
     pub fn new(store: &'a Store, progress: &'a Progress) -> Self {
-        Runner { store, records: Vec::new(), warnings: Vec::new(), progress }
+        Runner {
+            store,
+            records: Vec::new(),
+            warnings: Vec::new(),
+            progress,
+        }
     }
 
     pub fn progress(&self) -> &Progress {
@@ -81,7 +90,9 @@ impl<'a> Runner<'a> {
         })?;
         artifacts.compute_seconds = started.elapsed().as_secs_f64();
         if let Err(e) = self.store.put(stage, &key, &artifacts) {
-            let message = format!("could not write the cache entry of `{stage}` ({e}); continuing without it");
+            let message = format!(
+                "could not write the cache entry of `{stage}` ({e}); continuing without it"
+            );
             self.progress.warn(&message);
             self.warnings.push(message);
         }
@@ -89,7 +100,14 @@ impl<'a> Runner<'a> {
         Ok(artifacts)
     }
 
-    fn finish(&mut self, stage: &str, point: Option<usize>, key: StageKey, hit: bool, started: Instant) {
+    fn finish(
+        &mut self,
+        stage: &str,
+        point: Option<usize>,
+        key: StageKey,
+        hit: bool,
+        started: Instant,
+    ) {
         let record = StageRecord {
             stage: stage.to_string(),
             point,

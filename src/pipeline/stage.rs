@@ -79,10 +79,18 @@ impl StageKind {
             StageKind::PercolationMeasure(measure) => {
                 return inputs
                     .iter()
-                    .fold(builder.value("measure", measure).value("scales", &scene.scales), |b, k| b.input(k))
+                    .fold(
+                        builder
+                            .value("measure", measure)
+                            .value("scales", &scene.scales),
+                        |b, k| b.input(k),
+                    )
                     .finish();
             }
-            _ => builder.value("large", &scene.large).value("fine", &scene.fine).value("scales", &scene.scales),
+            _ => builder
+                .value("large", &scene.large)
+                .value("fine", &scene.fine)
+                .value("scales", &scene.scales),
         };
         let builder = match self {
             StageKind::Restitution => builder
@@ -97,7 +105,9 @@ impl StageKind {
                     Measure::ForceCurve { overlaps } => Some(overlaps),
                     _ => None,
                 });
-                builder.value("normal", &scene.contact.normal).value("overlaps", &overlaps)
+                builder
+                    .value("normal", &scene.contact.normal)
+                    .value("overlaps", &overlaps)
             }
             StageKind::SolverAccuracy => builder.value("damping", &scene.contact.damping),
             StageKind::Pair => builder
@@ -122,34 +132,7 @@ fn collision_speeds(scene: &Scene) -> &[f64] {
     }
 }
 
-/// What the engine must record for the declared measurements (part of its key: a scene
-/// without `measure collisions` records no events and pays nothing for them).
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
-pub struct Recording {
-    pub collisions: bool,
-    pub horizontal_samples: bool,
-    /// Snapshot times, s.
-    pub snapshots: Vec<f64>,
-}
-
-impl Recording {
-    pub fn of(scene: &Scene) -> Self {
-        let mut recording = Recording::default();
-        for measure in &scene.measures {
-            match measure {
-                Measure::Collisions => recording.collisions = true,
-                Measure::HorizontalVelocity { .. } => recording.horizontal_samples = true,
-                Measure::TrappingProbability => {
-                    recording.collisions = true;
-                    recording.horizontal_samples = true;
-                }
-                Measure::Positions { at } => recording.snapshots.extend(at),
-                _ => {}
-            }
-        }
-        recording
-    }
-}
+pub use crate::engine::percolation::Recording;
 
 /// One planned stage of one sweep point, with the indices (in the plan) of its inputs.
 #[derive(Clone, Debug)]
@@ -168,11 +151,20 @@ fn implied_measures(scene: &Scene) -> Vec<Measure> {
         if !measures.iter().any(|m| matches!(m, Measure::Collisions)) {
             measures.push(Measure::Collisions);
         }
-        if !measures.iter().any(|m| matches!(m, Measure::HorizontalVelocity { .. })) {
+        if !measures
+            .iter()
+            .any(|m| matches!(m, Measure::HorizontalVelocity { .. }))
+        {
             measures.push(Measure::HorizontalVelocity { bins: 60 });
         }
-        if !measures.iter().any(|m| matches!(m, Measure::TrapDepth { .. })) {
-            measures.push(Measure::TrapDepth { below: -2.0 * scene.scales.d_l, bins: 40 });
+        if !measures
+            .iter()
+            .any(|m| matches!(m, Measure::TrapDepth { .. }))
+        {
+            measures.push(Measure::TrapDepth {
+                below: -2.0 * scene.scales.d_l,
+                bins: 40,
+            });
         }
     }
     // trapping_probability reads the other measurements' outputs, so it comes last.
@@ -189,7 +181,12 @@ pub fn plan_scene_into(scene: &Scene, plan: &mut Vec<PlannedStage>) {
         if let Some(existing) = plan.iter().position(|s| s.key == key) {
             return existing;
         }
-        plan.push(PlannedStage { kind, point: scene.point, key, inputs });
+        plan.push(PlannedStage {
+            kind,
+            point: scene.point,
+            key,
+            inputs,
+        });
         plan.len() - 1
     };
     match scene.experiment {

@@ -18,12 +18,21 @@ pub fn pair(_scene: &Scene) -> Result<MeasureOutput, String> {
     Err("the pair experiment is not available yet".into())
 }
 
-pub fn percolation(_scene: &Scene, _bed: &MeasureOutput, _progress: &Progress) -> Result<MeasureOutput, String> {
+pub fn percolation(
+    _scene: &Scene,
+    _bed: &MeasureOutput,
+    _progress: &Progress,
+) -> Result<MeasureOutput, String> {
     Err("percolation is not available yet: checking and planning work, the engine lands in issue #4".into())
 }
 
 fn table<'a>(output: &'a MeasureOutput, name: &str) -> Result<&'a Table, String> {
-    output.tables.iter().find(|(n, _)| n == name).map(|(_, t)| t).ok_or_else(|| format!("input table `{name}` missing"))
+    output
+        .tables
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, t)| t)
+        .ok_or_else(|| format!("input table `{name}` missing"))
 }
 
 fn scalar(outputs: &[&MeasureOutput], name: &str) -> Result<f64, String> {
@@ -38,12 +47,17 @@ fn scalar(outputs: &[&MeasureOutput], name: &str) -> Result<f64, String> {
 }
 
 fn f64s<'a>(t: &'a Table, name: &str) -> Result<&'a [f64], String> {
-    t.column_f64(name).ok_or_else(|| format!("column `{name}` missing"))
+    t.column_f64(name)
+        .ok_or_else(|| format!("column `{name}` missing"))
 }
 
 /// A percolation measurement. Inputs: `[bed, run]`, or for trapping_probability
 /// `[run, critical_velocity, the other measurements…]`.
-pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureOutput]) -> Result<MeasureOutput, String> {
+pub fn percolation_measure(
+    measure: &Measure,
+    scene: &Scene,
+    inputs: &[&MeasureOutput],
+) -> Result<MeasureOutput, String> {
     let d_l = scene.scales.d_l;
     let dt = match scene.experiment {
         crate::scene::Experiment::Percolation { dt, .. } => dt,
@@ -58,7 +72,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
         let p_t = measure::horizontal_velocity::cdf_at(
             f64s(samples, "v_hor_vg")?,
             f64s(samples, "z_dl")?,
-            samples.column_bool("in_contact").ok_or("column `in_contact` missing")?,
+            samples
+                .column_bool("in_contact")
+                .ok_or("column `in_contact` missing")?,
             z0_dl,
             v_cr_vg,
         );
@@ -67,7 +83,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
     let (bed, run) = (inputs[0], inputs[1]);
     let fines = table(run, "fines")?;
     let z = f64s(fines, "z_dl")?;
-    let state = fines.column_string("state").ok_or("column `state` missing")?;
+    let state = fines
+        .column_string("state")
+        .ok_or("column `state` missing")?;
     let z_bottom_dl = -scalar(&[bed], "bed_height_dl")?;
     Ok(match measure {
         Measure::TrapDepth { below, bins } => {
@@ -89,7 +107,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
             output
         }
         Measure::ContactFraction => {
-            let contacts = fines.column_u64("contacts_at_end").ok_or("column `contacts_at_end` missing")?;
+            let contacts = fines
+                .column_u64("contacts_at_end")
+                .ok_or("column `contacts_at_end` missing")?;
             let (fraction, _) = measure::contact_fraction::single_contact_fraction(state, contacts);
             measure::contact_fraction::output(fraction)
         }
@@ -98,7 +118,9 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
             let (centres, free, all) = measure::horizontal_velocity::pdf(
                 f64s(samples, "v_hor_vg")?,
                 f64s(samples, "z_dl")?,
-                samples.column_bool("in_contact").ok_or("column `in_contact` missing")?,
+                samples
+                    .column_bool("in_contact")
+                    .ok_or("column `in_contact` missing")?,
                 trap_depth_z0(scene) / d_l,
                 *bins,
             );
@@ -106,9 +128,17 @@ pub fn percolation_measure(measure: &Measure, scene: &Scene, inputs: &[&MeasureO
         }
         Measure::Positions { .. } => {
             let snapshots = table(run, "positions")?;
-            MeasureOutput { tables: vec![("positions".into(), snapshots.clone())], scalars: vec![] }
+            MeasureOutput {
+                tables: vec![("positions".into(), snapshots.clone())],
+                scalars: vec![],
+            }
         }
-        other => return Err(format!("`{}` is not a percolation measurement", other.keyword())),
+        other => {
+            return Err(format!(
+                "`{}` is not a percolation measurement",
+                other.keyword()
+            ));
+        }
     })
 }
 

@@ -75,16 +75,29 @@ impl Store {
         let text = match fs::read(&manifest_path) {
             Ok(t) => t,
             Err(e) if e.kind() == io::ErrorKind::NotFound => return Lookup::Miss,
-            Err(e) => return Lookup::Corrupt(format!("cannot read {}: {e}", manifest_path.display())),
+            Err(e) => {
+                return Lookup::Corrupt(format!("cannot read {}: {e}", manifest_path.display()));
+            }
         };
         let manifest: Manifest = match serde_json::from_slice(&text) {
             Ok(m) => m,
-            Err(e) => return Lookup::Corrupt(format!("{}: unreadable manifest ({e})", manifest_path.display())),
+            Err(e) => {
+                return Lookup::Corrupt(format!(
+                    "{}: unreadable manifest ({e})",
+                    manifest_path.display()
+                ));
+            }
         };
         if manifest.key != key.hex() {
-            return Lookup::Corrupt(format!("{}: manifest names another key", manifest_path.display()));
+            return Lookup::Corrupt(format!(
+                "{}: manifest names another key",
+                manifest_path.display()
+            ));
         }
-        let mut artifacts = Artifacts { compute_seconds: manifest.compute_seconds, ..Default::default() };
+        let mut artifacts = Artifacts {
+            compute_seconds: manifest.compute_seconds,
+            ..Default::default()
+        };
         for (name, hash) in &manifest.files {
             let path = dir.join(name);
             let bytes = match fs::read(&path) {
@@ -92,7 +105,10 @@ impl Store {
                 Err(e) => return Lookup::Corrupt(format!("{}: {e}", path.display())),
             };
             if blake3::hash(&bytes).to_hex().as_str() != hash {
-                return Lookup::Corrupt(format!("{}: content does not match its manifest hash", path.display()));
+                return Lookup::Corrupt(format!(
+                    "{}: content does not match its manifest hash",
+                    path.display()
+                ));
             }
             artifacts.files.insert(name.clone(), bytes);
         }
@@ -144,7 +160,8 @@ mod tests {
     use super::*;
 
     fn temp_root(tag: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("percolate-store-{tag}-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("percolate-store-{tag}-{}", std::process::id()));
         let _ = fs::remove_dir_all(&dir);
         dir
     }
@@ -154,7 +171,10 @@ mod tests {
         let store = Store::new(temp_root("rt"));
         let key = StageKey::builder("test", 1).text("hello").finish();
         assert!(matches!(store.get(&key), Lookup::Miss));
-        let mut a = Artifacts { compute_seconds: 1.5, ..Default::default() };
+        let mut a = Artifacts {
+            compute_seconds: 1.5,
+            ..Default::default()
+        };
         a.insert("x.bin", vec![1, 2, 3]);
         store.put("test", &key, &a).unwrap();
         match store.get(&key) {

@@ -2,8 +2,8 @@
 //! against Bo per restitution, the force law per contact law, and the solver's cost
 //! against its error.
 
-use super::context::{self, Section};
 use super::context::new_figure;
+use super::context::{self, Section};
 use super::plot::{Figure, Series, Style};
 use crate::pipeline::RunOutputs;
 use crate::tables::{self, Table};
@@ -17,16 +17,26 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
     if let Some(table) = context::table(outputs, "restitution") {
         for (figure_label, series_points) in &groups.by_figure {
             let mut figure = new_figure(
-                &format!("Effective restitution against impact speed{}", context::suffix(figure_label)),
+                &format!(
+                    "Effective restitution against impact speed{}",
+                    context::suffix(figure_label)
+                ),
                 "impact speed v0 / v_g",
                 "effective restitution e_eff",
             );
             figure.log_x = true;
             for (label, point) in series_points {
                 let (x, y) = columns_for_point(table, *point, "v0_vg", "e_eff");
-                figure.series.push(Series::new(label, x.into_iter().zip(y).collect(), Style::LinePoints));
+                figure.series.push(Series::new(
+                    label,
+                    x.into_iter().zip(y).collect(),
+                    Style::LinePoints,
+                ));
             }
-            figures.push((format!("restitution{}", context::file_suffix(figure_label)), figure));
+            figures.push((
+                format!("restitution{}", context::file_suffix(figure_label)),
+                figure,
+            ));
         }
     }
 
@@ -41,11 +51,15 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
             },
             "critical velocity v_cr / v_g",
         );
-        figure.log_x = curves.iter().all(|(_, pts)| pts.iter().all(|(x, _)| *x > 0.0));
+        figure.log_x = curves
+            .iter()
+            .all(|(_, pts)| pts.iter().all(|(x, _)| *x > 0.0));
         figure.log_y = true;
         for (label, points) in curves {
             let pts = points.iter().map(|(x, p)| (*x, v_cr[*p])).collect();
-            figure.series.push(Series::new(label, pts, Style::LinePoints));
+            figure
+                .series
+                .push(Series::new(label, pts, Style::LinePoints));
         }
         figures.push(("critical_velocity".into(), figure));
     }
@@ -62,8 +76,16 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
                 if x.is_empty() {
                     continue;
                 }
-                let name = if branch == "loading" { label.clone() } else { format!("{label} (unloading)") };
-                figure.series.push(Series::new(&name, x.into_iter().zip(y).collect(), Style::Line));
+                let name = if branch == "loading" {
+                    label.clone()
+                } else {
+                    format!("{label} (unloading)")
+                };
+                figure.series.push(Series::new(
+                    &name,
+                    x.into_iter().zip(y).collect(),
+                    Style::Line,
+                ));
             }
         }
         figures.push(("force_curve".into(), figure));
@@ -85,27 +107,47 @@ pub fn build(outputs: &RunOutputs) -> Result<(Vec<(String, Figure)>, Vec<Section
 }
 
 fn table_points(table: &Table) -> Vec<usize> {
-    let mut points: Vec<usize> = table.column_u64("point").unwrap_or_default().iter().map(|&p| p as usize).collect();
+    let mut points: Vec<usize> = table
+        .column_u64("point")
+        .unwrap_or_default()
+        .iter()
+        .map(|&p| p as usize)
+        .collect();
     points.dedup();
     points
 }
 
 fn filter_point(table: &Table, point: usize) -> Table {
-    let mask: Vec<bool> = table.column_u64("point").unwrap_or_default().iter().map(|&p| p as usize == point).collect();
+    let mask: Vec<bool> = table
+        .column_u64("point")
+        .unwrap_or_default()
+        .iter()
+        .map(|&p| p as usize == point)
+        .collect();
     table.filter(&mask)
 }
 
 fn columns_for_point(table: &Table, point: usize, x: &str, y: &str) -> (Vec<f64>, Vec<f64>) {
     let t = filter_point(table, point);
-    (t.column_f64(x).unwrap_or_default().to_vec(), t.column_f64(y).unwrap_or_default().to_vec())
+    (
+        t.column_f64(x).unwrap_or_default().to_vec(),
+        t.column_f64(y).unwrap_or_default().to_vec(),
+    )
 }
 
 fn branch_columns(table: &Table, point: usize, branch: &str) -> (Vec<f64>, Vec<f64>) {
     let points = table.column_u64("point").unwrap_or_default();
     let branches = table.column_string("branch").unwrap_or_default();
-    let mask: Vec<bool> =
-        points.iter().zip(branches).map(|(&p, b)| p as usize == point && b == branch).collect();
+    let mask: Vec<bool> = points
+        .iter()
+        .zip(branches)
+        .map(|(&p, b)| p as usize == point && b == branch)
+        .collect();
     let t = table.filter(&mask);
-    (t.column_f64("overlap_df").unwrap_or_default().to_vec(), t.column_f64("force_over_weight").unwrap_or_default().to_vec())
+    (
+        t.column_f64("overlap_df").unwrap_or_default().to_vec(),
+        t.column_f64("force_over_weight")
+            .unwrap_or_default()
+            .to_vec(),
+    )
 }
-

@@ -11,7 +11,12 @@ use crate::tables::{self, Table};
 
 /// A figure with a title and labelled axes (units in the labels); everything else default.
 pub fn new_figure(title: &str, x_label: &str, y_label: &str) -> Figure {
-    Figure { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), ..Figure::default() }
+    Figure {
+        title: title.into(),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        ..Figure::default()
+    }
 }
 
 /// A titled block of Markdown in the report.
@@ -37,7 +42,11 @@ fn value_text(value: &VariableValue) -> String {
 }
 
 fn assignment(scenario: &Scenario, point: usize, name: &str) -> String {
-    let variable = scenario.points[point].variables.iter().find(|v| v.name == name).expect("swept variable");
+    let variable = scenario.points[point]
+        .variables
+        .iter()
+        .find(|v| v.name == name)
+        .expect("swept variable");
     match &variable.value {
         VariableValue::Number(_) => format!("{name} = {}", value_text(&variable.value)),
         VariableValue::Text(t) => t.clone(),
@@ -45,7 +54,11 @@ fn assignment(scenario: &Scenario, point: usize, name: &str) -> String {
 }
 
 fn label_of(scenario: &Scenario, point: usize, names: &[String]) -> String {
-    names.iter().map(|n| assignment(scenario, point, n)).collect::<Vec<_>>().join(", ")
+    names
+        .iter()
+        .map(|n| assignment(scenario, point, n))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// One label per point from its swept values ("Bo = 8, e_n = 0.8"); the scenario name
@@ -54,7 +67,14 @@ pub fn point_labels(scenario: &Scenario) -> Vec<(String, usize)> {
     (0..scenario.points.len())
         .map(|p| {
             let label = label_of(scenario, p, &scenario.swept);
-            (if label.is_empty() { scenario.name.clone() } else { label }, p)
+            (
+                if label.is_empty() {
+                    scenario.name.clone()
+                } else {
+                    label
+                },
+                p,
+            )
         })
         .collect()
 }
@@ -65,39 +85,65 @@ pub fn point_groups(scenario: &Scenario) -> PointGroups {
     let mut by_figure: Vec<(String, Vec<(String, usize)>)> = Vec::new();
     for p in 0..scenario.points.len() {
         let figure = label_of(scenario, p, &rest);
-        let series = swept.first().map(|n| assignment(scenario, p, n)).unwrap_or_else(|| scenario.name.clone());
+        let series = swept
+            .first()
+            .map(|n| assignment(scenario, p, n))
+            .unwrap_or_else(|| scenario.name.clone());
         match by_figure.iter_mut().find(|(f, _)| *f == figure) {
             Some((_, s)) => s.push((series, p)),
             None => by_figure.push((figure, vec![(series, p)])),
         }
     }
     let numeric = |name: &String| {
-        scenario.points[0].variables.iter().any(|v| v.name == *name && matches!(v.value, VariableValue::Number(_)))
+        scenario.points[0]
+            .variables
+            .iter()
+            .any(|v| v.name == *name && matches!(v.value, VariableValue::Number(_)))
     };
     let x_name = swept.iter().find(|n| numeric(n)).cloned();
-    let others: Vec<String> = swept.iter().filter(|n| Some(*n) != x_name.as_ref()).cloned().collect();
+    let others: Vec<String> = swept
+        .iter()
+        .filter(|n| Some(*n) != x_name.as_ref())
+        .cloned()
+        .collect();
     let mut curves: Vec<(String, Vec<(f64, usize)>)> = Vec::new();
     for p in 0..scenario.points.len() {
         let x = match &x_name {
-            Some(name) => match scenario.points[p].variables.iter().find(|v| v.name == *name).map(|v| &v.value) {
+            Some(name) => match scenario.points[p]
+                .variables
+                .iter()
+                .find(|v| v.name == *name)
+                .map(|v| &v.value)
+            {
                 Some(VariableValue::Number(x)) => *x,
                 _ => p as f64,
             },
             None => p as f64,
         };
         let label = label_of(scenario, p, &others);
-        let label = if label.is_empty() { scenario.name.clone() } else { label };
+        let label = if label.is_empty() {
+            scenario.name.clone()
+        } else {
+            label
+        };
         match curves.iter_mut().find(|(l, _)| *l == label) {
             Some((_, c)) => c.push((x, p)),
             None => curves.push((label, vec![(x, p)])),
         }
     }
-    PointGroups { by_figure, by_curve: (x_name, curves) }
+    PointGroups {
+        by_figure,
+        by_curve: (x_name, curves),
+    }
 }
 
 /// " (e_n = 0.8)" for a non-empty figure label.
 pub fn suffix(label: &str) -> String {
-    if label.is_empty() { String::new() } else { format!(" ({label})") }
+    if label.is_empty() {
+        String::new()
+    } else {
+        format!(" ({label})")
+    }
 }
 
 /// "_e_n-0.8" for file names.
@@ -107,7 +153,13 @@ pub fn file_suffix(label: &str) -> String {
     }
     let cleaned: String = label
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     let mut out = String::from("_");
     for part in cleaned.split('_').filter(|s| !s.is_empty()) {
@@ -121,7 +173,11 @@ pub fn file_suffix(label: &str) -> String {
 
 /// A combined table of the run by name.
 pub fn table<'a>(outputs: &'a RunOutputs, name: &str) -> Option<&'a Table> {
-    outputs.tables.iter().find(|(n, _)| n == name).map(|(_, t)| t)
+    outputs
+        .tables
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, t)| t)
 }
 
 #[derive(Serialize)]
@@ -146,9 +202,13 @@ pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>
         let svg = plot::render_svg(figure).map_err(|e| format!("figure {stem}: {e}"))?;
         let file = format!("{stem}.svg");
         let path = out_dir.join(&file);
-        super::write_atomic(&path, svg.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+        super::write_atomic(&path, svg.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         written.push(path);
-        refs.push(FigureRef { title: figure.title.clone(), file });
+        refs.push(FigureRef {
+            title: figure.title.clone(),
+            file,
+        });
     }
     sections.insert(0, parameters_section(scenario));
     let stages: Vec<_> = outputs.records.iter().collect();
@@ -174,7 +234,8 @@ pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>
     });
     let markdown = super::render(template, context).map_err(|e| e.to_string())?;
     let path = out_dir.join("report.md");
-    super::write_atomic(&path, markdown.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
+    super::write_atomic(&path, markdown.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     written.push(path);
     Ok(written)
 }
@@ -184,7 +245,11 @@ fn parameters_table(scenario: &Scenario) -> String {
     let mut header = vec!["point".to_string()];
     header.extend(scenario.lets.iter().cloned());
     header.extend(["E (Pa)", "d_l (m)", "d_f (m)", "normal law", "damping"].map(String::from));
-    let mut text = format!("| {} |\n|{}\n", header.join(" | "), "---|".repeat(header.len()));
+    let mut text = format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        "---|".repeat(header.len())
+    );
     for scene in &scenario.points {
         let mut row = vec![scene.point.to_string()];
         row.extend(scene.variables.iter().map(|v| value_text(&v.value)));
@@ -193,7 +258,9 @@ fn parameters_table(scenario: &Scenario) -> String {
         row.push(fmt_number(scene.scales.d_f, 4));
         row.push(normal_label(&scene.contact.normal));
         row.push(match &scene.contact.damping {
-            Some(crate::scene::DampingSpec::Restitution { restitution }) => format!("restitution({})", fmt_number(*restitution, 4)),
+            Some(crate::scene::DampingSpec::Restitution { restitution }) => {
+                format!("restitution({})", fmt_number(*restitution, 4))
+            }
             None => "none".into(),
         });
         text += &format!("| {} |\n", row.join(" | "));
@@ -230,12 +297,18 @@ pub fn fmt_number(x: f64, digits: usize) -> String {
     if (-3..6).contains(&magnitude) {
         let decimals = (digits as i32 - 1 - magnitude).max(0) as usize;
         let s = format!("{x:.decimals$}");
-        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
     } else {
         let s = format!("{x:.prec$e}", prec = digits.saturating_sub(1));
         // 1.500e-3 → 1.5e-3
         match s.split_once('e') {
-            Some((m, e)) if m.contains('.') => format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.')),
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
             _ => s,
         }
     }
@@ -246,8 +319,12 @@ pub fn normal_label(normal: &crate::scene::NormalSpec) -> String {
     use crate::scene::NormalSpec;
     match normal {
         NormalSpec::Hertz => "hertz".into(),
-        NormalSpec::Dmt { surface_energy } => format!("dmt, σ = {} J/m²", fmt_number(*surface_energy, 4)),
-        NormalSpec::Jkr { surface_energy } => format!("jkr, σ = {} J/m²", fmt_number(*surface_energy, 4)),
+        NormalSpec::Dmt { surface_energy } => {
+            format!("dmt, σ = {} J/m²", fmt_number(*surface_energy, 4))
+        }
+        NormalSpec::Jkr { surface_energy } => {
+            format!("jkr, σ = {} J/m²", fmt_number(*surface_energy, 4))
+        }
     }
 }
 

@@ -380,7 +380,12 @@ impl Table {
     /// The rows where `keep` is true (`keep` has one entry per row).
     pub fn filter(&self, keep: &[bool]) -> Table {
         fn pick<T: Clone>(values: &[T], keep: &[bool]) -> Vec<T> {
-            values.iter().zip(keep).filter(|(_, k)| **k).map(|(v, _)| v.clone()).collect()
+            values
+                .iter()
+                .zip(keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v.clone())
+                .collect()
         }
         let mut out = Table::new();
         for column in &self.columns {
@@ -392,7 +397,8 @@ impl Table {
                 ColumnData::Bool(v) => ColumnData::Bool(pick(v, keep)),
                 ColumnData::Str(v) => ColumnData::Str(pick(v, keep)),
             };
-            out.push_column(&column.name, data).expect("same names, equal lengths");
+            out.push_column(&column.name, data)
+                .expect("same names, equal lengths");
         }
         out
     }
