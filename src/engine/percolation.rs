@@ -294,7 +294,15 @@ pub fn run_percolation(
     let mut snapshot_steps: Vec<(u64, f64)> = recording
         .snapshots
         .iter()
-        .map(|&t| (((t / dt).round().max(0.0) as u64).min(steps_per_fine), t))
+        .map(|&t| {
+            // The nearest step; at or after `until`, the last one (the final state).
+            let n = if t >= until {
+                steps_per_fine
+            } else {
+                ((t / dt).round().max(0.0) as u64).min(steps_per_fine)
+            };
+            (n, t)
+        })
         .collect();
     snapshot_steps.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let highest_centre = bed
@@ -444,7 +452,7 @@ pub fn release_position(seed: u64, index: u32, box_xy: [f64; 2], z_release: f64)
 /// provably stays apart: the largest `k` with `|v| kΔt + ½ g (kΔt)² ≤ clearance`.
 #[inline]
 fn free_flight_steps(clearance: f64, speed: f64, g: f64, dt: f64) -> u64 {
-    if !(clearance > 0.0) {
+    if clearance.is_nan() || clearance <= 0.0 {
         return 0;
     }
     // τ = 2c/(|v| + √(|v|² + 2gc)): the positive root, in the form without cancellation.
@@ -482,7 +490,7 @@ fn simulate_fine<L: ContactLaw>(
         ctx.law,
         &mut fine,
         &mut contacts,
-        |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(start, |id, c| visit(id, c)),
+        |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(start, &mut *visit),
         p,
     );
 
@@ -611,7 +619,7 @@ fn simulate_fine<L: ContactLaw>(
             ctx.law,
             &mut fine,
             &mut contacts,
-            |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(predicted, |id, c| visit(id, c)),
+            |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(predicted, &mut *visit),
             p,
         );
         debug_assert_eq!(predicted, fine.position);
