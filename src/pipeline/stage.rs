@@ -132,34 +132,7 @@ fn collision_speeds(scene: &Scene) -> &[f64] {
     }
 }
 
-/// What the engine must record for the declared measurements (part of its key: a scene
-/// without `measure collisions` records no events and pays nothing for them).
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
-pub struct Recording {
-    pub collisions: bool,
-    pub horizontal_samples: bool,
-    /// Snapshot times, s.
-    pub snapshots: Vec<f64>,
-}
-
-impl Recording {
-    pub fn of(scene: &Scene) -> Self {
-        let mut recording = Recording::default();
-        for measure in &scene.measures {
-            match measure {
-                Measure::Collisions => recording.collisions = true,
-                Measure::HorizontalVelocity { .. } => recording.horizontal_samples = true,
-                Measure::TrappingProbability => {
-                    recording.collisions = true;
-                    recording.horizontal_samples = true;
-                }
-                Measure::Positions { at } => recording.snapshots.extend(at),
-                _ => {}
-            }
-        }
-        recording
-    }
-}
+pub use crate::engine::percolation::Recording;
 
 /// One planned stage of one sweep point, with the indices (in the plan) of its inputs.
 #[derive(Clone, Debug)]

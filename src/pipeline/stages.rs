@@ -61,7 +61,6 @@ pub fn bed(scene: &Scene) -> Result<MeasureOutput, String> {
 }
 
 /// Rebuild the bed from the bed stage's table (the percolation stage's input).
-#[allow(dead_code)] // used by the percolation stage (engine lands next)
 pub fn bed_from_output(scene: &Scene, output: &MeasureOutput) -> Result<crate::bed::Bed, String> {
     let t = table(output, "bed")?;
     let (x, y, z) = (f64s(t, "x_m")?, f64s(t, "y_m")?, f64s(t, "z_m")?);
@@ -201,12 +200,97 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
     Ok(output)
 }
 
-pub fn percolation(
-    _scene: &Scene,
-    _bed: &MeasureOutput,
-    _progress: &Progress,
-) -> Result<MeasureOutput, String> {
-    Err("percolation is not available yet: checking and planning work, the engine lands in issue #4".into())
+/// The percolation engine run: the `fines` table, plus the raw records that the declared
+/// measurements need (collision events, v_hor samples, snapshots), all in the paper's frame
+/// (lengths in d_l, z = 0 at the bed top, physics.md §0).
+pub fn percolation(scene: &Scene, bed_output: &MeasureOutput, progress: &Progress) -> Result<MeasureOutput, String> {
+    use crate::engine::percolation::{self as engine, EngineSettings, FinalState, Recording};
+    let bed = bed_from_output(scene, bed_output)?;
+    let recording = Recording::of(scene);
+    let count = match scene.experiment {
+        Experiment::Percolation { count, .. } => count,
+        _ => return Err("not a percolation scene".into()),
+    };
+    let bar = progress.start_work("percolation (fines)", count as u64);
+    let report = |n: u64| bar.inc(n);
+    let result = engine::run_percolation(scene, &bed, &recording, &EngineSettings::default(), &report);
+    progress.end_work();
+    let run = result.map_err(|e| e.to_string())?;
+    let (d_l, v_g, top) = (scene.scales.d_l, scene.scales.v_g, bed.top());
+    let z_dl = |z: f64| (z - top) / d_l;
+    let point = scene.point as u64;
+    let fines = &run.fines;
+    let state_text = |s: &FinalState| match s {
+        FinalState::Trapped => "trapped",
+        FinalState::Exited => "exited",
+        FinalState::Free => "free",
+    };
+    let fines_table = Table::new()
+        .u64("point", vec![point; fines.len()])
+        .u64("fine", fines.iter().map(|f| f.fine as u64).collect())
+        .f64("x_dl", fines.iter().map(|f| f.position.x / d_l).collect())
+        .f64("y_dl", fines.iter().map(|f| f.position.y / d_l).collect())
+        .f64("z_dl", fines.iter().map(|f| z_dl(f.position.z)).collect())
+        .string("state", fines.iter().map(|f| state_text(&f.state).to_string()).collect())
+        .f64("t_end_s", fines.iter().map(|f| f.t_end).collect())
+        .u64("collisions", fines.iter().map(|f| f.collisions as u64).collect())
+        .u64("contacts_at_end", fines.iter().map(|f| f.contacts_at_end as u64).collect())
+        .f64("z_release_dl", fines.iter().map(|f| z_dl(f.z_release)).collect());
+    let mut tables = vec![("fines".to_string(), fines_table)];
+    if recording.collisions {
+        let e = &run.collisions;
+        tables.push((
+            "collisions".into(),
+            Table::new()
+                .u64("point", vec![point; e.len()])
+                .u64("fine", e.iter().map(|c| c.fine as u64).collect())
+                .f64("t_s", e.iter().map(|c| c.t).collect())
+                .f64("z_dl", e.iter().map(|c| z_dl(c.z)).collect())
+                .u64("bed_sphere", e.iter().map(|c| c.bed_sphere as u64).collect())
+                .f64("v_normal_vg", e.iter().map(|c| c.v_normal / v_g).collect())
+                .f64("v_tangential_vg", e.iter().map(|c| c.v_tangential / v_g).collect())
+                .bool("rebounded", e.iter().map(|c| c.rebounded).collect())
+                .f64("free_before_s", e.iter().map(|c| c.free_before).collect()),
+        ));
+    }
+    if recording.horizontal_samples {
+        let h = &run.samples;
+        tables.push((
+            RAW_SAMPLES.into(),
+            Table::new()
+                .u64("fine", h.iter().map(|x| x.fine as u64).collect())
+                .f64("t_s", h.iter().map(|x| x.t).collect())
+                .f64("z_dl", h.iter().map(|x| z_dl(x.z)).collect())
+                .f64("v_hor_vg", h.iter().map(|x| x.v_hor / v_g).collect())
+                .bool("in_contact", h.iter().map(|x| x.in_contact).collect()),
+        ));
+    }
+    if !recording.snapshots.is_empty() {
+        let p = &run.snapshots;
+        let t_g = scene.scales.t_g;
+        tables.push((
+            "positions".into(),
+            Table::new()
+                .u64("point", vec![point; p.len()])
+                .f64("time_s", p.iter().map(|r| r.time).collect())
+                .f64("time_tg", p.iter().map(|r| r.time / t_g).collect())
+                .u64("fine", p.iter().map(|r| r.fine as u64).collect())
+                .f64("x_dl", p.iter().map(|r| r.position.x / d_l).collect())
+                .f64("y_dl", p.iter().map(|r| r.position.y / d_l).collect())
+                .f64("z_dl", p.iter().map(|r| z_dl(r.position.z)).collect())
+                .string("state", p.iter().map(|r| r.state.to_string()).collect()),
+        ));
+    }
+    let stats = &run.stats;
+    let number = Scalar::Number;
+    Ok(MeasureOutput {
+        tables,
+        scalars: vec![
+            ("contact_steps".into(), number(stats.contact_steps as f64)),
+            ("free_flight_jumps".into(), number(stats.free_flight_jumps as f64)),
+            ("steps_skipped".into(), number(stats.steps_skipped as f64)),
+        ],
+    })
 }
 
 fn table<'a>(output: &'a MeasureOutput, name: &str) -> Result<&'a Table, String> {
