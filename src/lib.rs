@@ -19,6 +19,7 @@
 //! content-addressed cache; [`cli`] is the command line on top.
 
 pub mod bed;
+pub mod bench;
 pub mod cli;
 pub mod diag;
 pub mod dsl;

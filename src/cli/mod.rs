@@ -41,6 +41,20 @@ enum Command {
     },
     /// List the language: blocks and their keys, contact models, measurements, scales.
     List,
+    /// Speed against error: paired runs over time step, free flight and integrator.
+    Bench {
+        /// A percolation scenario to benchmark (default: the built-in benchmark scene).
+        file: Option<PathBuf>,
+        /// Output folder (default: reports/bench/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress lines.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Print the stages of a scenario with their keys and whether the cache holds them.
     Plan {
         file: PathBuf,
@@ -101,6 +115,16 @@ pub fn main() -> i32 {
         }
         Command::Check { files, common } => check(&files, &common),
         Command::Plan { file, common } => plan(&file, &common),
+        Command::Bench { file, out, threads, quiet } => {
+            let out = out.unwrap_or_else(|| Path::new("reports").join("bench"));
+            match rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build() {
+                Ok(pool) => pool.install(|| crate::bench::run(file.as_deref(), &out, quiet)),
+                Err(e) => {
+                    eprintln!("error: cannot start {threads:?} threads: {e}");
+                    2
+                }
+            }
+        }
         Command::List => {
             print!("{}", dsl::registry::describe());
             0
