@@ -130,29 +130,175 @@ struct FigureRef {
     file: String,
 }
 
+#[derive(Serialize)]
+struct FigureGroup {
+    title: String,
+    figures: Vec<FigureRef>,
+}
+
+/// A figure to write: a chart drawn by [`plot::render_svg`], or a finished SVG (a map from
+/// [`plot::heatmap_svg`]).
+pub enum Drawing {
+    Chart(Figure),
+    Svg { title: String, svg: String },
+}
+
+impl Drawing {
+    fn title(&self) -> &str {
+        match self {
+            Drawing::Chart(f) => &f.title,
+            Drawing::Svg { title, .. } => title,
+        }
+    }
+}
+
+/// What an experiment's module hands to the report.
+#[derive(Default)]
+pub struct Parts {
+    /// (group heading, file stem, drawing), in report order; the group heading may be empty.
+    pub figures: Vec<(String, String, Drawing)>,
+    /// Free sections after the figures.
+    pub sections: Vec<Section>,
+    /// Fields the experiment's template reads beyond those of `base.md.j2`.
+    pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Parts {
+    /// Adds a chart to group `group`, written as `stem.svg`.
+    pub fn chart(&mut self, group: &str, stem: impl Into<String>, figure: Figure) {
+        self.figures.push((group.to_string(), stem.into(), Drawing::Chart(figure)));
+    }
+
+    /// Adds a finished SVG to group `group`, written as `stem.svg`.
+    pub fn svg(&mut self, group: &str, stem: impl Into<String>, title: impl Into<String>, svg: String) {
+        self.figures.push((group.to_string(), stem.into(), Drawing::Svg { title: title.into(), svg }));
+    }
+}
+
+/// A table of the run by name: a combined table, or else one a stage keeps to itself (a
+/// `raw_` table such as `raw_trajectory_paper`, which the assembler does not combine),
+/// concatenated over the stages in order.
+pub fn table_or_raw(outputs: &RunOutputs, name: &str) -> Option<Table> {
+    if let Some(t) = table(outputs, name) {
+        return Some(t.clone());
+    }
+    let parts: Vec<Table> = outputs
+        .stages
+        .iter()
+        .flat_map(|s| s.output.tables.iter())
+        .filter(|(n, _)| n == name)
+        .map(|(_, t)| t.clone())
+        .collect();
+    if parts.is_empty() { None } else { Table::concat(&parts).ok() }
+}
+
+/// Column `name` as floats whatever its numeric kind (counts are written as f64 or u64,
+/// nullable floats as OptF64: nulls become NaN); a Boolean becomes 0/1.
+pub fn numbers(table: &Table, name: &str) -> Option<Vec<f64>> {
+    use crate::tables::ColumnData;
+    Some(match &table.column(name)?.data {
+        ColumnData::F64(v) => v.clone(),
+        ColumnData::OptF64(v) => v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
+        ColumnData::U64(v) => v.iter().map(|&x| x as f64).collect(),
+        ColumnData::I64(v) => v.iter().map(|&x| x as f64).collect(),
+        ColumnData::Bool(v) => v.iter().map(|&x| if x { 1.0 } else { 0.0 }).collect(),
+        ColumnData::Str(_) => return None,
+    })
+}
+
+/// The `point` column as indices (u64, or any numeric kind).
+pub fn point_column(table: &Table) -> Vec<usize> {
+    numbers(table, "point").unwrap_or_default().iter().map(|&p| p as usize).collect()
+}
+
+/// The rows of `table` that belong to sweep point `point`.
+pub fn rows_of_point(table: &Table, point: usize) -> Table {
+    let mask: Vec<bool> = point_column(table).iter().map(|&p| p == point).collect();
+    table.filter(&mask)
+}
+
+/// At most `max` of `items`, spread evenly from first to last, order kept.
+pub fn pick_evenly<T: Clone>(items: &[T], max: usize) -> Vec<T> {
+    if items.len() <= max || max == 0 {
+        return items.iter().take(if max == 0 { 0 } else { items.len() }).cloned().collect();
+    }
+    if max == 1 {
+        return vec![items[0].clone()];
+    }
+    let mut picked: Vec<usize> =
+        (0..max).map(|i| (i as f64 * (items.len() - 1) as f64 / (max - 1) as f64).round() as usize).collect();
+    picked.dedup();
+    picked.into_iter().map(|i| items[i].clone()).collect()
+}
+
+/// Value of numeric variable `name` at sweep point `point`.
+pub fn variable(scenario: &Scenario, point: usize, name: &str) -> Option<f64> {
+    scenario.points[point].variables.iter().find(|v| v.name == name).and_then(|v| match v.value {
+        VariableValue::Number(x) => Some(x),
+        VariableValue::Text(_) => None,
+    })
+}
+
+/// The swept variables with numeric values, in declaration order.
+pub fn numeric_swept(scenario: &Scenario) -> Vec<String> {
+    scenario.swept.iter().filter(|n| variable(scenario, 0, n).is_some()).cloned().collect()
+}
+
+/// Curves over swept variable `x_name`: one per combination of the other swept variables,
+/// labelled by them, each a list of (x, point) sorted by x.
+pub fn curves_over(scenario: &Scenario, x_name: &str) -> Vec<(String, Vec<(f64, usize)>)> {
+    let others: Vec<String> = scenario.swept.iter().filter(|n| *n != x_name).cloned().collect();
+    let mut curves: Vec<(String, Vec<(f64, usize)>)> = Vec::new();
+    for p in 0..scenario.points.len() {
+        let x = variable(scenario, p, x_name).unwrap_or(p as f64);
+        let label = label_of(scenario, p, &others);
+        let label = if label.is_empty() { scenario.name.clone() } else { label };
+        match curves.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, c)) => c.push((x, p)),
+            None => curves.push((label, vec![(x, p)])),
+        }
+    }
+    for (_, c) in &mut curves {
+        c.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    curves
+}
+
 /// Render the figures and `report.md` into `out_dir`; returns the paths written.
 pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>, String> {
     let scenario = outputs.scenario;
-    let (figures, mut sections, template) = match &scenario.points[0].experiment {
+    let (parts, template) = match &scenario.points[0].experiment {
         Experiment::Collision { .. } => {
-            let (f, s) = super::collision::build(outputs)?;
-            (f, s, "collision.md.j2")
+            let (figures, sections) = super::collision::build(outputs)?;
+            let figures = figures.into_iter().map(|(stem, f)| (String::new(), stem, Drawing::Chart(f))).collect();
+            (Parts { figures, sections, extra: Default::default() }, "collision.md.j2")
         }
-        _ => (Vec::new(), Vec::new(), "collision.md.j2"),
+        Experiment::Pair { .. } => (super::pair::build(outputs)?, "pair.md.j2"),
+        Experiment::Percolation { .. } => (super::percolation::build(outputs)?, "percolation.md.j2"),
     };
+    let Parts { figures, mut sections, extra } = parts;
     let mut written = Vec::new();
     let mut refs = Vec::new();
-    for (stem, figure) in &figures {
-        let svg = plot::render_svg(figure).map_err(|e| format!("figure {stem}: {e}"))?;
+    let mut groups: Vec<FigureGroup> = Vec::new();
+    for (group, stem, drawing) in &figures {
+        let svg = match drawing {
+            Drawing::Chart(figure) => plot::render_svg(figure).map_err(|e| format!("figure {stem}: {e}"))?,
+            Drawing::Svg { svg, .. } => svg.clone(),
+        };
         let file = format!("{stem}.svg");
         let path = out_dir.join(&file);
         super::write_atomic(&path, svg.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;
         written.push(path);
-        refs.push(FigureRef { title: figure.title.clone(), file });
+        let title = drawing.title().to_string();
+        refs.push(FigureRef { title: title.clone(), file: file.clone() });
+        match groups.iter_mut().find(|g| g.title == *group) {
+            Some(g) => g.figures.push(FigureRef { title, file }),
+            None => groups.push(FigureGroup { title: group.clone(), figures: vec![FigureRef { title, file }] }),
+        }
     }
     sections.insert(0, parameters_section(scenario));
     let stages: Vec<_> = outputs.records.iter().collect();
-    let context = serde_json::json!({
+    let mut context = serde_json::json!({
         "scenario": {
             "name": scenario.name,
             "path": scenario.path.display().to_string(),
@@ -165,6 +311,7 @@ pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>
         "parameters_table": parameters_table(scenario),
         "results_table": tables::markdown(&outputs.summary, 200, 4),
         "figures": refs,
+        "figure_groups": groups,
         "sections": sections,
         "accuracy_table": "",
         "provenance": {
@@ -172,6 +319,9 @@ pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>
             "stages": stages,
         },
     });
+    if let Some(map) = context.as_object_mut() {
+        map.extend(extra);
+    }
     let markdown = super::render(template, context).map_err(|e| e.to_string())?;
     let path = out_dir.join("report.md");
     super::write_atomic(&path, markdown.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))?;

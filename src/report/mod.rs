@@ -10,6 +10,8 @@
 //! - `base.md.j2` — the common layout: title, what was run, parameters, results, figures,
 //!   free sections, the solver's cost against its error, provenance. Experiments extend it.
 //! - `collision.md.j2` — the normal-collision experiment.
+//! - `pair.md.j2` — one fine dropped onto one fixed sphere: the four outcomes, two geometries.
+//! - `percolation.md.j2` — the bed and the trapping statistics of the percolation runs.
 //! - `macros.md.j2` — shared pieces (figure list, stage table).
 
 pub mod plot;
@@ -20,7 +22,7 @@ use minijinja::value::{Value, ValueKind};
 use minijinja::{Environment, ErrorKind, UndefinedBehavior};
 
 pub use crate::tables::write_atomic;
-pub use plot::{Figure, Marker, MarkerAxis, Series, Style};
+pub use plot::{ErrorBars, Figure, MapCurve, Marker, MarkerAxis, Series, Style};
 
 /// What can go wrong when rendering a report or a figure.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +46,8 @@ const TEMPLATES: &[(&str, &str)] = &[
     ("base.md.j2", include_str!("templates/base.md.j2")),
     ("macros.md.j2", include_str!("templates/macros.md.j2")),
     ("collision.md.j2", include_str!("templates/collision.md.j2")),
+    ("pair.md.j2", include_str!("templates/pair.md.j2")),
+    ("percolation.md.j2", include_str!("templates/percolation.md.j2")),
 ];
 
 /// The names of the embedded templates.
@@ -135,4 +139,6 @@ pub fn write_figure(figure: &Figure, path: &Path) -> Result<(), ReportError> {
 
 pub mod collision;
 pub mod context;
+pub mod pair;
+pub mod percolation;
 pub use context::write_report;

@@ -118,6 +118,30 @@ pub struct Figure {
     pub equal_aspect: bool,
     /// Size in pixels; default 720 × 480.
     pub size: Option<(u32, u32)>,
+    /// Vertical ±error bars on points of a series (e.g. the standard error of d_l/λ).
+    pub error_bars: Vec<ErrorBars>,
+}
+
+/// ±`errors[k]` about point k of series `series`, drawn in that series' colour; a NaN
+/// error draws no bar.
+#[derive(Debug, Clone, Default)]
+pub struct ErrorBars {
+    /// Index into [`Figure::series`].
+    pub series: usize,
+    /// One half-width per point of that series, in y-axis units.
+    pub errors: Vec<f64>,
+}
+
+/// The closed outline of a circle of radius `r` about (`cx`, `cy`) as `n` + 1 points, for a
+/// [`Style::Line`] series (a sphere seen side on). Several outlines can share one series
+/// when separated by a NaN point, which breaks the line.
+pub fn circle_outline(cx: f64, cy: f64, r: f64, n: usize) -> Vec<(f64, f64)> {
+    (0..=n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            (cx + r * a.cos(), cy + r * a.sin())
+        })
+        .collect()
 }
 
 /// Default figure size in pixels.
@@ -431,8 +455,45 @@ pub fn render_svg(figure: &Figure) -> Result<String, ReportError> {
             )));
         }
     }
+    for bars in &figure.error_bars {
+        match figure.series.get(bars.series) {
+            None => {
+                return Err(invalid(format!(
+                    "error bars for series {} of {}",
+                    bars.series,
+                    figure.series.len()
+                )));
+            }
+            Some(s) if s.points.len() != bars.errors.len() => {
+                return Err(invalid(format!(
+                    "series `{}` has {} points but {} error bars",
+                    s.label,
+                    s.points.len(),
+                    bars.errors.len()
+                )));
+            }
+            _ => {}
+        }
+    }
     let (lx, ly) = (figure.log_x, figure.log_y);
     let shown = |&(x, y): &(f64, f64)| Axis::shows(lx, x) && Axis::shows(ly, y);
+    // Each drawable bar as (x, y − e, y + e), clipped to what a log axis can show.
+    let bars: Vec<(usize, f64, f64, f64)> = figure
+        .error_bars
+        .iter()
+        .flat_map(|b| {
+            let s = &figure.series[b.series];
+            s.points
+                .iter()
+                .zip(&b.errors)
+                .filter(|(p, e)| shown(p) && e.is_finite() && **e > 0.0)
+                .map(move |(p, e)| {
+                    let lo = p.1 - e;
+                    let lo = if ly && lo <= 0.0 { p.1 / 10.0 } else { lo };
+                    (b.series, p.0, lo, p.1 + e)
+                })
+        })
+        .collect();
 
     let mut xs: Vec<f64> = Vec::new();
     let mut ys: Vec<f64> = Vec::new();
@@ -441,6 +502,10 @@ pub fn render_svg(figure: &Figure) -> Result<String, ReportError> {
             xs.push(p.0);
             ys.push(p.1);
         }
+    }
+    for &(_, _, lo, hi) in &bars {
+        ys.push(lo);
+        ys.push(hi);
     }
     for m in &figure.markers {
         match m.axis {
@@ -556,6 +621,20 @@ pub fn render_svg(figure: &Figure) -> Result<String, ReportError> {
                         .map_err(&err)?;
                 }
                 _ => {}
+            }
+        }
+
+        for &(i, x, lo, hi) in &bars {
+            let style = ShapeStyle::from(series_colour(i)).stroke_width(1);
+            chart
+                .draw_series(std::iter::once(PathElement::new(vec![(x, lo), (x, hi)], style)))
+                .map_err(&err)?;
+            for y in [lo, hi] {
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at((x, y)) + PathElement::new(vec![(-4, 0), (4, 0)], style),
+                    ))
+                    .map_err(&err)?;
             }
         }
 
@@ -781,6 +860,45 @@ pub fn heatmap_svg(
     values: &[Vec<f64>],
     colour_label: &str,
 ) -> Result<String, ReportError> {
+    heatmap_with_curve_svg(title, x_label, y_label, xs, ys, values, colour_label, None)
+}
+
+/// A curve drawn over a [`heatmap_svg`] map, e.g. the static-friction limit μ√(4Bo²−1) = 1.
+#[derive(Debug, Clone, Default)]
+pub struct MapCurve {
+    /// Written at the curve's last drawn point.
+    pub label: String,
+    /// (x, y) in the swept variables' units; placed on the (evenly spaced) cells by
+    /// piecewise-linear interpolation between the grid values, which must ascend.
+    /// Points outside the grid break the curve.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Fractional cell index of `v` on ascending grid values `grid` (cell i is centred at i);
+/// None outside [grid₀, grid_last].
+fn grid_index(grid: &[f64], v: f64) -> Option<f64> {
+    if !v.is_finite() || grid.is_empty() {
+        return None;
+    }
+    if grid.len() == 1 {
+        return (v == grid[0]).then_some(0.0);
+    }
+    let k = grid.windows(2).position(|w| v >= w[0] && v <= w[1])?;
+    Some(k as f64 + (v - grid[k]) / (grid[k + 1] - grid[k]))
+}
+
+/// [`heatmap_svg`] with an optional curve over the cells.
+#[allow(clippy::too_many_arguments)]
+pub fn heatmap_with_curve_svg(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    xs: &[f64],
+    ys: &[f64],
+    values: &[Vec<f64>],
+    colour_label: &str,
+    curve: Option<&MapCurve>,
+) -> Result<String, ReportError> {
     let invalid = |message: String| ReportError::InvalidData {
         title: title.to_string(),
         message,
@@ -894,6 +1012,37 @@ pub fn heatmap_svg(
                     });
                     chart.draw_series(lines).map_err(&err)?;
                 }
+            }
+        }
+        if let Some(curve) = curve {
+            // Consecutive points inside the grid form one polyline.
+            let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for &(x, y) in &curve.points {
+                match (grid_index(xs, x), grid_index(ys, y)) {
+                    (Some(ix), Some(iy)) => runs.last_mut().expect("never empty").push((ix, iy)),
+                    _ if !runs.last().expect("never empty").is_empty() => runs.push(Vec::new()),
+                    _ => {}
+                }
+            }
+            let style = ShapeStyle::from(RGBColor(0xd6, 0x27, 0x28)).stroke_width(3);
+            for run in runs.iter().filter(|r| r.len() >= 2) {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(run.clone(), style)))
+                    .map_err(&err)?;
+            }
+            if let Some(&end) = runs.iter().rev().find(|r| r.len() >= 2).and_then(|r| r.last()) {
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at(end)
+                            + Text::new(
+                                curve.label.clone(),
+                                (-4, -6),
+                                TextStyle::from((FONT, 13).into_font())
+                                    .color(&RGBColor(0xd6, 0x27, 0x28))
+                                    .pos(Pos::new(HPos::Right, VPos::Bottom)),
+                            ),
+                    ))
+                    .map_err(&err)?;
             }
         }
         colour_bar(&bar_area, lo, hi, colour_label, title)?;

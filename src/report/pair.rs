@@ -1,0 +1,287 @@
+//! The report of a `pair` experiment (one fine dropped onto one fixed large sphere): the
+//! path of every case around the sphere in the x–z plane, coloured by time, for the
+//! scenario's fall and for the paper's stated fall of 2 d_f (physics.md §10); the outcomes
+//! of both geometries side by side; and why they differ, from the normal impact speed
+//! against the critical velocity v_cr of the 1-D normal-collision equation.
+
+use serde_json::json;
+
+use super::context::{self, Parts};
+use super::plot::{self, Figure, Series, Style};
+use crate::physics::collision::NormalCollision;
+use crate::physics::params::PairConstants;
+use crate::pipeline::RunOutputs;
+use crate::scene::Scenario;
+use crate::tables::{self, Table};
+
+/// The two geometries: the table of trajectories, the `geometry` value in `pair_outcomes`,
+/// the file stem and the heading.
+const GEOMETRIES: [(&str, &str, &str); 2] = [
+    ("trajectory", "scenario", "pair_scenario"),
+    ("raw_trajectory_paper", "paper", "pair_paper"),
+];
+
+/// At most this many samples are drawn per path: enough for a smooth curve on ~400 px.
+const MAX_PATH_SAMPLES: usize = 2000;
+
+/// One row of `pair_outcomes` (or of the summary, for the scenario geometry without it).
+#[derive(Clone, Debug)]
+struct OutcomeRow {
+    point: usize,
+    geometry: String,
+    drop_m: f64,
+    impact_speed_ms: f64,
+    impact_normal_ms: f64,
+    outcome: String,
+    contact_time_s: f64,
+    slide_angle_deg: f64,
+    rest_angle_deg: f64,
+}
+
+/// Figures, sections and the template's `pair` fields for a pair run.
+pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
+    let scenario = outputs.scenario;
+    let labels = context::point_labels(scenario);
+    let rows = outcome_rows(outputs);
+    let v_cr: Vec<f64> = scenario.points.iter().map(critical_velocity_fixed_target).collect();
+    let mut parts = Parts::default();
+
+    let mut cases: Vec<serde_json::Value> =
+        labels.iter().map(|(label, point)| json!({"label": label, "point": point, "scenario": null, "paper": null})).collect();
+    let mut headings = serde_json::Map::new();
+    for (table_name, geometry, stem) in GEOMETRIES {
+        let Some(table) = context::table_or_raw(outputs, table_name) else {
+            headings.insert(geometry.into(), json!(null));
+            continue;
+        };
+        let fall = rows.iter().find(|r| r.geometry == geometry).map(|r| r.drop_m / scenario.points[0].scales.d_f);
+        let heading = match fall {
+            Some(f) => format!("{geometry} geometry, fall {} d_f", context::fmt_number(f, 3)),
+            None => format!("{geometry} geometry"),
+        };
+        headings.insert(geometry.into(), json!(heading));
+        for (label, point) in &labels {
+            let samples = context::rows_of_point(&table, *point);
+            if samples.is_empty() {
+                continue;
+            }
+            let outcome = rows.iter().find(|r| r.point == *point && r.geometry == geometry).map(|r| r.outcome.clone());
+            let title = format!(
+                "{label} — {heading}{}",
+                outcome.map(|o| format!(": {o}")).unwrap_or_default()
+            );
+            let figure = path_figure(scenario, *point, &samples, &title);
+            let file_stem = format!("{stem}_{point}");
+            cases[*point][geometry] = json!({"title": title, "file": format!("{file_stem}.svg")});
+            parts.chart(&heading, file_stem, figure);
+        }
+    }
+
+    let outcome_table = outcome_table(scenario, &labels, &rows, &v_cr);
+    let explanation = explanation(scenario, &labels, &rows, &v_cr);
+    parts.extra.insert(
+        "pair".into(),
+        json!({
+            "cases": cases,
+            "headings": headings,
+            "outcome_table": outcome_table,
+            "explanation": explanation,
+        }),
+    );
+    Ok(parts)
+}
+
+/// v_cr of the scene's normal law and damping with the fine's own mass m_f: the large
+/// sphere of the pair experiment is fixed, so the fine alone carries the momentum (§14.2).
+fn critical_velocity_fixed_target(scene: &crate::scene::Scene) -> f64 {
+    let m_f = PairConstants::new(&scene.large, &scene.fine).fine_mass;
+    NormalCollision::with_mass(scene, m_f).critical_velocity().v_cr
+}
+
+/// Rows of `pair_outcomes`; without it, the scenario geometry from the summary.
+fn outcome_rows(outputs: &RunOutputs) -> Vec<OutcomeRow> {
+    let text = |t: &Table, name: &str, n: usize| -> Vec<String> {
+        t.column_string(name).map(|v| v.to_vec()).unwrap_or_else(|| vec![String::new(); n])
+    };
+    let nums = |t: &Table, name: &str, n: usize| -> Vec<f64> {
+        context::numbers(t, name).unwrap_or_else(|| vec![f64::NAN; n])
+    };
+    let (t, from_summary) = match context::table(outputs, "pair_outcomes") {
+        Some(t) => (t, false),
+        None => (&outputs.summary, true),
+    };
+    let n = t.len();
+    let points = context::point_column(t);
+    let geometry = if from_summary { vec!["scenario".to_string(); n] } else { text(t, "geometry", n) };
+    let drop = match &outputs.scenario.points[0].experiment {
+        crate::scene::Experiment::Pair { drop, .. } if from_summary => vec![*drop; n],
+        _ => nums(t, "drop_m", n),
+    };
+    let (speed, normal) = (nums(t, "impact_speed_ms", n), nums(t, "impact_normal_ms", n));
+    let outcome = text(t, "outcome", n);
+    let (contact, slide, rest) =
+        (nums(t, "contact_time_s", n), nums(t, "slide_angle_deg", n), nums(t, "rest_angle_deg", n));
+    (0..n)
+        .map(|i| OutcomeRow {
+            point: points.get(i).copied().unwrap_or(i),
+            geometry: geometry[i].clone(),
+            drop_m: drop[i],
+            impact_speed_ms: speed[i],
+            impact_normal_ms: normal[i],
+            outcome: outcome[i].clone(),
+            contact_time_s: contact[i],
+            slide_angle_deg: slide[i],
+            rest_angle_deg: rest[i],
+        })
+        .collect()
+}
+
+/// The fine centre's path in the x–z plane (units of d_l, target centre at the origin)
+/// coloured by t/t_g, the target's outline and the fine's outline at the end; equal aspect
+/// so that the sphere is round.
+fn path_figure(scenario: &Scenario, point: usize, samples: &Table, title: &str) -> Figure {
+    let scales = &scenario.points[point].scales;
+    let d_l = scales.d_l;
+    let x = context::numbers(samples, "x_m").unwrap_or_default();
+    let z = context::numbers(samples, "z_m").unwrap_or_default();
+    let t = context::numbers(samples, "t_s").unwrap_or_default();
+    let n = x.len().min(z.len()).min(t.len());
+    let stride = n.div_ceil(MAX_PATH_SAMPLES).max(1);
+    let mut keep: Vec<usize> = (0..n).step_by(stride).collect();
+    if n > 0 && keep.last() != Some(&(n - 1)) {
+        keep.push(n - 1);
+    }
+    let path: Vec<(f64, f64)> = keep.iter().map(|&i| (x[i] / d_l, z[i] / d_l)).collect();
+    let time: Vec<f64> = keep.iter().map(|&i| t[i] / scales.t_g).collect();
+
+    let mut figure = context::new_figure(title, "x / d_l", "z / d_l");
+    figure.equal_aspect = true;
+    figure.size = Some((640, 560));
+    figure.colour_label = "t / t_g".into();
+    figure.series.push(Series::new("large sphere (fixed)", plot::circle_outline(0.0, 0.0, 0.5, 120), Style::Line));
+    if let Some(&(xe, ze)) = path.last() {
+        let r_f = 0.5 * scales.d_f / d_l;
+        figure.series.push(Series::new("fine at the end", plot::circle_outline(xe, ze, r_f, 48), Style::Line));
+    }
+    figure.series.push(Series { label: "fine centre".into(), points: path, style: Style::Line, colour_by: Some(time) });
+    figure
+}
+
+/// Both geometries per case: fall, impact speeds, v_cr, outcome, contact time, angles.
+fn outcome_table(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeRow], v_cr: &[f64]) -> String {
+    let mut ordered: Vec<&OutcomeRow> = Vec::new();
+    for (_, point) in labels {
+        for (_, geometry, _) in GEOMETRIES {
+            ordered.extend(rows.iter().filter(|r| r.point == *point && r.geometry == geometry));
+        }
+    }
+    if ordered.is_empty() {
+        return "*No outcomes were recorded.*".into();
+    }
+    let scales = |r: &OutcomeRow| &scenario.points[r.point].scales;
+    let table = Table::new()
+        .string("case", ordered.iter().map(|r| labels[r.point].0.clone()).collect())
+        .string("geometry", ordered.iter().map(|r| r.geometry.clone()).collect())
+        .f64("fall (d_f)", ordered.iter().map(|r| r.drop_m / scales(r).d_f).collect())
+        .f64("impact speed (m/s)", ordered.iter().map(|r| r.impact_speed_ms).collect())
+        .f64("normal impact v_n (m/s)", ordered.iter().map(|r| r.impact_normal_ms).collect())
+        .f64("v_cr (m/s)", ordered.iter().map(|r| v_cr[r.point]).collect())
+        .f64("v_n / v_cr", ordered.iter().map(|r| r.impact_normal_ms / v_cr[r.point]).collect())
+        .string("outcome", ordered.iter().map(|r| r.outcome.clone()).collect())
+        .f64("contact time (t_c)", ordered.iter().map(|r| r.contact_time_s / scales(r).t_c).collect())
+        .f64("slide angle (°)", ordered.iter().map(|r| r.slide_angle_deg).collect())
+        .f64("rest angle (°)", ordered.iter().map(|r| r.rest_angle_deg).collect());
+    tables::markdown(&table, 100, 3)
+}
+
+/// Why the geometries differ, from the numbers: per geometry the impact, where v_n stands
+/// against v_cr, and the outcomes.
+fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeRow], v_cr: &[f64]) -> String {
+    let f = |x: f64| context::fmt_number(x, 3);
+    let scales = &scenario.points[0].scales;
+    let mut paragraphs = Vec::new();
+    let mut outcomes_by_geometry: Vec<Vec<(usize, String)>> = Vec::new();
+    for (_, geometry, _) in GEOMETRIES {
+        let rows: Vec<&OutcomeRow> = rows.iter().filter(|r| r.geometry == geometry).collect();
+        let Some(first) = rows.first() else { continue };
+        outcomes_by_geometry.push(rows.iter().map(|r| (r.point, r.outcome.clone())).collect());
+        let (v, v_n) = (first.impact_speed_ms, first.impact_normal_ms);
+        let mut text = format!("**{geometry} geometry** (fall {} d_f): ", f(first.drop_m / scales.d_f));
+        if v.is_finite() && v_n.is_finite() && v > 0.0 {
+            // Free fall: the velocity is vertical, so v_n = v cos θ at the contact point.
+            let cos_theta = (v_n / v).clamp(-1.0, 1.0);
+            let v_t = (v * v - v_n * v_n).max(0.0).sqrt();
+            let centripetal = v_t * v_t / (0.5 * (scales.d_l + scales.d_f));
+            text += &format!(
+                "the fine hits at {} m/s, at θ = {}° from the top, with normal component v_n = {} m/s \
+                 ({} v_g) and tangential component {} m/s. ",
+                f(v),
+                f(cos_theta.acos().to_degrees()),
+                f(v_n),
+                f(v_n / scales.v_g),
+                f(v_t)
+            );
+            let above: Vec<String> = rows
+                .iter()
+                .filter(|r| r.impact_normal_ms > v_cr[r.point])
+                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(v_cr[r.point])))
+                .collect();
+            let below: Vec<String> = rows
+                .iter()
+                .filter(|r| r.impact_normal_ms <= v_cr[r.point])
+                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(v_cr[r.point])))
+                .collect();
+            if below.is_empty() {
+                text += &format!("v_n exceeds v_cr in every case: {}. ", above.join("; "));
+            } else if above.is_empty() {
+                text += &format!("v_n is below v_cr in every case: {}. ", below.join("; "));
+            } else {
+                text += &format!(
+                    "v_n exceeds v_cr for {} and is below it for {}. ",
+                    above.join("; "),
+                    below.join("; ")
+                );
+            }
+            text += &format!(
+                "Sliding on with the impact's tangential speed would need a centripetal acceleration \
+                 of up to v_t²/(R_l + R_f) = {} m/s² against g cos θ = {} m/s². ",
+                f(centripetal),
+                f(scales.g * cos_theta)
+            );
+        }
+        let outcomes: Vec<String> = rows.iter().map(|r| format!("{}: {}", labels[r.point].0, r.outcome)).collect();
+        let all_same = rows.iter().all(|r| r.outcome == first.outcome);
+        if all_same && rows.len() > 1 {
+            text += &format!("Every case ends as `{}`.", first.outcome);
+        } else {
+            text += &format!("Outcomes: {}.", outcomes.join("; "));
+        }
+        paragraphs.push(text);
+    }
+    if outcomes_by_geometry.len() == 2 {
+        let differ: Vec<String> = outcomes_by_geometry[0]
+            .iter()
+            .filter_map(|(p, o)| {
+                let other = outcomes_by_geometry[1].iter().find(|(q, _)| q == p)?;
+                (other.1 != *o).then(|| format!("{} (`{o}` against `{}`)", labels[*p].0, other.1))
+            })
+            .collect();
+        if differ.is_empty() {
+            paragraphs.push("Both geometries give the same outcome in every case.".into());
+        } else {
+            paragraphs.push(format!(
+                "The geometries differ for {}. The normal impact speed decides: above v_cr the \
+                 normal rebound cannot be held by cohesion (the 1-D equation of physics.md §3 with \
+                 m = m_f), and the fine leaves; below it the contact survives the impact and \
+                 friction and cohesion then decide between sticking, sliding to rest and sliding \
+                 off (physics.md §10, §14.6). The tool reports what the equations give; it is \
+                 not tuned towards the paper's text.",
+                differ.join("; ")
+            ));
+        }
+    }
+    if paragraphs.is_empty() {
+        return "*No outcomes were recorded, so the geometries cannot be compared.*".into();
+    }
+    paragraphs.join("\n\n")
+}
