@@ -43,7 +43,11 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let scenario = outputs.scenario;
     let labels = context::point_labels(scenario);
     let rows = outcome_rows(outputs);
-    let v_cr: Vec<f64> = scenario.points.iter().map(critical_velocity_fixed_target).collect();
+    let v_cr: Vec<f64> = scenario
+        .points
+        .iter()
+        .map(critical_velocity_fixed_target)
+        .collect();
     let mut parts = Parts::default();
 
     let mut cases: Vec<serde_json::Value> =
@@ -54,9 +58,15 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             headings.insert(geometry.into(), json!(null));
             continue;
         };
-        let fall = rows.iter().find(|r| r.geometry == geometry).map(|r| r.drop_m / scenario.points[0].scales.d_f);
+        let fall = rows
+            .iter()
+            .find(|r| r.geometry == geometry)
+            .map(|r| r.drop_m / scenario.points[0].scales.d_f);
         let heading = match fall {
-            Some(f) => format!("{geometry} geometry, fall {} d_f", context::fmt_number(f, 3)),
+            Some(f) => format!(
+                "{geometry} geometry, fall {} d_f",
+                context::fmt_number(f, 3)
+            ),
             None => format!("{geometry} geometry"),
         };
         headings.insert(geometry.into(), json!(heading));
@@ -65,7 +75,10 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             if samples.is_empty() {
                 continue;
             }
-            let outcome = rows.iter().find(|r| r.point == *point && r.geometry == geometry).map(|r| r.outcome.clone());
+            let outcome = rows
+                .iter()
+                .find(|r| r.point == *point && r.geometry == geometry)
+                .map(|r| r.outcome.clone());
             let title = format!(
                 "{label} — {heading}{}",
                 outcome.map(|o| format!(": {o}")).unwrap_or_default()
@@ -77,6 +90,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         }
     }
 
+    cases.retain(|c| !c["scenario"].is_null() || !c["paper"].is_null());
     let outcome_table = outcome_table(scenario, &labels, &rows, &v_cr);
     let explanation = explanation(scenario, &labels, &rows, &v_cr);
     parts.extra.insert(
@@ -95,13 +109,17 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
 /// sphere of the pair experiment is fixed, so the fine alone carries the momentum (§14.2).
 fn critical_velocity_fixed_target(scene: &crate::scene::Scene) -> f64 {
     let m_f = PairConstants::new(&scene.large, &scene.fine).fine_mass;
-    NormalCollision::with_mass(scene, m_f).critical_velocity().v_cr
+    NormalCollision::with_mass(scene, m_f)
+        .critical_velocity()
+        .v_cr
 }
 
 /// Rows of `pair_outcomes`; without it, the scenario geometry from the summary.
 fn outcome_rows(outputs: &RunOutputs) -> Vec<OutcomeRow> {
     let text = |t: &Table, name: &str, n: usize| -> Vec<String> {
-        t.column_string(name).map(|v| v.to_vec()).unwrap_or_else(|| vec![String::new(); n])
+        t.column_string(name)
+            .map(|v| v.to_vec())
+            .unwrap_or_else(|| vec![String::new(); n])
     };
     let nums = |t: &Table, name: &str, n: usize| -> Vec<f64> {
         context::numbers(t, name).unwrap_or_else(|| vec![f64::NAN; n])
@@ -112,15 +130,25 @@ fn outcome_rows(outputs: &RunOutputs) -> Vec<OutcomeRow> {
     };
     let n = t.len();
     let points = context::point_column(t);
-    let geometry = if from_summary { vec!["scenario".to_string(); n] } else { text(t, "geometry", n) };
+    let geometry = if from_summary {
+        vec!["scenario".to_string(); n]
+    } else {
+        text(t, "geometry", n)
+    };
     let drop = match &outputs.scenario.points[0].experiment {
         crate::scene::Experiment::Pair { drop, .. } if from_summary => vec![*drop; n],
         _ => nums(t, "drop_m", n),
     };
-    let (speed, normal) = (nums(t, "impact_speed_ms", n), nums(t, "impact_normal_ms", n));
+    let (speed, normal) = (
+        nums(t, "impact_speed_ms", n),
+        nums(t, "impact_normal_ms", n),
+    );
     let outcome = text(t, "outcome", n);
-    let (contact, slide, rest) =
-        (nums(t, "contact_time_s", n), nums(t, "slide_angle_deg", n), nums(t, "rest_angle_deg", n));
+    let (contact, slide, rest) = (
+        nums(t, "contact_time_s", n),
+        nums(t, "slide_angle_deg", n),
+        nums(t, "rest_angle_deg", n),
+    );
     (0..n)
         .map(|i| OutcomeRow {
             point: points.get(i).copied().unwrap_or(i),
@@ -156,47 +184,95 @@ fn path_figure(scenario: &Scenario, point: usize, samples: &Table, title: &str) 
 
     let mut figure = context::new_figure(title, "x / d_l", "z / d_l");
     figure.equal_aspect = true;
-    figure.size = Some((640, 560));
+    figure.size = Some((760, 560));
     figure.colour_label = "t / t_g".into();
-    figure.series.push(Series::new("large sphere (fixed)", plot::circle_outline(0.0, 0.0, 0.5, 120), Style::Line));
+    figure.series.push(Series::new(
+        "target",
+        plot::circle_outline(0.0, 0.0, 0.5, 120),
+        Style::Line,
+    ));
     if let Some(&(xe, ze)) = path.last() {
         let r_f = 0.5 * scales.d_f / d_l;
-        figure.series.push(Series::new("fine at the end", plot::circle_outline(xe, ze, r_f, 48), Style::Line));
+        figure.series.push(Series::new(
+            "fine (end)",
+            plot::circle_outline(xe, ze, r_f, 48),
+            Style::Line,
+        ));
     }
-    figure.series.push(Series { label: "fine centre".into(), points: path, style: Style::Line, colour_by: Some(time) });
+    figure.series.push(Series {
+        label: "fine centre".into(),
+        points: path,
+        style: Style::Line,
+        colour_by: Some(time),
+    });
     figure
 }
 
 /// Both geometries per case: fall, impact speeds, v_cr, outcome, contact time, angles.
-fn outcome_table(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeRow], v_cr: &[f64]) -> String {
+fn outcome_table(
+    scenario: &Scenario,
+    labels: &[(String, usize)],
+    rows: &[OutcomeRow],
+    v_cr: &[f64],
+) -> String {
     let mut ordered: Vec<&OutcomeRow> = Vec::new();
     for (_, point) in labels {
         for (_, geometry, _) in GEOMETRIES {
-            ordered.extend(rows.iter().filter(|r| r.point == *point && r.geometry == geometry));
+            ordered.extend(
+                rows.iter()
+                    .filter(|r| r.point == *point && r.geometry == geometry),
+            );
         }
     }
     if ordered.is_empty() {
         return "*No outcomes were recorded.*".into();
     }
     let scales = |r: &OutcomeRow| &scenario.points[r.point].scales;
+    // A value that does not apply (e.g. the rest angle of a fine that left) prints as —.
+    let column = |value: &dyn Fn(&OutcomeRow) -> f64| -> Vec<Option<f64>> {
+        ordered
+            .iter()
+            .map(|r| Some(value(r)).filter(|v| v.is_finite()))
+            .collect()
+    };
     let table = Table::new()
-        .string("case", ordered.iter().map(|r| labels[r.point].0.clone()).collect())
-        .string("geometry", ordered.iter().map(|r| r.geometry.clone()).collect())
-        .f64("fall (d_f)", ordered.iter().map(|r| r.drop_m / scales(r).d_f).collect())
-        .f64("impact speed (m/s)", ordered.iter().map(|r| r.impact_speed_ms).collect())
-        .f64("normal impact v_n (m/s)", ordered.iter().map(|r| r.impact_normal_ms).collect())
-        .f64("v_cr (m/s)", ordered.iter().map(|r| v_cr[r.point]).collect())
-        .f64("v_n / v_cr", ordered.iter().map(|r| r.impact_normal_ms / v_cr[r.point]).collect())
-        .string("outcome", ordered.iter().map(|r| r.outcome.clone()).collect())
-        .f64("contact time (t_c)", ordered.iter().map(|r| r.contact_time_s / scales(r).t_c).collect())
-        .f64("slide angle (°)", ordered.iter().map(|r| r.slide_angle_deg).collect())
-        .f64("rest angle (°)", ordered.iter().map(|r| r.rest_angle_deg).collect());
+        .string(
+            "case",
+            ordered.iter().map(|r| labels[r.point].0.clone()).collect(),
+        )
+        .string(
+            "geometry",
+            ordered.iter().map(|r| r.geometry.clone()).collect(),
+        )
+        .opt_f64("fall (d_f)", column(&|r| r.drop_m / scales(r).d_f))
+        .opt_f64("impact speed (m/s)", column(&|r| r.impact_speed_ms))
+        .opt_f64("normal impact v_n (m/s)", column(&|r| r.impact_normal_ms))
+        .opt_f64("v_cr (m/s)", column(&|r| v_cr[r.point]))
+        .opt_f64(
+            "v_n / v_cr",
+            column(&|r| r.impact_normal_ms / v_cr[r.point]),
+        )
+        .string(
+            "outcome",
+            ordered.iter().map(|r| r.outcome.clone()).collect(),
+        )
+        .opt_f64(
+            "contact time (t_c)",
+            column(&|r| r.contact_time_s / scales(r).t_c),
+        )
+        .opt_f64("slide angle (°)", column(&|r| r.slide_angle_deg))
+        .opt_f64("rest angle (°)", column(&|r| r.rest_angle_deg));
     tables::markdown(&table, 100, 3)
 }
 
 /// Why the geometries differ, from the numbers: per geometry the impact, where v_n stands
 /// against v_cr, and the outcomes.
-fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeRow], v_cr: &[f64]) -> String {
+fn explanation(
+    scenario: &Scenario,
+    labels: &[(String, usize)],
+    rows: &[OutcomeRow],
+    v_cr: &[f64],
+) -> String {
     let f = |x: f64| context::fmt_number(x, 3);
     let scales = &scenario.points[0].scales;
     let mut paragraphs = Vec::new();
@@ -206,7 +282,10 @@ fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeR
         let Some(first) = rows.first() else { continue };
         outcomes_by_geometry.push(rows.iter().map(|r| (r.point, r.outcome.clone())).collect());
         let (v, v_n) = (first.impact_speed_ms, first.impact_normal_ms);
-        let mut text = format!("**{geometry} geometry** (fall {} d_f): ", f(first.drop_m / scales.d_f));
+        let mut text = format!(
+            "**{geometry} geometry** (fall {} d_f): ",
+            f(first.drop_m / scales.d_f)
+        );
         if v.is_finite() && v_n.is_finite() && v > 0.0 {
             // Free fall: the velocity is vertical, so v_n = v cos θ at the contact point.
             let cos_theta = (v_n / v).clamp(-1.0, 1.0);
@@ -249,7 +328,10 @@ fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeR
                 f(scales.g * cos_theta)
             );
         }
-        let outcomes: Vec<String> = rows.iter().map(|r| format!("{}: {}", labels[r.point].0, r.outcome)).collect();
+        let outcomes: Vec<String> = rows
+            .iter()
+            .map(|r| format!("{}: {}", labels[r.point].0, r.outcome))
+            .collect();
         let all_same = rows.iter().all(|r| r.outcome == first.outcome);
         if all_same && rows.len() > 1 {
             text += &format!("Every case ends as `{}`.", first.outcome);

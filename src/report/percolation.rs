@@ -68,7 +68,9 @@ fn summary_column(outputs: &RunOutputs, name: &str) -> Option<Vec<f64>> {
 fn summary_value(outputs: &RunOutputs, name: &str, point: usize) -> f64 {
     let points = context::point_column(&outputs.summary);
     let row = points.iter().position(|&p| p == point).unwrap_or(point);
-    context::numbers(&outputs.summary, name).and_then(|v| v.get(row).copied()).unwrap_or(f64::NAN)
+    context::numbers(&outputs.summary, name)
+        .and_then(|v| v.get(row).copied())
+        .unwrap_or(f64::NAN)
 }
 
 fn f(x: f64) -> String {
@@ -97,15 +99,22 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Option<String> {
         let n = x.len().min(y.len()).min(z.len()).min(d.len());
         lines.push(format!("- spheres: {n}"));
         if n > 0 {
-            let top = (0..n).map(|i| z[i] + 0.5 * d[i]).fold(f64::NEG_INFINITY, f64::max);
-            let (y_lo, y_hi) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let top = (0..n)
+                .map(|i| z[i] + 0.5 * d[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let (y_lo, y_hi) = y
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
             let y_mid = 0.5 * (y_lo + y_hi);
             // Section: spheres whose centre lies within d_l/2 of the middle plane y = y_mid,
             // drawn at their true size; one series, outlines separated by NaN breaks.
             let mut section = Vec::new();
             let mut top_layer = Vec::new();
             for i in 0..n {
-                let (cx, cy, cz, r) = (x[i] / d_l, y[i] / d_l, (z[i] - top) / d_l, 0.5 * d[i] / d_l);
+                let (cx, cy, cz, r) =
+                    (x[i] / d_l, y[i] / d_l, (z[i] - top) / d_l, 0.5 * d[i] / d_l);
                 if (y[i] - y_mid).abs() < 0.5 * d_l {
                     section.extend(plot::circle_outline(cx, cz, r, 24));
                     section.push((f64::NAN, f64::NAN));
@@ -122,19 +131,29 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Option<String> {
             );
             side.equal_aspect = true;
             side.size = Some((560, 800));
-            side.series.push(Series::new("bed spheres", section, Style::Line));
+            side.series
+                .push(Series::new("bed spheres", section, Style::Line));
             side.markers.push(Marker::horizontal(0.0, "bed top"));
             parts.chart(group, "bed_side", side);
-            let mut plan = context::new_figure("Bed: top layer (spheres reaching above z = −d_l)", "x / d_l", "y / d_l");
+            let mut plan = context::new_figure(
+                "Bed: top layer (spheres reaching above z = −d_l)",
+                "x / d_l",
+                "y / d_l",
+            );
             plan.equal_aspect = true;
             plan.size = Some((640, 640));
-            plan.series.push(Series::new("bed spheres", top_layer, Style::Line));
+            plan.series
+                .push(Series::new("bed spheres", top_layer, Style::Line));
             parts.chart(group, "bed_top", plan);
         }
     }
     for (name, text, unit) in [
         ("bed_spheres", "spheres (summary)", ""),
-        ("bed_solid_fraction_interior", "solid fraction in the interior (2 d_l from top and bottom)", ""),
+        (
+            "bed_solid_fraction_interior",
+            "solid fraction in the interior (2 d_l from top and bottom)",
+            "",
+        ),
         ("bed_max_overlap_d", "maximum overlap", " d_l"),
         ("bed_mean_contacts", "mean contact number", ""),
         ("bed_height_dl", "bed height", " d_l"),
@@ -149,24 +168,48 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Option<String> {
     if let Some(rdf) = context::table(outputs, "bed_rdf") {
         let r = context::numbers(rdf, "r_d").unwrap_or_default();
         let g = context::numbers(rdf, "g").unwrap_or_default();
-        let mut figure = context::new_figure("Bed: radial distribution function", "r / d_l", "g(r)");
-        figure.series.push(Series::new("g(r)", r.into_iter().zip(g).collect(), Style::Line));
+        let mut figure =
+            context::new_figure("Bed: radial distribution function", "r / d_l", "g(r)");
+        figure.series.push(Series::new(
+            "g(r)",
+            r.into_iter().zip(g).collect(),
+            Style::Line,
+        ));
         figure.markers.push(Marker::horizontal(1.0, "g = 1"));
-        figure.markers.push(Marker::vertical(1.0, "contact r = d_l"));
+        figure
+            .markers
+            .push(Marker::vertical(1.0, "contact r = d_l"));
         parts.chart(group, "bed_rdf", figure);
     }
     if let Some(profile) = context::table(outputs, "bed_phi") {
         let z = context::numbers(profile, "z_d").unwrap_or_default();
         let phi = context::numbers(profile, "phi").unwrap_or_default();
-        let mut figure = context::new_figure("Bed: solid fraction against height", "solid fraction φ", "z / d_l (0 at the bed top)");
+        let mut figure = context::new_figure(
+            "Bed: solid fraction against height",
+            "solid fraction φ",
+            "z / d_l (0 at the bed top)",
+        );
         figure.size = Some((560, 640));
-        figure.series.push(Series::new("φ(z)", phi.into_iter().zip(z).collect(), Style::Line));
-        if let Some(crate::scene::BedSpec::Generate { solid_fraction, .. }) = &scenario.points[0].bed {
-            figure.markers.push(Marker::vertical(*solid_fraction, format!("target φ = {}", f(*solid_fraction))));
+        figure.series.push(Series::new(
+            "φ(z)",
+            phi.into_iter().zip(z).collect(),
+            Style::Line,
+        ));
+        if let Some(crate::scene::BedSpec::Generate { solid_fraction, .. }) =
+            &scenario.points[0].bed
+        {
+            figure.markers.push(Marker::vertical(
+                *solid_fraction,
+                format!("target φ = {}", f(*solid_fraction)),
+            ));
         }
         parts.chart(group, "bed_phi", figure);
     }
-    if lines.is_empty() { None } else { Some(lines.join("\n")) }
+    if lines.is_empty() {
+        None
+    } else {
+        Some(lines.join("\n"))
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -185,18 +228,29 @@ fn shown_points(table: &Table) -> Vec<usize> {
 fn depth_markers(z0: f64, lambda: f64, vertical: bool) -> Vec<Marker> {
     let mut levels = vec![(z0, "z0".to_string())];
     if lambda.is_finite() && lambda > 0.0 {
-        levels.push((z0 - lambda, format!("z0 − λ (λ = {} d_l)", context::fmt_number(lambda, 3))));
+        levels.push((
+            z0 - lambda,
+            format!("z0 − λ (λ = {} d_l)", context::fmt_number(lambda, 3)),
+        ));
         levels.push((z0 - 3.0 * lambda, "z0 − 3λ".into()));
     }
     levels
         .into_iter()
-        .map(|(v, label)| if vertical { Marker::vertical(v, label) } else { Marker::horizontal(v, label) })
+        .map(|(v, label)| {
+            if vertical {
+                Marker::vertical(v, label)
+            } else {
+                Marker::horizontal(v, label)
+            }
+        })
         .collect()
 }
 
 /// Per point: the PDF of trap heights below z0 on a log axis, with the fit e^{−s/λ}/λ.
 fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(table) = context::table(outputs, "trap_depth") else { return };
+    let Some(table) = context::table(outputs, "trap_depth") else {
+        return;
+    };
     let labels = context::point_labels(outputs.scenario);
     for point in shown_points(table) {
         let rows = context::rows_of_point(table, point);
@@ -205,13 +259,24 @@ fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) {
         let fit = context::numbers(&rows, "fit").unwrap_or_default();
         let lambda = summary_value(outputs, "lambda_dl", point);
         let mut figure = context::new_figure(
-            &format!("Trap-height PDF below z0{}", context::suffix(&labels[point].0)),
+            &format!(
+                "Trap-height PDF below z0{}",
+                context::suffix(&labels[point].0)
+            ),
             "trap height z / d_l (0 at the bed top)",
             "PDF (per d_l)",
         );
         figure.log_y = true;
-        figure.series.push(Series::new("simulation", z.iter().copied().zip(pdf).collect(), Style::Points));
-        figure.series.push(Series::new("fit e^(−s/λ)/λ", z.into_iter().zip(fit).collect(), Style::Line));
+        figure.series.push(Series::new(
+            "simulation",
+            z.iter().copied().zip(pdf).collect(),
+            Style::Points,
+        ));
+        figure.series.push(Series::new(
+            "fit e^(−s/λ)/λ",
+            z.into_iter().zip(fit).collect(),
+            Style::Line,
+        ));
         figure.markers = depth_markers(z0_dl(outputs.scenario, point), lambda, true);
         parts.chart("Trap heights", format!("trap_depth_{point}"), figure);
     }
@@ -219,37 +284,59 @@ fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) {
 
 /// Per point: where the trapped fines came to rest (x–z), with z0, z0 − λ, z0 − 3λ.
 fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(fines) = context::table(outputs, "fines") else { return };
+    let Some(fines) = context::table(outputs, "fines") else {
+        return;
+    };
     let labels = context::point_labels(outputs.scenario);
     for point in shown_points(fines) {
         let rows = context::rows_of_point(fines, point);
         let x = context::numbers(&rows, "x_dl").unwrap_or_default();
         let z = context::numbers(&rows, "z_dl").unwrap_or_default();
         let state = rows.column_string("state").unwrap_or_default();
-        let trapped: Vec<(f64, f64)> =
-            x.iter().zip(&z).zip(state).filter(|(_, s)| *s == "trapped").map(|((x, z), _)| (*x, *z)).collect();
+        let trapped: Vec<(f64, f64)> = x
+            .iter()
+            .zip(&z)
+            .zip(state)
+            .filter(|(_, s)| *s == "trapped")
+            .map(|((x, z), _)| (*x, *z))
+            .collect();
         let lambda = summary_value(outputs, "lambda_dl", point);
         let mut figure = context::new_figure(
-            &format!("Final positions of trapped fines{}", context::suffix(&labels[point].0)),
+            &format!(
+                "Final positions of trapped fines{}",
+                context::suffix(&labels[point].0)
+            ),
             "x / d_l",
             "z / d_l (0 at the bed top)",
         );
         figure.equal_aspect = true;
         figure.size = Some((560, 800));
-        figure.series.push(Series::new(format!("trapped ({})", trapped.len()), trapped, Style::Points));
+        figure.series.push(Series::new(
+            format!("trapped ({})", trapped.len()),
+            trapped,
+            Style::Points,
+        ));
         figure.markers = depth_markers(z0_dl(outputs.scenario, point), lambda, false);
         let height = summary_value(outputs, "bed_height_dl", point);
         if height.is_finite() {
-            figure.markers.push(Marker::horizontal(-height, "bed bottom"));
+            figure
+                .markers
+                .push(Marker::horizontal(-height, "bed bottom"));
         }
-        parts.chart("Final positions of trapped fines", format!("trapped_positions_{point}"), figure);
+        parts.chart(
+            "Final positions of trapped fines",
+            format!("trapped_positions_{point}"),
+            figure,
+        );
     }
 }
 
 /// The v_hor PDFs of free fines below z0: one figure per value of the swept variables after
 /// the first, one curve per value of the first; the expected peak at v_g/3 marked.
 fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(table) = context::table(outputs, "horizontal_velocity") else { return };
+    let Some(table) = context::table(outputs, "horizontal_velocity") else {
+        return;
+    };
     let groups = context::point_groups(outputs.scenario);
     let present = context::point_column(table);
     let figures: Vec<_> = groups
@@ -260,7 +347,10 @@ fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) {
         .collect();
     for (label, series) in context::pick_evenly(&figures, MAX_FIGURES_PER_KIND) {
         let mut figure = context::new_figure(
-            &format!("Horizontal speed of free fines below z0{}", context::suffix(&label)),
+            &format!(
+                "Horizontal speed of free fines below z0{}",
+                context::suffix(&label)
+            ),
             "v_hor / v_g",
             "PDF",
         );
@@ -269,17 +359,27 @@ fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) {
             let v = context::numbers(&rows, "v_hor_vg").unwrap_or_default();
             let pdf = context::numbers(&rows, "pdf").unwrap_or_default();
             if !v.is_empty() {
-                figure.series.push(Series::new(name.clone(), v.into_iter().zip(pdf).collect(), Style::Line));
+                figure.series.push(Series::new(
+                    name.clone(),
+                    v.into_iter().zip(pdf).collect(),
+                    Style::Line,
+                ));
             }
         }
         figure.markers.push(Marker::vertical(1.0 / 3.0, "v_g/3"));
-        parts.chart("Horizontal velocity", format!("v_hor{}", context::file_suffix(&label)), figure);
+        parts.chart(
+            "Horizontal velocity",
+            format!("v_hor{}", context::file_suffix(&label)),
+            figure,
+        );
     }
 }
 
 /// Snapshots of the fines at the requested times, moving and trapped coloured apart.
 fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(table) = context::table(outputs, "positions") else { return };
+    let Some(table) = context::table(outputs, "positions") else {
+        return;
+    };
     let labels = context::point_labels(outputs.scenario);
     let mut points = context::point_column(table);
     points.sort_unstable();
@@ -303,7 +403,13 @@ fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
         for (k, &time) in times.iter().enumerate() {
             let mut moving = Vec::new();
             let mut trapped = Vec::new();
-            for i in 0..all_points.len().min(x.len()).min(z.len()).min(state.len()).min(t_tg.len()) {
+            for i in 0..all_points
+                .len()
+                .min(x.len())
+                .min(z.len())
+                .min(state.len())
+                .min(t_tg.len())
+            {
                 if all_points[i] != point || t_tg[i] != time {
                     continue;
                 }
@@ -314,18 +420,32 @@ fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
                 }
             }
             let mut figure = context::new_figure(
-                &format!("Fines at t = {} t_g{}", context::fmt_number(time, 3), context::suffix(&labels[point].0)),
+                &format!(
+                    "Fines at t = {} t_g{}",
+                    context::fmt_number(time, 3),
+                    context::suffix(&labels[point].0)
+                ),
                 "x / d_l",
                 "z / d_l (0 at the bed top)",
             );
             figure.equal_aspect = true;
             figure.size = Some((560, 800));
-            figure.series.push(Series::new(format!("moving ({})", moving.len()), moving, Style::Points));
-            figure.series.push(Series::new(format!("trapped ({})", trapped.len()), trapped, Style::Points));
+            figure.series.push(Series::new(
+                format!("moving ({})", moving.len()),
+                moving,
+                Style::Points,
+            ));
+            figure.series.push(Series::new(
+                format!("trapped ({})", trapped.len()),
+                trapped,
+                Style::Points,
+            ));
             figure.markers.push(Marker::horizontal(0.0, "bed top"));
             let height = summary_value(outputs, "bed_height_dl", point);
             if height.is_finite() {
-                figure.markers.push(Marker::horizontal(-height, "bed bottom"));
+                figure
+                    .markers
+                    .push(Marker::horizontal(-height, "bed bottom"));
             }
             parts.chart("Snapshots", format!("snapshot_{point}_{k}"), figure);
         }
@@ -350,18 +470,28 @@ fn map_axes(scenario: &Scenario) -> Option<(String, String)> {
 
 /// Sorted distinct values of `name` over the points.
 fn grid_values(scenario: &Scenario, name: &str) -> Vec<f64> {
-    let mut v: Vec<f64> = (0..scenario.points.len()).filter_map(|p| context::variable(scenario, p, name)).collect();
+    let mut v: Vec<f64> = (0..scenario.points.len())
+        .filter_map(|p| context::variable(scenario, p, name))
+        .collect();
     v.sort_by(f64::total_cmp);
     v.dedup();
     v
 }
 
 /// values[iy][ix] of `value(point)` over the (x, y) grid; NaN where no point lies.
-fn grid(scenario: &Scenario, x: &str, y: &str, value: impl Fn(usize) -> f64) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+fn grid(
+    scenario: &Scenario,
+    x: &str,
+    y: &str,
+    value: impl Fn(usize) -> f64,
+) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
     let (xs, ys) = (grid_values(scenario, x), grid_values(scenario, y));
     let mut values = vec![vec![f64::NAN; xs.len()]; ys.len()];
     for p in 0..scenario.points.len() {
-        let (Some(vx), Some(vy)) = (context::variable(scenario, p, x), context::variable(scenario, p, y)) else {
+        let (Some(vx), Some(vy)) = (
+            context::variable(scenario, p, x),
+            context::variable(scenario, p, y),
+        ) else {
             continue;
         };
         let ix = xs.iter().position(|&v| v == vx);
@@ -385,14 +515,22 @@ fn curve_figure(
 ) -> Figure {
     let mut figure = context::new_figure(title, x_name, y_label);
     for (label, points) in context::curves_over(outputs.scenario, x_name) {
-        let pts: Vec<(f64, f64)> = points.iter().map(|(x, p)| (*x, y.get(*p).copied().unwrap_or(f64::NAN))).collect();
+        let pts: Vec<(f64, f64)> = points
+            .iter()
+            .map(|(x, p)| (*x, y.get(*p).copied().unwrap_or(f64::NAN)))
+            .collect();
         if let Some(err) = err {
             figure.error_bars.push(ErrorBars {
                 series: figure.series.len(),
-                errors: points.iter().map(|(_, p)| err.get(*p).copied().unwrap_or(f64::NAN)).collect(),
+                errors: points
+                    .iter()
+                    .map(|(_, p)| err.get(*p).copied().unwrap_or(f64::NAN))
+                    .collect(),
             });
         }
-        figure.series.push(Series::new(label, pts, Style::LinePoints));
+        figure
+            .series
+            .push(Series::new(label, pts, Style::LinePoints));
     }
     figure
 }
@@ -407,16 +545,24 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
     let group = "Over the sweep";
     let swept = context::numeric_swept(scenario);
     let trapped_below = summary_column(outputs, "trapped_below");
-    let reliable =
-        |p: usize| trapped_below.as_ref().map(|t| t.get(p).is_some_and(|&n| n >= RELIABLE_TRAPPED)).unwrap_or(true);
+    let reliable = |p: usize| {
+        trapped_below
+            .as_ref()
+            .map(|t| t.get(p).is_some_and(|&n| n >= RELIABLE_TRAPPED))
+            .unwrap_or(true)
+    };
     let inv_lambda = summary_column(outputs, "inv_lambda");
     let inv_err = summary_column(outputs, "inv_lambda_err");
 
     if let Some(inv) = &inv_lambda {
         if let Some((x, y)) = map_axes(scenario) {
-            let (xs, ys, values) = grid(scenario, &x, &y, |p| if reliable(p) { inv[p] } else { f64::NAN });
-            let title = format!("d_l/λ over ({x}, {y}); hatched: fewer than 100 fines trapped below z0");
-            let svg = plot::heatmap_svg(&title, &x, &y, &xs, &ys, &values, "d_l/λ").map_err(|e| e.to_string())?;
+            let (xs, ys, values) = grid(scenario, &x, &y, |p| {
+                if reliable(p) { inv[p] } else { f64::NAN }
+            });
+            let title =
+                format!("d_l/λ over ({x}, {y}); hatched: fewer than 100 fines trapped below z0");
+            let svg = plot::heatmap_svg(&title, &x, &y, &xs, &ys, &values, "d_l/λ")
+                .map_err(|e| e.to_string())?;
             parts.svg(group, "inv_lambda_map", title, svg);
         }
         for (i, x_name) in swept.iter().take(2).enumerate() {
@@ -428,13 +574,35 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
                 inv,
                 inv_err.as_deref(),
             );
-            parts.chart(group, format!("inv_lambda_{}", if i == 0 { "x".to_string() } else { format!("x{i}") }), figure);
+            parts.chart(
+                group,
+                format!(
+                    "inv_lambda_{}",
+                    if i == 0 {
+                        "x".to_string()
+                    } else {
+                        format!("x{i}")
+                    }
+                ),
+                figure,
+            );
         }
     }
 
-    let x_bo = if swept.iter().any(|n| n == "Bo") { Some("Bo".to_string()) } else { swept.first().cloned() };
+    let x_bo = if swept.iter().any(|n| n == "Bo") {
+        Some("Bo".to_string())
+    } else {
+        swept.first().cloned()
+    };
     if let (Some(x_name), Some(k)) = (&x_bo, summary_column(outputs, "k_dl")) {
-        let mut figure = curve_figure(outputs, "Collisions per d_l of descent below z0", x_name, "k d_l", &k, None);
+        let mut figure = curve_figure(
+            outputs,
+            "Collisions per d_l of descent below z0",
+            x_name,
+            "k d_l",
+            &k,
+            None,
+        );
         if let Some(k_db) = summary_column(outputs, "k_dl_debounced") {
             let debounced = curve_figure(outputs, "", x_name, "", &k_db, None);
             for s in debounced.series {
@@ -445,11 +613,20 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
         parts.chart(group, "k_dl", figure);
     }
     if let (Some(x_name), Some(p_t)) = (&x_bo, summary_column(outputs, "p_t")) {
-        let mut figure = curve_figure(outputs, "Trapping probability per collision", x_name, "P_t", &p_t, None);
+        let mut figure = curve_figure(
+            outputs,
+            "Trapping probability per collision",
+            x_name,
+            "P_t",
+            &p_t,
+            None,
+        );
         figure.y_label = "P_t = ∫₀^v_cr PDF(v_hor)".into();
         parts.chart(group, "p_t", figure);
     }
-    if let (Some(inv), Some(prediction)) = (&inv_lambda, summary_column(outputs, "collision_prediction")) {
+    if let (Some(inv), Some(prediction)) =
+        (&inv_lambda, summary_column(outputs, "collision_prediction"))
+    {
         let mut figure = context::new_figure(
             "Measured d_l/λ against the collisional prediction",
             "−k d_l ln(1 − P_t)",
@@ -458,8 +635,15 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
         let curve_name = x_bo.clone().unwrap_or_default();
         let mut hi: f64 = 0.0;
         for (label, points) in context::curves_over(scenario, &curve_name) {
-            let pts: Vec<(f64, f64)> = points.iter().map(|(_, p)| (prediction[*p], inv[*p])).collect();
-            hi = pts.iter().flat_map(|(a, b)| [*a, *b]).filter(|v| v.is_finite()).fold(hi, f64::max);
+            let pts: Vec<(f64, f64)> = points
+                .iter()
+                .map(|(_, p)| (prediction[*p], inv[*p]))
+                .collect();
+            hi = pts
+                .iter()
+                .flat_map(|(a, b)| [*a, *b])
+                .filter(|v| v.is_finite())
+                .fold(hi, f64::max);
             if let Some(err) = &inv_err {
                 figure.error_bars.push(ErrorBars {
                     series: figure.series.len(),
@@ -469,7 +653,11 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
             figure.series.push(Series::new(label, pts, Style::Points));
         }
         if hi > 0.0 {
-            figure.series.push(Series::new("y = x", vec![(0.0, 0.0), (hi, hi)], Style::Line));
+            figure.series.push(Series::new(
+                "y = x",
+                vec![(0.0, 0.0), (hi, hi)],
+                Style::Line,
+            ));
         }
         parts.chart(group, "collision_prediction", figure);
     }
@@ -478,14 +666,29 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
     if has("Bo") && has("mu") {
         if let Some(inv) = &inv_lambda {
             // μ̃ = μ√(4Bo² − 1): a fine at rest on one sphere holds where μ̃ ≥ 1 (§11.5).
-            let mut figure = curve_figure(outputs, "d_l/λ against the static-friction parameter μ̃", "mu", "d_l/λ", inv, None);
+            let mut figure = curve_figure(
+                outputs,
+                "d_l/λ against the static-friction parameter μ̃",
+                "mu",
+                "d_l/λ",
+                inv,
+                None,
+            );
             figure.x_label = "μ̃ = μ √(4 Bo² − 1)".into();
             figure.log_x = true;
-            for (s, (_, points)) in figure.series.iter_mut().zip(context::curves_over(scenario, "mu")) {
+            for (s, (_, points)) in figure
+                .series
+                .iter_mut()
+                .zip(context::curves_over(scenario, "mu"))
+            {
                 for ((x, _), (_, p)) in s.points.iter_mut().zip(&points) {
                     let bo = context::variable(scenario, *p, "Bo").unwrap_or(f64::NAN);
                     let mu = context::variable(scenario, *p, "mu").unwrap_or(f64::NAN);
-                    *x = if 4.0 * bo * bo > 1.0 { mu * (4.0 * bo * bo - 1.0).sqrt() } else { f64::NAN };
+                    *x = if 4.0 * bo * bo > 1.0 {
+                        mu * (4.0 * bo * bo - 1.0).sqrt()
+                    } else {
+                        f64::NAN
+                    };
                 }
             }
             figure.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
@@ -493,18 +696,41 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
         }
         if let Some(fraction) = summary_column(outputs, "single_contact_fraction") {
             let trapped = summary_column(outputs, "trapped");
-            let ok = |p: usize| trapped.as_ref().map(|t| t[p] >= RELIABLE_TRAPPED).unwrap_or(true);
-            let (xs, ys, values) = grid(scenario, "Bo", "mu", |p| if ok(p) { fraction[p] } else { f64::NAN });
-            let (lo, hi) = (xs.first().copied().unwrap_or(0.0), xs.last().copied().unwrap_or(0.0));
+            let ok = |p: usize| {
+                trapped
+                    .as_ref()
+                    .map(|t| t[p] >= RELIABLE_TRAPPED)
+                    .unwrap_or(true)
+            };
+            let (xs, ys, values) = grid(scenario, "Bo", "mu", |p| {
+                if ok(p) { fraction[p] } else { f64::NAN }
+            });
+            let (lo, hi) = (
+                xs.first().copied().unwrap_or(0.0),
+                xs.last().copied().unwrap_or(0.0),
+            );
             let points = (0..=400)
                 .map(|i| lo + (hi - lo) * i as f64 / 400.0)
                 .filter(|bo| 4.0 * bo * bo > 1.0)
                 .map(|bo| (bo, 1.0 / (4.0 * bo * bo - 1.0).sqrt()))
                 .collect();
-            let curve = MapCurve { label: "μ √(4Bo² − 1) = 1".into(), points };
-            let title = "Share of trapped fines resting on one sphere; hatched: fewer than 100 trapped";
-            let svg = plot::heatmap_with_curve_svg(title, "Bo", "mu", &xs, &ys, &values, "single-contact fraction", Some(&curve))
-                .map_err(|e| e.to_string())?;
+            let curve = MapCurve {
+                label: "μ √(4Bo² − 1) = 1".into(),
+                points,
+            };
+            let title =
+                "Share of trapped fines resting on one sphere; hatched: fewer than 100 trapped";
+            let svg = plot::heatmap_with_curve_svg(
+                title,
+                "Bo",
+                "mu",
+                &xs,
+                &ys,
+                &values,
+                "single-contact fraction",
+                Some(&curve),
+            )
+            .map_err(|e| e.to_string())?;
             parts.svg(group, "single_contact_map", title, svg);
         }
     }
@@ -520,15 +746,34 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
 fn counts(outputs: &RunOutputs) -> (String, String) {
     let scenario = outputs.scenario;
     let labels = context::point_labels(scenario);
-    let names = ["trapped", "exited", "free", "trapped_below", "inv_lambda", "inv_lambda_err", "lambda_dl", "lambda_truncated_dl"];
-    let present: Vec<&str> = names.iter().copied().filter(|n| summary_column(outputs, n).is_some()).collect();
+    let names = [
+        "trapped",
+        "exited",
+        "free",
+        "trapped_below",
+        "inv_lambda",
+        "inv_lambda_err",
+        "lambda_dl",
+        "lambda_truncated_dl",
+    ];
+    let present: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| summary_column(outputs, n).is_some())
+        .collect();
     if present.is_empty() {
         return ("*No trap counts were measured.*".into(), String::new());
     }
     let n = scenario.points.len();
-    let mut table = Table::new().string("point", labels.iter().map(|(l, p)| format!("{p}: {l}")).collect());
+    let mut table = Table::new().string(
+        "point",
+        labels.iter().map(|(l, p)| format!("{p}: {l}")).collect(),
+    );
     for name in &present {
-        table = table.f64(name, (0..n).map(|p| summary_value(outputs, name, p)).collect());
+        table = table.f64(
+            name,
+            (0..n).map(|p| summary_value(outputs, name, p)).collect(),
+        );
     }
     let unreliable: Vec<String> = (0..n)
         .filter(|&p| summary_value(outputs, "trapped_below", p) < RELIABLE_TRAPPED)

@@ -627,7 +627,10 @@ pub fn render_svg(figure: &Figure) -> Result<String, ReportError> {
         for &(i, x, lo, hi) in &bars {
             let style = ShapeStyle::from(series_colour(i)).stroke_width(1);
             chart
-                .draw_series(std::iter::once(PathElement::new(vec![(x, lo), (x, hi)], style)))
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(x, lo), (x, hi)],
+                    style,
+                )))
                 .map_err(&err)?;
             for y in [lo, hi] {
                 chart
@@ -1030,7 +1033,12 @@ pub fn heatmap_with_curve_svg(
                     .draw_series(std::iter::once(PathElement::new(run.clone(), style)))
                     .map_err(&err)?;
             }
-            if let Some(&end) = runs.iter().rev().find(|r| r.len() >= 2).and_then(|r| r.last()) {
+            if let Some(&end) = runs
+                .iter()
+                .rev()
+                .find(|r| r.len() >= 2)
+                .and_then(|r| r.last())
+            {
                 chart
                     .draw_series(std::iter::once(
                         EmptyElement::at(end)
