@@ -64,6 +64,16 @@ fn summary_column(outputs: &RunOutputs, name: &str) -> Option<Vec<f64>> {
     context::numbers(&outputs.summary, name).filter(|v| v.iter().any(|x| x.is_finite()))
 }
 
+/// λ/d_l of point `point`: `lambda_dl`, else 1/`inv_lambda`.
+fn lambda_of(outputs: &RunOutputs, point: usize) -> f64 {
+    let lambda = summary_value(outputs, "lambda_dl", point);
+    if lambda.is_finite() {
+        lambda
+    } else {
+        1.0 / summary_value(outputs, "inv_lambda", point)
+    }
+}
+
 /// Summary value of point `point` (NaN when the column or the row is missing).
 fn summary_value(outputs: &RunOutputs, name: &str, point: usize) -> f64 {
     let points = context::point_column(&outputs.summary);
@@ -257,7 +267,7 @@ fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) {
         let z = context::numbers(&rows, "z_dl").unwrap_or_default();
         let pdf = context::numbers(&rows, "pdf").unwrap_or_default();
         let fit = context::numbers(&rows, "fit").unwrap_or_default();
-        let lambda = summary_value(outputs, "lambda_dl", point);
+        let lambda = lambda_of(outputs, point);
         let mut figure = context::new_figure(
             &format!(
                 "Trap-height PDF below z0{}",
@@ -300,7 +310,7 @@ fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) {
             .filter(|(_, s)| *s == "trapped")
             .map(|((x, z), _)| (*x, *z))
             .collect();
-        let lambda = summary_value(outputs, "lambda_dl", point);
+        let lambda = lambda_of(outputs, point);
         let mut figure = context::new_figure(
             &format!(
                 "Final positions of trapped fines{}",
