@@ -149,7 +149,7 @@ fn trajectories(scenario: &Scenario) -> (Table, Table) {
 fn pair_report_shows_both_geometries_and_explains_them() {
     let scenario = scenario();
     assert_eq!(scenario.points.len(), 4);
-    let s = scenario.points[0].scales.clone();
+    let s = scenario.points[0].scales;
     let (scene, paper) = trajectories(&scenario);
     let outputs = RunOutputs {
         scenario: &scenario,

@@ -128,9 +128,7 @@ fn positions(point: u64, fines: &Table, t_g: f64) -> Table {
             .unwrap()
             .iter()
             .map(|s| {
-                if k == 0 {
-                    "moving".into()
-                } else if s == "free" {
+                if k == 0 || s == "free" {
                     "moving".into()
                 } else {
                     s.clone()
@@ -159,7 +157,7 @@ fn bed() -> (Table, Table, Table) {
         for j in 0..4 {
             for k in 0..8 {
                 x.push((i as f64 + 0.5 + 0.1 * (k % 2) as f64) * d);
-                y.push((j as f64 + 0.5) * d);
+                y.push((j as f64 + 0.5 + 0.3 * ((i + k) % 2) as f64) * d);
                 z.push((k as f64 + 0.5) * d);
             }
         }
@@ -183,7 +181,10 @@ fn bed() -> (Table, Table, Table) {
         .collect();
     let rdf = Table::new().f64("r_d", r).f64("g", g);
     let zs: Vec<f64> = (0..160).map(|i| -0.05 * (i as f64 + 0.5)).collect();
-    let phi: Vec<f64> = zs.iter().map(|z| 0.6 + 0.05 * (6.28 * z).sin()).collect();
+    let phi: Vec<f64> = zs
+        .iter()
+        .map(|z| 0.6 + 0.05 * (std::f64::consts::TAU * z).sin())
+        .collect();
     (bed, rdf, Table::new().f64("z_d", zs).f64("phi", phi))
 }
 
@@ -262,7 +263,7 @@ fn full_percolation_report() {
         .f64("p_t", vec![0.02, 0.2, 0.1, 0.4])
         .f64("collision_prediction", vec![0.01, 0.13, 0.06, 0.36])
         .f64("bed_spheres", vec![128.0; n])
-        .f64("bed_solid_fraction_interior", vec![0.5236; n])
+        .f64("bed_solid_fraction_interior", vec![0.55; n])
         .f64("bed_max_overlap_d", vec![3e-7; n])
         .f64("bed_mean_contacts", vec![6.0; n])
         .f64("bed_height_dl", vec![8.0; n]);
@@ -392,7 +393,7 @@ fn full_percolation_report() {
         "## Trapped, exited and free fines",
         "## The bed",
         "- spheres: 128",
-        "solid fraction in the interior (2 d_l from top and bottom): 0.5236",
+        "solid fraction in the interior (2 d_l from top and bottom): 0.55",
         "maximum overlap: 3e-7 d_l",
         "## Trap heights",
         "## Final positions of trapped fines",

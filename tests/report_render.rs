@@ -150,7 +150,7 @@ fn empty_lists_render_and_unknown_templates_are_rejected() {
     let md = render("collision.md.j2", ctx).unwrap();
     assert!(md.contains("*No figures for this run.*"));
     assert!(matches!(
-        render("pair.md.j2", sample_context()),
+        render("no-such-experiment.md.j2", sample_context()),
         Err(ReportError::UnknownTemplate(..))
     ));
     assert!(template_names().contains(&"base.md.j2"));

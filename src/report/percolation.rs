@@ -16,6 +16,26 @@ use crate::tables::{self, Table};
 /// give unreliable statistics: hatched on the maps, flagged in the text (physics.md §11.2).
 pub const RELIABLE_TRAPPED: f64 = 100.0;
 
+/// At most this many points are drawn per scatter series (evenly thinned; the legend gives
+/// the full count), so that a snapshot of 10⁴ fines stays a small SVG.
+pub const MAX_SCATTER_POINTS: usize = 4000;
+
+/// `points` thinned to [`MAX_SCATTER_POINTS`], with a legend label "`what` (count)" or
+/// "`what` (count, n drawn)".
+fn scatter(what: &str, points: Vec<(f64, f64)>) -> Series {
+    let n = points.len();
+    let label = if n > MAX_SCATTER_POINTS {
+        format!("{what} ({n}, {MAX_SCATTER_POINTS} drawn)")
+    } else {
+        format!("{what} ({n})")
+    };
+    Series::new(
+        label,
+        context::pick_evenly(&points, MAX_SCATTER_POINTS),
+        Style::Points,
+    )
+}
+
 /// At most this many figures of one kind (per-point PDFs, positions, snapshots, v_hor).
 pub const MAX_FIGURES_PER_KIND: usize = 12;
 
@@ -135,7 +155,7 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Option<String> {
                 }
             }
             let mut side = context::new_figure(
-                "Bed: section through the middle (centres within d_l/2 of the plane y = L_y/2)",
+                "Bed: side section, centres within d_l/2 of mid-y",
                 "x / d_l",
                 "z / d_l (0 at the bed top)",
             );
@@ -146,7 +166,7 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Option<String> {
             side.markers.push(Marker::horizontal(0.0, "bed top"));
             parts.chart(group, "bed_side", side);
             let mut plan = context::new_figure(
-                "Bed: top layer (spheres reaching above z = −d_l)",
+                "Bed: top layer, spheres above z = −d_l",
                 "x / d_l",
                 "y / d_l",
             );
@@ -321,11 +341,7 @@ fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) {
         );
         figure.equal_aspect = true;
         figure.size = Some((560, 800));
-        figure.series.push(Series::new(
-            format!("trapped ({})", trapped.len()),
-            trapped,
-            Style::Points,
-        ));
+        figure.series.push(scatter("trapped", trapped));
         figure.markers = depth_markers(z0_dl(outputs.scenario, point), lambda, false);
         let height = summary_value(outputs, "bed_height_dl", point);
         if height.is_finite() {
@@ -440,16 +456,8 @@ fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
             );
             figure.equal_aspect = true;
             figure.size = Some((560, 800));
-            figure.series.push(Series::new(
-                format!("moving ({})", moving.len()),
-                moving,
-                Style::Points,
-            ));
-            figure.series.push(Series::new(
-                format!("trapped ({})", trapped.len()),
-                trapped,
-                Style::Points,
-            ));
+            figure.series.push(scatter("moving", moving));
+            figure.series.push(scatter("trapped", trapped));
             figure.markers.push(Marker::horizontal(0.0, "bed top"));
             let height = summary_value(outputs, "bed_height_dl", point);
             if height.is_finite() {
