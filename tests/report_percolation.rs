@@ -410,6 +410,7 @@ fn full_percolation_report() {
             && md.contains("Bo = 4, mu = 0.02."),
         "{md}"
     );
+    assert_eq!(md.matches("## The bed").count(), 1, "bed statistics under the bed figures");
     assert!(
         !md.contains("Bo = 16, mu = 0.2."),
         "only point 0 is unreliable"

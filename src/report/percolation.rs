@@ -36,6 +36,9 @@ fn scatter(what: &str, points: Vec<(f64, f64)>) -> Series {
     )
 }
 
+/// The heading of the bed's figures; the bed's statistics go under it.
+const BED_GROUP: &str = "The bed";
+
 /// At most this many figures of one kind (per-point PDFs, positions, snapshots, v_hor).
 pub const MAX_FIGURES_PER_KIND: usize = 12;
 
@@ -54,6 +57,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         "percolation".into(),
         json!({
             "bed": bed,
+            "bed_group": BED_GROUP,
             "counts_table": counts_table,
             "unreliable_note": unreliable,
             "fines": match &scenario.points[0].experiment {
@@ -116,7 +120,7 @@ fn f(x: f64) -> String {
 fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Option<String> {
     let scenario = outputs.scenario;
     let d_l = scenario.points[0].scales.d_l;
-    let group = "The bed";
+    let group = BED_GROUP;
     let bed = context::table(outputs, "bed");
     let mut lines = Vec::new();
     if let Some(bed) = bed {
