@@ -380,6 +380,8 @@ fn full_percolation_report() {
     // Error bars: the d_l/λ curve has vertical bars with caps (3 paths per reliable point).
     let svg = read(&dir, "inv_lambda_x.svg");
     assert!(svg.contains("± standard error"));
+    // 4 points × (bar + 2 caps) + 2 curves, besides the grid.
+    assert!(svg.matches("<polyline").count() >= 14, "error bars drawn");
     let svg = read(&dir, "snapshot_3_1.svg");
     assert!(
         svg.contains("moving (5)") && svg.contains("trapped (820)"),
