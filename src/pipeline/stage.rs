@@ -52,7 +52,7 @@ impl StageKind {
             StageKind::ForceCurve => 1,
             StageKind::SolverAccuracy => 2,
             StageKind::Bed => 1,
-            StageKind::Pair => 1,
+            StageKind::Pair => 2,
             StageKind::Percolation => 1,
             StageKind::PercolationMeasure(_) => 1,
         }

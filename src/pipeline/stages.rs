@@ -171,7 +171,7 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
             trajectory_table(scene.point, &run.trajectory),
         ));
         output.tables.push((
-            "raw_trajectory_paper".into(),
+            "trajectory_paper".into(),
             trajectory_table(scene.point, &paper.trajectory),
         ));
     }
