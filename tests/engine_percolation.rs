@@ -114,7 +114,10 @@ fn records_are_sorted_and_consistent() {
     );
     for s in &r.samples {
         let n = (s.t / dt).round();
-        assert!((s.t / dt - n).abs() < 1e-6 && n as u64 % settings.sample_interval_steps == 0);
+        assert!(
+            (s.t / dt - n).abs() < 1e-6
+                && (n as u64).is_multiple_of(settings.sample_interval_steps)
+        );
         assert!(s.z < top && s.v_hor.is_finite());
     }
     // Each fine's collision count equals its events; a first impact comes after the fall

@@ -1,0 +1,64 @@
+//! Fine-steps per second of the percolation engine on a small scene (4 × 4 × 8 d_l bed,
+//! 100 fines, 20 t_g, quickstart contact), with exact free flight on and off. A "fine-step"
+//! is one Δt of one fine's simulated time (integrated, jumped over, or retired), so the two
+//! settings are compared on the same physical work. Also prints the measured speed-up ratio.
+//!
+//! `cargo bench --bench percolation` (short measurement time; the machine is shared).
+
+#[path = "../tests/engine_support/mod.rs"]
+mod engine_support;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use engine_support::{Knobs, bed_of, scene};
+use percolate::engine::percolation::{EngineSettings, Recording, run_percolation};
+use std::time::{Duration, Instant};
+
+fn percolation(c: &mut Criterion) {
+    let scene = scene(&Knobs {
+        count: 100,
+        until_tg: 20.0,
+        ..Default::default()
+    });
+    let bed = bed_of(&scene);
+    let recording = Recording::of(&scene);
+    let settings = |exact_free_flight| EngineSettings {
+        exact_free_flight,
+        ..Default::default()
+    };
+    let probe = run_percolation(&scene, &bed, &recording, &settings(true), &|_| {}).unwrap();
+    let fine_steps = probe.stats.steps_per_fine * probe.stats.fines;
+
+    let mut group = c.benchmark_group("percolation");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3))
+        .throughput(Throughput::Elements(fine_steps));
+    for (name, exact) in [("free_flight_on", true), ("free_flight_off", false)] {
+        group.bench_function(name, |b| {
+            b.iter(|| run_percolation(&scene, &bed, &recording, &settings(exact), &|_| {}).unwrap())
+        });
+    }
+    group.finish();
+
+    // The ratio, from a few direct timings of each setting (best of 3).
+    let best = |exact: bool| {
+        (0..3)
+            .map(|_| {
+                let t = Instant::now();
+                run_percolation(&scene, &bed, &recording, &settings(exact), &|_| {}).unwrap();
+                t.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (on, off) = (best(true), best(false));
+    println!(
+        "fine-steps/s: free flight on {:.3e}, off {:.3e}; speed-up {:.2}×",
+        fine_steps as f64 / on,
+        fine_steps as f64 / off,
+        off / on
+    );
+}
+
+criterion_group!(benches, percolation);
+criterion_main!(benches);
