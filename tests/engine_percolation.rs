@@ -508,3 +508,57 @@ fn progress_counts_every_fine() {
     seen.sort();
     assert_eq!(seen, (1..=64).collect::<Vec<u64>>());
 }
+
+#[test]
+fn exits_inside_a_jump_are_found_at_the_fixed_stepping_step() {
+    // A sparse bed (φ = 0.05, 5 spheres in 4 × 4 × 3 d_l): most fines fall through without a
+    // contact and cross the bottom inside a free-flight jump. The exit step found on the
+    // parabola must be the one fixed stepping finds, with the same samples before it.
+    let scene = scene(&Knobs {
+        count: 200,
+        until_tg: 6.0,
+        bed: [4.0, 4.0, 3.0],
+        solid_fraction: 0.05,
+        ..Default::default()
+    });
+    let bed = bed_of(&scene);
+    let exact = run(&scene, &bed, &all_records(), &EngineSettings::default());
+    let fixed = run(
+        &scene,
+        &bed,
+        &all_records(),
+        &EngineSettings {
+            exact_free_flight: false,
+            ..Default::default()
+        },
+    );
+    let untouched: Vec<_> = exact
+        .fines
+        .iter()
+        .filter(|f| f.collisions == 0 && f.state == FinalState::Exited)
+        .collect();
+    assert!(
+        untouched.len() > 100,
+        "{} fines fell freely",
+        untouched.len()
+    );
+    for a in untouched {
+        let b = &fixed.fines[a.fine as usize];
+        assert_eq!(
+            (a.state, a.t_end, a.collisions),
+            (b.state, b.t_end, b.collisions)
+        );
+        assert!(
+            a.position.z < bed.bottom()
+                && (a.position - b.position).length() < 1e-9 * scene.scales.d_l
+        );
+        let samples = |r: &PercolationRun| {
+            r.samples
+                .iter()
+                .filter(|s| s.fine == a.fine)
+                .map(|s| s.t)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(samples(&exact), samples(&fixed));
+    }
+}

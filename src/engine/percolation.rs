@@ -571,10 +571,13 @@ fn simulate_fine<L: ContactLaw>(
                     k = j;
                     end = parabola(x, v, gravity, k as f64 * dt);
                 }
+                let exits = end.z < ctx.bottom;
                 if sampling {
+                    // As in fixed stepping, no sample at the exit step itself.
+                    let last = n + k - u64::from(exits);
                     let v_hor = (v.x * v.x + v.y * v.y).sqrt();
                     let mut s = (n / interval + 1) * interval;
-                    while s <= n + k {
+                    while s <= last {
                         let z = parabola(x, v, gravity, (s - n) as f64 * dt).z;
                         if z < ctx.top {
                             out.samples.push(HorizontalSample {
@@ -595,7 +598,7 @@ fn simulate_fine<L: ContactLaw>(
                 out.stats.steps_skipped += k;
                 anchor = fine.position;
                 anchor_step = n;
-                if end.z < ctx.bottom {
+                if exits {
                     exited = true;
                     break;
                 }

@@ -20,6 +20,7 @@ pub struct Knobs {
     pub dt_tc: f64,
     /// Bed box in d_l.
     pub bed: [f64; 3],
+    pub solid_fraction: f64,
     pub measures: &'static str,
     pub seed: u64,
 }
@@ -33,6 +34,7 @@ impl Default for Knobs {
             until_tg: 20.0,
             dt_tc: 0.1,
             bed: [4.0, 4.0, 8.0],
+            solid_fraction: 0.6,
             measures: "measure trap_depth { below = -2 d_l  bins = 40 }",
             seed: 1,
         }
@@ -54,7 +56,7 @@ contact fine large {{
   rolling    = sds(friction = 0.5)
   twisting   = marshall
 }}
-bed {{ particle = large  box = [{bx}, {by}, {bz}] * d_l  solid_fraction = 0.6 }}
+bed {{ particle = large  box = [{bx}, {by}, {bz}] * d_l  solid_fraction = {phi} }}
 percolation {{
   fines = fine  count = {count}  release = d_f + d_l  until = {until} t_g  dt = {dt} t_c
 }}
@@ -66,6 +68,7 @@ percolation {{
         bx = k.bed[0],
         by = k.bed[1],
         bz = k.bed[2],
+        phi = k.solid_fraction,
         count = k.count,
         until = k.until_tg,
         dt = k.dt_tc,
