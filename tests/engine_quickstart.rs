@@ -50,3 +50,55 @@ fn quickstart_wall_time() {
         );
     }
 }
+
+/// The paper-size bed (16 × 16 × 32 d_l) with `PAPER_FINES` fines (default 1000) at Bo = 8,
+/// μ = 0.1, 500 t_g: wall time to extrapolate to 10⁴ fines.
+#[test]
+#[ignore]
+fn paper_bed_wall_time() {
+    let fines: usize = std::env::var("PAPER_FINES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1000);
+    let scene = engine_support::scene(&engine_support::Knobs {
+        count: fines,
+        until_tg: 500.0,
+        bed: [16.0, 16.0, 32.0],
+        ..Default::default()
+    });
+    let t0 = std::time::Instant::now();
+    let bed = bed_of(&scene);
+    println!(
+        "bed: {} spheres in {:.2} s",
+        bed.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    let run = run_percolation(
+        &scene,
+        &bed,
+        &Recording::default(),
+        &EngineSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    let s = run.stats;
+    let count = |st: FinalState| run.fines.iter().filter(|f| f.state == st).count();
+    let free_steps: u64 = run
+        .fines
+        .iter()
+        .filter(|f| f.state == FinalState::Free)
+        .map(|_| s.steps_per_fine)
+        .sum();
+    println!(
+        "{fines} fines: {:.2} s wall; trapped {} exited {} free {}; contact steps {}, jumps {}, skipped {}, \
+         retired {}; steps of free-at-until fines (upper bound) {free_steps}",
+        s.wall_seconds,
+        count(FinalState::Trapped),
+        count(FinalState::Exited),
+        count(FinalState::Free),
+        s.contact_steps,
+        s.free_flight_jumps,
+        s.steps_skipped,
+        s.steps_retired
+    );
+}

@@ -473,6 +473,31 @@ fn parabola(x: DVec3, v: DVec3, a: DVec3, tau: f64) -> DVec3 {
     x + v * tau + 0.5 * a * (tau * tau)
 }
 
+/// The first step `j ∈ [1, k]` at which the free parabola from (x, v) is below `bottom`,
+/// given that it is above at step 0 and below at step `k` (a parabola opening downward
+/// crosses a level once on the way down). Solves `½ g τ² − v_z τ − (z − bottom) = 0` and
+/// then checks its neighbours on the same formula as the jump, so rounding cannot move
+/// the step.
+fn first_step_below(x: DVec3, v: DVec3, gravity: DVec3, dt: f64, k: u64, bottom: f64) -> u64 {
+    let g = -gravity.z;
+    let z_at = |j: u64| parabola(x, v, gravity, j as f64 * dt).z;
+    let h = x.z - bottom;
+    // The positive root, in the form without cancellation for either sign of v_z.
+    let root = if v.z < 0.0 {
+        2.0 * h / (-v.z + (v.z * v.z + 2.0 * g * h).sqrt())
+    } else {
+        (v.z + (v.z * v.z + 2.0 * g * h).sqrt()) / g
+    };
+    let mut j = ((root / dt).ceil() as u64).clamp(1, k);
+    while j > 1 && z_at(j - 1) < bottom {
+        j -= 1;
+    }
+    while j < k && z_at(j) >= bottom {
+        j += 1;
+    }
+    j
+}
+
 /// Simulate one fine from release to retirement or `until`.
 fn simulate_fine<L: ContactLaw>(
     ctx: &Context<'_, L>,
@@ -553,22 +578,7 @@ fn simulate_fine<L: ContactLaw>(
                 // The centre passes the bed bottom inside the jump: stop at the first step
                 // below it, as fixed stepping would.
                 if end.z < ctx.bottom {
-                    let z_at = |j: u64| parabola(x, v, gravity, j as f64 * dt).z;
-                    // ½ g τ² − v_z τ − (z − bottom) = 0, positive root without cancellation.
-                    let h = x.z - ctx.bottom;
-                    let root = if v.z < 0.0 {
-                        2.0 * h / (-v.z + (v.z * v.z + 2.0 * g * h).sqrt())
-                    } else {
-                        (v.z + (v.z * v.z + 2.0 * g * h).sqrt()) / g
-                    };
-                    let mut j = ((root / dt).ceil() as u64).clamp(1, k);
-                    while j > 1 && z_at(j - 1) < ctx.bottom {
-                        j -= 1;
-                    }
-                    while j < k && z_at(j) >= ctx.bottom {
-                        j += 1;
-                    }
-                    k = j;
+                    k = first_step_below(x, v, gravity, dt, k, ctx.bottom);
                     end = parabola(x, v, gravity, k as f64 * dt);
                 }
                 let exits = end.z < ctx.bottom;

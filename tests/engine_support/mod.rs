@@ -22,6 +22,8 @@ pub struct Knobs {
     pub bed: [f64; 3],
     pub solid_fraction: f64,
     pub measures: &'static str,
+    /// The twisting slot line (quickstart: marshall).
+    pub twisting: &'static str,
     pub seed: u64,
 }
 
@@ -35,6 +37,7 @@ impl Default for Knobs {
             dt_tc: 0.1,
             bed: [4.0, 4.0, 8.0],
             solid_fraction: 0.6,
+            twisting: "twisting = marshall",
             measures: "measure trap_depth { below = -2 d_l  bins = 40 }",
             seed: 1,
         }
@@ -54,7 +57,7 @@ contact fine large {{
   damping    = restitution(0.8)
   tangential = mindlin(friction = {mu})
   rolling    = sds(friction = 0.5)
-  twisting   = marshall
+  {twisting}
 }}
 bed {{ particle = large  box = [{bx}, {by}, {bz}] * d_l  solid_fraction = {phi} }}
 percolation {{
@@ -73,6 +76,7 @@ percolation {{
         until = k.until_tg,
         dt = k.dt_tc,
         measures = k.measures,
+        twisting = k.twisting,
     );
     let scenario = load_source(Path::new("engine-test.scn"), &source, &[])
         .unwrap_or_else(|d| panic!("test scenario does not check: {d:?}"));
