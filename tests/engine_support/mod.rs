@@ -20,7 +20,10 @@ pub struct Knobs {
     pub dt_tc: f64,
     /// Bed box in d_l.
     pub bed: [f64; 3],
+    pub solid_fraction: f64,
     pub measures: &'static str,
+    /// The twisting slot line (quickstart: marshall).
+    pub twisting: &'static str,
     pub seed: u64,
 }
 
@@ -33,6 +36,8 @@ impl Default for Knobs {
             until_tg: 20.0,
             dt_tc: 0.1,
             bed: [4.0, 4.0, 8.0],
+            solid_fraction: 0.6,
+            twisting: "twisting = marshall",
             measures: "measure trap_depth { below = -2 d_l  bins = 40 }",
             seed: 1,
         }
@@ -52,9 +57,9 @@ contact fine large {{
   damping    = restitution(0.8)
   tangential = mindlin(friction = {mu})
   rolling    = sds(friction = 0.5)
-  twisting   = marshall
+  {twisting}
 }}
-bed {{ particle = large  box = [{bx}, {by}, {bz}] * d_l  solid_fraction = 0.6 }}
+bed {{ particle = large  box = [{bx}, {by}, {bz}] * d_l  solid_fraction = {phi} }}
 percolation {{
   fines = fine  count = {count}  release = d_f + d_l  until = {until} t_g  dt = {dt} t_c
 }}
@@ -66,10 +71,12 @@ percolation {{
         bx = k.bed[0],
         by = k.bed[1],
         bz = k.bed[2],
+        phi = k.solid_fraction,
         count = k.count,
         until = k.until_tg,
         dt = k.dt_tc,
         measures = k.measures,
+        twisting = k.twisting,
     );
     let scenario = load_source(Path::new("engine-test.scn"), &source, &[])
         .unwrap_or_else(|d| panic!("test scenario does not check: {d:?}"));
