@@ -52,8 +52,8 @@ impl StageKind {
             StageKind::ForceCurve => 1,
             StageKind::SolverAccuracy => 2,
             StageKind::Bed => 1,
-            StageKind::Pair => 2,
-            StageKind::Percolation => 1,
+            StageKind::Pair => 3,
+            StageKind::Percolation => 2,
             StageKind::PercolationMeasure(_) => 1,
         }
     }

@@ -111,12 +111,18 @@ where
     }
 
     #[inline]
+    /// The sliding and rolling springs only. The twisting spring is left out on purpose:
+    /// twist about the contact normal moves neither the centre nor the contact point
+    /// (ω ∥ n gives no slip and no rolling velocity, physics.md §6), so a twisting spring at
+    /// its cap cannot make a fine creep — and without tangential damping (the default,
+    /// §14.4) the undamped twist oscillation peaks exactly at its cap every half period,
+    /// which would keep ~10 % of resting fines from ever counting as trapped (§11.1 warns
+    /// against using rotation in the rest test for the same reason).
     fn below_caps(&self, k: &Kinematics, history: &Self::History, margin: f64) -> bool {
         let (input, _, _) = self.slot_input(k);
         self.tangential
             .below_cap(&input, &history.tangential, margin)
             && self.rolling.below_cap(&input, &history.rolling, margin)
-            && self.twisting.below_cap(&input, &history.twisting, margin)
     }
 }
 

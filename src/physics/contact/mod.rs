@@ -55,8 +55,9 @@ pub trait ContactLaw: Send + Sync + Clone + std::fmt::Debug {
     /// Force and torque on the fine; updates the history (§4–§7.2).
     fn compute(&self, kinematics: &Kinematics, history: &mut Self::History) -> ContactOutput;
 
-    /// True when every spring of the history is below its Coulomb cap by the relative
-    /// `margin` (physics.md §14.5: a stuck contact cannot creep).
+    /// True when the sliding and rolling springs of the history are below their Coulomb caps
+    /// by the relative `margin` (physics.md §14.5: a stuck contact cannot creep). Twisting is
+    /// not part of it: twist cannot move the fine (see the frozen law's implementation).
     fn below_caps(&self, kinematics: &Kinematics, history: &Self::History, margin: f64) -> bool;
 }
 
