@@ -53,7 +53,7 @@ impl StageKind {
             StageKind::SolverAccuracy => 2,
             StageKind::Bed => 1,
             StageKind::Pair => 3,
-            StageKind::Percolation => 2,
+            StageKind::Percolation => 3,
             StageKind::PercolationMeasure(_) => 1,
         }
     }

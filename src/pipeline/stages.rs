@@ -8,8 +8,11 @@ use crate::tables::Table;
 
 use super::progress::Progress;
 
-/// Name of the engine's raw v_hor sample table (not written to the report folder).
+/// The engine's raw records (stage-internal, not written to the report folder): the
+/// measurements read them and publish what they define (`collisions`, `positions`).
 pub const RAW_SAMPLES: &str = "raw_horizontal_samples";
+pub const RAW_COLLISIONS: &str = "raw_collisions";
+pub const RAW_POSITIONS: &str = "raw_positions";
 
 /// The static bed: generated (physics.md §9) or loaded, with its acceptance numbers.
 pub fn bed(scene: &Scene) -> Result<MeasureOutput, String> {
@@ -260,7 +263,7 @@ pub fn percolation(
     if recording.collisions {
         let e = &run.collisions;
         tables.push((
-            "collisions".into(),
+            RAW_COLLISIONS.into(),
             Table::new()
                 .u64("point", vec![point; e.len()])
                 .u64("fine", e.iter().map(|c| c.fine as u64).collect())
@@ -295,7 +298,7 @@ pub fn percolation(
         let p = &run.snapshots;
         let t_g = scene.scales.t_g;
         tables.push((
-            "positions".into(),
+            RAW_POSITIONS.into(),
             Table::new()
                 .u64("point", vec![point; p.len()])
                 .f64("time_s", p.iter().map(|r| r.time).collect())
@@ -389,7 +392,7 @@ pub fn percolation_measure(
             measure::trap_depth::output(scene.point, &result)
         }
         Measure::Collisions => {
-            let events = table(run, "collisions")?;
+            let events = table(run, RAW_COLLISIONS)?;
             let (k, k_debounced) = measure::collisions::collisions_per_dl(
                 f64s(events, "z_dl")?,
                 f64s(events, "free_before_s")?,
@@ -423,7 +426,7 @@ pub fn percolation_measure(
             measure::horizontal_velocity::output(scene.point, centres, free, all)
         }
         Measure::Positions { .. } => {
-            let snapshots = table(run, "positions")?;
+            let snapshots = table(run, RAW_POSITIONS)?;
             MeasureOutput {
                 tables: vec![("positions".into(), snapshots.clone())],
                 scalars: vec![],
