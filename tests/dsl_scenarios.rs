@@ -31,18 +31,30 @@ fn every_reference_scenario_loads() {
             assert!(!s.points.is_empty());
         }
     }
-    // The shared copies are the reference; ours must be identical.
-    let shared = Path::new("/work/shared/scenarios");
-    if shared.exists() {
+    // The shared copies are the reference; ours must be identical (scenarios and the
+    // reference tables the physics tests read).
+    for (shared, ours) in [("scenarios", "scenarios"), ("reference", "tests/reference")] {
+        let Some(shared) = shared_dir(shared) else {
+            continue;
+        };
         for entry in std::fs::read_dir(shared).unwrap() {
             let path = entry.unwrap().path();
-            let ours = Path::new("scenarios").join(path.file_name().unwrap());
+            let ours = Path::new(ours).join(path.file_name().unwrap());
             assert_eq!(
                 std::fs::read_to_string(&path).unwrap(),
                 std::fs::read_to_string(ours).unwrap()
             );
         }
     }
+}
+
+/// `../shared/<what>` beside the repository (or `$PERCOLATE_SHARED/<what>`), if present.
+fn shared_dir(what: &str) -> Option<std::path::PathBuf> {
+    let root = std::env::var_os("PERCOLATE_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"));
+    let dir = root.join(what);
+    dir.exists().then_some(dir)
 }
 
 #[test]

@@ -1,12 +1,13 @@
 //! The 1-D normal-collision equation against the independent reference solver
-//! (`/work/shared/reference/`, SciPy DOP853 at rtol 1e-12, m = m_eff) and analytic results.
+//! (`tests/reference/`, copied from `../shared/reference/`: SciPy DOP853 at rtol 1e-12,
+//! m = m_eff) and analytic results.
 
 use percolate::physics::collision::{NormalCollision, accuracy_table, force_curve};
 use percolate::physics::params::PairConstants;
 use percolate::scene::*;
 use std::f64::consts::PI;
 
-const REFERENCE: &str = "/work/shared/reference";
+const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference");
 
 /// Baseline scene of physics.md §1 (d_l = 4 mm, R = 7, ρ = 2500, ν = 0.17, g = 9.8).
 fn scene(young: f64, normal: NormalSpec, e_n: Option<f64>) -> Scene {
