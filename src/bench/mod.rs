@@ -1,10 +1,542 @@
 //! `percolate bench`: speed against error on paired settings (issue #5).
+//!
+//! One scene (the built-in benchmark scene, or the first sweep point of a percolation
+//! scenario), one bed, and the same release positions for every setting (the engine draws
+//! them from the seed and the fine index), so differences between settings are not noise
+//! of the release. For each [`Setting`] (Δt ∈ {0.4 … 0.025} t_c, free flight on/off,
+//! synchronized against standard velocity Verlet, §7):
+//!
+//! 1. the percolation run: wall time, steps, d_l/λ (censored MLE, §11.2) and trapped share,
+//!    compared with the finest setting;
+//! 2. the kernel alone ([`kernel`]): e_eff of head-on impacts against the 1-D reference, and
+//!    the energy drift of an elastic bounce.
+//!
+//! Then how wall time grows with the number of fines and with the bed height, as ratios
+//! against a baseline measured in the same run. Outputs ([`report`]): `bench.parquet`,
+//! `scaling.parquet`, `report.md` and the speed-against-error figures.
 
+pub mod kernel;
+pub mod report;
+
+use crate::bed::{self, Bed};
+use crate::engine::percolation::{
+    EngineSettings, EngineStats, FinalState, Recording, run_percolation,
+};
+use crate::measure::trap_depth;
+use crate::scene::{BedSpec, Experiment, Integrator, Measure, Scene};
+use kernel::ImpactError;
 use std::path::Path;
+use std::time::Instant;
+
+/// Δt of the time-step ladder, in t_c (the finest is the reference of the percolation errors).
+pub const DT_LADDER_TC: [f64; 5] = [0.4, 0.2, 0.1, 0.05, 0.025];
+
+/// Δt of the default setting and of the free-flight and integrator comparisons, in t_c.
+pub const DEFAULT_DT_TC: f64 = 0.1;
+
+/// A setting is "within the statistical error of the finest" when its difference from the
+/// finest is at most this many of the finest's own standard errors (≈ 95 % for one
+/// normal variable; paired differences are correlated, so no combined SE is claimed).
+pub const SIGMA_FACTOR: f64 = 2.0;
+
+/// Largest acceptable e_eff error (absolute) of a recommended setting: e_eff to two
+/// decimals, which is how the e_eff(v0) curves are read.
+pub const E_EFF_TOLERANCE: f64 = 0.01;
+
+/// The built-in benchmark scene: quickstart (Bo = 8, μ = 0.1, e_n = 0.8, E = 10 MPa,
+/// `until = 500 t_g`) on a smaller bed and count, so the whole bench takes 1–3 minutes on
+/// two cores.
+pub const DEFAULT_BED_DL: [f64; 3] = [6.0, 6.0, 12.0];
+/// Fines of the built-in benchmark scene.
+pub const DEFAULT_COUNT: usize = 600;
+
+/// One engine configuration.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Setting {
+    /// Short name, e.g. `dt=0.1 t_c` or `dt=0.1 t_c, no free flight`.
+    pub label: String,
+    /// Δt / t_c.
+    pub dt_tc: f64,
+    /// [`EngineSettings::exact_free_flight`].
+    pub exact_free_flight: bool,
+    /// Velocity-Verlet ordering (§7.1 standard, §7.2 synchronized).
+    pub integrator: Integrator,
+}
+
+impl Setting {
+    fn new(dt_tc: f64, exact_free_flight: bool, integrator: Integrator) -> Self {
+        let mut label = format!("dt={dt_tc} t_c");
+        if !exact_free_flight {
+            label.push_str(", no free flight");
+        }
+        if integrator == Integrator::Standard {
+            label.push_str(", standard Verlet");
+        }
+        Setting {
+            label,
+            dt_tc,
+            exact_free_flight,
+            integrator,
+        }
+    }
+
+    /// True for the defaults (exact free flight, synchronized Verlet) at `dt_tc`.
+    pub fn is_default_at(&self, dt_tc: f64) -> bool {
+        self.dt_tc == dt_tc && self.exact_free_flight && self.integrator == Integrator::Synchronized
+    }
+}
+
+/// The settings of the bench, in order: the Δt ladder with the defaults, then free flight
+/// off and standard Verlet at [`DEFAULT_DT_TC`].
+pub fn settings() -> Vec<Setting> {
+    let mut all: Vec<Setting> = DT_LADDER_TC
+        .iter()
+        .map(|&dt| Setting::new(dt, true, Integrator::Synchronized))
+        .collect();
+    all.push(Setting::new(DEFAULT_DT_TC, false, Integrator::Synchronized));
+    all.push(Setting::new(DEFAULT_DT_TC, true, Integrator::Standard));
+    all
+}
+
+/// Trap statistics of one run (lengths in d_l).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TrapNumbers {
+    pub fines: usize,
+    pub trapped: usize,
+    pub exited: usize,
+    pub free: usize,
+    /// trapped / fines.
+    pub trapped_share: f64,
+    /// Binomial `√(p(1−p)/n)`.
+    pub trapped_share_se: f64,
+    /// 1/λ in 1/d_l, censored MLE `n/S` (§11.2).
+    pub dl_over_lambda: f64,
+    /// `√n/S`.
+    pub dl_over_lambda_se: f64,
+}
+
+/// A percolation run of one setting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunNumbers {
+    pub stats: EngineStats,
+    pub trap: TrapNumbers,
+}
+
+/// Everything measured for one setting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SettingResult {
+    pub setting: Setting,
+    /// The run, or the engine's error (e.g. a blow-up at a too large Δt).
+    pub run: Result<RunNumbers, String>,
+    pub impact: ImpactError,
+    /// Relative energy change over [`kernel::ELASTIC_BOUNCES`] elastic bounces.
+    pub energy_drift: f64,
+}
+
+/// One measurement of how wall time grows.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ScalingRow {
+    /// `fines` or `bed height`.
+    pub varied: String,
+    pub fines: usize,
+    pub bed_spheres: usize,
+    pub bed_height_dl: f64,
+    pub wall_s: f64,
+    /// Wall time over the baseline's (same run of the bench).
+    pub wall_ratio: f64,
+    /// The varied quantity over the baseline's (fines, or bed height).
+    pub size_ratio: f64,
+}
+
+/// The whole bench.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchResult {
+    /// Scenario name and where it came from.
+    pub name: String,
+    pub source: String,
+    pub scene: Scene,
+    pub threads: usize,
+    pub bed_spheres: usize,
+    pub bed_height_dl: f64,
+    /// Wall time to build (or load) the bed, s.
+    pub bed_seconds: f64,
+    pub results: Vec<SettingResult>,
+    /// Index of the finest setting (reference of the percolation errors).
+    pub finest: usize,
+    /// Index of the baseline of the scaling rows (the default at [`DEFAULT_DT_TC`]).
+    pub baseline: usize,
+    pub scaling: Vec<ScalingRow>,
+    /// Index of the recommended setting.
+    pub recommended: Option<usize>,
+}
+
+/// Differences of a setting from the finest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Errors {
+    pub dl_over_lambda: f64,
+    pub trapped_share: f64,
+}
+
+impl BenchResult {
+    /// Percolation differences of setting `i` from the finest (NaN for a failed run).
+    pub fn errors(&self, i: usize) -> Errors {
+        match (&self.results[i].run, &self.results[self.finest].run) {
+            (Ok(a), Ok(f)) => Errors {
+                dl_over_lambda: a.trap.dl_over_lambda - f.trap.dl_over_lambda,
+                trapped_share: a.trap.trapped_share - f.trap.trapped_share,
+            },
+            _ => Errors {
+                dl_over_lambda: f64::NAN,
+                trapped_share: f64::NAN,
+            },
+        }
+    }
+}
+
+/// The built-in benchmark scene (see [`DEFAULT_BED_DL`], [`DEFAULT_COUNT`]).
+pub fn default_scene() -> Scene {
+    let scenario = crate::dsl::load_source(
+        Path::new("<embedded>/quickstart.scn"),
+        crate::dsl::QUICKSTART,
+        &[],
+    )
+    .expect("the embedded quickstart scenario checks");
+    let mut scene = scenario.points.into_iter().next().expect("one point");
+    let d_l = scene.scales.d_l;
+    if let Some(BedSpec::Generate { box_size, .. }) = &mut scene.bed {
+        *box_size = DEFAULT_BED_DL.map(|l| l * d_l);
+    }
+    if let Experiment::Percolation { count, .. } = &mut scene.experiment {
+        *count = DEFAULT_COUNT;
+    }
+    scene
+}
+
+/// The scene's bed, generated or loaded as the pipeline's bed stage does.
+pub fn build_bed(scene: &Scene) -> Result<Bed, String> {
+    match &scene.bed {
+        Some(BedSpec::Generate {
+            box_size,
+            solid_fraction,
+        }) => bed::generate(*box_size, *solid_fraction, scene.large.diameter, scene.seed),
+        Some(BedSpec::File { path, box_size, .. }) => {
+            bed::load(path, *box_size, Some(scene.large.diameter))
+        }
+        None => return Err("the percolation experiment needs a `bed { … }` block".into()),
+    }
+    .map_err(|e| e.to_string())
+}
+
+/// The upper half of `bed` (centres above mid-height): the same surface, half the depth.
+pub fn upper_half(bed: &Bed) -> Bed {
+    let mid = 0.5 * (bed.top() + bed.bottom());
+    let keep: Vec<usize> = (0..bed.len())
+        .filter(|&i| bed.centres[i].z >= mid)
+        .collect();
+    Bed {
+        centres: keep.iter().map(|&i| bed.centres[i]).collect(),
+        diameters: keep.iter().map(|&i| bed.diameters[i]).collect(),
+        box_size: [bed.box_size[0], bed.box_size[1], 0.5 * bed.box_size[2]],
+    }
+}
+
+/// `scene` with Δt = `dt_tc` t_c, the given ordering, and `count` fines.
+fn configured(scene: &Scene, dt_tc: f64, ordering: Integrator, fines: Option<usize>) -> Scene {
+    let mut s = scene.clone();
+    let t_c = s.scales.t_c;
+    if let Experiment::Percolation {
+        dt,
+        integrator,
+        count,
+        ..
+    } = &mut s.experiment
+    {
+        *dt = dt_tc * t_c;
+        *integrator = ordering;
+        if let Some(n) = fines {
+            *count = n;
+        }
+    }
+    s
+}
+
+/// z0 of the scene's `trap_depth` (default −2 d_l, physics.md §0), m.
+fn trap_depth_z0(scene: &Scene) -> f64 {
+    scene
+        .measures
+        .iter()
+        .find_map(|m| match m {
+            Measure::TrapDepth { below, .. } => Some(*below),
+            _ => None,
+        })
+        .unwrap_or(-2.0 * scene.scales.d_l)
+}
+
+/// Run the percolation engine once and reduce it to the trap statistics.
+fn percolate(scene: &Scene, bed: &Bed, exact_free_flight: bool) -> Result<RunNumbers, String> {
+    let settings = EngineSettings {
+        exact_free_flight,
+        ..EngineSettings::default()
+    };
+    let run = run_percolation(scene, bed, &Recording::default(), &settings, &|_| {})
+        .map_err(|e| e.to_string())?;
+    let d_l = scene.scales.d_l;
+    let top = bed.top();
+    let z_dl: Vec<f64> = run
+        .fines
+        .iter()
+        .map(|f| (f.position.z - top) / d_l)
+        .collect();
+    let state: Vec<String> = run.fines.iter().map(|f| f.state.as_str().into()).collect();
+    let t = trap_depth::estimate(
+        &z_dl,
+        &state,
+        trap_depth_z0(scene) / d_l,
+        (bed.bottom() - top) / d_l,
+        1,
+    );
+    let n = run.fines.len();
+    let count = |s: FinalState| run.fines.iter().filter(|f| f.state == s).count();
+    let trapped = count(FinalState::Trapped);
+    let p = trapped as f64 / n.max(1) as f64;
+    Ok(RunNumbers {
+        stats: run.stats,
+        trap: TrapNumbers {
+            fines: n,
+            trapped,
+            exited: count(FinalState::Exited),
+            free: count(FinalState::Free),
+            trapped_share: p,
+            trapped_share_se: (p * (1.0 - p) / n.max(1) as f64).sqrt(),
+            dl_over_lambda: t.inv_lambda,
+            dl_over_lambda_se: t.inv_lambda_err,
+        },
+    })
+}
+
+/// Measure every setting and the scaling on `bed` (built in `bed_seconds`). `progress`
+/// receives one line per finished piece of work.
+pub fn measure(
+    scene: &Scene,
+    bed: &Bed,
+    bed_seconds: f64,
+    progress: &dyn Fn(&str),
+) -> Result<BenchResult, String> {
+    let Experiment::Percolation { count, .. } = scene.experiment else {
+        return Err(format!(
+            "`percolate bench` needs a percolation scenario, this one runs `{}`",
+            scene.experiment.keyword()
+        ));
+    };
+    let all = settings();
+    let finest_dt = DT_LADDER_TC[DT_LADDER_TC.len() - 1];
+    let finest = all.iter().position(|s| s.is_default_at(finest_dt)).unwrap();
+    let baseline = all
+        .iter()
+        .position(|s| s.is_default_at(DEFAULT_DT_TC))
+        .unwrap();
+    let jobs = all.len() + 3;
+    let mut results = Vec::new();
+    for (i, setting) in all.into_iter().enumerate() {
+        let s = configured(scene, setting.dt_tc, setting.integrator, None);
+        let run = percolate(&s, bed, setting.exact_free_flight);
+        let dt = setting.dt_tc * scene.scales.t_c;
+        let impact = kernel::impact_error(scene, dt, setting.integrator);
+        let energy_drift = kernel::elastic_energy_drift(scene, dt, setting.integrator);
+        match &run {
+            Ok(r) => progress(&format!(
+                "[{}/{jobs}] {}: {:.2} s, {} steps, d_l/λ = {:.4} ± {:.4}, trapped {:.3}, e_eff error {:.2e}",
+                i + 1,
+                setting.label,
+                r.stats.wall_seconds,
+                r.stats.contact_steps + r.stats.steps_skipped,
+                r.trap.dl_over_lambda,
+                r.trap.dl_over_lambda_se,
+                r.trap.trapped_share,
+                impact.mean_phase_error,
+            )),
+            Err(e) => progress(&format!(
+                "[{}/{jobs}] {}: failed: {e}",
+                i + 1,
+                setting.label
+            )),
+        }
+        results.push(SettingResult {
+            setting,
+            run,
+            impact,
+            energy_drift,
+        });
+    }
+    let base_wall = match &results[baseline].run {
+        Ok(r) => r.stats.wall_seconds,
+        Err(e) => return Err(format!("the baseline setting failed: {e}")),
+    };
+    let height_dl = bed.height() / scene.scales.d_l;
+    let row = |varied: &str, fines: usize, b: &Bed, wall_s: f64, size_ratio: f64| ScalingRow {
+        varied: varied.into(),
+        fines,
+        bed_spheres: b.len(),
+        bed_height_dl: b.height() / scene.scales.d_l,
+        wall_s,
+        wall_ratio: wall_s / base_wall,
+        size_ratio,
+    };
+    let mut scaling = vec![row("baseline", count, bed, base_wall, 1.0)];
+    let mut job = results.len();
+    for divisor in [4, 2] {
+        let fines = (count / divisor).max(1);
+        let s = configured(scene, DEFAULT_DT_TC, Integrator::Synchronized, Some(fines));
+        let r = percolate(&s, bed, true)?;
+        job += 1;
+        progress(&format!(
+            "[{job}/{jobs}] {fines} fines: {:.2} s",
+            r.stats.wall_seconds
+        ));
+        scaling.push(row(
+            "fines",
+            fines,
+            bed,
+            r.stats.wall_seconds,
+            fines as f64 / count as f64,
+        ));
+    }
+    let half = upper_half(bed);
+    let s = configured(scene, DEFAULT_DT_TC, Integrator::Synchronized, None);
+    let r = percolate(&s, &half, true)?;
+    job += 1;
+    progress(&format!(
+        "[{job}/{jobs}] half bed ({} spheres): {:.2} s",
+        half.len(),
+        r.stats.wall_seconds
+    ));
+    scaling.push(row(
+        "bed height",
+        count,
+        &half,
+        r.stats.wall_seconds,
+        half.height() / bed.height(),
+    ));
+
+    let mut result = BenchResult {
+        name: String::new(),
+        source: String::new(),
+        scene: scene.clone(),
+        threads: rayon::current_num_threads(),
+        bed_spheres: bed.len(),
+        bed_height_dl: height_dl,
+        bed_seconds,
+        results,
+        finest,
+        baseline,
+        scaling,
+        recommended: None,
+    };
+    result.recommended = recommend(&result);
+    Ok(result)
+}
+
+/// True when setting `i` is within [`SIGMA_FACTOR`] standard errors of the finest in d_l/λ
+/// and trapped share, and its e_eff error is at most [`E_EFF_TOLERANCE`].
+pub fn acceptable(result: &BenchResult, i: usize) -> bool {
+    let (Ok(_), Ok(f)) = (&result.results[i].run, &result.results[result.finest].run) else {
+        return false;
+    };
+    let e = result.errors(i);
+    // `!(x > y)` would accept NaN; compare so that NaN fails.
+    e.dl_over_lambda.abs() <= SIGMA_FACTOR * f.trap.dl_over_lambda_se
+        && e.trapped_share.abs() <= SIGMA_FACTOR * f.trap.trapped_share_se
+        && result.results[i].impact.mean_phase_error <= E_EFF_TOLERANCE
+}
+
+/// The cheapest (least wall time) [`acceptable`] setting.
+pub fn recommend(result: &BenchResult) -> Option<usize> {
+    (0..result.results.len())
+        .filter(|&i| acceptable(result, i))
+        .min_by(|&a, &b| {
+            let wall = |i: usize| match &result.results[i].run {
+                Ok(r) => r.stats.wall_seconds,
+                Err(_) => f64::INFINITY,
+            };
+            wall(a).total_cmp(&wall(b))
+        })
+}
 
 /// Run the benchmark of `file` (None: the built-in benchmark scene) and write
 /// `out_dir/report.md` and `out_dir/bench.parquet`. Returns the process exit code.
-pub fn run(_file: Option<&Path>, _out_dir: &Path, _quiet: bool) -> i32 {
-    eprintln!("error: `percolate bench` is not available yet");
-    1
+pub fn run(file: Option<&Path>, out_dir: &Path, quiet: bool) -> i32 {
+    let start = Instant::now();
+    let progress = |line: &str| {
+        if !quiet {
+            eprintln!("bench: {line}");
+        }
+    };
+    let (scene, name, source) = match file {
+        Some(path) => match crate::dsl::load_file(path, &[]) {
+            Ok(scenario) => {
+                let name = scenario.name.clone();
+                match scenario.points.into_iter().next() {
+                    Some(scene) => (scene, name, path.display().to_string()),
+                    None => {
+                        eprintln!("error: {} has no sweep point", path.display());
+                        return 2;
+                    }
+                }
+            }
+            Err(d) => {
+                eprint!("{}", d.render());
+                return 2;
+            }
+        },
+        None => (
+            default_scene(),
+            "bench (quickstart)".to_string(),
+            format!(
+                "built-in: quickstart with a {}×{}×{} d_l bed and {} fines",
+                DEFAULT_BED_DL[0], DEFAULT_BED_DL[1], DEFAULT_BED_DL[2], DEFAULT_COUNT
+            ),
+        ),
+    };
+    if !matches!(scene.experiment, Experiment::Percolation { .. }) {
+        eprintln!(
+            "error: `percolate bench` needs a percolation scenario; {source} runs `{}`",
+            scene.experiment.keyword()
+        );
+        return 2;
+    }
+    let bed_start = Instant::now();
+    let bed = match build_bed(&scene) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    let bed_seconds = bed_start.elapsed().as_secs_f64();
+    progress(&format!(
+        "bed: {} spheres in {bed_seconds:.2} s; {} threads",
+        bed.len(),
+        rayon::current_num_threads()
+    ));
+    let mut result = match measure(&scene, &bed, bed_seconds, &progress) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    result.name = name;
+    result.source = source;
+    match report::write(&result, out_dir, start.elapsed().as_secs_f64()) {
+        Ok(paths) => {
+            for p in paths {
+                println!("{}", p.display());
+            }
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
 }

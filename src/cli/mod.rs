@@ -115,9 +115,17 @@ pub fn main() -> i32 {
         }
         Command::Check { files, common } => check(&files, &common),
         Command::Plan { file, common } => plan(&file, &common),
-        Command::Bench { file, out, threads, quiet } => {
+        Command::Bench {
+            file,
+            out,
+            threads,
+            quiet,
+        } => {
             let out = out.unwrap_or_else(|| Path::new("reports").join("bench"));
-            match rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build() {
+            match rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+            {
                 Ok(pool) => pool.install(|| crate::bench::run(file.as_deref(), &out, quiet)),
                 Err(e) => {
                     eprintln!("error: cannot start {threads:?} threads: {e}");

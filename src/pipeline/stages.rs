@@ -203,7 +203,11 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
 /// The percolation engine run: the `fines` table, plus the raw records that the declared
 /// measurements need (collision events, v_hor samples, snapshots), all in the paper's frame
 /// (lengths in d_l, z = 0 at the bed top, physics.md §0).
-pub fn percolation(scene: &Scene, bed_output: &MeasureOutput, progress: &Progress) -> Result<MeasureOutput, String> {
+pub fn percolation(
+    scene: &Scene,
+    bed_output: &MeasureOutput,
+    progress: &Progress,
+) -> Result<MeasureOutput, String> {
     use crate::engine::percolation::{self as engine, EngineSettings, FinalState, Recording};
     let bed = bed_from_output(scene, bed_output)?;
     let recording = Recording::of(scene);
@@ -213,7 +217,8 @@ pub fn percolation(scene: &Scene, bed_output: &MeasureOutput, progress: &Progres
     };
     let bar = progress.start_work("percolation (fines)", count as u64);
     let report = |n: u64| bar.inc(n);
-    let result = engine::run_percolation(scene, &bed, &recording, &EngineSettings::default(), &report);
+    let result =
+        engine::run_percolation(scene, &bed, &recording, &EngineSettings::default(), &report);
     progress.end_work();
     let run = result.map_err(|e| e.to_string())?;
     let (d_l, v_g, top) = (scene.scales.d_l, scene.scales.v_g, bed.top());
@@ -231,11 +236,26 @@ pub fn percolation(scene: &Scene, bed_output: &MeasureOutput, progress: &Progres
         .f64("x_dl", fines.iter().map(|f| f.position.x / d_l).collect())
         .f64("y_dl", fines.iter().map(|f| f.position.y / d_l).collect())
         .f64("z_dl", fines.iter().map(|f| z_dl(f.position.z)).collect())
-        .string("state", fines.iter().map(|f| state_text(&f.state).to_string()).collect())
+        .string(
+            "state",
+            fines
+                .iter()
+                .map(|f| state_text(&f.state).to_string())
+                .collect(),
+        )
         .f64("t_end_s", fines.iter().map(|f| f.t_end).collect())
-        .u64("collisions", fines.iter().map(|f| f.collisions as u64).collect())
-        .u64("contacts_at_end", fines.iter().map(|f| f.contacts_at_end as u64).collect())
-        .f64("z_release_dl", fines.iter().map(|f| z_dl(f.z_release)).collect());
+        .u64(
+            "collisions",
+            fines.iter().map(|f| f.collisions as u64).collect(),
+        )
+        .u64(
+            "contacts_at_end",
+            fines.iter().map(|f| f.contacts_at_end as u64).collect(),
+        )
+        .f64(
+            "z_release_dl",
+            fines.iter().map(|f| z_dl(f.z_release)).collect(),
+        );
     let mut tables = vec![("fines".to_string(), fines_table)];
     if recording.collisions {
         let e = &run.collisions;
@@ -246,9 +266,15 @@ pub fn percolation(scene: &Scene, bed_output: &MeasureOutput, progress: &Progres
                 .u64("fine", e.iter().map(|c| c.fine as u64).collect())
                 .f64("t_s", e.iter().map(|c| c.t).collect())
                 .f64("z_dl", e.iter().map(|c| z_dl(c.z)).collect())
-                .u64("bed_sphere", e.iter().map(|c| c.bed_sphere as u64).collect())
+                .u64(
+                    "bed_sphere",
+                    e.iter().map(|c| c.bed_sphere as u64).collect(),
+                )
                 .f64("v_normal_vg", e.iter().map(|c| c.v_normal / v_g).collect())
-                .f64("v_tangential_vg", e.iter().map(|c| c.v_tangential / v_g).collect())
+                .f64(
+                    "v_tangential_vg",
+                    e.iter().map(|c| c.v_tangential / v_g).collect(),
+                )
                 .bool("rebounded", e.iter().map(|c| c.rebounded).collect())
                 .f64("free_before_s", e.iter().map(|c| c.free_before).collect()),
         ));
@@ -287,7 +313,10 @@ pub fn percolation(scene: &Scene, bed_output: &MeasureOutput, progress: &Progres
         tables,
         scalars: vec![
             ("contact_steps".into(), number(stats.contact_steps as f64)),
-            ("free_flight_jumps".into(), number(stats.free_flight_jumps as f64)),
+            (
+                "free_flight_jumps".into(),
+                number(stats.free_flight_jumps as f64),
+            ),
             ("steps_skipped".into(), number(stats.steps_skipped as f64)),
         ],
     })

@@ -44,6 +44,7 @@ const TEMPLATES: &[(&str, &str)] = &[
     ("base.md.j2", include_str!("templates/base.md.j2")),
     ("macros.md.j2", include_str!("templates/macros.md.j2")),
     ("collision.md.j2", include_str!("templates/collision.md.j2")),
+    ("bench.md.j2", include_str!("templates/bench.md.j2")),
 ];
 
 /// The names of the embedded templates.

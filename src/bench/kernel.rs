@@ -1,0 +1,224 @@
+//! Accuracy of the single-fine kernel ([`crate::engine::integrator::step`]) against exact
+//! references, at a given Δt and velocity-Verlet ordering (physics.md §7):
+//!
+//! - [`impact_restitution`]: e_eff of a head-on impact on one fixed sphere, without gravity,
+//!   against the 1-D normal-collision equation with the fine's mass
+//!   ([`NormalCollision::with_mass`], §3, §12, §14.2), averaged over start phases;
+//! - [`elastic_energy_drift`]: relative change of `½ m v² + m g z` over repeated elastic
+//!   bounces (Hertz, no damping, no friction), which is exactly conserved by the physics.
+
+use crate::engine::fine::{ActiveContacts, FineState};
+use crate::engine::integrator::{StepParams, initial_forces, step};
+use crate::physics::collision::NormalCollision;
+use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
+use crate::physics::params::PairConstants;
+use crate::scene::{ContactSpec, Integrator, NormalSpec, Scene};
+use glam::DVec3;
+
+/// Impact speeds of the head-on probe, in v_g: the range of impact speeds in the bed
+/// (fines fall at most a few d_l between collisions, v ≲ v_g).
+pub const IMPACT_SPEEDS_VG: [f64; 3] = [0.2, 0.5, 1.0];
+
+/// Start phases: the fraction of a step between the last free position and first touch.
+/// The step grid cuts the contact at a random phase in a real run; averaging over evenly
+/// spaced phases measures the error a run sees on average.
+pub const START_PHASES: [f64; 8] = [0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875];
+
+/// Contact duration (in t_c) after which a head-on impact counts as stuck: an adhesive
+/// contact oscillates and settles; a rebound at the probed speeds lasts ≈ 1–2 t_c.
+const STUCK_AFTER_TC: f64 = 200.0;
+
+/// Bounces of the elastic-energy probe.
+pub const ELASTIC_BOUNCES: u32 = 20;
+
+/// e_eff of the kernel against the reference at one impact speed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactRow {
+    /// Impact speed, m/s.
+    pub v0: f64,
+    /// e_eff of [`NormalCollision::with_mass`]`(scene, m_f)` (0 when it sticks).
+    pub e_reference: f64,
+    /// Kernel e_eff averaged over [`START_PHASES`].
+    pub e_kernel_mean: f64,
+    /// Largest `|e_kernel − e_reference|` over the phases.
+    pub worst_phase_error: f64,
+}
+
+/// The head-on probe at one setting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpactError {
+    pub rows: Vec<ImpactRow>,
+    /// `max over speeds |⟨e_kernel⟩_phases − e_reference|`.
+    pub mean_phase_error: f64,
+    /// `max over speeds and phases |e_kernel − e_reference|`.
+    pub worst_phase_error: f64,
+}
+
+/// Kernel e_eff of a head-on impact at `v0` (m/s) on one fixed sphere, without gravity
+/// (the 1-D reference has none; g t_c/v0 would be a 2 % bias at 0.2 v_g), starting `phase`
+/// of a step before touch. 0 when the fine is still in contact after [`STUCK_AFTER_TC`].
+pub fn impact_restitution(
+    scene: &Scene,
+    dt: f64,
+    integrator: Integrator,
+    v0: f64,
+    phase: f64,
+) -> f64 {
+    visit_contact_law(
+        scene,
+        Impact {
+            scene,
+            dt,
+            integrator,
+            v0,
+            phase,
+        },
+    )
+}
+
+/// [`impact_restitution`] over [`IMPACT_SPEEDS_VG`] × [`START_PHASES`] against the reference.
+pub fn impact_error(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactError {
+    let c = PairConstants::new(&scene.large, &scene.fine);
+    let reference = NormalCollision::with_mass(scene, c.fine_mass);
+    let rows: Vec<ImpactRow> = IMPACT_SPEEDS_VG
+        .iter()
+        .map(|&v| {
+            let v0 = v * scene.scales.v_g;
+            let e_reference = reference.solve(v0).e_eff;
+            let e: Vec<f64> = START_PHASES
+                .iter()
+                .map(|&phase| impact_restitution(scene, dt, integrator, v0, phase))
+                .collect();
+            ImpactRow {
+                v0,
+                e_reference,
+                e_kernel_mean: e.iter().sum::<f64>() / e.len() as f64,
+                worst_phase_error: e
+                    .iter()
+                    .map(|x| (x - e_reference).abs())
+                    .fold(0.0, f64::max),
+            }
+        })
+        .collect();
+    ImpactError {
+        mean_phase_error: rows
+            .iter()
+            .map(|r| (r.e_kernel_mean - r.e_reference).abs())
+            .fold(0.0, f64::max),
+        worst_phase_error: rows.iter().map(|r| r.worst_phase_error).fold(0.0, f64::max),
+        rows,
+    }
+}
+
+/// Constants of a kernel run against the single sphere at the origin.
+fn step_params(scene: &Scene, dt: f64, integrator: Integrator, g: f64) -> StepParams {
+    let c = PairConstants::new(&scene.large, &scene.fine);
+    StepParams {
+        dt,
+        gravity: DVec3::new(0.0, 0.0, -g),
+        fine_mass: c.fine_mass,
+        fine_inertia: c.fine_inertia,
+        fine_radius: c.fine_radius,
+        sphere_radius: c.large_radius,
+        integrator,
+        cap_margin: None,
+    }
+}
+
+struct Impact<'a> {
+    scene: &'a Scene,
+    dt: f64,
+    integrator: Integrator,
+    v0: f64,
+    phase: f64,
+}
+
+impl ContactVisitor for Impact<'_> {
+    type Output = f64;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> f64 {
+        let p = step_params(self.scene, self.dt, self.integrator, 0.0);
+        let reach = p.fine_radius + p.sphere_radius;
+        let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
+        // Constant velocity until touch: the fine reaches δ = 0 at (1 + phase) Δt.
+        let z0 = reach + (1.0 + self.phase) * self.v0 * self.dt;
+        let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, z0));
+        fine.velocity = DVec3::new(0.0, 0.0, -self.v0);
+        let mut contacts = ActiveContacts::<L::History>::new();
+        initial_forces(&law, &mut fine, &mut contacts, target, &p);
+        let max_steps = 4 + (STUCK_AFTER_TC * self.scene.scales.t_c / self.dt).ceil() as u64;
+        let mut touched = false;
+        for _ in 0..max_steps {
+            let events = step(&law, &mut fine, &mut contacts, target, &p);
+            if events.contacts_after > 0 {
+                touched = true;
+            } else if touched {
+                // Free again: no force acts from here on, the speed is final.
+                return fine.velocity.z / self.v0;
+            }
+        }
+        0.0
+    }
+}
+
+/// Relative change of the mechanical energy `½ m v² + m g z` of a fine bouncing
+/// elastically and head-on on one fixed sphere (the scene's particles with Hertz, no
+/// damping, no tangential/rolling/twisting model), dropped from d_l/2 above touch (impact
+/// at v_g), measured after [`ELASTIC_BOUNCES`] separations. Velocity Verlet is exact in
+/// free flight under constant g, so all of the change comes from the contacts.
+pub fn elastic_energy_drift(scene: &Scene, dt: f64, integrator: Integrator) -> f64 {
+    let mut elastic = scene.clone();
+    elastic.contact = ContactSpec {
+        normal: NormalSpec::Hertz,
+        damping: None,
+        tangential: None,
+        rolling: None,
+        twisting: None,
+    };
+    visit_contact_law(
+        &elastic,
+        Bounce {
+            scene: &elastic,
+            dt,
+            integrator,
+        },
+    )
+}
+
+struct Bounce<'a> {
+    scene: &'a Scene,
+    dt: f64,
+    integrator: Integrator,
+}
+
+impl ContactVisitor for Bounce<'_> {
+    type Output = f64;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> f64 {
+        let g = self.scene.scales.g;
+        let p = step_params(self.scene, self.dt, self.integrator, g);
+        let reach = p.fine_radius + p.sphere_radius;
+        let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
+        let drop = 0.5 * self.scene.scales.d_l;
+        let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, reach + drop));
+        let mut contacts = ActiveContacts::<L::History>::new();
+        initial_forces(&law, &mut fine, &mut contacts, target, &p);
+        let energy = |f: &FineState| {
+            p.fine_mass * (0.5 * f.velocity.length_squared() + g * (f.position.z - reach))
+        };
+        let e0 = energy(&fine);
+        // A bounce lasts 2 v_g/g = 2 t_g; allow twice that before giving up.
+        let max_steps = (4.0 * f64::from(ELASTIC_BOUNCES) * self.scene.scales.t_g / self.dt).ceil()
+            as u64
+            + 1000;
+        let mut bounces = 0;
+        for _ in 0..max_steps {
+            let events = step(&law, &mut fine, &mut contacts, target, &p);
+            if events.contacts_before > 0 && events.contacts_after == 0 {
+                bounces += 1;
+                if bounces == ELASTIC_BOUNCES {
+                    return (energy(&fine) - e0) / e0;
+                }
+            }
+        }
+        f64::NAN
+    }
+}
