@@ -166,7 +166,9 @@ fn wall(r: &BenchResult, i: usize) -> f64 {
 pub fn figures(r: &BenchResult) -> Vec<(String, Figure)> {
     let finest = &r.results[r.finest].setting.label;
     let per_setting = |y: &dyn Fn(usize) -> f64| -> Vec<Series> {
+        // A failed run has no wall time, the finest no error: neither has a point to draw.
         (0..r.results.len())
+            .filter(|&i| wall(r, i).is_finite() && y(i) > 0.0)
             .map(|i| {
                 Series::new(
                     r.results[i].setting.label.clone(),
