@@ -449,16 +449,15 @@ pub fn acceptable(result: &BenchResult, i: usize) -> bool {
         && result.results[i].impact.mean_phase_error <= E_EFF_TOLERANCE
 }
 
-/// The cheapest (least wall time) [`acceptable`] setting.
+/// The cheapest [`acceptable`] setting, by contact steps: they dominate the wall time
+/// (free-flight jumps cost one step each) and, unlike the wall clock on a shared machine,
+/// are deterministic, so the recommendation does not flip between runs of the bench.
 pub fn recommend(result: &BenchResult) -> Option<usize> {
     (0..result.results.len())
         .filter(|&i| acceptable(result, i))
-        .min_by(|&a, &b| {
-            let wall = |i: usize| match &result.results[i].run {
-                Ok(r) => r.stats.wall_seconds,
-                Err(_) => f64::INFINITY,
-            };
-            wall(a).total_cmp(&wall(b))
+        .min_by_key(|&i| match &result.results[i].run {
+            Ok(r) => r.stats.contact_steps + r.stats.free_flight_jumps,
+            Err(_) => u64::MAX,
         })
 }
 
