@@ -51,6 +51,7 @@ const TEMPLATES: &[(&str, &str)] = &[
         "percolation.md.j2",
         include_str!("templates/percolation.md.j2"),
     ),
+    ("bench.md.j2", include_str!("templates/bench.md.j2")),
 ];
 
 /// The names of the embedded templates.
