@@ -112,16 +112,10 @@ pub fn impact_error(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactErr
 
 /// Constants of a kernel run against the single sphere at the origin.
 fn step_params(scene: &Scene, dt: f64, integrator: Integrator, g: f64) -> StepParams {
-    let c = PairConstants::new(&scene.large, &scene.fine);
     StepParams {
-        dt,
         gravity: DVec3::new(0.0, 0.0, -g),
-        fine_mass: c.fine_mass,
-        fine_inertia: c.fine_inertia,
-        fine_radius: c.fine_radius,
-        sphere_radius: c.large_radius,
-        integrator,
         cap_margin: None,
+        ..StepParams::for_scene(scene, dt, integrator)
     }
 }
 

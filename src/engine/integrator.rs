@@ -29,6 +29,24 @@ pub struct StepParams {
     pub cap_margin: Option<f64>,
 }
 
+impl StepParams {
+    /// The step of a fine of `scene` against its fixed large spheres: masses and radii from
+    /// the scene's particles, gravity (0, 0, −g), the at-rest cap margin of §14.5.
+    pub fn for_scene(scene: &crate::scene::Scene, dt: f64, integrator: Integrator) -> Self {
+        let c = crate::physics::params::PairConstants::new(&scene.large, &scene.fine);
+        StepParams {
+            dt,
+            gravity: DVec3::new(0.0, 0.0, -scene.scales.g),
+            fine_mass: c.fine_mass,
+            fine_inertia: c.fine_inertia,
+            fine_radius: c.fine_radius,
+            sphere_radius: c.large_radius,
+            integrator,
+            cap_margin: Some(super::pair::REST_CAP_MARGIN),
+        }
+    }
+}
+
 /// What happened during a step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StepEvents {

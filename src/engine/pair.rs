@@ -165,16 +165,7 @@ fn simulate<L: ContactLaw>(
     integrator: Integrator,
 ) -> PairResult {
     let c = PairConstants::new(&scene.large, &scene.fine);
-    let params = StepParams {
-        dt,
-        gravity: DVec3::new(0.0, 0.0, -scene.scales.g),
-        fine_mass: c.fine_mass,
-        fine_inertia: c.fine_inertia,
-        fine_radius: c.fine_radius,
-        sphere_radius: c.large_radius,
-        integrator,
-        cap_margin: Some(REST_CAP_MARGIN),
-    };
+    let params = StepParams::for_scene(scene, dt, integrator);
     let reach = c.fine_radius + c.large_radius;
     let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
     let mut fine = FineState::at_rest(start);

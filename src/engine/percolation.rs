@@ -19,10 +19,9 @@
 use super::fine::{ActiveContacts, FineState, MAX_CONTACTS};
 use super::grid::BedGrid;
 use super::integrator::{StepParams, initial_forces, step};
-use super::pair::{REST_CAP_MARGIN, REST_RADIUS_DF};
+use super::pair::REST_RADIUS_DF;
 use crate::bed::Bed;
 use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
-use crate::physics::params::PairConstants;
 use crate::scene::{Experiment, Measure, Scene};
 use glam::DVec3;
 use rand::{RngExt, SeedableRng};
@@ -279,17 +278,7 @@ pub fn run_percolation(
         });
     }
     let start = std::time::Instant::now();
-    let c = PairConstants::new(&scene.large, &scene.fine);
-    let params = StepParams {
-        dt,
-        gravity: DVec3::new(0.0, 0.0, -scene.scales.g),
-        fine_mass: c.fine_mass,
-        fine_inertia: c.fine_inertia,
-        fine_radius: c.fine_radius,
-        sphere_radius: c.large_radius,
-        integrator,
-        cap_margin: Some(REST_CAP_MARGIN),
-    };
+    let params = StepParams::for_scene(scene, dt, integrator);
     let steps_per_fine = (until / dt).ceil() as u64;
     let mut snapshot_steps: Vec<(u64, f64)> = recording
         .snapshots

@@ -66,30 +66,49 @@ pub fn build(outputs: &RunOutputs) -> Result<ReportParts, String> {
     }
 
     if let Some(table) = context::table(outputs, "force_curve") {
-        let mut figure = new_figure(
-            "Normal force against overlap",
-            "overlap δ / d_f",
-            "normal force F_n / fine weight m_f g",
-        );
-        for (label, point) in context::point_labels(outputs.scenario) {
-            for branch in ["loading", "unloading"] {
-                let (x, y) = branch_columns(table, point, branch);
-                if x.is_empty() {
-                    continue;
+        // The whole range, then a zoom on the cohesive part near contact, where the laws
+        // differ (the jump of F_c at δ = 0 for DMT, JKR's hysteresis down to −δ_c); at full
+        // range the Hertz term hides them.
+        let weight_forces = table.column_f64("force_over_weight").unwrap_or_default();
+        let overlaps = table.column_f64("overlap_df").unwrap_or_default();
+        let tension = weight_forces.iter().fold(0.0f64, |m, f| m.max(-f));
+        let zoom_limit = overlaps
+            .iter()
+            .zip(weight_forces)
+            .filter(|(_, f)| **f <= 4.0 * tension.max(1.0))
+            .map(|(o, _)| *o)
+            .fold(f64::NEG_INFINITY, f64::max);
+        for (stem, title, limit) in [
+            ("force_curve", "Normal force against overlap", f64::INFINITY),
+            (
+                "force_curve_contact",
+                "Normal force near contact (cohesive range)",
+                zoom_limit,
+            ),
+        ] {
+            let mut figure = new_figure(
+                title,
+                "overlap δ / d_f",
+                "normal force F_n / fine weight m_f g",
+            );
+            for (label, point) in context::point_labels(outputs.scenario) {
+                for branch in ["loading", "unloading"] {
+                    let (x, y) = branch_columns(table, point, branch);
+                    let points: Vec<(f64, f64)> =
+                        x.into_iter().zip(y).filter(|(o, _)| *o <= limit).collect();
+                    if points.is_empty() {
+                        continue;
+                    }
+                    let name = if branch == "loading" {
+                        label.clone()
+                    } else {
+                        format!("{label}, unloading")
+                    };
+                    figure.series.push(Series::new(&name, points, Style::Line));
                 }
-                let name = if branch == "loading" {
-                    label.clone()
-                } else {
-                    format!("{label} (unloading)")
-                };
-                figure.series.push(Series::new(
-                    &name,
-                    x.into_iter().zip(y).collect(),
-                    Style::Line,
-                ));
             }
+            figures.push((stem.into(), figure));
         }
-        figures.push(("force_curve".into(), figure));
     }
 
     if let Some(table) = context::table(outputs, "solver_accuracy") {
