@@ -41,14 +41,16 @@ pub const SIGMA_FACTOR: f64 = 2.0;
 
 /// Largest acceptable e_eff error (absolute) of a recommended setting: e_eff to two
 /// decimals, which is how the e_eff(v0) curves are read.
-pub const E_EFF_TOLERANCE: f64 = 0.01;
+/// Largest acceptable phase-averaged e_eff error of head-on impacts: the contact-resolution
+/// bound that issue #3 sets for the 3-D kernel at the paper's step (|Δe_eff| ≤ 2e-3).
+pub const E_EFF_TOLERANCE: f64 = 2e-3;
 
 /// The built-in benchmark scene: quickstart (Bo = 8, μ = 0.1, e_n = 0.8, E = 10 MPa,
-/// `until = 500 t_g`) on a smaller bed and count, so the whole bench takes 1–3 minutes on
-/// two cores.
-pub const DEFAULT_BED_DL: [f64; 3] = [6.0, 6.0, 12.0];
+/// `until = 500 t_g`) at the paper's size (bed and count), so that the statistical errors
+/// are small enough to see the time-step error; about a minute on two cores.
+pub const DEFAULT_BED_DL: [f64; 3] = [16.0, 16.0, 32.0];
 /// Fines of the built-in benchmark scene.
-pub const DEFAULT_COUNT: usize = 600;
+pub const DEFAULT_COUNT: usize = 10_000;
 
 /// One engine configuration.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -436,24 +438,37 @@ pub fn measure(
     Ok(result)
 }
 
-/// True when setting `i` is within [`SIGMA_FACTOR`] standard errors of the finest in d_l/λ
-/// and trapped share, and its e_eff error is at most [`E_EFF_TOLERANCE`].
+/// True when setting `i` differs from the finest in d_l/λ and trapped share by at most
+/// [`SIGMA_FACTOR`] standard errors of the difference, and its e_eff error is at most
+/// [`E_EFF_TOLERANCE`]. The difference's SE is taken as `√(SE_i² + SE_finest²)`: paired runs
+/// decorrelate after a few collisions, and any remaining positive correlation only makes
+/// the true SE smaller, so this is the conservative "within statistical error".
 pub fn acceptable(result: &BenchResult, i: usize) -> bool {
-    let (Ok(_), Ok(f)) = (&result.results[i].run, &result.results[result.finest].run) else {
+    let (Ok(r), Ok(f)) = (&result.results[i].run, &result.results[result.finest].run) else {
         return false;
     };
     let e = result.errors(i);
+    let combined = |a: f64, b: f64| (a * a + b * b).sqrt();
     // `!(x > y)` would accept NaN; compare so that NaN fails.
-    e.dl_over_lambda.abs() <= SIGMA_FACTOR * f.trap.dl_over_lambda_se
-        && e.trapped_share.abs() <= SIGMA_FACTOR * f.trap.trapped_share_se
+    e.dl_over_lambda.abs()
+        <= SIGMA_FACTOR * combined(r.trap.dl_over_lambda_se, f.trap.dl_over_lambda_se)
+        && e.trapped_share.abs()
+            <= SIGMA_FACTOR * combined(r.trap.trapped_share_se, f.trap.trapped_share_se)
         && result.results[i].impact.mean_phase_error <= E_EFF_TOLERANCE
 }
 
-/// The cheapest [`acceptable`] setting, by contact steps: they dominate the wall time
+/// The cheapest [`acceptable`] time step, by contact steps: they dominate the wall time
 /// (free-flight jumps cost one step each) and, unlike the wall clock on a shared machine,
 /// are deterministic, so the recommendation does not flip between runs of the bench.
+/// Only the time-step ladder competes (exact free flight, synchronized Verlet): the
+/// free-flight and integrator variants are comparisons at one step, and their contact-step
+/// counts differ from the default's only by the chaotic spread of the trajectories.
 pub fn recommend(result: &BenchResult) -> Option<usize> {
     (0..result.results.len())
+        .filter(|&i| {
+            let s = &result.results[i].setting;
+            s.exact_free_flight && s.integrator == Integrator::Synchronized
+        })
         .filter(|&i| acceptable(result, i))
         .min_by_key(|&i| match &result.results[i].run {
             Ok(r) => r.stats.contact_steps + r.stats.free_flight_jumps,

@@ -27,11 +27,15 @@ use glam::DVec3;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Overlap beyond which a step is a numerical blow-up, in d_f: a resolved contact of a fine
 /// hitting at v_g overlaps by ≈ 1 % of d_f (§8), so 5 % means Δt does not resolve it.
 pub const BLOW_UP_OVERLAP_DF: f64 = 0.05;
+
+/// Contact steps between two looks at the abort flag (cheap; bounds the wasted work after
+/// another fine blew up).
+const ABORT_CHECK_STEPS: u64 = 4096;
 
 /// Reach margin of the neighbour grid beyond contact, in d_l (the free-flight distance a
 /// fine is guaranteed anywhere in the voids; larger margins lengthen candidate lists).
@@ -240,6 +244,9 @@ pub enum EngineError {
          and reduce dt"
     )]
     ContactOverflow { fine: u32, t: f64, max: usize },
+    /// Internal: this fine was stopped because another one failed (never returned).
+    #[error("stopped because another fine failed")]
+    Aborted,
 }
 
 /// Run the scene's percolation experiment on `bed`. `progress` is called with the number of
@@ -359,16 +366,29 @@ impl ContactVisitor for Setup<'_> {
             blow_up_overlap: BLOW_UP_OVERLAP_DF * scales.d_f,
             t_c: scales.t_c,
             snapshot_steps: &self.snapshot_steps,
+            abort: AtomicBool::new(false),
         };
         let finished = AtomicU64::new(0);
         let outputs: Vec<Result<FineOutput, EngineError>> = (0..self.count as u32)
             .into_par_iter()
             .map(|fine| {
                 let out = simulate_fine(&ctx, fine);
+                if out.is_err() {
+                    // A blow-up stops the run: the other fines stop at their next check.
+                    ctx.abort.store(true, Ordering::Relaxed);
+                }
                 (self.progress)(finished.fetch_add(1, Ordering::Relaxed) + 1);
                 out
             })
             .collect();
+        if ctx.abort.load(Ordering::Relaxed) {
+            // The first failure in fine order, skipping the fines that were merely stopped.
+            let first = outputs
+                .into_iter()
+                .filter_map(Result::err)
+                .find(|e| !matches!(e, EngineError::Aborted));
+            return Err(first.expect("an abort follows a failure"));
+        }
         let mut run = PercolationRun::default();
         let mut snapshots: Vec<Vec<SnapshotRow>> = vec![Vec::new(); self.snapshot_steps.len()];
         for out in outputs {
@@ -405,6 +425,8 @@ struct Context<'a, L: ContactLaw> {
     blow_up_overlap: f64,
     t_c: f64,
     snapshot_steps: &'a [(u64, f64)],
+    /// Set when some fine failed: the others stop early instead of finishing a doomed run.
+    abort: AtomicBool,
 }
 
 /// One fine's records.
@@ -627,6 +649,9 @@ fn simulate_fine<L: ContactLaw>(
         debug_assert_eq!(predicted, fine.position);
         n += 1;
         out.stats.contact_steps += 1;
+        if n % ABORT_CHECK_STEPS == 0 && ctx.abort.load(Ordering::Relaxed) {
+            return Err(EngineError::Aborted);
+        }
 
         if !(fine.position.is_finite() && fine.velocity.is_finite()) {
             return Err(blow_up(n, "its position or velocity is not finite".into()));
