@@ -9,48 +9,18 @@ use std::f64::consts::PI;
 
 const REFERENCE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference");
 
-/// Baseline scene of physics.md §1 (d_l = 4 mm, R = 7, ρ = 2500, ν = 0.17, g = 9.8).
+mod physics_support;
+
+/// Baseline scene of physics.md §1 with a normal law and optional restitution damping.
 fn scene(young: f64, normal: NormalSpec, e_n: Option<f64>) -> Scene {
-    let d_l = 4e-3;
-    let d_f = d_l / 7.0;
-    let g = 9.8;
-    let particle = |name: &str, d: f64| Particle {
-        name: name.into(),
-        material: "glass".into(),
-        diameter: d,
-        density: 2500.0,
-        young,
-        poisson: 0.17,
+    let contact = ContactSpec {
+        normal,
+        damping: e_n.map(|restitution| DampingSpec::Restitution { restitution }),
+        tangential: None,
+        rolling: None,
+        twisting: None,
     };
-    let large = particle("large", d_l);
-    let fine = particle("fine", d_f);
-    let c = PairConstants::new(&large, &fine);
-    let v_g = (g * d_l).sqrt();
-    Scene {
-        point: 0,
-        seed: 0,
-        variables: vec![],
-        scales: Scales {
-            d_l,
-            d_f,
-            g,
-            t_g: (d_l / g).sqrt(),
-            v_g,
-            t_c: c.hertz_contact_time(c.fine_mass, v_g),
-        },
-        large,
-        fine,
-        contact: ContactSpec {
-            normal,
-            damping: e_n.map(|restitution| DampingSpec::Restitution { restitution }),
-            tangential: None,
-            rolling: None,
-            twisting: None,
-        },
-        bed: None,
-        experiment: Experiment::Collision { speeds: vec![] },
-        measures: vec![],
-    }
+    physics_support::scene(young, contact, Experiment::Collision { speeds: vec![] })
 }
 
 /// σ from the DMT Bond number, `σ = Bo m_f g/(4π r_eff)` (§2.3).
