@@ -90,7 +90,10 @@ fn only_what_changed_reruns() {
     );
     assert!(!names.contains(&"force_curve".to_string()), "{names:?}");
 
-    // Adding a sweep point computes only that point.
+    // Adding a sweep point computes only that point; its figures appear, and they go again
+    // when the point is removed (the folder always matches the report).
+    let stale = out.join("stale-by-hand.txt");
+    std::fs::write(&stale, "not ours").unwrap();
     let more = source(60).replace("sweep Bo = [2, 8]", "sweep Bo = [2, 8, 16]");
     let added = run(&more, &[], &cache, &out);
     assert!(
@@ -99,6 +102,34 @@ fn only_what_changed_reruns() {
         ran(&added)
     );
     assert_eq!(ran(&added).len(), 3);
+    let rows = |dir: &Path| {
+        percolate::tables::read_parquet(&dir.join("summary.parquet"))
+            .unwrap()
+            .len()
+    };
+    assert_eq!(rows(&out), 3);
+    run(&source(60), &[], &cache, &out);
+    assert_eq!(rows(&out), 2);
+    assert!(
+        stale.exists(),
+        "a file the tool did not write is never removed"
+    );
+    assert!(out.join("force_curve.parquet").exists() && out.join("force_curve.svg").exists());
+    let without_force_curve: String = source(60)
+        .lines()
+        .filter(|l| !l.contains("force_curve"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    run(&without_force_curve, &[], &cache, &out);
+    assert!(
+        !out.join("force_curve.parquet").exists(),
+        "stale table left behind"
+    );
+    assert!(
+        !out.join("force_curve.svg").exists(),
+        "stale figure left behind"
+    );
+    assert!(out.join("restitution.parquet").exists() && stale.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

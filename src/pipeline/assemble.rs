@@ -72,7 +72,35 @@ pub fn write_outputs(
         .map_err(|e| format!("{}: {e}", run_path.display()))?;
     written.push(run_path);
     written.extend(report::write_report(&outputs, out_dir)?);
+    remove_stale_outputs(out_dir, &written)?;
     Ok(written)
+}
+
+/// The list of files the last run wrote into the output folder.
+const OUTPUTS_LIST: &str = ".percolate-outputs.json";
+
+/// Delete the files that the previous run into `out_dir` wrote and this one did not (e.g.
+/// the figures of a sweep point that no longer exists), so the folder always matches
+/// `report.md`. Only files listed by a previous run are ever removed.
+fn remove_stale_outputs(out_dir: &Path, written: &[PathBuf]) -> Result<(), String> {
+    let names: Vec<String> = written
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    let list = out_dir.join(OUTPUTS_LIST);
+    if let Ok(bytes) = std::fs::read(&list)
+        && let Ok(previous) = serde_json::from_slice::<Vec<String>>(&bytes)
+    {
+        for name in previous {
+            // Names only, never paths: a damaged list cannot reach outside the folder.
+            if !names.contains(&name) && !name.contains('/') && !name.contains('\\') && name != ".."
+            {
+                let _ = std::fs::remove_file(out_dir.join(&name));
+            }
+        }
+    }
+    let json = serde_json::to_vec_pretty(&names).map_err(|e| e.to_string())?;
+    report::write_atomic(&list, &json).map_err(|e| format!("{}: {e}", list.display()))
 }
 
 fn summary_table(scenario: &Scenario, stages: &[StageOutput]) -> Result<Table, String> {
