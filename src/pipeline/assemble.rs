@@ -17,6 +17,10 @@ use super::runner::StageRecord;
 /// samples): cached, read by measurements, not written to the report folder.
 pub const RAW_PREFIX: &str = "raw_";
 
+/// Published tables too large to hold combined in memory (one event per collision): written
+/// part by part, straight from the stage outputs, and not offered to the report.
+pub const STREAMED: &[&str] = &["collisions"];
+
 /// Everything a run produced, as plain data (the report reads this).
 pub struct RunOutputs<'a> {
     pub scenario: &'a Scenario,
@@ -52,15 +56,26 @@ pub fn write_outputs(
         tables: combined,
     };
     let mut written = Vec::new();
-    let mut write_table = |name: &str, table: &Table| -> Result<(), String> {
+    // Every published table, each written from its parts (one per point, or one in all).
+    let mut published: Vec<(&str, Vec<&Table>)> = vec![("summary", vec![&outputs.summary])];
+    for name in STREAMED {
+        let parts: Vec<&Table> = stages
+            .iter()
+            .flat_map(|s| s.output.tables.iter())
+            .filter(|(n, _)| n == name)
+            .map(|(_, t)| t)
+            .collect();
+        if !parts.is_empty() {
+            published.push((name, parts));
+        }
+    }
+    published.extend(outputs.tables.iter().map(|(n, t)| (n.as_str(), vec![t])));
+    for (name, parts) in published {
         let path = out_dir.join(format!("{name}.parquet"));
-        tables::write_parquet(table, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let bytes = tables::parquet_bytes_of_parts(&parts)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        report::write_atomic(&path, &bytes).map_err(|e| format!("{}: {e}", path.display()))?;
         written.push(path);
-        Ok(())
-    };
-    write_table("summary", &outputs.summary)?;
-    for (name, table) in &outputs.tables {
-        write_table(name, table)?;
     }
     let run_json = serde_json::to_vec_pretty(&RunJson {
         scenario: &scenario.name,
@@ -186,7 +201,10 @@ fn combined_tables(stages: &[StageOutput]) -> Result<Vec<(String, Table)>, Strin
     let mut names: Vec<String> = Vec::new();
     for stage in stages {
         for (name, _) in &stage.output.tables {
-            if !names.contains(name) && !name.starts_with(RAW_PREFIX) {
+            if !names.contains(name)
+                && !name.starts_with(RAW_PREFIX)
+                && !STREAMED.contains(&name.as_str())
+            {
                 names.push(name.clone());
             }
         }
@@ -194,13 +212,13 @@ fn combined_tables(stages: &[StageOutput]) -> Result<Vec<(String, Table)>, Strin
     names
         .into_iter()
         .map(|name| {
-            let parts: Vec<Table> = stages
+            let parts: Vec<&Table> = stages
                 .iter()
                 .flat_map(|s| s.output.tables.iter())
-                .filter(|(n, _)| *n == name && !n.starts_with(RAW_PREFIX))
-                .map(|(_, t)| t.clone())
+                .filter(|(n, _)| *n == name)
+                .map(|(_, t)| t)
                 .collect();
-            let table = Table::concat(&parts).map_err(|e| format!("table {name}: {e}"))?;
+            let table = Table::concat_refs(&parts).map_err(|e| format!("table {name}: {e}"))?;
             Ok((name, table))
         })
         .collect()

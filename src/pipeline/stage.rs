@@ -53,8 +53,8 @@ impl StageKind {
             StageKind::SolverAccuracy => 2,
             StageKind::Bed => 1,
             StageKind::Pair => 3,
-            StageKind::Percolation => 3,
-            StageKind::PercolationMeasure(_) => 1,
+            StageKind::Percolation => 4,
+            StageKind::PercolationMeasure(_) => 2,
         }
     }
 

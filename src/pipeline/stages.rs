@@ -11,7 +11,9 @@ use super::progress::Progress;
 /// The engine's raw records (stage-internal, not written to the report folder): the
 /// measurements read them and publish what they define (`collisions`, `positions`).
 pub const RAW_SAMPLES: &str = "raw_horizontal_samples";
-pub const RAW_COLLISIONS: &str = "raw_collisions";
+/// The collision events are published by the engine stage itself (not copied by the
+/// measurement: they are the largest table of a run).
+pub const COLLISIONS: &str = "collisions";
 pub const RAW_POSITIONS: &str = "raw_positions";
 
 /// The static bed: generated (physics.md §9) or loaded, with its acceptance numbers.
@@ -263,7 +265,7 @@ pub fn percolation(
     if recording.collisions {
         let e = &run.collisions;
         tables.push((
-            RAW_COLLISIONS.into(),
+            COLLISIONS.into(),
             Table::new()
                 .u64("point", vec![point; e.len()])
                 .u64("fine", e.iter().map(|c| c.fine as u64).collect())
@@ -392,7 +394,7 @@ pub fn percolation_measure(
             measure::trap_depth::output(scene.point, &result)
         }
         Measure::Collisions => {
-            let events = table(run, RAW_COLLISIONS)?;
+            let events = table(run, COLLISIONS)?;
             let (k, k_debounced) = measure::collisions::collisions_per_dl(
                 f64s(events, "z_dl")?,
                 f64s(events, "free_before_s")?,
@@ -401,9 +403,7 @@ pub fn percolation_measure(
                 z_bottom_dl,
                 10.0 * dt,
             );
-            let mut output = measure::collisions::output(k, k_debounced);
-            output.tables.push(("collisions".into(), events.clone()));
-            output
+            measure::collisions::output(k, k_debounced)
         }
         Measure::ContactFraction => {
             let contacts = fines

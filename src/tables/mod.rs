@@ -15,7 +15,9 @@ mod parquet;
 
 pub use atomic::write_atomic;
 pub use markdown::{format_significant, markdown};
-pub use parquet::{parquet_bytes, read_parquet, table_from_parquet_bytes, write_parquet};
+pub use parquet::{
+    parquet_bytes, parquet_bytes_of_parts, read_parquet, table_from_parquet_bytes, write_parquet,
+};
 
 use std::sync::Arc;
 
@@ -406,7 +408,12 @@ impl Table {
     /// Stacks tables row-wise (one table per sweep point → one file). All must have the same
     /// column names and kinds in the same order; an empty slice gives an empty table.
     pub fn concat(tables: &[Table]) -> Result<Table, TableError> {
-        let Some(first) = tables.first() else {
+        Table::concat_refs(&tables.iter().collect::<Vec<_>>())
+    }
+
+    /// [`Table::concat`] of borrowed tables (no copy of the parts).
+    pub fn concat_refs(tables: &[&Table]) -> Result<Table, TableError> {
+        let Some(first) = tables.first().copied() else {
             return Ok(Table::new());
         };
         let mut columns: Vec<Column> = first

@@ -29,6 +29,31 @@ pub fn parquet_bytes(table: &Table) -> Result<Vec<u8>, TableError> {
     Ok(writer.into_inner()?)
 }
 
+/// Encodes several tables of one schema as one Parquet file, one part after the other,
+/// without first concatenating them in memory (e.g. the per-point event tables of a run).
+pub fn parquet_bytes_of_parts(parts: &[&Table]) -> Result<Vec<u8>, TableError> {
+    let Some(first) = parts.first() else {
+        return parquet_bytes(&Table::new());
+    };
+    let props = WriterProperties::builder()
+        .set_created_by(CREATED_BY.to_string())
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
+        .build();
+    let schema = Arc::new(first.schema());
+    let mut writer = ArrowWriter::try_new(Vec::new(), schema.clone(), Some(props))?;
+    for part in parts {
+        if part.schema() != *schema {
+            return Err(TableError::SchemaMismatch(format!(
+                "a part has columns [{}], the first has [{}]",
+                part.column_names().join(", "),
+                first.column_names().join(", ")
+            )));
+        }
+        writer.write(&part.to_record_batch())?;
+    }
+    Ok(writer.into_inner()?)
+}
+
 /// Writes `table` to `path` (temporary file in the same folder, then rename; parent folders
 /// are created), so a reader never sees a half-written file.
 pub fn write_parquet(table: &Table, path: &Path) -> Result<(), TableError> {
