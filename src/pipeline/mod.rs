@@ -88,6 +88,15 @@ pub fn run_stages(
     let plan = plan(scenario);
     let served = points_served(scenario, &plan);
     let mut outputs: Vec<StageOutput> = Vec::with_capacity(plan.len());
+    // The last stage that reads each stage's outputs: after it, the stage-internal (`raw_`)
+    // tables — the engine's v_hor samples and snapshots — are dropped, so a sweep holds them
+    // for one point at a time, not for all.
+    let mut last_reader: Vec<Option<usize>> = vec![None; plan.len()];
+    for (index, planned) in plan.iter().enumerate() {
+        for &input in &planned.inputs {
+            last_reader[input] = Some(index);
+        }
+    }
     for (index, planned) in plan.iter().enumerate() {
         let scene = &scenario.points[planned.point];
         let kind = planned.kind.clone();
@@ -111,6 +120,14 @@ pub fn run_stages(
             output,
             compute_seconds,
         });
+        for &input in &planned.inputs {
+            if last_reader[input] == Some(index) {
+                outputs[input]
+                    .output
+                    .tables
+                    .retain(|(name, _)| !name.starts_with(assemble::RAW_PREFIX));
+            }
+        }
     }
     Ok(StagesRun {
         outputs,
