@@ -649,7 +649,7 @@ fn simulate_fine<L: ContactLaw>(
         debug_assert_eq!(predicted, fine.position);
         n += 1;
         out.stats.contact_steps += 1;
-        if n % ABORT_CHECK_STEPS == 0 && ctx.abort.load(Ordering::Relaxed) {
+        if n.is_multiple_of(ABORT_CHECK_STEPS) && ctx.abort.load(Ordering::Relaxed) {
             return Err(EngineError::Aborted);
         }
 

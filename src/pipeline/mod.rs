@@ -107,8 +107,12 @@ pub fn run_stages(
             Some(planned.point),
             planned.key,
             |progress| {
-                let output = execute::execute(&kind, scene, &inputs, progress)?;
-                execute::to_artifacts(&output)
+                let mut output = execute::execute(&kind, scene, &inputs, progress)?;
+                // The order a cache hit decodes them in (by name), so that a fresh run and a
+                // cached one assemble the same report.
+                output.tables.sort_by(|a, b| a.0.cmp(&b.0));
+                let artifacts = execute::to_artifacts(&output)?;
+                Ok((output, artifacts))
             },
             execute::from_artifacts,
         )?;

@@ -61,14 +61,16 @@ impl<'a> Runner<'a> {
         self.progress
     }
 
-    /// Return the cached outputs of `key` decoded by `decode`, or compute, store, decode and
-    /// return them. An entry that fails verification or decoding is recomputed.
+    /// Return the cached outputs of `key` decoded by `decode`, or compute them (the value
+    /// and its artifacts), store the artifacts and return the value as computed — a fresh
+    /// result is never decoded back. An entry that fails verification or decoding is
+    /// recomputed.
     pub fn run<T>(
         &mut self,
         stage: &str,
         point: Option<usize>,
         key: StageKey,
-        compute: impl FnOnce(&Progress) -> Result<Artifacts, String>,
+        compute: impl FnOnce(&Progress) -> Result<(T, Artifacts), String>,
         decode: impl Fn(&Artifacts) -> Result<T, String>,
     ) -> Result<(T, f64), StageError> {
         let started = Instant::now();
@@ -94,9 +96,8 @@ impl<'a> Runner<'a> {
             message,
         };
         self.progress.stage_started(stage, point);
-        let mut artifacts = compute(self.progress).map_err(fail)?;
+        let (value, mut artifacts) = compute(self.progress).map_err(fail)?;
         artifacts.compute_seconds = started.elapsed().as_secs_f64();
-        let value = decode(&artifacts).map_err(fail)?;
         if let Err(e) = self.store.put(stage, &key, &artifacts) {
             let message = format!(
                 "could not write the cache entry of `{stage}` ({e}); continuing without it"
