@@ -160,6 +160,12 @@ impl ContactVisitor for Impact<'_> {
 /// at v_g), measured after [`ELASTIC_BOUNCES`] separations. Velocity Verlet is exact in
 /// free flight under constant g, so all of the change comes from the contacts.
 pub fn elastic_energy_drift(scene: &Scene, dt: f64, integrator: Integrator) -> f64 {
+    elastic_bounces(scene, dt, integrator).e_eff
+}
+
+/// [`elastic_energy_drift`] (in the `e_eff` field: the relative energy change) and the force
+/// evaluations of the steps in contact over the [`ELASTIC_BOUNCES`] bounces.
+pub fn elastic_bounces(scene: &Scene, dt: f64, integrator: Integrator) -> ContactRun {
     let mut elastic = scene.clone();
     elastic.contact = ContactSpec {
         normal: NormalSpec::Hertz,
@@ -185,8 +191,8 @@ struct Bounce<'a> {
 }
 
 impl ContactVisitor for Bounce<'_> {
-    type Output = f64;
-    fn visit<L: ContactLaw + 'static>(self, law: L) -> f64 {
+    type Output = ContactRun;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
         let g = self.scene.scales.g;
         let p = step_params(self.scene, self.dt, self.integrator, g);
         let reach = p.fine_radius + p.sphere_radius;
@@ -204,16 +210,29 @@ impl ContactVisitor for Bounce<'_> {
             as u64
             + 1000;
         let mut bounces = 0;
+        let mut force_evaluations = 0;
         for _ in 0..max_steps {
             let events = step(&law, &mut fine, &mut contacts, target, &p);
-            if events.contacts_before > 0 && events.contacts_after == 0 {
+            if events.contacts_before > 0 || events.contacts_after > 0 || events.new_contacts > 0 {
+                force_evaluations += u64::from(events.substeps);
+            }
+            // A whole contact inside one adaptive step starts and ends in it.
+            let ended = (events.contacts_before > 0 || events.new_contacts > 0)
+                && events.contacts_after == 0;
+            if ended {
                 bounces += 1;
                 if bounces == ELASTIC_BOUNCES {
-                    return (energy(&fine) - e0) / e0;
+                    return ContactRun {
+                        e_eff: (energy(&fine) - e0) / e0,
+                        force_evaluations,
+                    };
                 }
             }
         }
-        f64::NAN
+        ContactRun {
+            e_eff: f64::NAN,
+            force_evaluations,
+        }
     }
 }
 
@@ -242,6 +261,27 @@ pub fn head_on_restitution(
     v0: f64,
     phase: f64,
 ) -> f64 {
+    head_on_run(scene, dt, integrator, v0, phase).e_eff
+}
+
+/// One head-on drop ([`head_on_restitution`]) with its cost.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactRun {
+    /// e_eff (0 when stuck).
+    pub e_eff: f64,
+    /// Force evaluations (and free-flight segments) of the steps that saw the contact:
+    /// one per step for the fixed-step schemes, the sub-steps for the adaptive one.
+    pub force_evaluations: u64,
+}
+
+/// [`head_on_restitution`] and the force evaluations it took.
+pub fn head_on_run(
+    scene: &Scene,
+    dt: f64,
+    integrator: Integrator,
+    v0: f64,
+    phase: f64,
+) -> ContactRun {
     visit_contact_law(
         scene,
         HeadOn {
@@ -304,8 +344,8 @@ struct HeadOn<'a> {
 }
 
 impl ContactVisitor for HeadOn<'_> {
-    type Output = f64;
-    fn visit<L: ContactLaw + 'static>(self, law: L) -> f64 {
+    type Output = ContactRun;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
         let g = self.scene.scales.g;
         let p = step_params(self.scene, self.dt, self.integrator, g);
         let reach = p.fine_radius + p.sphere_radius;
@@ -320,19 +360,29 @@ impl ContactVisitor for HeadOn<'_> {
         initial_forces(&law, &mut fine, &mut contacts, target, &p);
         let max_steps = 4 + (STUCK_AFTER_TC * self.scene.scales.t_c / self.dt).ceil() as u64;
         let mut touched = false;
+        let mut force_evaluations = 0;
         for _ in 0..max_steps {
             let events = step(&law, &mut fine, &mut contacts, target, &p);
             if events.contacts_after > 0 || events.new_contacts > 0 {
                 touched = true;
+            }
+            if touched {
+                force_evaluations += u64::from(events.substeps);
             }
             if touched && events.contacts_after == 0 {
                 // Free again: the speed at the separation overlap (0, or −δ_c for JKR)
                 // from the exact free-flight energy.
                 let v = fine.velocity.z;
                 let lift = fine.position.z - (reach + law.reach());
-                return (v * v + 2.0 * g * lift).max(0.0).sqrt() / self.v0;
+                return ContactRun {
+                    e_eff: (v * v + 2.0 * g * lift).max(0.0).sqrt() / self.v0,
+                    force_evaluations,
+                };
             }
         }
-        0.0
+        ContactRun {
+            e_eff: 0.0,
+            force_evaluations,
+        }
     }
 }

@@ -12,11 +12,16 @@
 //!    the energy drift of an elastic bounce.
 //!
 //! Then how wall time grows with the number of fines and with the bed height, as ratios
-//! against a baseline measured in the same run. Outputs ([`report`]): `bench.parquet`,
-//! `scaling.parquet`, `report.md` and the speed-against-error figures.
+//! against a baseline measured in the same run; the three integrators side by side on the
+//! hard cases of issue #9 ([`schemes`], with the Pareto figure of [`pareto`]); and, on
+//! request, the paper point with both schemes ([`paper_point`]). Outputs ([`report`]):
+//! `bench.parquet`, `scaling.parquet`, `schemes.parquet`/`.csv`, `report.md` and the figures.
 
 pub mod kernel;
+pub mod paper_point;
+pub mod pareto;
 pub mod report;
+pub mod schemes;
 
 use crate::bed::{self, Bed};
 use crate::engine::percolation::{
@@ -263,7 +268,7 @@ fn configured(scene: &Scene, dt_tc: f64, ordering: Integrator, fines: Option<usi
 }
 
 /// z0 of the scene's `trap_depth` (default −2 d_l, docs/physics.md §0), m.
-fn trap_depth_z0(scene: &Scene) -> f64 {
+pub(crate) fn trap_depth_z0(scene: &Scene) -> f64 {
     scene
         .measures
         .iter()
@@ -282,14 +287,22 @@ fn percolate(scene: &Scene, bed: &Bed, exact_free_flight: bool) -> Result<RunNum
     };
     let run = run_percolation(scene, bed, &Recording::default(), &settings, &|_| {})
         .map_err(|e| e.to_string())?;
+    Ok(RunNumbers {
+        trap: trap_numbers(scene, bed, &run.fines),
+        stats: run.stats,
+    })
+}
+
+/// Trap statistics of the fines of a run (positions in the bed's frame, §11.2).
+pub(crate) fn trap_numbers(
+    scene: &Scene,
+    bed: &Bed,
+    fines: &[crate::engine::percolation::FineRecord],
+) -> TrapNumbers {
     let d_l = scene.scales.d_l;
     let top = bed.top();
-    let z_dl: Vec<f64> = run
-        .fines
-        .iter()
-        .map(|f| (f.position.z - top) / d_l)
-        .collect();
-    let state: Vec<String> = run.fines.iter().map(|f| f.state.as_str().into()).collect();
+    let z_dl: Vec<f64> = fines.iter().map(|f| (f.position.z - top) / d_l).collect();
+    let state: Vec<String> = fines.iter().map(|f| f.state.as_str().into()).collect();
     let t = trap_depth::estimate(
         &z_dl,
         &state,
@@ -297,23 +310,20 @@ fn percolate(scene: &Scene, bed: &Bed, exact_free_flight: bool) -> Result<RunNum
         (bed.bottom() - top) / d_l,
         1,
     );
-    let n = run.fines.len();
-    let count = |s: FinalState| run.fines.iter().filter(|f| f.state == s).count();
+    let n = fines.len();
+    let count = |s: FinalState| fines.iter().filter(|f| f.state == s).count();
     let trapped = count(FinalState::Trapped);
     let p = trapped as f64 / n.max(1) as f64;
-    Ok(RunNumbers {
-        stats: run.stats,
-        trap: TrapNumbers {
-            fines: n,
-            trapped,
-            exited: count(FinalState::Exited),
-            free: count(FinalState::Free),
-            trapped_share: p,
-            trapped_share_se: (p * (1.0 - p) / n.max(1) as f64).sqrt(),
-            dl_over_lambda: t.inv_lambda,
-            dl_over_lambda_se: t.inv_lambda_err,
-        },
-    })
+    TrapNumbers {
+        fines: n,
+        trapped,
+        exited: count(FinalState::Exited),
+        free: count(FinalState::Free),
+        trapped_share: p,
+        trapped_share_se: (p * (1.0 - p) / n.max(1) as f64).sqrt(),
+        dl_over_lambda: t.inv_lambda,
+        dl_over_lambda_se: t.inv_lambda_err,
+    }
 }
 
 /// Measure every setting and the scaling on `bed` (built in `bed_seconds`). `progress`
@@ -476,9 +486,23 @@ pub fn recommend(result: &BenchResult) -> Option<usize> {
         })
 }
 
+/// What `percolate bench` runs besides the scheme table.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Options {
+    /// Only the scheme table of the hard cases (seconds; no percolation runs).
+    pub schemes_only: bool,
+    /// Also the paper point with both schemes ([`paper_point`], a minute or so).
+    pub percolation: bool,
+}
+
 /// Run the benchmark of `file` (None: the built-in benchmark scene) and write
 /// `out_dir/report.md` and `out_dir/bench.parquet`. Returns the process exit code.
 pub fn run(file: Option<&Path>, out_dir: &Path, quiet: bool) -> i32 {
+    run_with(file, out_dir, quiet, Options::default())
+}
+
+/// [`run`] with [`Options`].
+pub fn run_with(file: Option<&Path>, out_dir: &Path, quiet: bool, options: Options) -> i32 {
     let start = Instant::now();
     let progress = |line: &str| {
         if !quiet {
@@ -518,39 +542,72 @@ pub fn run(file: Option<&Path>, out_dir: &Path, quiet: bool) -> i32 {
         );
         return 2;
     }
-    let bed_start = Instant::now();
-    let bed = match build_bed(&scene) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return 1;
-        }
+    let fail = |e: String| {
+        eprintln!("error: {e}");
+        1
     };
-    let bed_seconds = bed_start.elapsed().as_secs_f64();
-    progress(&format!(
-        "bed: {} spheres in {bed_seconds:.2} s; {} threads",
-        bed.len(),
-        rayon::current_num_threads()
-    ));
-    let mut result = match measure(&scene, &bed, bed_seconds, &progress) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return 1;
-        }
+    // The kernel table first: seconds, and it needs no bed.
+    let schemes = schemes::measure(&scene, &progress);
+    let mut paths = match report::write_schemes(&schemes, out_dir) {
+        Ok(p) => p,
+        Err(e) => return fail(e),
     };
-    result.name = name;
-    result.source = source;
-    match report::write(&result, out_dir, start.elapsed().as_secs_f64()) {
-        Ok(paths) => {
-            for p in paths {
-                println!("{}", p.display());
-            }
-            0
+    let mut text = String::new();
+    if options.schemes_only {
+        text.push_str(&format!(
+            "# {name} — the schemes on the hard cases
+
+Scene: {source} (its particles; the \
+             contact of each case). Whole bench: {:.1} s.
+",
+            start.elapsed().as_secs_f64()
+        ));
+    } else {
+        let bed_start = Instant::now();
+        let bed = match build_bed(&scene) {
+            Ok(b) => b,
+            Err(e) => return fail(e),
+        };
+        let bed_seconds = bed_start.elapsed().as_secs_f64();
+        progress(&format!(
+            "bed: {} spheres in {bed_seconds:.2} s; {} threads",
+            bed.len(),
+            rayon::current_num_threads()
+        ));
+        let mut result = match measure(&scene, &bed, bed_seconds, &progress) {
+            Ok(r) => r,
+            Err(e) => return fail(e),
+        };
+        result.name = name;
+        result.source = source;
+        match report::write(&result, out_dir, start.elapsed().as_secs_f64()) {
+            Ok(p) => paths.extend(p),
+            Err(e) => return fail(e),
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            1
+        if options.percolation {
+            let point = match paper_point::compare(&scene, &bed, &progress) {
+                Ok(p) => p,
+                Err(e) => return fail(e),
+            };
+            let fines = point.runs[0].trap.fines;
+            text.push_str(&paper_point::markdown(&point, fines));
+        }
+        // report::write has written the ladder's report; the sections below follow it.
+        match std::fs::read_to_string(out_dir.join("report.md")) {
+            Ok(ladder) => text.insert_str(0, &ladder),
+            Err(e) => return fail(format!("{}: {e}", out_dir.join("report.md").display())),
         }
     }
+    text.push_str(&report::schemes_markdown(&schemes));
+    let report = out_dir.join("report.md");
+    if let Err(e) = crate::report::write_atomic(&report, text.as_bytes()) {
+        return fail(format!("{}: {e}", report.display()));
+    }
+    if !paths.contains(&report) {
+        paths.push(report);
+    }
+    for p in paths {
+        println!("{}", p.display());
+    }
+    0
 }

@@ -1,6 +1,9 @@
 //! The bench's outputs: `bench.parquet` (one row per setting), `scaling.parquet`, the
 //! speed-against-error figures and `report.md` (template `bench.md.j2`).
 
+use super::kernel::HEAD_ON_PHASES;
+use super::pareto::{self, PARETO_FIGURE};
+use super::schemes::{CaseRow, SchemeBench, THRESHOLD_PHASES, THRESHOLD_RESOLUTION};
 use super::{
     BenchResult, E_EFF_TOLERANCE, SIGMA_FACTOR, kernel::ELASTIC_BOUNCES, kernel::IMPACT_SPEEDS_VG,
     kernel::START_PHASES,
@@ -320,4 +323,216 @@ pub fn write(r: &BenchResult, out_dir: &Path, bench_seconds: f64) -> Result<Vec<
     write_atomic(&report, text.as_bytes()).map_err(|e| format!("{}: {e}", report.display()))?;
     paths.push(report);
     Ok(paths)
+}
+
+/// File names of the scheme table (same rows, two formats).
+pub const SCHEMES_PARQUET: &str = "schemes.parquet";
+pub const SCHEMES_CSV: &str = "schemes.csv";
+
+/// One row per (setting, case) of the scheme table ([`super::schemes`]).
+pub fn schemes_table(b: &SchemeBench) -> Table {
+    let rows = &b.rows;
+    let setting = |r: &CaseRow| &b.settings[r.setting];
+    Table::new()
+        .string(
+            "scheme",
+            rows.iter()
+                .map(|r| setting(r).scheme().to_string())
+                .collect(),
+        )
+        .string("setting", rows.iter().map(|r| setting(r).label()).collect())
+        .f64("dt_tc", rows.iter().map(|r| setting(r).dt_tc).collect())
+        .opt_f64(
+            "tolerance",
+            rows.iter().map(|r| setting(r).tolerance()).collect(),
+        )
+        .string("case", rows.iter().map(|r| b.cases[r.case].key()).collect())
+        .f64("value", rows.iter().map(|r| r.value).collect())
+        .f64("reference", rows.iter().map(|r| r.reference).collect())
+        .f64("error", rows.iter().map(|r| r.error).collect())
+        .f64("worst_error", rows.iter().map(|r| r.worst_error).collect())
+        .u64("contacts", rows.iter().map(|r| r.contacts).collect())
+        .u64(
+            "force_evaluations",
+            rows.iter().map(|r| r.force_evaluations).collect(),
+        )
+        .f64(
+            "evaluations_per_contact",
+            rows.iter().map(|r| r.evaluations_per_contact()).collect(),
+        )
+        .f64(
+            "wall_per_contact_us",
+            rows.iter().map(|r| 1e6 * r.wall_per_contact_s()).collect(),
+        )
+        .f64(
+            "speed_vs_synchronized_0_1",
+            rows.iter()
+                .map(|r| b.speed_ratio(r.setting, r.case))
+                .collect(),
+        )
+        .u64(
+            "repetitions",
+            rows.iter().map(|r| u64::from(r.repetitions)).collect(),
+        )
+}
+
+/// The same table as CSV (RFC 4180; floats in Rust's shortest round-trip form).
+pub fn schemes_csv(b: &SchemeBench) -> String {
+    let mut out = String::from(
+        "scheme,setting,dt_tc,tolerance,case,value,reference,error,worst_error,contacts,\
+         force_evaluations,evaluations_per_contact,wall_per_contact_us,speed_vs_synchronized_0_1\n",
+    );
+    for r in &b.rows {
+        let s = &b.settings[r.setting];
+        out.push_str(&format!(
+            "{},\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{}\n",
+            s.scheme(),
+            s.label(),
+            s.dt_tc,
+            s.tolerance().map_or(String::new(), |t| t.to_string()),
+            b.cases[r.case].key(),
+            r.value,
+            r.reference,
+            r.error,
+            r.worst_error,
+            r.contacts,
+            r.force_evaluations,
+            r.evaluations_per_contact(),
+            1e6 * r.wall_per_contact_s(),
+            b.speed_ratio(r.setting, r.case),
+        ));
+    }
+    out
+}
+
+/// A number for a Markdown cell: three significant digits, scientific when small or large.
+fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        return "—".into();
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let a = x.abs();
+    if (1e-2..1e4).contains(&a) {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// The Markdown section of the scheme table.
+pub fn schemes_markdown(b: &SchemeBench) -> String {
+    let mut m = String::new();
+    let header = |m: &mut String, first: &str| {
+        m.push_str(&format!("| {first} |"));
+        for c in &b.cases {
+            m.push_str(&format!(" {} |", c.title()));
+        }
+        m.push_str("\n| :--- |");
+        for _ in &b.cases {
+            m.push_str(" ---: |");
+        }
+        m.push('\n');
+    };
+    m.push_str("\n## The schemes side by side on the hard cases (issue #9)\n\n");
+    m.push_str(&format!(
+        "Error against the exact 1-D normal-collision solution with gravity during the contact \
+         (for DMT the 1-D equation at Bo + 1), single fine on one fixed sphere, head-on drops \
+         averaged over {} contact-onset phases (the sticking threshold over {} phases, by \
+         bisection to {:e} v_cr). e_eff errors are ⟨e_eff⟩ − e_ref (signed); the threshold \
+         error is ⟨v_stick⟩/v_cr − 1; the drift is the relative energy change after {} elastic \
+         bounces (exact: 0); the scatter is max − min of e_eff over the phases (exact: 0). \
+         Figure: [`{PARETO_FIGURE}`]({PARETO_FIGURE}); every number below is in \
+         `{SCHEMES_PARQUET}` and `{SCHEMES_CSV}`. The table took {:.1} s.\n\n",
+        HEAD_ON_PHASES, THRESHOLD_PHASES, THRESHOLD_RESOLUTION, ELASTIC_BOUNCES, b.wall_s
+    ));
+    m.push_str("### Error\n\n");
+    header(&mut m, "setting");
+    for (s, setting) in b.settings.iter().enumerate() {
+        m.push_str(&format!("| {} |", setting.label()));
+        for c in 0..b.cases.len() {
+            m.push_str(&format!(" {} |", sig(b.row(s, c).error)));
+        }
+        m.push('\n');
+    }
+    m.push_str("| reference |");
+    for c in 0..b.cases.len() {
+        m.push_str(&format!(" {} |", sig(b.row(0, c).reference)));
+    }
+    m.push_str(
+        "\n\n(The reference row: e_eff of the 1-D solution; v_cr in m/s for the threshold; \
+         0 for drift and scatter.) Largest single-phase |error|:\n\n",
+    );
+    header(&mut m, "setting");
+    for (s, setting) in b.settings.iter().enumerate() {
+        m.push_str(&format!("| {} |", setting.label()));
+        for c in 0..b.cases.len() {
+            m.push_str(&format!(" {} |", sig(b.row(s, c).worst_error)));
+        }
+        m.push('\n');
+    }
+    m.push_str("\n### Order in Δt of the fixed-step schemes (0.1 → 0.05 t_c)\n\n");
+    header(&mut m, "scheme");
+    for integrator in [Integrator::Synchronized, Integrator::Standard] {
+        m.push_str(&format!("| {} |", integrator_name(integrator)));
+        for c in 0..b.cases.len() {
+            m.push_str(&format!(
+                " {} |",
+                b.order_in_dt(integrator, c).map_or("—".into(), sig)
+            ));
+        }
+        m.push('\n');
+    }
+    m.push_str(
+        "\n### Cost per contact: force evaluations · wall time (µs) · speed against \
+         synchronized Δt = 0.1 t_c\n\n",
+    );
+    m.push_str(
+        "Force evaluations are one per step for the fixed-step schemes and one per sub-step \
+         (or free-flight segment) for the adaptive one, counted over the steps that see the \
+         contact; for the threshold a contact is one drop of the bisection (stuck drops rest \
+         200 t_c). Wall times are of this run on this (shared) machine, each case timed in \
+         5 blocks over at least 50 ms, the fastest block counting (load only slows a block); \
+         the elastic case's wall time is mostly the 2 t_g free flights between bounces. The \
+         speed ratio is the baseline's wall per contact over the \
+         setting's, measured in the same run (> 1 is faster).\n\n",
+    );
+    m.push_str("| setting |");
+    for c in &b.cases {
+        m.push_str(&format!(" {} |", c.title()));
+    }
+    m.push_str(" all cases, speed |\n| :--- |");
+    for _ in &b.cases {
+        m.push_str(" ---: |");
+    }
+    m.push_str(" ---: |\n");
+    for (s, setting) in b.settings.iter().enumerate() {
+        m.push_str(&format!("| {} |", setting.label()));
+        for c in 0..b.cases.len() {
+            let r = b.row(s, c);
+            m.push_str(&format!(
+                " {} · {} · {}× |",
+                sig(r.evaluations_per_contact()),
+                sig(1e6 * r.wall_per_contact_s()),
+                sig(b.speed_ratio(s, c))
+            ));
+        }
+        m.push_str(&format!(" {}× |\n", sig(b.overall_speed_ratio(s))));
+    }
+    m
+}
+
+/// Write the scheme table (Parquet, CSV) and its figure into `out_dir`; returns the paths.
+pub fn write_schemes(b: &SchemeBench, out_dir: &Path) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let parquet = out_dir.join(SCHEMES_PARQUET);
+    write_parquet(&schemes_table(b), &parquet).map_err(|e| e.to_string())?;
+    let csv = out_dir.join(SCHEMES_CSV);
+    write_atomic(&csv, schemes_csv(b).as_bytes()).map_err(|e| format!("{}: {e}", csv.display()))?;
+    let figure = out_dir.join(PARETO_FIGURE);
+    write_atomic(&figure, pareto::render(b)?.as_bytes())
+        .map_err(|e| format!("{}: {e}", figure.display()))?;
+    Ok(vec![parquet, csv, figure])
 }

@@ -66,6 +66,12 @@ enum Command {
         /// No progress lines.
         #[arg(long, short)]
         quiet: bool,
+        /// Only the schemes on the hard cases (seconds; no percolation runs).
+        #[arg(long)]
+        schemes_only: bool,
+        /// Also the paper point with the synchronized and the adaptive scheme (about a minute).
+        #[arg(long, conflicts_with = "schemes_only")]
+        percolation: bool,
     },
     /// Print the stages of a scenario with their keys and whether the cache holds them;
     /// with `--slurm`, a submit script for a Slurm cluster instead.
@@ -218,7 +224,13 @@ pub fn main() -> i32 {
             out,
             threads,
             quiet,
+            schemes_only,
+            percolation,
         } => {
+            let options = crate::bench::Options {
+                schemes_only,
+                percolation,
+            };
             if let Err(e) = check_threads(threads) {
                 eprintln!("error: {e}");
                 return 2;
@@ -228,7 +240,9 @@ pub fn main() -> i32 {
                 .num_threads(threads.unwrap_or(0))
                 .build()
             {
-                Ok(pool) => pool.install(|| crate::bench::run(file.as_deref(), &out, quiet)),
+                Ok(pool) => {
+                    pool.install(|| crate::bench::run_with(file.as_deref(), &out, quiet, options))
+                }
                 Err(e) => {
                     eprintln!("error: cannot start {threads:?} threads: {e}");
                     2
