@@ -3,6 +3,9 @@
 //! is one Δt of one fine's simulated time (integrated, jumped over, or retired), so the two
 //! settings are compared on the same physical work. Also prints the measured speed-up ratio.
 //!
+//! Also (group `schemes`) one head-on drop of the scheme table (src/bench/schemes.rs: Bo 8,
+//! e_n 0.2 at 0.3 v_g, 16 onset phases) for each scheme and setting, throughput in contacts.
+//!
 //! `cargo bench --bench percolation` (short measurement time; the machine is shared).
 
 #[path = "../tests/it/engine_support/mod.rs"]
@@ -60,5 +63,28 @@ fn percolation(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, percolation);
+/// The head-on case of the scheme table, per scheme and setting.
+fn schemes(c: &mut Criterion) {
+    use percolate::bench::schemes::{Case, measure_subset, scheme_settings};
+    let base = percolate::bench::default_scene();
+    let case = Case::HeadOn {
+        bond: 8.0,
+        e_n: 0.2,
+        v_vg: 0.3,
+    };
+    let mut group = c.benchmark_group("schemes");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(200))
+        .measurement_time(Duration::from_secs(1))
+        .throughput(Throughput::Elements(16));
+    for setting in scheme_settings() {
+        group.bench_function(setting.label(), |b| {
+            b.iter(|| measure_subset(&base, &[setting], &[case], 0.0, &|_| {}))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, percolation, schemes);
 criterion_main!(benches);

@@ -412,12 +412,14 @@ pub fn measure_subset(
     let mut rows = Vec::new();
     for (i, setting) in settings.iter().enumerate() {
         for (j, case) in cases.iter().enumerate() {
+            let t0 = Instant::now();
             let mut row = evaluate(base, setting, case);
             // The fastest of TIMING_BLOCKS blocks, each repeated to min_timed_s / blocks:
             // other work on a shared machine only ever slows a block down.
-            let mut best = f64::INFINITY;
-            let mut repetitions = 0u32;
-            for _ in 0..TIMING_BLOCKS {
+            let mut best = t0.elapsed().as_secs_f64();
+            let mut repetitions = 1u32;
+            let blocks = if min_timed_s > 0.0 { TIMING_BLOCKS } else { 0 };
+            for _ in 0..blocks {
                 let t0 = Instant::now();
                 let mut n = 0u32;
                 while n == 0 || t0.elapsed().as_secs_f64() < min_timed_s / TIMING_BLOCKS as f64 {

@@ -9,6 +9,7 @@ mod bed_generate;
 mod bed_grid;
 mod bed_load;
 mod bed_stats;
+mod bench_accuracy;
 mod bench_kernel;
 mod bench_run;
 mod cache_differential;
