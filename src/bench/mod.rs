@@ -23,7 +23,7 @@ use crate::engine::percolation::{
     EngineSettings, EngineStats, FinalState, Recording, run_percolation,
 };
 use crate::measure::trap_depth;
-use crate::scene::{BedSpec, Experiment, Integrator, Measure, Scene};
+use crate::scene::{BedSpec, Experiment, Integrator, Scene};
 use kernel::ImpactError;
 use std::path::Path;
 use std::time::Instant;
@@ -264,14 +264,7 @@ fn configured(scene: &Scene, dt_tc: f64, ordering: Integrator, fines: Option<usi
 
 /// z0 of the scene's `trap_depth` (default −2 d_l, docs/physics.md §0), m.
 fn trap_depth_z0(scene: &Scene) -> f64 {
-    scene
-        .measures
-        .iter()
-        .find_map(|m| match m {
-            Measure::TrapDepth { below, .. } => Some(*below),
-            _ => None,
-        })
-        .unwrap_or(-2.0 * scene.scales.d_l)
+    scene.z0()
 }
 
 /// Run the percolation engine once and reduce it to the trap statistics.

@@ -1,13 +1,25 @@
-//! The scenario language: parse ([`parse`]) → check the structure and evaluate every sweep
-//! point with dimensional analysis ([`check`], [`eval`], [`sweep`]) → [`Scenario`].
-//! Keys, models and measurements come from one [`registry`].
+//! The scenario language, in order: parse ([`parse`], pest → [`syntax`]) → check the
+//! structure once ([`structure`]) → build every sweep point ([`points`]: [`sweep`] expands
+//! the sweeps, [`eval`] evaluates with dimensional analysis, [`reader`] reads keys by their
+//! registry kind, [`point_checks`] checks what `run` would fail on) → [`Scenario`].
+//! Keys, models and measurements, with their defaults and constructors, come from one
+//! [`registry`]; [`defaults`] builds a measurement from its defaults alone.
 
-pub mod check;
+pub mod args;
+mod arith;
+mod call;
+pub mod defaults;
 pub mod eval;
 pub mod parse;
+mod point_checks;
+pub mod points;
+pub mod program;
+mod reader;
 pub mod registry;
+pub mod structure;
 pub mod sweep;
 pub mod syntax;
+pub mod value;
 
 use crate::diag::{Diagnostics, did_you_mean};
 use crate::scene::Scenario;
@@ -90,11 +102,11 @@ fn load_source_here(
         }
     };
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mut checked = check::structure(&file, path, dir, &mut d);
+    let mut checked = structure::structure(&file, path, dir, &mut d);
     apply_overrides(&mut checked.prog, overrides, &mut d);
     // Values are checked even after structural errors, so that one run reports everything;
     // whatever is missing or misnamed evaluates to nothing, silently.
-    let points = check::points(&checked, &mut d);
+    let points = points::points(&checked, &mut d);
     d.normalize();
     if d.has_errors() {
         return Err(d);
@@ -124,7 +136,7 @@ fn load_source_here(
 
 /// `--set NAME=VALUE`: VALUE, an expression, replaces the `let`'s value. Overriding a swept
 /// variable fixes it (its sweep is dropped); one in a zipped sweep cannot be overridden.
-fn apply_overrides(prog: &mut eval::Program, overrides: &[String], d: &mut Diagnostics) {
+fn apply_overrides(prog: &mut program::Program, overrides: &[String], d: &mut Diagnostics) {
     for (i, o) in overrides.iter().enumerate() {
         let file = PathBuf::from(format!("--set #{}", i + 1));
         d.add_source(&file, o);

@@ -2,7 +2,12 @@
 //! parameters, measurements and the experiment each belongs to. The checker, the
 //! "did you mean" hints and `percolate check`'s listing all read it.
 
+use super::args::Args;
+use crate::scene::{
+    self, DampingSpec, NormalSpec, RollingSpec, TangentialSpec, TwistingSpec, default_z0_dl_literal,
+};
 use crate::units::*;
+use std::f64::consts::PI;
 
 /// What a key's value must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -459,17 +464,30 @@ impl Slot {
     pub fn models(self) -> Vec<&'static str> {
         MODELS
             .iter()
-            .filter(|m| m.slot == self)
+            .filter(|m| m.slot() == self)
             .map(|m| m.name)
             .collect()
     }
 }
 
+/// The constructor of a contact sub-model: checked arguments → the scene's spec of its slot.
+/// The variant is the model's slot, so a row cannot build a spec of another slot, and a row
+/// without a constructor does not compile.
+#[derive(Clone, Copy, Debug)]
+pub enum Build {
+    Normal(fn(&Args) -> NormalSpec),
+    Damping(fn(&Args) -> DampingSpec),
+    Tangential(fn(&Args) -> TangentialSpec),
+    Rolling(fn(&Args) -> RollingSpec),
+    Twisting(fn(&Args) -> TwistingSpec),
+}
+
 /// A contact sub-model.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Model {
     pub name: &'static str,
-    pub slot: Slot,
+    /// Its constructor, which also fixes its slot.
+    pub build: Build,
     pub params: &'static [Key],
     /// Parameters of which exactly one must be given (the ways to set the cohesion).
     pub one_of: &'static [&'static str],
@@ -479,6 +497,15 @@ pub struct Model {
 }
 
 impl Model {
+    pub fn slot(&self) -> Slot {
+        match self.build {
+            Build::Normal(_) => Slot::Normal,
+            Build::Damping(_) => Slot::Damping,
+            Build::Tangential(_) => Slot::Tangential,
+            Build::Rolling(_) => Slot::Rolling,
+            Build::Twisting(_) => Slot::Twisting,
+        }
+    }
     pub fn param(&self, name: &str) -> Option<&'static Key> {
         self.params.iter().find(|k| k.name == name)
     }
@@ -504,10 +531,25 @@ const SURFACE_ENERGY_KEY: Key = optional(
 );
 const COHESION: &[&str] = &["bond", "surface_energy", "bond_dmt"];
 
+/// σ of a cohesive normal model, J/m²: given, or from a Bond number through the pull-off
+/// force F_c = k π σ r_eff of the law (DMT k = 4, §2.3; JKR k = 3, §2.4); `bond_dmt` always
+/// uses the DMT relation. Exactly one of [`COHESION`] is given (checked before building).
+fn surface_energy(a: &Args, pull_off_factor: f64) -> f64 {
+    let pair = a.pair();
+    if let Some(s) = a.optional_number("surface_energy") {
+        s
+    } else if let Some(bo) = a.optional_number("bond_dmt") {
+        bo * pair.weight / (4.0 * PI * pair.effective_radius)
+    } else {
+        let bo = a.number("bond");
+        bo * pair.weight / (pull_off_factor * PI * pair.effective_radius)
+    }
+}
+
 pub const MODELS: &[Model] = &[
     Model {
         name: "hertz",
-        slot: Slot::Normal,
+        build: Build::Normal(|_| NormalSpec::Hertz),
         params: &[],
         one_of: &[],
         positional: false,
@@ -515,7 +557,9 @@ pub const MODELS: &[Model] = &[
     },
     Model {
         name: "dmt",
-        slot: Slot::Normal,
+        build: Build::Normal(|a| NormalSpec::Dmt {
+            surface_energy: surface_energy(a, 4.0),
+        }),
         params: &[
             Key {
                 doc: "Bond number F_c/W: σ = Bo m_f g/(4π r_eff)",
@@ -533,7 +577,9 @@ pub const MODELS: &[Model] = &[
     },
     Model {
         name: "jkr",
-        slot: Slot::Normal,
+        build: Build::Normal(|a| NormalSpec::Jkr {
+            surface_energy: surface_energy(a, 3.0),
+        }),
         params: &[
             Key {
                 doc: "pull-off Bond number: σ = Bo m_f g/(3π r_eff)",
@@ -551,7 +597,9 @@ pub const MODELS: &[Model] = &[
     },
     Model {
         name: "restitution",
-        slot: Slot::Damping,
+        build: Build::Damping(|a| DampingSpec::Restitution {
+            restitution: a.number("e"),
+        }),
         params: &[key(
             "e",
             Kind::Quantity(DIMENSIONLESS),
@@ -567,7 +615,10 @@ pub const MODELS: &[Model] = &[
     },
     Model {
         name: "mindlin",
-        slot: Slot::Tangential,
+        build: Build::Tangential(|a| TangentialSpec::Mindlin {
+            friction: a.number("friction"),
+            damping: a.number("damping"),
+        }),
         params: &[
             key(
                 "friction",
@@ -589,7 +640,11 @@ pub const MODELS: &[Model] = &[
     },
     Model {
         name: "sds",
-        slot: Slot::Rolling,
+        build: Build::Rolling(|a| RollingSpec::Sds {
+            friction: a.number("friction"),
+            stiffness: a.optional_number("stiffness"),
+            damping: a.optional_number("damping"),
+        }),
         params: &[
             key(
                 "friction",
@@ -615,8 +670,25 @@ pub const MODELS: &[Model] = &[
         doc: "rolling spring–dashpot–slider (§5)",
     },
     Model {
+        name: "constant",
+        build: Build::Rolling(|a| RollingSpec::Constant {
+            friction: a.number("friction"),
+        }),
+        params: &[key(
+            "friction",
+            Kind::Quantity(DIMENSIONLESS),
+            Range::NON_NEGATIVE,
+            "rolling friction μ_r",
+        )],
+        one_of: &[],
+        positional: false,
+        doc: "constant directional torque μ_r r_eff F_n0 (Ai et al. 2011 model A, §5.1)",
+    },
+    Model {
         name: "marshall",
-        slot: Slot::Twisting,
+        build: Build::Twisting(|a| TwistingSpec::Marshall {
+            lammps_stiffness: a.flag("lammps_stiffness"),
+        }),
         params: &[with_default(
             "lammps_stiffness",
             Kind::Bool,
@@ -635,12 +707,14 @@ pub fn model(name: &str) -> Option<&'static Model> {
 }
 
 /// A measurement.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Measure {
     pub name: &'static str,
     /// The experiment block it belongs to.
     pub experiment: &'static str,
     pub params: &'static [Key],
+    /// Checked parameters → the scene's measurement.
+    pub build: fn(&Args) -> scene::Measure,
     pub doc: &'static str,
 }
 
@@ -666,18 +740,23 @@ pub const MEASURES: &[Measure] = &[
     Measure {
         name: "restitution",
         experiment: "collision",
+        build: |_| scene::Measure::Restitution,
         params: &[],
         doc: "e_eff against impact speed",
     },
     Measure {
         name: "critical_velocity",
         experiment: "collision",
+        build: |_| scene::Measure::CriticalVelocity,
         params: &[],
         doc: "v_cr, the smallest speed that rebounds",
     },
     Measure {
         name: "force_curve",
         experiment: "collision",
+        build: |a| scene::Measure::ForceCurve {
+            overlaps: a.numbers("overlap"),
+        },
         params: &[with_default(
             "overlap",
             Kind::Quantities(LENGTH),
@@ -690,20 +769,34 @@ pub const MEASURES: &[Measure] = &[
     Measure {
         name: "trajectory",
         experiment: "pair",
+        build: |a| scene::Measure::Trajectory {
+            export: a.exports("export"),
+        },
         params: &[EXPORT],
         doc: "sampled motion of the fine",
     },
     Measure {
         name: "outcome",
         experiment: "pair",
+        build: |_| scene::Measure::Outcome,
         params: &[],
         doc: "rebound, stick, slide_trap or slide_detach",
     },
     Measure {
         name: "trap_depth",
         experiment: "percolation",
+        build: |a| scene::Measure::TrapDepth {
+            below: a.number("below"),
+            bins: a.count("bins") as usize,
+        },
         params: &[
-            with_default("below", Kind::Quantity(LENGTH), "-2 d_l", Range::ANY, "z0"),
+            with_default(
+                "below",
+                Kind::Quantity(LENGTH),
+                concat!(default_z0_dl_literal!(), " d_l"),
+                Range::ANY,
+                "z0",
+            ),
             with_default("bins", Kind::Integer, "40", BINS, "histogram bins"),
         ],
         doc: "PDF of trap depths below z0 and λ",
@@ -711,18 +804,23 @@ pub const MEASURES: &[Measure] = &[
     Measure {
         name: "collisions",
         experiment: "percolation",
+        build: |_| scene::Measure::Collisions,
         params: &[],
         doc: "collisions per d_l",
     },
     Measure {
         name: "contact_fraction",
         experiment: "percolation",
+        build: |_| scene::Measure::ContactFraction,
         params: &[],
         doc: "share of trapped fines on one sphere",
     },
     Measure {
         name: "horizontal_velocity",
         experiment: "percolation",
+        build: |a| scene::Measure::HorizontalVelocity {
+            bins: a.count("bins") as usize,
+        },
         params: &[with_default(
             "bins",
             Kind::Integer,
@@ -735,12 +833,17 @@ pub const MEASURES: &[Measure] = &[
     Measure {
         name: "trapping_probability",
         experiment: "percolation",
+        build: |_| scene::Measure::TrappingProbability,
         params: &[],
         doc: "P_t and the collisional prediction of 1/λ",
     },
     Measure {
         name: "positions",
         experiment: "percolation",
+        build: |a| scene::Measure::Positions {
+            at: a.numbers("at"),
+            export: a.exports("export"),
+        },
         params: &[
             key(
                 "at",
@@ -824,7 +927,7 @@ pub fn describe() -> String {
         out.push_str(&format!(
             "  {} [{}] — {}\n",
             m.name,
-            m.slot.keyword(),
+            m.slot().keyword(),
             m.doc
         ));
         if !m.one_of.is_empty() {

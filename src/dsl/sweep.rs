@@ -1,8 +1,10 @@
 //! Sweep expansion: several `sweep` lines are crossed (the first declared is the outermost
 //! loop); `sweep (A, B) = [(a, b), …]` is zipped.
 
-use super::eval::{Evaluator, Program, Value};
+use super::eval::Evaluator;
+use super::program::Program;
 use super::syntax::ExprKind;
+use super::value::Value;
 use crate::diag::Diagnostics;
 
 /// Number of elements of each sweep. A literal list is counted as written; any other list

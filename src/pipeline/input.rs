@@ -11,10 +11,6 @@ use serde::Serialize;
 use crate::engine::percolation::Recording;
 use crate::scene::{BedSpec, ContactSpec, Experiment, Measure, Particle, Scene};
 
-/// z0 when the file declares no `measure trap_depth { below = … }`: −2 d_l below the bed
-/// top (docs/physics.md §0), the level below which collisions, descent and v_hor samples count.
-pub const DEFAULT_Z0_DL: f64 = -2.0;
-
 /// What one stage receives.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub enum StageInput {
@@ -55,7 +51,7 @@ pub struct MeasureInput {
     pub measure: Measure,
     /// d_l, m: the frame of the engine's tables.
     pub d_l: f64,
-    /// z0 in d_l (from `trap_depth { below }`, default [`DEFAULT_Z0_DL`]).
+    /// z0 in d_l (from `trap_depth { below }`, default [`crate::scene::DEFAULT_Z0_DL`]).
     pub z0_dl: f64,
     /// The engine's time step, s (the collision debounce is 10 dt).
     pub dt: f64,
@@ -198,16 +194,9 @@ pub fn percolation(scene: &Scene) -> StageInput {
     })
 }
 
-/// z0 of the scene in d_l: its `trap_depth { below }`, else [`DEFAULT_Z0_DL`].
+/// z0 of the scene in d_l: its `trap_depth { below }`, else [`crate::scene::DEFAULT_Z0_DL`].
 pub fn z0_dl(scene: &Scene) -> f64 {
-    scene
-        .measures
-        .iter()
-        .find_map(|m| match m {
-            Measure::TrapDepth { below, .. } => Some(*below / scene.scales.d_l),
-            _ => None,
-        })
-        .unwrap_or(DEFAULT_Z0_DL)
+    scene.z0_dl()
 }
 
 /// A percolation measurement stage.

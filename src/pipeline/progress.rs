@@ -5,7 +5,18 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::Mutex;
 
-use super::runner::StageRecord;
+use serde::Serialize;
+
+/// One line of `run.json` (and of the terminal summary).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct StageRecord {
+    pub stage: String,
+    pub point: Option<usize>,
+    pub key: String,
+    pub hit: bool,
+    /// Seconds spent in this run (reading the cache on a hit, computing on a miss).
+    pub seconds: f64,
+}
 
 pub struct Progress {
     quiet: bool,

@@ -1,23 +1,12 @@
 //! The runner: the one place that computes stage keys' cache status, reads and writes
 //! the store, and times stages. Stage functions themselves are pure.
 
-use serde::Serialize;
 use std::time::Instant;
 
 use super::key::StageKey;
 use super::progress::Progress;
+pub use super::progress::StageRecord;
 use super::store::{Artifacts, Lookup, Store};
-
-/// One line of `run.json` (and of the terminal summary).
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct StageRecord {
-    pub stage: String,
-    pub point: Option<usize>,
-    pub key: String,
-    pub hit: bool,
-    /// Seconds spent in this run (reading the cache on a hit, computing on a miss).
-    pub seconds: f64,
-}
 
 /// A stage that failed: which stage, which point, and the message.
 #[derive(Debug)]

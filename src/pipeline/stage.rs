@@ -90,28 +90,15 @@ impl PlannedStage {
     }
 }
 
-/// Default parameters of the measurements that `trapping_probability` needs when the file
-/// does not declare them.
+/// The measurements that `trapping_probability` needs, at their registry defaults
+/// ([`crate::dsl::defaults::measure`]) when the file does not declare them.
 fn implied_measures(scene: &Scene) -> Vec<Measure> {
     let mut measures = scene.measures.clone();
     if measures.contains(&Measure::TrappingProbability) {
-        if !measures.iter().any(|m| matches!(m, Measure::Collisions)) {
-            measures.push(Measure::Collisions);
-        }
-        if !measures
-            .iter()
-            .any(|m| matches!(m, Measure::HorizontalVelocity { .. }))
-        {
-            measures.push(Measure::HorizontalVelocity { bins: 60 });
-        }
-        if !measures
-            .iter()
-            .any(|m| matches!(m, Measure::TrapDepth { .. }))
-        {
-            measures.push(Measure::TrapDepth {
-                below: input::DEFAULT_Z0_DL * scene.scales.d_l,
-                bins: 40,
-            });
+        for needed in ["collisions", "horizontal_velocity", "trap_depth"] {
+            if !measures.iter().any(|m| m.keyword() == needed) {
+                measures.push(crate::dsl::defaults::measure(needed, &scene.scales));
+            }
         }
     }
     // trapping_probability reads the other measurements' outputs, so it comes last.

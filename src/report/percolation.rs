@@ -96,15 +96,7 @@ fn fines_count(scenario: &Scenario) -> usize {
 /// z0 of point `point` in units of d_l: `Measure::TrapDepth { below }` (default −2 d_l).
 fn z0_dl(scenario: &Scenario, point: usize) -> f64 {
     let scene = &scenario.points[point];
-    scene
-        .measures
-        .iter()
-        .find_map(|m| match m {
-            Measure::TrapDepth { below, .. } => Some(*below),
-            _ => None,
-        })
-        .unwrap_or(-2.0 * scene.scales.d_l)
-        / scene.scales.d_l
+    scene.z0() / scene.scales.d_l
 }
 
 /// Summary column `name` if present and not all NaN.

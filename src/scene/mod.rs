@@ -56,6 +56,41 @@ pub struct Scene {
     pub measures: Vec<Measure>,
 }
 
+/// The literal of the default trap level z0 in d_l, written once: it makes both
+/// [`DEFAULT_Z0_DL`] and the registry's default text of `trap_depth { below }` (`-2 d_l`).
+macro_rules! default_z0_dl_literal {
+    () => {
+        -2
+    };
+}
+pub(crate) use default_z0_dl_literal;
+
+/// z0 when the file declares no `measure trap_depth { below = … }`: 2 d_l below the bed top
+/// (docs/physics.md §0), the level below which traps, collisions and v_hor samples count.
+#[allow(clippy::unnecessary_cast)] // the literal is an integer so that the registry text reads `-2 d_l`
+pub const DEFAULT_Z0_DL: f64 = default_z0_dl_literal!() as f64;
+
+impl Scene {
+    /// z0 of this point, m: its `trap_depth { below }`, else [`DEFAULT_Z0_DL`] d_l.
+    pub fn z0(&self) -> f64 {
+        self.declared_z0()
+            .unwrap_or(DEFAULT_Z0_DL * self.scales.d_l)
+    }
+
+    /// z0 of this point in d_l (exactly [`DEFAULT_Z0_DL`] without a `trap_depth`).
+    pub fn z0_dl(&self) -> f64 {
+        self.declared_z0()
+            .map_or(DEFAULT_Z0_DL, |below| below / self.scales.d_l)
+    }
+
+    fn declared_z0(&self) -> Option<f64> {
+        self.measures.iter().find_map(|m| match m {
+            Measure::TrapDepth { below, .. } => Some(*below),
+            _ => None,
+        })
+    }
+}
+
 /// A `let` variable's value at one sweep point.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Variable {
@@ -168,6 +203,8 @@ pub enum RollingSpec {
         stiffness: Option<f64>,
         damping: Option<f64>,
     },
+    /// `constant(friction = μ_r)`: constant directional torque μ_r r_eff F_n0 (§5.1).
+    Constant { friction: f64 },
 }
 
 /// Twisting resistance (docs/physics.md §6).

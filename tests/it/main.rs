@@ -33,3 +33,4 @@ mod report_plot;
 mod report_reader;
 mod report_render;
 mod tables_parquet;
+mod worked_model;

@@ -5,13 +5,13 @@ use super::damping::{
     DampingModel, NoDamping, Restitution, restitution::restitution_damping_coefficient,
 };
 use super::normal::{AnyNormal, NormalModel};
-use super::rolling::{NoRolling, RollingModel, Sds};
+use super::rolling::{self, NoRolling, RollingModel, RollingVisitor};
 use super::slot::SlotInput;
 use super::tangential::{Mindlin, NoTangential, TangentialModel};
 use super::twisting::{Marshall, NoTwisting, TwistingModel};
 use super::{ContactLaw, ContactOutput, ContactVisitor, Kinematics};
 use crate::physics::params::PairConstants;
-use crate::scene::{DampingSpec, RollingSpec, Scene, TangentialSpec, TwistingSpec};
+use crate::scene::{DampingSpec, Scene, TangentialSpec, TwistingSpec};
 
 /// Per-contact history: one typed part per history-carrying slot; `()` for absent ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -198,23 +198,19 @@ impl Parts<'_> {
         t: T,
         v: V,
     ) -> V::Output {
-        match self.scene.contact.rolling {
+        match &self.scene.contact.rolling {
             None => t.twisting(self, n, d, NoRolling, v),
-            Some(RollingSpec::Sds {
-                friction,
-                stiffness,
-                damping,
-            }) => {
-                let r = Sds {
-                    friction,
-                    stiffness,
-                    damping,
-                    tangential_stiffness: 8.0 * self.c.effective_shear_modulus,
-                    inertia: self.c.fine_inertia,
-                    effective_radius: self.c.effective_radius,
-                };
-                t.twisting(self, n, d, r, v)
-            }
+            Some(spec) => rolling::freeze(
+                spec,
+                &self.c,
+                Twisting {
+                    parts: self,
+                    n,
+                    d,
+                    t,
+                    v,
+                },
+            ),
         }
     }
 
@@ -236,6 +232,24 @@ impl Parts<'_> {
             fine_radius: self.c.fine_radius,
             effective_radius: self.c.effective_radius,
         })
+    }
+}
+
+/// The slots after rolling, waiting for the frozen rolling model.
+struct Twisting<'a, 'b, N, D, T, V> {
+    parts: &'a Parts<'b>,
+    n: N,
+    d: D,
+    t: T,
+    v: V,
+}
+
+impl<N: NormalModel, D: DampingModel, T: TwistingSlot, V: ContactVisitor> RollingVisitor
+    for Twisting<'_, '_, N, D, T, V>
+{
+    type Output = V::Output;
+    fn visit<R: RollingModel>(self, r: R) -> V::Output {
+        self.t.twisting(self.parts, self.n, self.d, r, self.v)
     }
 }
 

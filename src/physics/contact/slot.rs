@@ -46,3 +46,31 @@ pub fn rotate_into_tangent_plane(xi: DVec3, n: DVec3, stiffness: f64, cap: f64) 
     }
     (xi, false)
 }
+
+/// Coulomb cap of a spring–dashpot–slider (the sliding spring §4 step 4, the rolling spring §5):
+/// if `|F| > cap`, scale F onto the cap and reset the spring to the capped elastic part,
+/// `ξ = −(F − F_d)/k`. Returns (F, ξ).
+#[inline]
+pub fn coulomb_cap(
+    force: DVec3,
+    damping_force: DVec3,
+    spring_stiffness: f64,
+    cap: f64,
+    xi: DVec3,
+) -> (DVec3, DVec3) {
+    let magnitude = force.length();
+    if magnitude <= cap {
+        return (force, xi);
+    }
+    let capped = if magnitude > 0.0 {
+        force * (cap / magnitude)
+    } else {
+        DVec3::ZERO
+    };
+    let xi = if spring_stiffness > 0.0 {
+        -(capped - damping_force) / spring_stiffness
+    } else {
+        DVec3::ZERO
+    };
+    (capped, xi)
+}

@@ -1,7 +1,9 @@
 //! Spring–dashpot–slider rolling resistance (docs/physics.md §5, LAMMPS `rolling sds`).
 
-use super::RollingModel;
-use crate::physics::contact::slot::{SlotInput, rotate_into_tangent_plane};
+use super::{FromSpec, RollingModel};
+use crate::physics::params::PairConstants;
+use crate::scene::RollingSpec;
+use crate::physics::contact::slot::{SlotInput, coulomb_cap, rotate_into_tangent_plane};
 use glam::DVec3;
 
 /// Default rolling spring `k_r = k_t a`, the contact's current Mindlin spring (§14.4), N/m.
@@ -48,6 +50,27 @@ impl Sds {
     }
 }
 
+impl FromSpec for Sds {
+    fn freeze(spec: &RollingSpec, c: &PairConstants) -> Self {
+        let RollingSpec::Sds {
+            friction,
+            stiffness,
+            damping,
+        } = *spec
+        else {
+            unreachable!("the rolling dispatch hands each model its own spec")
+        };
+        Sds {
+            friction,
+            stiffness,
+            damping,
+            tangential_stiffness: 8.0 * c.effective_shear_modulus,
+            inertia: c.fine_inertia,
+            effective_radius: c.effective_radius,
+        }
+    }
+}
+
 impl RollingModel for Sds {
     /// ξ_r, m.
     type History = DVec3;
@@ -64,8 +87,7 @@ impl RollingModel for Sds {
         let (spring, _) = rotate_into_tangent_plane(incremented, input.n_full, k, cap);
         let damping_force = -gamma * input.rolling_velocity;
         let force = -k * spring + damping_force;
-        let (force, spring) =
-            super::super::tangential::mindlin::coulomb_cap(force, damping_force, k, cap, spring);
+        let (force, spring) = coulomb_cap(force, damping_force, k, cap, spring);
         *xi = spring;
         force
     }

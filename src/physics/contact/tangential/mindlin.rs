@@ -2,35 +2,8 @@
 //! `tangential mindlin`), with the two-stage rotation of the synchronized Verlet (§7.2.4).
 
 use super::TangentialModel;
-use crate::physics::contact::slot::{SlotInput, rotate_into_tangent_plane};
+use crate::physics::contact::slot::{SlotInput, coulomb_cap, rotate_into_tangent_plane};
 use glam::DVec3;
-
-/// Coulomb cap: if `|F_t| > μ F_n0`, scale F_t onto the cap and reset the spring to the
-/// capped elastic part, `ξ = −(F_t − F_td)/(k_t a)` (§4 step 4). Returns (F_t, ξ).
-#[inline]
-pub fn coulomb_cap(
-    force: DVec3,
-    damping_force: DVec3,
-    spring_stiffness: f64,
-    cap: f64,
-    xi: DVec3,
-) -> (DVec3, DVec3) {
-    let magnitude = force.length();
-    if magnitude <= cap {
-        return (force, xi);
-    }
-    let capped = if magnitude > 0.0 {
-        force * (cap / magnitude)
-    } else {
-        DVec3::ZERO
-    };
-    let xi = if spring_stiffness > 0.0 {
-        -(capped - damping_force) / spring_stiffness
-    } else {
-        DVec3::ZERO
-    };
-    (capped, xi)
-}
 
 /// `mindlin(friction = μ, damping = x_γt)`, k_t = 8 G_eff (§14.4); force `−k_t a ξ − η_t v_t,rel`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,0 +1,121 @@
+//! Checks of a built sweep point that `run` would otherwise fail on: the bed's inputs or file,
+//! the neighbour grid's box width, the pair experiment's start.
+
+use super::structure::Checked;
+use crate::diag::Diagnostics;
+use crate::scene::*;
+
+/// A bed file's box and bed diameter (their bits), and what loading it gave: the largest
+/// sphere diameter, or the error message of `crate::bed::load`.
+type LoadedBed = (([u64; 3], u64), Result<f64, String>);
+
+/// Bed files already loaded for the checks (a sweep loads each box once).
+#[derive(Default)]
+pub(super) struct BedFiles(Vec<LoadedBed>);
+
+/// The checks `run` would otherwise fail on: a generated bed's inputs (the same checks and
+/// messages as `crate::bed::generate`), a bed file's contents (loaded here exactly as the bed
+/// stage loads it), and the neighbour grid's minimum box width.
+pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mut Diagnostics) {
+    let (Some(bed_def), Some(bed)) = (&c.bed, &scene.bed) else {
+        return;
+    };
+    let path = c.prog.files[0].clone();
+    let span_of = |key: &str| {
+        bed_def
+            .get(key)
+            .map_or(bed_def.span.start..bed_def.span.start + 3, |s| {
+                s.value.span.clone()
+            })
+    };
+    let d_l = scene.large.diameter;
+    let (box_size, r_max) = match bed {
+        BedSpec::Generate {
+            box_size,
+            solid_fraction,
+        } => {
+            if let Err(e) = crate::bed::checks::generate_inputs(*box_size, *solid_fraction, d_l) {
+                let key = match e {
+                    crate::bed::BedError::InvalidSolidFraction { .. } => "solid_fraction",
+                    _ => "box",
+                };
+                d.error(&path, span_of(key), e.to_string());
+                return;
+            }
+            (*box_size, 0.5 * d_l)
+        }
+        BedSpec::File {
+            path: file,
+            box_size,
+            ..
+        } => {
+            let key = (box_size.map(f64::to_bits), d_l.to_bits());
+            let found = beds
+                .0
+                .iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, r)| r.clone());
+            let result = found.unwrap_or_else(|| {
+                let r = crate::bed::load(file, *box_size, Some(d_l))
+                    .map(|b| b.max_diameter())
+                    .map_err(|e| e.to_string());
+                beds.0.push((key, r.clone()));
+                r
+            });
+            match result {
+                Ok(d_max) => (*box_size, 0.5 * d_max),
+                Err(message) => {
+                    d.error(&path, span_of("from"), message);
+                    return;
+                }
+            }
+        }
+    };
+    if let Err(message) = grid_fits(scene, box_size, r_max) {
+        d.error(&path, span_of("box"), message);
+    }
+}
+
+/// The pair experiment's start (`crate::engine::pair::initial_position`, the same check and
+/// message as the pair stage): the offset must let the fine hit the target.
+pub(super) fn pair_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
+    let Experiment::Pair { drop, offset, .. } = scene.experiment else {
+        return;
+    };
+    if let Err(e) = crate::engine::pair::initial_position(scene, drop, offset) {
+        let span = c
+            .experiment
+            .as_ref()
+            .and_then(|(_, b)| b.get("offset").map(|s| s.value.span.clone()))
+            .unwrap_or(0..0);
+        d.error(&c.prog.files[0].clone(), span, e.to_string());
+    }
+}
+
+/// The neighbour grid of the percolation engine (`crate::engine::grid::BedGrid::new`) needs
+/// `Lx, Ly > 2 (R_max + R_f + margin) + one cell`, so that no two periodic images of a sphere
+/// reach one cell; margin and cell width are computed as the engine computes them.
+fn grid_fits(scene: &Scene, box_size: [f64; 3], r_max: f64) -> Result<(), String> {
+    struct Reach;
+    impl crate::physics::contact::ContactVisitor for Reach {
+        type Output = f64;
+        fn visit<L: crate::physics::contact::ContactLaw + 'static>(self, law: L) -> f64 {
+            law.reach()
+        }
+    }
+    let reach = crate::physics::contact::visit_contact_law(scene, Reach);
+    let margin = (crate::engine::percolation::GRID_MARGIN_DL * scene.scales.d_l).max(2.0 * reach);
+    let fine_radius = scene.fine.radius();
+    let target = (2.0 * fine_radius).max(0.5 * r_max);
+    for (axis, length) in [('x', box_size[0]), ('y', box_size[1])] {
+        let cells = ((length / target).round()).max(1.0);
+        let cell = length / cells;
+        let needed = 2.0 * (r_max + fine_radius + margin) + cell;
+        if length <= needed {
+            return Err(format!(
+                "bed box is too narrow in {axis} for the neighbour grid: {length} m, it must be more than {needed:.6e} m = 2 (R_bed {r_max:.6e} + R_fine {fine_radius:.6e} + margin {margin:.6e}) + one cell {cell:.6e} m; widen the box"
+            ));
+        }
+    }
+    Ok(())
+}

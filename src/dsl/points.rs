@@ -1,0 +1,456 @@
+//! Building every sweep point: each point's values are evaluated and checked (dimensions,
+//! ranges) into one [`Scene`]; models and measurements are built by their registry rows'
+//! constructors.
+
+use super::args::{Arg, Args, PairScale};
+use super::eval::Evaluator;
+use super::point_checks::{BedFiles, bed_checks, pair_checks};
+use super::program::BlockDef;
+use super::reader::Reader;
+use super::registry::{self, Build, Kind};
+use super::structure::Checked;
+use super::sweep;
+use super::syntax::*;
+use super::value::{ModelValue, Value};
+use crate::diag::Diagnostics;
+use crate::physics::params::PairConstants;
+use crate::scene::*;
+use crate::units::DIMENSIONLESS;
+use std::path::PathBuf;
+
+/// Most `let` values over all sweep points (points × lets): each point stores every `let`.
+pub const MAX_POINT_VALUES: usize = 10_000_000;
+
+/// Most sweep points a scenario may have. Checking and planning are linear in the points
+/// (≈ 10 µs and ≈ 2 kB each); the limit keeps `check` under a few seconds and its memory
+/// small, and a run of more points would not finish anyway.
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+
+/// Builds every sweep point. Errors found at several points are reported once.
+///
+/// Linear in the points: a sweep list that depends on no swept variable (`linspace(…)`,
+/// `[…] * d_l`) is evaluated once and shared, each point reads its own element.
+pub fn points(c: &Checked, d: &mut Diagnostics) -> Vec<Scene> {
+    let counts = sweep::counts(&c.prog, d);
+    let Some(counts) = counts else {
+        return Vec::new();
+    };
+    let mut total: usize = 1;
+    for (sw, &n) in c.prog.sweeps.iter().zip(&counts) {
+        match total.checked_mul(n) {
+            Some(t) if t <= MAX_SWEEP_POINTS => total = t,
+            _ => {
+                let all: Vec<String> = counts.iter().map(usize::to_string).collect();
+                let product = counts
+                    .iter()
+                    .try_fold(1usize, |a, &n| a.checked_mul(n))
+                    .map_or("more than 2^64".to_string(), |p| p.to_string());
+                let path = c.prog.files[0].clone();
+                d.error_with(
+                    &path,
+                    sw.span.clone(),
+                    format!(
+                        "the sweeps give {product} points ({}), more than the limit of {MAX_SWEEP_POINTS}",
+                        all.join(" × ")
+                    ),
+                    vec!["sweep fewer values, or split the study into several scenario files".into()],
+                );
+                return Vec::new();
+            }
+        }
+    }
+    let values = total.saturating_mul(c.prog.lets.len().max(1));
+    if values > MAX_POINT_VALUES {
+        let path = c.prog.files[0].clone();
+        let span = c.prog.sweeps.first().map_or(0..0, |s| s.span.clone());
+        d.error_with(
+            &path,
+            span,
+            format!(
+                "{total} sweep points × {} `let`s are {values} values, more than the limit of {MAX_POINT_VALUES}",
+                c.prog.lets.len()
+            ),
+            vec!["sweep fewer points or define fewer `let`s".into()],
+        );
+        return Vec::new();
+    }
+    let zero = vec![0; counts.len()];
+    let shared: Vec<Option<Vec<Value>>> = (0..c.prog.sweeps.len())
+        .map(|s| {
+            if matches!(c.prog.sweeps[s].value.kind, ExprKind::List(_)) {
+                return None; // a literal list: each point evaluates only its own element
+            }
+            // Errors are reported by the points themselves.
+            let mut scratch = Diagnostics::new();
+            let mut ev = Evaluator::new(&c.prog, &zero, &mut scratch);
+            match ev.sweep_list(s) {
+                (Some(Value::List(items)), false) => Some(items),
+                _ => None,
+            }
+        })
+        .collect();
+    let mut beds = BedFiles::default();
+    let mut scenes = Vec::with_capacity(total);
+    for (point, choice) in sweep::cartesian(&counts).into_iter().enumerate() {
+        let mut ev = Evaluator::new(&c.prog, &choice, d).with_shared(&shared);
+        if let Some(scene) = build(c, &mut ev, point) {
+            bed_checks(c, &scene, &mut beds, ev.diags);
+            pair_checks(c, &scene, ev.diags);
+            scenes.push(scene);
+        }
+        // Stop at the first point that fails: the others would mostly repeat it.
+        if d.has_errors() {
+            break;
+        }
+    }
+    scenes
+}
+
+fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
+    let prog = &c.prog;
+    let swept_names: Vec<&str> = prog
+        .sweeps
+        .iter()
+        .flat_map(|s| s.names.iter().map(|n| n.name.as_str()))
+        .collect();
+    let mut variables = Vec::new();
+    for (i, l) in prog.lets.iter().enumerate() {
+        if let Some(v) = ev.let_value(i) {
+            let value = match &v {
+                Value::Quantity(q) => VariableValue::Number(q.value),
+                Value::Text(s) => VariableValue::Text(s.clone()),
+                other => VariableValue::Text(other.canonical()),
+            };
+            variables.push(Variable {
+                name: l.name.name.clone(),
+                value,
+                swept: swept_names.contains(&l.name.name.as_str()),
+            });
+        }
+    }
+    let seed = match &c.seed {
+        Some(_) if c.seed_literal.is_some() => c.seed_literal,
+        Some(s) => {
+            let r = Reader {
+                keys: registry::TOP_LEVEL,
+                settings: std::slice::from_ref(s),
+                head: s.key.span.clone(),
+            };
+            r.integer(ev, "seed")
+        }
+        None => Some(0),
+    };
+    let large = prog.large.as_ref().and_then(|n| ev.particle(n));
+    let fine = prog.fine.as_ref().and_then(|n| ev.particle(n));
+    let scales = (|| {
+        Some(Scales {
+            d_l: ev.scale("d_l", 0..0, 0)?,
+            d_f: ev.scale("d_f", 0..0, 0)?,
+            g: ev.scale("g", 0..0, 0)?,
+            t_g: ev.scale("t_g", 0..0, 0)?,
+            v_g: ev.scale("v_g", 0..0, 0)?,
+            t_c: ev.scale("t_c", 0..0, 0)?,
+        })
+    })();
+    if let (Some(l), Some(f), Some((_, exp))) = (&large, &fine, &c.experiment)
+        && l.diameter <= f.diameter
+    {
+        let key = if prog.large.is_some() && exp.get("target").is_some() {
+            "target"
+        } else {
+            "fines"
+        };
+        let span = exp
+            .get(key)
+            .map_or(exp.span.clone(), |s| s.value.span.clone());
+        ev.error(
+            0,
+            span,
+            format!(
+                "the size ratio d_l/d_f must be > 1, found {} (`{}` {} m, `{}` {} m)",
+                l.diameter / f.diameter,
+                l.name,
+                l.diameter,
+                f.name,
+                f.diameter
+            ),
+        );
+    }
+    let pair = match (&large, &fine, &scales) {
+        (Some(l), Some(f), Some(s)) => Some((l, f, s.g)),
+        _ => None,
+    };
+    // Evaluated even without valid particles, so that its own errors are reported too.
+    let contact = c.contact.as_ref().and_then(|ct| contact(ev, ct, pair));
+    let bed = c.bed.as_ref().and_then(|b| bed(ev, b, c.bed_file.as_ref()));
+    let experiment = c
+        .experiment
+        .as_ref()
+        .and_then(|(k, b)| experiment(ev, k, b));
+    let mut measures = Vec::new();
+    for (name, body) in &c.measures {
+        if let Some(spec) = registry::measure(&name.name) {
+            let r = Reader {
+                keys: spec.params,
+                settings: body,
+                head: name.span.clone(),
+            };
+            measures.extend(r.args(ev, None).map(|args| (spec.build)(&args)));
+        }
+    }
+    let scene = Scene {
+        point,
+        seed: seed?,
+        variables,
+        scales: scales?,
+        large: large?,
+        fine: fine?,
+        contact: contact?,
+        bed: if c.bed.is_some() { Some(bed?) } else { None },
+        experiment: experiment?,
+        measures,
+    };
+    // Issue #9: a dt the fixed-step scheme cannot resolve is an error before any work.
+    if let Some(message) = crate::engine::stability::time_step_error(&scene) {
+        let span = c
+            .experiment
+            .as_ref()
+            .map(|(_, b)| b.get("dt").map_or(b.span.clone(), |s| s.value.span.clone()));
+        ev.error(0, span.unwrap_or(0..0), message);
+        return None;
+    }
+    Some(scene)
+}
+
+/// Evaluates a contact slot: it must be a model of that slot.
+fn slot_model(
+    ev: &mut Evaluator,
+    ct: &BlockDef,
+    slot: registry::Slot,
+) -> Option<Option<ModelValue>> {
+    let Some(s) = ct.get(slot.keyword()) else {
+        return Some(None);
+    };
+    match ev.eval(&s.value, 0)? {
+        Value::Model(m) if m.spec().slot() == slot => Some(Some(m)),
+        other => {
+            let found = match &other {
+                Value::Model(m) => format!("the {} model `{}`", m.spec().slot().keyword(), m.name),
+                v => v.describe(),
+            };
+            ev.error(
+                0,
+                s.value.span.clone(),
+                format!(
+                    "expected {} for `{}`, found {found}",
+                    registry::Kind::Model(slot).describe(),
+                    slot.keyword()
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// The contact spec: each slot's model built by its registry row's constructor (which turns
+/// Bond numbers into surface energies, docs/physics.md §2.3, §2.4).
+fn contact(
+    ev: &mut Evaluator,
+    ct: &BlockDef,
+    pair: Option<(&Particle, &Particle, f64)>,
+) -> Option<ContactSpec> {
+    use registry::Slot::*;
+    let normal = slot_model(ev, ct, Normal);
+    let damping = slot_model(ev, ct, Damping);
+    let tangential = slot_model(ev, ct, Tangential);
+    let rolling = slot_model(ev, ct, Rolling);
+    let twisting = slot_model(ev, ct, Twisting);
+    let (large, fine, g) = pair?;
+    let pc = PairConstants::new(large, fine);
+    let scale = PairScale {
+        weight: pc.fine_mass * g,
+        effective_radius: pc.effective_radius,
+    };
+    let mut spec = ContactParts::default();
+    for m in [normal?, damping?, tangential?, rolling?, twisting?]
+        .into_iter()
+        .flatten()
+    {
+        let args = model_args(ev, &m, scale)?;
+        match m.spec().build {
+            Build::Normal(build) => spec.normal = Some(build(&args)),
+            Build::Damping(build) => spec.damping = Some(build(&args)),
+            Build::Tangential(build) => spec.tangential = Some(build(&args)),
+            Build::Rolling(build) => spec.rolling = Some(build(&args)),
+            Build::Twisting(build) => spec.twisting = Some(build(&args)),
+        }
+    }
+    Some(ContactSpec {
+        // `normal` is a required key: without it (reported) the contact has no spec.
+        normal: spec.normal?,
+        damping: spec.damping,
+        tangential: spec.tangential,
+        rolling: spec.rolling,
+        twisting: spec.twisting,
+    })
+}
+
+/// The slots of a contact as their models are built.
+#[derive(Default)]
+struct ContactParts {
+    normal: Option<NormalSpec>,
+    damping: Option<DampingSpec>,
+    tangential: Option<TangentialSpec>,
+    rolling: Option<RollingSpec>,
+    twisting: Option<TwistingSpec>,
+}
+
+/// A model value's arguments for its constructor: each parameter as given, else its
+/// registry default; absent optional ones stay absent.
+fn model_args(ev: &mut Evaluator, m: &ModelValue, scale: PairScale) -> Option<Args> {
+    let mut values = Vec::new();
+    for key in m.spec().params {
+        let value = match m.arg(key.name) {
+            Some(v) => v.clone(),
+            None => match key.default {
+                Some(text) => {
+                    let e = super::parse::parse_expr(text).expect("registry defaults parse");
+                    ev.eval(&e, 0)?
+                }
+                None => continue,
+            },
+        };
+        let arg = match (key.kind, value) {
+            (Kind::Quantity(_), Value::Quantity(q)) => Arg::Number(q.value),
+            (Kind::Bool, Value::Bool(b)) => Arg::Flag(b),
+            (kind, v) => panic!(
+                "registry bug: `{}` of `{}` is {} but holds {}",
+                key.name,
+                m.name,
+                kind.describe(),
+                v.describe()
+            ),
+        };
+        values.push((key.name, arg));
+    }
+    Some(Args::new(values, Some(scale)))
+}
+
+fn bed(ev: &mut Evaluator, b: &BlockDef, file: Option<&(PathBuf, String)>) -> Option<BedSpec> {
+    let spec = registry::block("bed").unwrap();
+    let r = Reader {
+        keys: spec.keys,
+        settings: &b.settings,
+        head: b.span.start..b.span.start + 3,
+    };
+    let bx = r.list(ev, "box");
+    let box_size = bx.map(|v| [v[0], v[1], v[2]]);
+    if b.get("from").is_some() {
+        let (path, hash) = file?;
+        Some(BedSpec::File {
+            path: path.clone(),
+            box_size: box_size?,
+            content_hash: hash.clone(),
+        })
+    } else {
+        let sf = r.scalar(ev, "solid_fraction");
+        Some(BedSpec::Generate {
+            box_size: box_size?,
+            solid_fraction: sf?,
+        })
+    }
+}
+
+fn experiment(ev: &mut Evaluator, kind: &str, b: &BlockDef) -> Option<Experiment> {
+    let spec = registry::block(kind).unwrap();
+    let r = Reader {
+        keys: spec.keys,
+        settings: &b.settings,
+        head: b.span.start..b.span.start + kind.len(),
+    };
+    let integrator = |ev: &mut Evaluator| integrator_of(ev, &r);
+    match kind {
+        "collision" => r
+            .list(ev, "speeds")
+            .map(|speeds| Experiment::Collision { speeds }),
+        "pair" => {
+            let (drop, offset, until, dt, integ) = (
+                r.scalar(ev, "drop"),
+                r.scalar(ev, "offset"),
+                r.scalar(ev, "until"),
+                r.scalar(ev, "dt"),
+                integrator(ev),
+            );
+            Some(Experiment::Pair {
+                drop: drop?,
+                offset: offset?,
+                until: until?,
+                dt: dt?,
+                integrator: integ?,
+            })
+        }
+        _ => {
+            let (count, release, until, dt, integ) = (
+                r.integer(ev, "count"),
+                r.scalar(ev, "release"),
+                r.scalar(ev, "until"),
+                r.scalar(ev, "dt"),
+                integrator(ev),
+            );
+            Some(Experiment::Percolation {
+                count: count? as usize,
+                release: release?,
+                until: until?,
+                dt: dt?,
+                integrator: integ?,
+            })
+        }
+    }
+}
+
+/// `integrator = adaptive | adaptive(tolerance = x) | synchronized | standard` (issue #9).
+fn integrator_of(ev: &mut Evaluator, r: &Reader) -> Option<Integrator> {
+    if let Some(s) = r.setting("integrator")
+        && let ExprKind::Call { callee, args } = &s.value.kind
+        && callee.name == "adaptive"
+    {
+        let mut tolerance = Integrator::DEFAULT_TOLERANCE;
+        for a in args {
+            let value = match &a.name {
+                Some(n) if n.name == "tolerance" => ev.eval(&a.value, 0)?,
+                _ => {
+                    ev.error(
+                        0,
+                        a.value.span.clone(),
+                        "`adaptive` takes one argument, `tolerance = …` (a number in (0, 0.01])",
+                    );
+                    return None;
+                }
+            };
+            match value {
+                Value::Quantity(q)
+                    if q.dim == DIMENSIONLESS && q.value > 0.0 && q.value <= 1e-2 =>
+                {
+                    tolerance = q.value;
+                }
+                other => {
+                    ev.error(
+                        0,
+                        a.value.span.clone(),
+                        format!(
+                            "`tolerance` of `adaptive` must be a number in (0, 0.01], found {}",
+                            other.describe()
+                        ),
+                    );
+                    return None;
+                }
+            }
+        }
+        return Some(Integrator::Adaptive { tolerance });
+    }
+    r.choice(ev, "integrator").map(|w| match w.as_str() {
+        "standard" => Integrator::Standard,
+        "synchronized" => Integrator::Synchronized,
+        _ => Integrator::default(),
+    })
+}
