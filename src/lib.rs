@@ -12,7 +12,7 @@
 //! 2. **Scene** — [`scene`]: one plain, SI, serialisable [`scene::Scene`] per sweep point.
 //! 3. **Physics** — [`physics`]: contact sub-models, frozen per scene by
 //!    [`physics::contact::visit_contact_law`], and the 1-D normal-collision equation
-//!    ([`physics::collision::CollisionProblem::solve`]).
+//!    ([`physics::collision::NormalCollision::solve`]).
 //! 4. **Bed** — [`bed`]: the static packing, [`bed::growth::generate`] (particle growth) or
 //!    [`bed::import::load`].
 //! 5. **Engine** — [`engine`]: fines against the static bed, [`engine::pair::run_pair`] and
