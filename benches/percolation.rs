@@ -10,7 +10,8 @@ mod engine_support;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use engine_support::{Knobs, bed_of, scene};
-use percolate::engine::percolation::{EngineSettings, Recording, run_percolation};
+use percolate::engine::percolation::EngineSettings;
+use percolate::measure::recording::{Recording, run_percolation};
 use std::time::{Duration, Instant};
 
 fn percolation(c: &mut Criterion) {

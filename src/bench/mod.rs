@@ -19,9 +19,7 @@ pub mod kernel;
 pub mod report;
 
 use crate::bed::{self, Bed};
-use crate::engine::percolation::{
-    EngineSettings, EngineStats, FinalState, Recording, run_percolation,
-};
+use crate::engine::percolation::{EngineSettings, EngineStats, FinalState, run_percolation};
 use crate::measure::trap_depth;
 use crate::scene::{BedSpec, Experiment, Integrator, Measure, Scene};
 use kernel::ImpactError;
@@ -280,8 +278,7 @@ fn percolate(scene: &Scene, bed: &Bed, exact_free_flight: bool) -> Result<RunNum
         exact_free_flight,
         ..EngineSettings::default()
     };
-    let run = run_percolation(scene, bed, &Recording::default(), &settings, &|_| {})
-        .map_err(|e| e.to_string())?;
+    let run = run_percolation(scene, bed, &(), &settings, &|_| {}).map_err(|e| e.to_string())?;
     let d_l = scene.scales.d_l;
     let top = bed.top();
     let z_dl: Vec<f64> = run

@@ -43,7 +43,7 @@ impl StepParams {
             fine_radius: c.fine_radius,
             sphere_radius: c.large_radius,
             integrator,
-            cap_margin: Some(super::pair::REST_CAP_MARGIN),
+            cap_margin: Some(super::rest::REST_CAP_MARGIN),
         }
     }
 }

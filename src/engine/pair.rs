@@ -4,15 +4,12 @@
 
 use super::fine::{ActiveContacts, FineState};
 use super::integrator::{StepParams, initial_forces, step};
+use super::rest::REST_RADIUS_DF;
 use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
 use crate::physics::params::PairConstants;
 use crate::scene::{Experiment, Integrator, Scene};
 use glam::DVec3;
 
-/// Relative margin below the Coulomb caps for "at rest" (§14.5).
-pub const REST_CAP_MARGIN: f64 = 1e-3;
-/// Radius of the anchor ball of the at-rest test, in d_f (§14.5).
-pub const REST_RADIUS_DF: f64 = 0.01;
 /// A contact of at least this many t_c that ends in separation is a slide (§14.6).
 pub const SLIDE_CONTACT_TC: f64 = 5.0;
 /// Swept angle separating `stick` from `slide_trap` (§14.6), degrees.

@@ -7,6 +7,98 @@
 //! free interval shorter than 10 Δt (≈ t_c), i.e. micro-rebounds.
 
 use super::{MeasureOutput, Scalar};
+use crate::engine::fine::FineState;
+use crate::engine::hooks::{ContactStart, FineHooks, Frame};
+use crate::tables::Table;
+use glam::DVec3;
+
+/// One free → contact transition (§11.3), with the impact kinematics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CollisionEvent {
+    pub fine: u32,
+    /// Time of the first contact step, s.
+    pub t: f64,
+    /// Centre height at that step (bed frame), m.
+    pub z: f64,
+    /// Index of the sphere touched first (in the bed's order).
+    pub bed_sphere: u32,
+    /// Normal approach speed `−v·n` before the contact step, > 0, m/s.
+    pub v_normal: f64,
+    /// Tangential speed `|v − (v·n) n|` before the contact step, m/s.
+    pub v_tangential: f64,
+    /// The fine became free again after this contact phase.
+    pub rebounded: bool,
+    /// Free flight before this contact (since release for the first), s.
+    pub free_before: f64,
+}
+
+/// Records one fine's collision events (the engine hook of `collisions` and
+/// `trapping_probability`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CollisionRecorder {
+    pub fine: u32,
+    pub events: Vec<CollisionEvent>,
+    /// The event of the current contact phase.
+    open: Option<usize>,
+}
+
+impl CollisionRecorder {
+    pub fn new(fine: u32) -> Self {
+        CollisionRecorder {
+            fine,
+            ..Default::default()
+        }
+    }
+}
+
+impl FineHooks for CollisionRecorder {
+    /// Impact speeds from the velocity before the step (still free flight) on the normal of
+    /// the first sphere touched.
+    fn on_contact_start(&mut self, frame: &Frame, start: &ContactStart, fine: &FineState) {
+        let mut normal = DVec3::Z;
+        frame.grid.candidates(fine.position, |id, centre| {
+            if id == start.sphere {
+                normal = (fine.position - centre).normalize();
+            }
+        });
+        let v_n = start.v_before.dot(normal);
+        self.events.push(CollisionEvent {
+            fine: self.fine,
+            t: start.n as f64 * frame.dt,
+            z: fine.position.z,
+            bed_sphere: start.sphere,
+            v_normal: -v_n,
+            v_tangential: (start.v_before - v_n * normal).length(),
+            rebounded: false,
+            free_before: (start.n - start.free_since) as f64 * frame.dt,
+        });
+        self.open = Some(self.events.len() - 1);
+    }
+    fn on_contact_end(&mut self, _frame: &Frame, _n: u64) {
+        if let Some(e) = self.open.take() {
+            self.events[e].rebounded = true;
+        }
+    }
+}
+
+/// The `collisions` table in the paper's frame (z from the bed top, in d_l; speeds in v_g).
+pub fn events_table(e: &[CollisionEvent], d_l: f64, top: f64, v_g: f64) -> Table {
+    Table::new()
+        .u64("fine", e.iter().map(|c| c.fine as u64).collect())
+        .f64("t_s", e.iter().map(|c| c.t).collect())
+        .f64("z_dl", e.iter().map(|c| (c.z - top) / d_l).collect())
+        .u64(
+            "bed_sphere",
+            e.iter().map(|c| c.bed_sphere as u64).collect(),
+        )
+        .f64("v_normal_vg", e.iter().map(|c| c.v_normal / v_g).collect())
+        .f64(
+            "v_tangential_vg",
+            e.iter().map(|c| c.v_tangential / v_g).collect(),
+        )
+        .bool("rebounded", e.iter().map(|c| c.rebounded).collect())
+        .f64("free_before_s", e.iter().map(|c| c.free_before).collect())
+}
 
 /// `k d_l` and its debounced variant from the event columns (`z_dl`, `free_before_s`) and
 /// the fines' final heights (exited fines clamped to the bottom).

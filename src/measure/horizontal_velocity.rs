@@ -3,7 +3,87 @@
 //! 100 Δt by the engine; the variant that keeps in-contact samples is reported beside it.
 
 use super::{MeasureOutput, Scalar};
+use crate::engine::fine::FineState;
+use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
+use crate::engine::percolation::flight::parabola;
 use crate::tables::Table;
+
+/// A sample of the horizontal speed of an untrapped fine below the bed top (§11.4, §14.7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HorizontalSample {
+    pub fine: u32,
+    pub t: f64,
+    /// Centre height (bed frame), m.
+    pub z: f64,
+    /// `√(v_x² + v_y²)`, m/s.
+    pub v_hor: f64,
+    pub in_contact: bool,
+}
+
+/// Samples one fine's v_hor on the global grid `n % interval == 0` while it is untrapped and
+/// below the bed top (the engine hook of `horizontal_velocity` and `trapping_probability`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleRecorder {
+    pub fine: u32,
+    /// Steps between samples (100, §14.7).
+    pub interval: u64,
+    pub samples: Vec<HorizontalSample>,
+}
+
+impl SampleRecorder {
+    pub fn new(fine: u32, interval: u64) -> Self {
+        SampleRecorder {
+            fine,
+            interval,
+            samples: Vec::new(),
+        }
+    }
+}
+
+impl FineHooks for SampleRecorder {
+    /// Samples inside a jump are evaluated on the parabola, as fixed stepping would give
+    /// them; none at the exit step itself.
+    fn on_flight(&mut self, frame: &Frame, f: &Flight, _fine: &FineState) {
+        let (n, interval) = (f.from, self.interval);
+        let last = n + f.k - u64::from(f.exits);
+        let v_hor = (f.v.x * f.v.x + f.v.y * f.v.y).sqrt();
+        let mut s = (n / interval + 1) * interval;
+        while s <= last {
+            let z = parabola(f.x, f.v, frame.gravity, (s - n) as f64 * frame.dt).z;
+            if z < frame.top {
+                self.samples.push(HorizontalSample {
+                    fine: self.fine,
+                    t: s as f64 * frame.dt,
+                    z,
+                    v_hor,
+                    in_contact: false,
+                });
+            }
+            s += interval;
+        }
+    }
+    fn on_step(&mut self, frame: &Frame, step: &Step, fine: &FineState) {
+        if !step.resting && step.n.is_multiple_of(self.interval) && fine.position.z < frame.top {
+            self.samples.push(HorizontalSample {
+                fine: self.fine,
+                t: step.n as f64 * frame.dt,
+                z: fine.position.z,
+                v_hor: (fine.velocity.x.powi(2) + fine.velocity.y.powi(2)).sqrt(),
+                in_contact: step.touching,
+            });
+        }
+    }
+}
+
+/// The raw sample table in the paper's frame (z from the bed top in d_l, v_hor in v_g).
+pub fn samples_table(h: &[HorizontalSample], d_l: f64, top: f64, v_g: f64) -> Table {
+    Table::new()
+        .u64("fine", h.iter().map(|x| x.fine as u64).collect())
+        .f64("t_s", h.iter().map(|x| x.t).collect())
+        .f64("z_dl", h.iter().map(|x| (x.z - top) / d_l).collect())
+        .f64("v_hor_vg", h.iter().map(|x| x.v_hor / v_g).collect())
+        .bool("in_contact", h.iter().map(|x| x.in_contact).collect())
+}
 
 /// PDF over `bins` equal bins of v_hor/v_g on [0, max]; returns (centres, pdf_free, pdf_all).
 pub fn pdf(

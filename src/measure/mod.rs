@@ -6,6 +6,8 @@ pub mod contact_fraction;
 pub mod critical_velocity;
 pub mod force_curve;
 pub mod horizontal_velocity;
+pub mod positions;
+pub mod recording;
 pub mod restitution;
 pub mod trap_depth;
 pub mod trapping_probability;

@@ -186,7 +186,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 return e;
             };
             let fines = count as f64;
-            let recording = crate::engine::percolation::Recording::of(scene);
+            let recording = crate::measure::recording::Recording::of(scene);
             let snapshots = recording.snapshots.len() as f64;
             let height_dl = match &scene.bed {
                 Some(BedSpec::Generate { box_size, .. } | BedSpec::File { box_size, .. }) => {

@@ -8,7 +8,7 @@
 
 use serde::Serialize;
 
-use crate::engine::percolation::Recording;
+use crate::measure::recording::Recording;
 use crate::scene::{BedSpec, ContactSpec, Experiment, Measure, Particle, Scene};
 
 /// z0 when the file declares no `measure trap_depth { below = … }`: −2 d_l below the bed

@@ -221,7 +221,7 @@ pub fn percolation(
     bed_output: &MeasureOutput,
     progress: &Progress,
 ) -> Result<MeasureOutput, String> {
-    use crate::engine::percolation::{self as engine, EngineSettings, FinalState};
+    use crate::engine::percolation::{EngineSettings, FinalState};
     let (scene, recording) = (&input.scene, &input.recording);
     let bed = bed_from_output(scene, bed_output)?;
     let count = match scene.experiment {
@@ -231,8 +231,13 @@ pub fn percolation(
     let bar = progress.start_work("percolation (fines)", count as u64);
     // The engine reports the running number of finished fines.
     let report = |done: u64| bar.set_done(done);
-    let result =
-        engine::run_percolation(scene, &bed, recording, &EngineSettings::default(), &report);
+    let result = measure::recording::run_percolation(
+        scene,
+        &bed,
+        recording,
+        &EngineSettings::default(),
+        &report,
+    );
     progress.end_work();
     let run = result.map_err(|e| e.to_string())?;
     let (d_l, v_g, top) = (scene.scales.d_l, scene.scales.v_g, bed.top());
@@ -270,56 +275,17 @@ pub fn percolation(
         );
     let mut tables = vec![("fines".to_string(), fines_table)];
     if recording.collisions {
-        let e = &run.collisions;
-        tables.push((
-            COLLISIONS.into(),
-            Table::new()
-                .u64("fine", e.iter().map(|c| c.fine as u64).collect())
-                .f64("t_s", e.iter().map(|c| c.t).collect())
-                .f64("z_dl", e.iter().map(|c| z_dl(c.z)).collect())
-                .u64(
-                    "bed_sphere",
-                    e.iter().map(|c| c.bed_sphere as u64).collect(),
-                )
-                .f64("v_normal_vg", e.iter().map(|c| c.v_normal / v_g).collect())
-                .f64(
-                    "v_tangential_vg",
-                    e.iter().map(|c| c.v_tangential / v_g).collect(),
-                )
-                .bool("rebounded", e.iter().map(|c| c.rebounded).collect())
-                .f64("free_before_s", e.iter().map(|c| c.free_before).collect()),
-        ));
+        let table = measure::collisions::events_table(&run.collisions, d_l, top, v_g);
+        tables.push((COLLISIONS.into(), table));
     }
     if recording.horizontal_samples {
-        let h = &run.samples;
-        tables.push((
-            RAW_SAMPLES.into(),
-            Table::new()
-                .u64("fine", h.iter().map(|x| x.fine as u64).collect())
-                .f64("t_s", h.iter().map(|x| x.t).collect())
-                .f64("z_dl", h.iter().map(|x| z_dl(x.z)).collect())
-                .f64("v_hor_vg", h.iter().map(|x| x.v_hor / v_g).collect())
-                .bool("in_contact", h.iter().map(|x| x.in_contact).collect()),
-        ));
+        let table = measure::horizontal_velocity::samples_table(&run.samples, d_l, top, v_g);
+        tables.push((RAW_SAMPLES.into(), table));
     }
     if !recording.snapshots.is_empty() {
-        let p = &run.snapshots;
         let t_g = scene.scales.t_g;
-        tables.push((
-            RAW_POSITIONS.into(),
-            Table::new()
-                .f64("time_s", p.iter().map(|r| r.time).collect())
-                .f64("time_tg", p.iter().map(|r| r.time / t_g).collect())
-                .u64("fine", p.iter().map(|r| r.fine as u64).collect())
-                .f64("x_dl", p.iter().map(|r| r.position.x / d_l).collect())
-                .f64("y_dl", p.iter().map(|r| r.position.y / d_l).collect())
-                .f64("z_dl", p.iter().map(|r| z_dl(r.position.z)).collect())
-                .string("state", p.iter().map(|r| r.state.to_string()).collect())
-                .f64("vx_vg", p.iter().map(|r| r.velocity.x / v_g).collect())
-                .f64("vy_vg", p.iter().map(|r| r.velocity.y / v_g).collect())
-                .f64("vz_vg", p.iter().map(|r| r.velocity.z / v_g).collect())
-                .u64("contacts", p.iter().map(|r| r.contacts as u64).collect()),
-        ));
+        let table = measure::positions::positions_table(&run.snapshots, d_l, top, v_g, t_g);
+        tables.push((RAW_POSITIONS.into(), table));
     }
     let stats = &run.stats;
     let number = Scalar::Number;

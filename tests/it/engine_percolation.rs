@@ -6,6 +6,7 @@ use crate::engine_support;
 use engine_support::*;
 use percolate::bed::Bed;
 use percolate::engine::percolation::*;
+use percolate::measure::recording::{PercolationRun, Recording, run_percolation};
 use percolate::scene::{Experiment, Scene};
 
 fn all_records() -> Recording {

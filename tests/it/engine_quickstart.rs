@@ -7,6 +7,7 @@ use crate::engine_support;
 use engine_support::bed_of;
 use percolate::dsl::{QUICKSTART, load_source};
 use percolate::engine::percolation::*;
+use percolate::measure::recording::{Recording, run_percolation};
 use std::path::Path;
 
 #[test]

@@ -4,7 +4,8 @@
 
 use percolate::bed::{self, Bed};
 use percolate::dsl::load_source;
-use percolate::engine::percolation::{EngineSettings, PercolationRun, Recording, run_percolation};
+use percolate::engine::percolation::EngineSettings;
+use percolate::measure::recording::{PercolationRun, Recording, run_percolation};
 use percolate::scene::{BedSpec, Scene};
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! DMT: Hertz plus a constant pull-off inside the contact (docs/physics.md §2.2).
 
 use super::NormalModel;
-use super::hertz::{hertz_contact_radius, hertz_force};
+use super::hertz::{hertz_contact_radius, hertz_force, hertz_potential};
 use crate::physics::params::PairConstants;
 use std::f64::consts::PI;
 
@@ -16,6 +16,17 @@ pub fn dmt_pull_off_force(surface_energy: f64, effective_radius: f64) -> f64 {
 pub fn dmt_force(stiffness: f64, pull_off: f64, overlap: f64) -> f64 {
     if overlap > 0.0 {
         hertz_force(stiffness, overlap) - pull_off
+    } else {
+        0.0
+    }
+}
+
+/// DMT stored energy `U = (2/5) K δ^{5/2} − F_c δ` for δ > 0, else 0 (∫ of [`dmt_force`]:
+/// the cohesive well is −F_c δ), J.
+#[inline]
+pub fn dmt_potential(stiffness: f64, pull_off: f64, overlap: f64) -> f64 {
+    if overlap > 0.0 {
+        hertz_potential(stiffness, overlap) - pull_off * overlap
     } else {
         0.0
     }
@@ -46,6 +57,10 @@ impl NormalModel for Dmt {
     #[inline]
     fn elastic_force(&self, overlap: f64) -> f64 {
         dmt_force(self.stiffness, self.pull_off, overlap)
+    }
+    #[inline]
+    fn potential(&self, overlap: f64) -> f64 {
+        dmt_potential(self.stiffness, self.pull_off, overlap)
     }
     #[inline]
     fn contact_radius(&self, overlap: f64) -> f64 {

@@ -13,6 +13,16 @@ pub fn hertz_force(stiffness: f64, overlap: f64) -> f64 {
     }
 }
 
+/// Hertz elastic energy `U = (2/5) K δ^{5/2}` for δ > 0, else 0 (∫ of [`hertz_force`]), J.
+#[inline]
+pub fn hertz_potential(stiffness: f64, overlap: f64) -> f64 {
+    if overlap > 0.0 {
+        0.4 * stiffness * overlap * overlap * overlap.sqrt()
+    } else {
+        0.0
+    }
+}
+
 /// Hertz/DMT contact radius `a = √(r_eff δ)` (§0), 0 for δ ≤ 0.
 #[inline]
 pub fn hertz_contact_radius(effective_radius: f64, overlap: f64) -> f64 {
@@ -41,6 +51,10 @@ impl NormalModel for Hertz {
     #[inline]
     fn elastic_force(&self, overlap: f64) -> f64 {
         hertz_force(self.stiffness, overlap)
+    }
+    #[inline]
+    fn potential(&self, overlap: f64) -> f64 {
+        hertz_potential(self.stiffness, overlap)
     }
     #[inline]
     fn contact_radius(&self, overlap: f64) -> f64 {

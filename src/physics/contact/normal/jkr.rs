@@ -47,6 +47,26 @@ pub fn jkr_contact_radius(overlap: f64, r: f64, e: f64, sigma: f64) -> f64 {
     a
 }
 
+/// Antiderivative of `F(a) dδ/da` in the contact radius (§2.4, with c = √(πσ/E)):
+/// `G(a) = 8Ea⁵/(15R²) − (8/3)(Ec/R) a^{7/2} + 2Ec² a²`, from
+/// `F = 4Ea³/(3R) − 4Ec a^{3/2}` and `dδ/da = 2a/R − c a^{−1/2}`.
+#[inline]
+fn jkr_energy_of_radius(a: f64, r: f64, e: f64, sigma: f64) -> f64 {
+    let c = (PI * sigma / e).sqrt();
+    8.0 * e * a.powi(5) / (15.0 * r * r) - 8.0 / 3.0 * e * c / r * a.powf(3.5)
+        + 2.0 * e * c * c * a * a
+}
+
+/// JKR stored energy `U(δ) = ∫₀^δ F_ne ds = G(a(δ)) − G(a₀)`, a₀ = (2cR)^{2/3} the radius at
+/// δ = 0 where a contact forms (§2.4); valid on the stable branch (δ > −δ_c). U(−δ_c) > 0 is
+/// the energy the hysteresis loses when the contact breaks, J.
+#[inline]
+pub fn jkr_potential(overlap: f64, r: f64, e: f64, sigma: f64) -> f64 {
+    let a = jkr_contact_radius(overlap, r, e, sigma);
+    let a0 = (2.0 * (PI * sigma / e).sqrt() * r).powf(2.0 / 3.0);
+    jkr_energy_of_radius(a, r, e, sigma) - jkr_energy_of_radius(a0, r, e, sigma)
+}
+
 /// JKR pull-off force `F_c,JKR = 3πσR` (§2.4), N.
 #[inline]
 pub fn jkr_pull_off_force(sigma: f64, r: f64) -> f64 {
@@ -93,6 +113,15 @@ impl NormalModel for Jkr {
     fn elastic_force(&self, overlap: f64) -> f64 {
         let a = self.contact_radius(overlap);
         jkr_force_of_radius(a, self.effective_radius, self.modulus, self.surface_energy)
+    }
+    #[inline]
+    fn potential(&self, overlap: f64) -> f64 {
+        jkr_potential(
+            overlap,
+            self.effective_radius,
+            self.modulus,
+            self.surface_energy,
+        )
     }
     #[inline]
     fn contact_radius(&self, overlap: f64) -> f64 {

@@ -18,6 +18,11 @@ use crate::scene::NormalSpec;
 pub trait NormalModel: Copy + std::fmt::Debug + Send + Sync + 'static {
     /// Static normal force F_ne(δ) of an existing contact (no damping), N, repulsive positive.
     fn elastic_force(&self, overlap: f64) -> f64;
+    /// Stored (elastic + cohesive) energy of an existing contact at overlap δ, J:
+    /// `U(δ) = ∫₀^δ F_ne(s) ds`, so `dU/dδ = F_ne` (the force along the separation r is
+    /// `−dU/dr`, with dδ = −dr) and U(0) = 0 where a contact forms (docs/physics.md §2;
+    /// the energy account of issue #9).
+    fn potential(&self, overlap: f64) -> f64;
     /// Contact radius a(δ), m (√(r_eff δ) for Hertz and DMT, §0; the JKR root, §2.4).
     fn contact_radius(&self, overlap: f64) -> f64;
     /// Does a contact exist at overlap δ? A new contact needs δ > 0; an existing one persists
@@ -86,6 +91,13 @@ impl NormalModel for AnyNormal {
             AnyNormal::Jkr(m) => m.elastic_force(overlap),
         }
     }
+    fn potential(&self, overlap: f64) -> f64 {
+        match self {
+            AnyNormal::Hertz(m) => m.potential(overlap),
+            AnyNormal::Dmt(m) => m.potential(overlap),
+            AnyNormal::Jkr(m) => m.potential(overlap),
+        }
+    }
     fn contact_radius(&self, overlap: f64) -> f64 {
         match self {
             AnyNormal::Hertz(m) => m.contact_radius(overlap),
@@ -119,6 +131,58 @@ impl NormalModel for AnyNormal {
             AnyNormal::Hertz(m) => m.stiffness(),
             AnyNormal::Dmt(m) => m.stiffness(),
             AnyNormal::Jkr(m) => m.stiffness(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `dU/dδ = F_ne` for every law: a central difference of the potential against the
+    /// force. Step h = 1e-4 δ: truncation error h² F''/6 ≈ 1e-9 relative, round-off
+    /// ε U / h ≈ 1e-12; the bound 1e-6 of max(|F|, F_c) leaves room for JKR's radius
+    /// solve (Newton-polished to ~1e-15).
+    #[test]
+    fn potential_derivative_is_the_force() {
+        // Glass fine on a glass sphere (d_l = 4 mm, d_f = d_l/7, E = 10 MPa), σ of Bo ≈ 8.
+        let (k, r, e) = (4.0 / 3.0 * 5.1e6 * 2.86e-4f64.sqrt(), 2.86e-4, 5.1e6);
+        let sigma = 1.3e-5;
+        let laws = [
+            AnyNormal::Hertz(Hertz {
+                stiffness: k,
+                effective_radius: r,
+            }),
+            AnyNormal::Dmt(Dmt {
+                stiffness: k,
+                effective_radius: r,
+                pull_off: dmt::dmt_pull_off_force(sigma, r),
+            }),
+            AnyNormal::Jkr(Jkr {
+                modulus: e,
+                effective_radius: r,
+                surface_energy: sigma,
+                pull_off_distance: jkr::jkr_pull_off_distance(sigma, r, e),
+            }),
+        ];
+        for law in laws {
+            let scale_force = |d: f64| law.elastic_force(d).abs().max(law.pull_off_force());
+            let lowest = law.separation_overlap() * 0.99;
+            let mut overlaps: Vec<f64> = (1..=40).map(|i| 1e-8 * 1.4f64.powi(i)).collect();
+            if lowest < 0.0 {
+                overlaps.extend((1..10).map(|i| lowest * i as f64 / 10.0));
+            }
+            for d in overlaps {
+                let h = 1e-4 * d.abs();
+                let slope = (law.potential(d + h) - law.potential(d - h)) / (2.0 * h);
+                let f = law.elastic_force(d);
+                assert!(
+                    (slope - f).abs() <= 1e-6 * scale_force(d),
+                    "{law:?} at δ = {d:e}: dU/dδ = {slope:e}, F = {f:e}"
+                );
+            }
+            // U(0) = 0 up to round-off of G(a₀) − G(a₀) (JKR), ~1e-18 of F_c δ_c here.
+            assert!(law.potential(0.0).abs() < 1e-24, "{law:?}: U(0) = 0");
         }
     }
 }

@@ -1,0 +1,302 @@
+//! The percolation experiment (docs/physics.md §10, §11, §14.5–§14.7; issues #4, #5): independent
+//! fines released at rest above a static bed, falling under gravity and touching bed spheres
+//! only, across the periodic x/y boundaries.
+//!
+//! Each fine is simulated on its own (fines never interact), in parallel over fines, with
+//! its randomness drawn from the scene seed and its index only, so results do not depend on
+//! the thread count. Time is `step index × Δt` on one global step grid.
+//!
+//! Speed (issue #5):
+//! - Candidate spheres come from the precomputed [`BedGrid`]; the bed is never integrated.
+//! - **Exact free flight**: a fine without contact jumps over the longest whole number of
+//!   steps `k` during which it provably cannot touch a sphere: its displacement over
+//!   `τ ≤ kΔt` is at most `|v| τ + ½ g τ²`, kept below [`BedGrid::clearance`]. The jump
+//!   `x += v τ + ½ g τ²`, `v += g τ` equals `k` velocity-Verlet steps in exact arithmetic
+//!   (constant force). Samples and exits inside a jump are evaluated on the parabola.
+//! - **Retirement**: trapped (§14.5) and exited fines cost nothing afterwards.
+//! - Measurements observe the run through [`Hooks`](super::hooks::Hooks) (issue #11): the
+//!   engine records only each fine's outcome; a scene without a measurement pays nothing.
+//!
+//! Files: [`simulate`] (one fine's loop), [`flight`] (free-flight jumps), [`release`]
+//! (release points), [`error`] (why a run stops, with the cause named).
+
+mod error;
+pub mod flight;
+pub mod release;
+mod simulate;
+
+pub use error::EngineError;
+pub use release::release_position;
+
+use super::grid::BedGrid;
+use super::hooks::Hooks;
+use super::integrator::StepParams;
+use super::rest::REST_RADIUS_DF;
+use crate::bed::Bed;
+use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
+use crate::scene::{Experiment, Scene};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Overlap beyond which a step is a numerical blow-up, in d_f: a resolved contact of a fine
+/// hitting at v_g overlaps by ≈ 1 % of d_f (§8), so 5 % means Δt does not resolve it.
+pub const BLOW_UP_OVERLAP_DF: f64 = 0.05;
+
+/// Reach margin of the neighbour grid beyond contact, in d_l (the free-flight distance a
+/// fine is guaranteed anywhere in the voids; larger margins lengthen candidate lists).
+pub const GRID_MARGIN_DL: f64 = 0.05;
+
+/// Engine switches that change speed, not physics (each has a test showing it changes no
+/// result beyond round-off).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EngineSettings {
+    /// Jump over contact-free stretches in one exact parabola (default `true`).
+    pub exact_free_flight: bool,
+    /// Stop integrating trapped fines (default `true`); `false` integrates every fine to
+    /// `until` and classifies it there.
+    pub retire: bool,
+    /// Interval of the v_hor samples in steps, on the global grid `n % interval == 0`
+    /// (default 100, §14.7).
+    pub sample_interval_steps: u64,
+}
+
+impl Default for EngineSettings {
+    fn default() -> Self {
+        EngineSettings {
+            exact_free_flight: true,
+            retire: true,
+            sample_interval_steps: 100,
+        }
+    }
+}
+
+/// Final state of a fine (§14.5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FinalState {
+    /// At rest on the bed (retired at detection).
+    Trapped,
+    /// Centre below the bed bottom (retired at that moment).
+    Exited,
+    /// Still moving at `until`.
+    Free,
+}
+
+impl FinalState {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FinalState::Trapped => "trapped",
+            FinalState::Exited => "exited",
+            FinalState::Free => "free",
+        }
+    }
+}
+
+/// The outcome of one fine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FineRecord {
+    pub fine: u32,
+    /// Final centre, m: x, y wrapped into `[0, L)`, z in the bed's frame.
+    pub position: DVec3,
+    pub state: FinalState,
+    /// Time of trapping (start of the final rest), exit, or `until`, s.
+    pub t_end: f64,
+    /// Free → contact transitions (§11.3, all heights).
+    pub collisions: u32,
+    /// Bed contacts at `t_end`.
+    pub contacts_at_end: u32,
+    /// Release height (bed frame), m.
+    pub z_release: f64,
+}
+
+/// Work counters of a run (all but `wall_seconds` are deterministic).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct EngineStats {
+    /// Fines simulated.
+    pub fines: u64,
+    /// Velocity-Verlet steps taken (with a contact search and force evaluation).
+    pub contact_steps: u64,
+    /// Exact free-flight jumps.
+    pub free_flight_jumps: u64,
+    /// Steps covered by those jumps without being integrated.
+    pub steps_skipped: u64,
+    /// Steps not taken because the fine was retired (trapped or exited) before `until`.
+    pub steps_retired: u64,
+    /// Steps of the run per fine, `⌈until/Δt⌉`.
+    pub steps_per_fine: u64,
+    /// Largest fine–sphere overlap met at any step of any fine, m (0 without contact;
+    /// issue #9: the paper bounds it by 1 % of d_f).
+    pub max_overlap: f64,
+    /// Wall-clock time of the run, s (not part of determinism).
+    pub wall_seconds: f64,
+}
+
+impl EngineStats {
+    pub(crate) fn add(&mut self, other: &EngineStats) {
+        self.fines += other.fines;
+        self.contact_steps += other.contact_steps;
+        self.free_flight_jumps += other.free_flight_jumps;
+        self.steps_skipped += other.steps_skipped;
+        self.steps_retired += other.steps_retired;
+        self.max_overlap = self.max_overlap.max(other.max_overlap);
+    }
+}
+
+/// What a run produces: each fine's outcome and observer, in fine order, and the counters.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EngineRun<F> {
+    pub fines: Vec<FineRecord>,
+    /// The observer of each fine (same order as `fines`), for the caller to merge.
+    pub observers: Vec<F>,
+    pub stats: EngineStats,
+}
+
+/// Run the scene's percolation experiment on `bed`, observed by `hooks` (`&()` observes
+/// nothing). `progress` is called with the number of fines finished so far (from any
+/// thread).
+pub fn run_percolation<H: Hooks>(
+    scene: &Scene,
+    bed: &Bed,
+    hooks: &H,
+    settings: &EngineSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<EngineRun<H::Fine>, EngineError> {
+    let Experiment::Percolation {
+        count,
+        release,
+        until,
+        dt,
+        integrator,
+    } = scene.experiment
+    else {
+        return Err(EngineError::NotPercolation(scene.experiment.keyword()));
+    };
+    let positive = |what, value: f64| {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(EngineError::Invalid { what, value })
+        }
+    };
+    positive("dt > 0", dt)?;
+    positive("until > 0", until)?;
+    positive("a bed with spheres", bed.len() as f64)?;
+    if settings.sample_interval_steps == 0 {
+        return Err(EngineError::Invalid {
+            what: "sample_interval_steps ≥ 1",
+            value: 0.0,
+        });
+    }
+    let start = std::time::Instant::now();
+    let params = StepParams::for_scene(scene, dt, integrator);
+    let steps_per_fine = (until / dt).ceil() as u64;
+    let highest_centre = bed
+        .centres
+        .iter()
+        .map(|c| c.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let setup = Setup {
+        scene,
+        bed,
+        hooks,
+        settings,
+        progress,
+        params,
+        steps_per_fine,
+        count,
+        release,
+        z_release: highest_centre + release,
+        until,
+    };
+    let mut run = visit_contact_law(scene, setup)?;
+    run.stats.steps_per_fine = steps_per_fine;
+    run.stats.wall_seconds = start.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+/// One fine's outcome, counters and observer.
+type FineOutput<F> = (FineRecord, EngineStats, F);
+
+/// Everything the run needs before the law is known.
+struct Setup<'a, H> {
+    scene: &'a Scene,
+    bed: &'a Bed,
+    hooks: &'a H,
+    settings: &'a EngineSettings,
+    progress: &'a (dyn Fn(u64) + Sync),
+    params: StepParams,
+    steps_per_fine: u64,
+    count: usize,
+    /// `release`: height of the release plane above the highest bed centre, m.
+    release: f64,
+    z_release: f64,
+    until: f64,
+}
+
+impl<H: Hooks> ContactVisitor for Setup<'_, H> {
+    type Output = Result<EngineRun<H::Fine>, EngineError>;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> Self::Output {
+        let scales = &self.scene.scales;
+        let margin = (GRID_MARGIN_DL * scales.d_l).max(2.0 * law.reach());
+        let grid = BedGrid::new(self.bed, self.params.fine_radius, margin);
+        let [lx, ly, _] = self.bed.box_size;
+        let ctx = simulate::Context {
+            law: &law,
+            grid: &grid,
+            params: self.params,
+            settings: self.settings,
+            seed: self.scene.seed,
+            box_xy: [lx, ly],
+            z_release: self.z_release,
+            top: self.bed.top(),
+            bottom: self.bed.bottom(),
+            steps: self.steps_per_fine,
+            until: self.until,
+            window_steps: (scales.t_g / self.params.dt).ceil() as u64,
+            rest_radius: REST_RADIUS_DF * scales.d_f,
+            blow_up_overlap: BLOW_UP_OVERLAP_DF * scales.d_f,
+            abort: AtomicBool::new(false),
+        };
+        // Fines released touching a sphere: a clear error before any step (docs/physics.md
+        // §14.5 releases fines at rest in free space; a start inside a sphere would be
+        // ejected by a huge repulsion and read as a numerical blow-up).
+        if let Some(e) = (0..self.count as u32)
+            .find_map(|fine| error::release_overlap(&ctx, self.scene, fine, self.release))
+        {
+            return Err(e);
+        }
+        let finished = AtomicU64::new(0);
+        let outputs: Vec<Result<FineOutput<H::Fine>, EngineError>> = (0..self.count as u32)
+            .into_par_iter()
+            .map(|fine| {
+                let out = simulate::simulate_fine(&ctx, self.scene, self.hooks.fine(fine), fine);
+                if out.is_err() {
+                    // A blow-up stops the run: the other fines stop at their next check.
+                    ctx.abort.store(true, Ordering::Relaxed);
+                }
+                (self.progress)(finished.fetch_add(1, Ordering::Relaxed) + 1);
+                out
+            })
+            .collect();
+        if ctx.abort.load(Ordering::Relaxed) {
+            // The first failure in fine order, skipping the fines that were merely stopped.
+            let first = outputs
+                .into_iter()
+                .filter_map(Result::err)
+                .find(|e| !matches!(e, EngineError::Aborted));
+            return Err(first.expect("an abort follows a failure"));
+        }
+        let mut run = EngineRun {
+            fines: Vec::with_capacity(self.count),
+            observers: Vec::with_capacity(self.count),
+            stats: EngineStats::default(),
+        };
+        for out in outputs {
+            let (record, stats, observer) = out?;
+            run.fines.push(record);
+            run.observers.push(observer);
+            run.stats.add(&stats);
+        }
+        Ok(run)
+    }
+}

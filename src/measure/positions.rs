@@ -1,0 +1,158 @@
+//! `measure positions { at }`: every fine's position, velocity and state at the requested
+//! times (docs/physics.md §14.7), recorded by an engine hook at the nearest step.
+
+use crate::engine::fine::FineState;
+use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
+use crate::engine::percolation::FinalState;
+use crate::tables::Table;
+use glam::DVec3;
+use std::sync::Arc;
+
+/// Position and state of one fine at one snapshot time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnapshotRow {
+    /// Requested snapshot time, s (the state is the one at the nearest step, or at `until`).
+    pub time: f64,
+    pub fine: u32,
+    /// Centre, x, y wrapped; bed frame, m.
+    pub position: DVec3,
+    /// `"moving"`, `"trapped"` or `"exited"`.
+    pub state: &'static str,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Bed spheres touched.
+    pub contacts: u32,
+}
+
+/// The snapshot steps of a run: (step, requested time), sorted by step then time. A time
+/// maps to its nearest step; at or after `until`, to the last one (the final state).
+pub fn snapshot_steps(times: &[f64], dt: f64, until: f64) -> Vec<(u64, f64)> {
+    let steps = (until / dt).ceil() as u64;
+    let mut plan: Vec<(u64, f64)> = times
+        .iter()
+        .map(|&t| {
+            let n = if t >= until {
+                steps
+            } else {
+                ((t / dt).round().max(0.0) as u64).min(steps)
+            };
+            (n, t)
+        })
+        .collect();
+    plan.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    plan
+}
+
+/// Records one fine's snapshots; the engine stops a free-flight jump at each snapshot step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SnapshotRecorder {
+    pub fine: u32,
+    plan: Arc<[(u64, f64)]>,
+    next: usize,
+    /// (index into the plan, row).
+    pub rows: Vec<(usize, SnapshotRow)>,
+}
+
+impl SnapshotRecorder {
+    pub fn new(fine: u32, plan: Arc<[(u64, f64)]>) -> Self {
+        SnapshotRecorder {
+            fine,
+            plan,
+            next: 0,
+            rows: Vec::new(),
+        }
+    }
+
+    /// Rows of every planned snapshot at step `n`.
+    fn take_at(
+        &mut self,
+        frame: &Frame,
+        n: u64,
+        fine: &FineState,
+        label: &'static str,
+        contacts: usize,
+    ) {
+        while let Some(&(s, time)) = self.plan.get(self.next) {
+            if s != n {
+                break;
+            }
+            self.push(frame, time, fine, label, contacts);
+        }
+    }
+
+    fn push(
+        &mut self,
+        frame: &Frame,
+        time: f64,
+        fine: &FineState,
+        label: &'static str,
+        contacts: usize,
+    ) {
+        let row = SnapshotRow {
+            time,
+            fine: self.fine,
+            position: frame.grid.wrap(fine.position),
+            state: label,
+            velocity: fine.velocity,
+            contacts: contacts as u32,
+        };
+        self.rows.push((self.next, row));
+        self.next += 1;
+    }
+}
+
+impl FineHooks for SnapshotRecorder {
+    fn next_stop(&self, _n: u64) -> Option<u64> {
+        self.plan.get(self.next).map(|&(s, _)| s)
+    }
+    fn on_release(&mut self, frame: &Frame, fine: &FineState) {
+        self.take_at(frame, 0, fine, "moving", 0);
+    }
+    fn on_flight(&mut self, frame: &Frame, f: &Flight, fine: &FineState) {
+        if !f.exits {
+            self.take_at(frame, f.from + f.k, fine, "moving", 0);
+        }
+    }
+    fn on_step(&mut self, frame: &Frame, step: &Step, fine: &FineState) {
+        let label = if step.resting { "trapped" } else { "moving" };
+        self.take_at(frame, step.n, fine, label, step.contacts);
+    }
+    /// Snapshots after the end hold the final state.
+    fn on_end(
+        &mut self,
+        frame: &Frame,
+        _n: u64,
+        ending: FinalState,
+        fine: &FineState,
+        contacts: usize,
+    ) {
+        let label = match ending {
+            FinalState::Trapped => "trapped",
+            FinalState::Exited => "exited",
+            FinalState::Free => "moving",
+        };
+        while let Some(&(_, time)) = self.plan.get(self.next) {
+            self.push(frame, time, fine, label, contacts);
+        }
+    }
+}
+
+/// The `positions` table in the paper's frame (z from the bed top, lengths in d_l, speeds
+/// in v_g, times also in t_g).
+pub fn positions_table(p: &[SnapshotRow], d_l: f64, top: f64, v_g: f64, t_g: f64) -> Table {
+    Table::new()
+        .f64("time_s", p.iter().map(|r| r.time).collect())
+        .f64("time_tg", p.iter().map(|r| r.time / t_g).collect())
+        .u64("fine", p.iter().map(|r| r.fine as u64).collect())
+        .f64("x_dl", p.iter().map(|r| r.position.x / d_l).collect())
+        .f64("y_dl", p.iter().map(|r| r.position.y / d_l).collect())
+        .f64(
+            "z_dl",
+            p.iter().map(|r| (r.position.z - top) / d_l).collect(),
+        )
+        .string("state", p.iter().map(|r| r.state.to_string()).collect())
+        .f64("vx_vg", p.iter().map(|r| r.velocity.x / v_g).collect())
+        .f64("vy_vg", p.iter().map(|r| r.velocity.y / v_g).collect())
+        .f64("vz_vg", p.iter().map(|r| r.velocity.z / v_g).collect())
+        .u64("contacts", p.iter().map(|r| r.contacts as u64).collect())
+}

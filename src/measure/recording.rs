@@ -1,0 +1,147 @@
+//! What the percolation engine records for the declared measurements, as engine hooks
+//! (issue #11): the engine knows no measurement; the stage builds [`Recorders`] from
+//! [`Recording`] and merges each fine's records in fine order (thread-count independent).
+
+use super::collisions::{CollisionEvent, CollisionRecorder};
+use super::horizontal_velocity::{HorizontalSample, SampleRecorder};
+use super::positions::{SnapshotRecorder, SnapshotRow, snapshot_steps};
+use crate::bed::Bed;
+use crate::engine::hooks::Hooks;
+use crate::engine::percolation::FineRecord;
+use crate::engine::percolation::{self as engine, EngineError, EngineSettings, EngineStats};
+use crate::scene::{Experiment, Measure, Scene};
+use std::sync::Arc;
+
+/// What the engine must record for the declared measurements (part of its stage key: a
+/// scene without `measure collisions` records no events and pays nothing for them).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Recording {
+    /// Collision events (free → contact transitions), for `collisions` and
+    /// `trapping_probability`.
+    pub collisions: bool,
+    /// v_hor samples, for `horizontal_velocity` and `trapping_probability`.
+    pub horizontal_samples: bool,
+    /// Snapshot times, s (`measure positions`).
+    pub snapshots: Vec<f64>,
+}
+
+impl Recording {
+    /// The records the scene's measurements read.
+    pub fn of(scene: &Scene) -> Self {
+        let mut recording = Recording::default();
+        for measure in &scene.measures {
+            match measure {
+                Measure::Collisions => recording.collisions = true,
+                Measure::HorizontalVelocity { .. } => recording.horizontal_samples = true,
+                Measure::TrappingProbability => {
+                    recording.collisions = true;
+                    recording.horizontal_samples = true;
+                }
+                Measure::Positions { at, .. } => recording.snapshots.extend(at),
+                _ => {}
+            }
+        }
+        recording
+    }
+}
+
+/// The hooks of a [`Recording`]: one optional recorder per record kind (an absent one
+/// costs a predictable branch per hook call).
+#[derive(Clone, Debug)]
+pub struct Recorders {
+    collisions: bool,
+    /// v_hor sampling interval, steps (when sampling).
+    samples: Option<u64>,
+    /// Snapshot plan (when snapshots are asked for).
+    snapshots: Option<Arc<[(u64, f64)]>>,
+}
+
+/// The per-fine recorders.
+pub type FineRecorders = (
+    Option<CollisionRecorder>,
+    (Option<SampleRecorder>, Option<SnapshotRecorder>),
+);
+
+impl Recorders {
+    pub fn new(scene: &Scene, recording: &Recording, settings: &EngineSettings) -> Self {
+        let plan = match scene.experiment {
+            Experiment::Percolation { dt, until, .. } if !recording.snapshots.is_empty() => {
+                Some(snapshot_steps(&recording.snapshots, dt, until).into())
+            }
+            _ => None,
+        };
+        Recorders {
+            collisions: recording.collisions,
+            samples: recording
+                .horizontal_samples
+                .then_some(settings.sample_interval_steps),
+            snapshots: plan,
+        }
+    }
+}
+
+impl Hooks for Recorders {
+    type Fine = FineRecorders;
+    fn fine(&self, index: u32) -> FineRecorders {
+        (
+            self.collisions.then(|| CollisionRecorder::new(index)),
+            (
+                self.samples.map(|i| SampleRecorder::new(index, i)),
+                self.snapshots
+                    .as_ref()
+                    .map(|plan| SnapshotRecorder::new(index, plan.clone())),
+            ),
+        )
+    }
+}
+
+/// Everything a recorded percolation run produces; records sorted by (fine, t), snapshots by
+/// (snapshot time, fine).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PercolationRun {
+    pub fines: Vec<FineRecord>,
+    pub collisions: Vec<CollisionEvent>,
+    pub samples: Vec<HorizontalSample>,
+    pub snapshots: Vec<SnapshotRow>,
+    pub stats: EngineStats,
+}
+
+/// Merge the per-fine records (given in fine order).
+pub fn merge(run: engine::EngineRun<FineRecorders>) -> PercolationRun {
+    let mut out = PercolationRun {
+        fines: run.fines,
+        stats: run.stats,
+        ..Default::default()
+    };
+    let mut snapshots: Vec<Vec<SnapshotRow>> = Vec::new();
+    for (collisions, (samples, positions)) in run.observers {
+        if let Some(c) = collisions {
+            out.collisions.extend(c.events);
+        }
+        if let Some(s) = samples {
+            out.samples.extend(s.samples);
+        }
+        if let Some(p) = positions {
+            for (k, row) in p.rows {
+                if snapshots.len() <= k {
+                    snapshots.resize_with(k + 1, Vec::new);
+                }
+                snapshots[k].push(row);
+            }
+        }
+    }
+    out.snapshots = snapshots.into_iter().flatten().collect();
+    out
+}
+
+/// The percolation engine with the records `recording` asks for.
+pub fn run_percolation(
+    scene: &Scene,
+    bed: &Bed,
+    recording: &Recording,
+    settings: &EngineSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<PercolationRun, EngineError> {
+    let recorders = Recorders::new(scene, recording, settings);
+    engine::run_percolation(scene, bed, &recorders, settings, progress).map(merge)
+}
