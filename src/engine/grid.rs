@@ -284,6 +284,11 @@ impl BedGrid {
         self.bottom
     }
 
+    /// Periodic box `[Lx, Ly]` (m).
+    pub fn box_xy(&self) -> [f64; 2] {
+        self.box_xy
+    }
+
     /// Fine radius the grid was built for (m).
     pub fn fine_radius(&self) -> f64 {
         self.fine_radius

@@ -4,6 +4,7 @@
 pub mod collisions;
 pub mod contact_fraction;
 pub mod critical_velocity;
+pub mod energy;
 pub mod force_curve;
 pub mod horizontal_velocity;
 pub mod positions;

@@ -3,6 +3,7 @@
 //! [`Recording`] and merges each fine's records in fine order (thread-count independent).
 
 use super::collisions::{CollisionEvent, CollisionRecorder};
+use super::energy::{EnergyRecorder, EnergyScales};
 use super::horizontal_velocity::{HorizontalSample, SampleRecorder};
 use super::positions::{SnapshotRecorder, SnapshotRow, snapshot_steps};
 use crate::bed::Bed;
@@ -23,6 +24,11 @@ pub struct Recording {
     pub horizontal_samples: bool,
     /// Snapshot times, s (`measure positions`).
     pub snapshots: Vec<f64>,
+    /// The per-fine energy account ([`super::energy`]; opt-in: one neighbour query per
+    /// integrated step). Left out of the key when off, so keys of runs without it are
+    /// unchanged.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub energy: bool,
 }
 
 impl Recording {
@@ -54,11 +60,13 @@ pub struct Recorders {
     samples: Option<u64>,
     /// Snapshot plan (when snapshots are asked for).
     snapshots: Option<Arc<[(u64, f64)]>>,
+    /// Energy account constants (when asked for).
+    energy: Option<EnergyScales>,
 }
 
 /// The per-fine recorders.
 pub type FineRecorders = (
-    Option<CollisionRecorder>,
+    (Option<CollisionRecorder>, Option<EnergyRecorder>),
     (Option<SampleRecorder>, Option<SnapshotRecorder>),
 );
 
@@ -76,6 +84,7 @@ impl Recorders {
                 .horizontal_samples
                 .then_some(settings.sample_interval_steps),
             snapshots: plan,
+            energy: recording.energy.then(|| EnergyScales::of(scene)),
         }
     }
 }
@@ -84,7 +93,10 @@ impl Hooks for Recorders {
     type Fine = FineRecorders;
     fn fine(&self, index: u32) -> FineRecorders {
         (
-            self.collisions.then(|| CollisionRecorder::new(index)),
+            (
+                self.collisions.then(|| CollisionRecorder::new(index)),
+                self.energy.map(EnergyRecorder::new),
+            ),
             (
                 self.samples.map(|i| SampleRecorder::new(index, i)),
                 self.snapshots
@@ -103,6 +115,9 @@ pub struct PercolationRun {
     pub collisions: Vec<CollisionEvent>,
     pub samples: Vec<HorizontalSample>,
     pub snapshots: Vec<SnapshotRow>,
+    /// Worst energy excess over all fines, m_f g d_l ([`super::energy`]; `None` when not
+    /// recorded or no step was integrated).
+    pub energy_excess_max: Option<f64>,
     pub stats: EngineStats,
 }
 
@@ -114,9 +129,12 @@ pub fn merge(run: engine::EngineRun<FineRecorders>) -> PercolationRun {
         ..Default::default()
     };
     let mut snapshots: Vec<Vec<SnapshotRow>> = Vec::new();
-    for (collisions, (samples, positions)) in run.observers {
+    for ((collisions, energy), (samples, positions)) in run.observers {
         if let Some(c) = collisions {
             out.collisions.extend(c.events);
+        }
+        if let Some(x) = energy.as_ref().and_then(EnergyRecorder::worst_excess_mgdl) {
+            out.energy_excess_max = Some(out.energy_excess_max.map_or(x, |m: f64| m.max(x)));
         }
         if let Some(s) = samples {
             out.samples.extend(s.samples);

@@ -302,7 +302,14 @@ pub fn percolation(
                 "max_overlap_df".into(),
                 number(stats.max_overlap / scene.scales.d_f),
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(recording.energy.then(|| {
+            // NaN (null) when no step was integrated.
+            let x = run.energy_excess_max.unwrap_or(f64::NAN);
+            ("energy_excess_max".to_string(), number(x))
+        }))
+        .collect(),
     })
 }
 

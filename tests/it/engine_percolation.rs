@@ -14,6 +14,7 @@ fn all_records() -> Recording {
         collisions: true,
         horizontal_samples: true,
         snapshots: vec![],
+        energy: false,
     }
 }
 

@@ -19,6 +19,7 @@ mod dsl_broken;
 mod dsl_scenarios;
 mod engine_percolation;
 mod engine_quickstart;
+mod hard_cases;
 mod input_limits;
 mod outputs_concurrency;
 mod pair_outcomes;

@@ -1,0 +1,128 @@
+//! The energy account of each fine (issue #9), as an engine hook: kinetic (translation and
+//! rotation) + gravitational + the normal law's stored energy U(δ) of every overlap
+//! (elastic and cohesive, docs/physics.md §2), against the energy at release.
+//!
+//! Every contact force other than the normal law's is a dashpot, a Coulomb slider or a
+//! spring whose stored energy is ≥ 0 (docs/physics.md §3–§6), so with D(t) ≥ 0 the energy
+//! dissipated so far and S(t) ≥ 0 the energy held in tangential, rolling and twisting
+//! springs, exact dynamics give `E(t) = E_release − D(t) − S(t) ≤ E_release`. The observer
+//! reports the worst excess `max_t (E(t) − E_release)` per fine, in m_f g d_l: energy the
+//! integrator created. It is a one-sided account: dissipation and spring energy are not
+//! tallied term by term, so an error that is absorbed by a spring or hidden in dissipation
+//! is not seen (a lower bound on the imbalance).
+//!
+//! Cost: one neighbour query and one U(δ) per integrated step (free flight is exact and
+//! skipped), so it is opt-in ([`Recording::energy`](super::recording::Recording)).
+
+use crate::engine::fine::FineState;
+use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
+use crate::physics::contact::normal::{AnyNormal, NormalModel};
+use crate::physics::params::PairConstants;
+use crate::scene::Scene;
+
+/// The constants of the account, shared by every fine of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnergyScales {
+    pub law: AnyNormal,
+    /// R_l + R_f, m.
+    pub reach: f64,
+    pub mass: f64,
+    pub inertia: f64,
+    /// g, m/s².
+    pub g: f64,
+    /// m_f g d_l, J (the unit of the reported excess).
+    pub unit: f64,
+}
+
+impl EnergyScales {
+    pub fn of(scene: &Scene) -> Self {
+        let c = PairConstants::new(&scene.large, &scene.fine);
+        EnergyScales {
+            law: AnyNormal::new(&scene.contact.normal, &c),
+            reach: c.fine_radius + c.large_radius,
+            mass: c.fine_mass,
+            inertia: c.fine_inertia,
+            g: scene.scales.g,
+            unit: c.fine_mass * scene.scales.g * scene.scales.d_l,
+        }
+    }
+
+    /// E = ½ m v² + ½ I ω² + m g z + Σ U(δ_i) over the spheres the fine overlaps, J.
+    pub fn energy(&self, frame: &Frame, fine: &FineState) -> f64 {
+        let mut stored = 0.0;
+        frame.grid.candidates(fine.position, |_, centre| {
+            let overlap = self.reach - (fine.position - centre).length();
+            // δ > 0: a JKR neck stretched to δ < 0 (U > 0) is left out, which can only
+            // lower E (the account stays one-sided).
+            if overlap > 0.0 {
+                stored += self.law.potential(overlap);
+            }
+        });
+        0.5 * self.mass * fine.velocity.length_squared()
+            + 0.5 * self.inertia * fine.angular_velocity.length_squared()
+            + self.mass * self.g * fine.position.z
+            + stored
+    }
+}
+
+/// One fine's account.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnergyRecorder {
+    scales: EnergyScales,
+    release: f64,
+    /// Worst `E(t) − E_release` seen at an integrated step, J (−∞ before any).
+    pub worst_excess: f64,
+    /// Integrated steps checked.
+    pub checked: u64,
+}
+
+impl EnergyRecorder {
+    pub fn new(scales: EnergyScales) -> Self {
+        EnergyRecorder {
+            scales,
+            release: f64::NAN,
+            worst_excess: f64::NEG_INFINITY,
+            checked: 0,
+        }
+    }
+
+    /// The worst excess in m_f g d_l (`None` when no step was integrated).
+    pub fn worst_excess_mgdl(&self) -> Option<f64> {
+        (self.checked > 0).then(|| self.worst_excess / self.scales.unit)
+    }
+
+    fn check(&mut self, frame: &Frame, fine: &FineState) {
+        let e = self.scales.energy(frame, fine);
+        // A non-finite energy is itself the worst imbalance (the engine stops on it).
+        let excess = if e.is_finite() {
+            e - self.release
+        } else {
+            f64::INFINITY
+        };
+        self.worst_excess = self.worst_excess.max(excess);
+        self.checked += 1;
+    }
+}
+
+impl FineHooks for EnergyRecorder {
+    fn on_release(&mut self, frame: &Frame, fine: &FineState) {
+        self.release = self.scales.energy(frame, fine);
+    }
+    /// Free flight is the exact parabola: energy is conserved there up to round-off, and
+    /// the next integrated step checks the state it leads to.
+    fn on_flight(&mut self, _frame: &Frame, _flight: &Flight, _fine: &FineState) {}
+    fn on_step(&mut self, frame: &Frame, _step: &Step, fine: &FineState) {
+        self.check(frame, fine);
+    }
+    /// The final state too (the step that retires or exits a fine has no `on_step`).
+    fn on_end(
+        &mut self,
+        frame: &Frame,
+        _n: u64,
+        _ending: crate::engine::percolation::FinalState,
+        fine: &FineState,
+        _contacts: usize,
+    ) {
+        self.check(frame, fine);
+    }
+}

@@ -1,0 +1,472 @@
+//! Hard cases of issue #9 through the real percolation engine, watched by engine hooks
+//! (issue #11): each against an analytic result (a static equilibrium, energy
+//! conservation, a sticking threshold far above the impact speed) with its tolerance
+//! justified where it is asserted.
+
+use glam::DVec3;
+use percolate::bed::Bed;
+use percolate::dsl::load_source;
+use percolate::engine::fine::FineState;
+use percolate::engine::hooks::{FineHooks, Frame, Hooks, Step};
+use percolate::engine::percolation::{EngineError, EngineSettings, FinalState, run_percolation};
+use percolate::measure::energy::{EnergyRecorder, EnergyScales};
+use percolate::physics::params::PairConstants;
+use percolate::scene::{Experiment, Scene};
+use std::path::Path;
+
+/// A percolation scene (glass, d_l = 4 mm, d_f = d_l/7) with the given contact block body,
+/// Young's modulus, count and `until`; the default adaptive integrator at dt = 0.1 t_c.
+fn scene(contact: &str, young: &str, count: u32, until_tg: f64) -> Scene {
+    let source = format!(
+        r#"name = "hard-case"
+seed = 7
+material glass {{ density = 2500 kg/m^3  young = {young}  poisson = 0.17 }}
+particle large {{ material = glass  diameter = 4 mm }}
+particle fine  {{ material = glass  diameter = 4 mm / 7 }}
+contact fine large {{ {contact} }}
+bed {{ particle = large  box = [3, 3, 2] * d_l  solid_fraction = 0.3 }}
+percolation {{ fines = fine  count = {count}  release = d_f + d_l  until = {until_tg} t_g  dt = 0.1 t_c }}
+"#
+    );
+    let scenario = load_source(Path::new("hard-case.scn"), &source, &[])
+        .unwrap_or_else(|d| panic!("hard-case scenario does not check: {d:?}"));
+    scenario.points.into_iter().next().unwrap()
+}
+
+/// One layer of spheres on a square lattice of spacing `s` (in d_l), `n × n` in a periodic
+/// box of side `n s`, centres at (i s, (j + ½) s, d_l/2): the pores sit at ((i + ½) s, j s),
+/// so the row of pores at y = 0 straddles the periodic boundary (and a column of spheres
+/// the x boundary).
+fn lattice(scene: &Scene, n: usize, s: f64) -> Bed {
+    let d = scene.large.diameter;
+    let mut centres = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            centres.push(DVec3::new(
+                i as f64 * s * d,
+                (j as f64 + 0.5) * s * d,
+                0.5 * d,
+            ));
+        }
+    }
+    Bed {
+        diameters: vec![d; centres.len()],
+        centres,
+        box_size: [n as f64 * s * d, n as f64 * s * d, 2.0 * d],
+    }
+}
+
+fn set_until_steps(scene: &mut Scene, steps: f64) {
+    if let Experiment::Percolation { until, dt, .. } = &mut scene.experiment {
+        *until = steps * *dt;
+    }
+}
+
+/// Test observer: the energy relative to release at every integrated step (two-sided),
+/// contacts per step, crossings of the periodic boundary while in contact.
+#[derive(Clone, Debug)]
+struct Watch {
+    scales: EnergyScales,
+    release: f64,
+    /// Extremes of E(t) − E_release, J.
+    low: f64,
+    high: f64,
+    /// The energy error at each contact end, J (for the drift test).
+    at_separation: Vec<f64>,
+    touching: bool,
+    multi_contact_steps: u64,
+    /// Periodic cell of the last in-contact step, and crossings seen while in contact.
+    cell: Option<(i64, i64)>,
+    boundary_crossings: u32,
+    steps: u64,
+}
+
+impl FineHooks for Watch {
+    fn on_release(&mut self, frame: &Frame, fine: &FineState) {
+        self.release = self.scales.energy(frame, fine);
+    }
+    fn on_step(&mut self, frame: &Frame, step: &Step, fine: &FineState) {
+        let e = self.scales.energy(frame, fine) - self.release;
+        self.low = self.low.min(e);
+        self.high = self.high.max(e);
+        if self.touching && !step.touching {
+            self.at_separation.push(e);
+        }
+        self.touching = step.touching;
+        self.steps += 1;
+        if step.contacts >= 2 {
+            self.multi_contact_steps += 1;
+        }
+        let wrapped = frame.grid.wrap(fine.position);
+        let l = fine.position - wrapped;
+        let cell = (
+            (l.x / frame.grid.box_xy()[0]).round() as i64,
+            (l.y / frame.grid.box_xy()[1]).round() as i64,
+        );
+        if step.touching {
+            if self.cell.is_some_and(|c| c != cell) {
+                self.boundary_crossings += 1;
+            }
+            self.cell = Some(cell);
+        } else {
+            self.cell = None;
+        }
+    }
+}
+
+struct WatchAll(EnergyScales);
+
+impl Hooks for WatchAll {
+    type Fine = Watch;
+    fn fine(&self, _index: u32) -> Watch {
+        Watch {
+            scales: self.0,
+            release: f64::NAN,
+            low: 0.0,
+            high: 0.0,
+            at_separation: Vec::new(),
+            touching: false,
+            multi_contact_steps: 0,
+            cell: None,
+            boundary_crossings: 0,
+            steps: 0,
+        }
+    }
+}
+
+struct Energy(EnergyScales);
+
+impl Hooks for Energy {
+    type Fine = EnergyRecorder;
+    fn fine(&self, _index: u32) -> EnergyRecorder {
+        EnergyRecorder::new(self.0)
+    }
+}
+
+const FRICTIONLESS_ELASTIC: &str = "normal = hertz  damping = restitution(1)";
+
+/// e_n = 1, no friction: every force is conservative, so E(t) = E_release exactly and the
+/// account is two-sided. Fines bounce for 100 t_g in the pores of a lattice (pores on the
+/// periodic boundaries), cross the boundary while in contact and touch two spheres at once.
+/// Bounds: the adaptive integrator loses ≈ 8.7e-7 of the impact energy per bounce
+/// (README, accuracy.rs), ≈ 1e-6 m_f g d_l per impact; at contact ends (complete
+/// impacts) no fine may be above its release energy by more than that, over the ≲ 100
+/// contacts of a fine the drift stays below 1e-3 m_f g d_l, and inside a contact the
+/// sub-step error may transiently reach 1e-4 m_f g d_l (measured: 2.2e-5; it cancels by
+/// the contact's end).
+#[test]
+fn elastic_frictionless_fines_conserve_energy_across_the_boundary_and_in_pores() {
+    let s = scene(FRICTIONLESS_ELASTIC, "10 MPa", 12, 100.0);
+    let bed = lattice(&s, 4, 0.75);
+    let scales = EnergyScales::of(&s);
+    let run = run_percolation(
+        &s,
+        &bed,
+        &WatchAll(scales),
+        &EngineSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    let unit = scales.unit;
+    let (mut crossings, mut multi) = (0, 0);
+    for (w, f) in run.observers.iter().zip(&run.fines) {
+        println!(
+            "fine {}: E − E0 in [{:.3e}, {:.3e}] m g d_l over {} steps, {} contacts, {} crossings, {} two-sphere steps",
+            f.fine,
+            w.low / unit,
+            w.high / unit,
+            w.steps,
+            f.collisions,
+            w.boundary_crossings,
+            w.multi_contact_steps
+        );
+        let gain_at_ends = w
+            .at_separation
+            .iter()
+            .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        assert!(gain_at_ends / unit < 1e-6, "fine {} gained energy", f.fine);
+        assert!(w.high / unit < 1e-4, "fine {}: in-contact excess", f.fine);
+        assert!(w.low / unit > -1e-3, "fine {} drifted", f.fine);
+        crossings += w.boundary_crossings;
+        multi += w.multi_contact_steps;
+        assert_ne!(
+            f.state,
+            FinalState::Trapped,
+            "an elastic fine cannot come to rest"
+        );
+    }
+    assert!(
+        crossings > 0,
+        "no fine crossed the periodic boundary in contact"
+    );
+    assert!(multi > 0, "no fine touched two spheres at once");
+}
+
+/// No secular drift: the energy error at contact ends, over the first and the last third
+/// of each fine's contacts, stays within the per-bounce bound times the contacts so far
+/// (a drift that grows faster than linearly, or a gain, fails). Measured with the test
+/// above's setting; a linear loss of ≈ 8.7e-7 per bounce is the known shortfall (README).
+#[test]
+fn elastic_energy_error_grows_at_most_linearly_with_the_bounces() {
+    let s = scene(FRICTIONLESS_ELASTIC, "10 MPa", 6, 100.0);
+    let bed = lattice(&s, 4, 0.75);
+    let scales = EnergyScales::of(&s);
+    let run = run_percolation(
+        &s,
+        &bed,
+        &WatchAll(scales),
+        &EngineSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    for w in &run.observers {
+        let e = &w.at_separation;
+        if e.len() < 30 {
+            continue;
+        }
+        let n = e.len() as f64;
+        // Bound per bounce: 2e-6 m_f g d_l, twice the measured loss at v_g (impacts in the
+        // lattice reach ≈ 1.5 v_g, energy ∝ v²).
+        let per_bounce = 2e-6 * scales.unit;
+        let last = e[e.len() - 1].abs();
+        println!(
+            "{} separations, error at the last {:.3e} m g d_l ({:.3e} per bounce)",
+            e.len(),
+            last / scales.unit,
+            last / scales.unit / n
+        );
+        assert!(last <= per_bounce * n, "drift beyond linear: {last:e} J");
+        for (k, x) in e.iter().enumerate() {
+            assert!(x.abs() <= per_bounce * (k + 1) as f64 + 1e-6 * scales.unit);
+        }
+    }
+}
+
+/// A frictionless Hertz fine comes to rest in the pore of four spheres (square lattice,
+/// spacing 0.75 d_l: the pore centre is a minimum of the potential) and stays there for 10⁶
+/// steps (not retired). Analytic equilibrium: 4 K δ^{3/2} cos θ = m g with
+/// D = R_l + R_f − δ, cos θ = √(D² − s²/2)/D, solved by bisection to 1e-15 relative.
+/// Bounds: horizontal position within 1e-9 d_l of the pore centre and δ within 1e-6 of
+/// δ_eq (the damped rest converges geometrically; 10⁶ steps leave round-off only), energy
+/// never above release by more than 1e-6 m_f g d_l.
+#[test]
+fn a_fine_rests_in_a_pore_throat_for_a_million_steps() {
+    let mut s = scene(
+        "normal = hertz  damping = restitution(0.5)",
+        "10 MPa",
+        3,
+        1.0,
+    );
+    set_until_steps(&mut s, 1e6);
+    let spacing = 0.75;
+    let bed = lattice(&s, 4, spacing);
+    let settings = EngineSettings {
+        retire: false,
+        ..EngineSettings::default()
+    };
+    let scales = EnergyScales::of(&s);
+    let run = run_percolation(&s, &bed, &Energy(scales), &settings, &|_| {}).unwrap();
+    let c = PairConstants::new(&s.large, &s.fine);
+    let d_l = s.scales.d_l;
+    let (reach, half_diag) = (c.fine_radius + c.large_radius, spacing * d_l / 2f64.sqrt());
+    let weight = c.fine_mass * s.scales.g;
+    let net = |delta: f64| {
+        let d = reach - delta;
+        4.0 * c.hertz_stiffness * delta.powf(1.5) * (d * d - half_diag * half_diag).sqrt() / d
+            - weight
+    };
+    let (mut lo, mut hi) = (0.0, 1e-3 * d_l);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if net(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    let delta_eq = 0.5 * (lo + hi);
+    let z_eq = 0.5 * d_l + ((reach - delta_eq).powi(2) - half_diag * half_diag).sqrt();
+    for (f, e) in run.fines.iter().zip(&run.observers) {
+        // Pore centres at ((i + ½) s, j s): the offset from the nearest, in s.
+        let offset = |x: f64| {
+            let u = (x / (spacing * d_l)).fract();
+            if u > 0.5 { u - 1.0 } else { u }
+        };
+        let (px, py) = (
+            offset(f.position.x - 0.5 * spacing * d_l),
+            offset(f.position.y),
+        );
+        let dz = f.position.z - z_eq;
+        println!(
+            "fine {}: {:?}, {} contacts, pore offset ({:.2e}, {:.2e}) s, dz/δ_eq = {:.2e}, excess {:?}",
+            f.fine,
+            f.state,
+            f.contacts_at_end,
+            px,
+            py,
+            dz / delta_eq,
+            e.worst_excess_mgdl()
+        );
+        assert_eq!((f.state, f.contacts_at_end), (FinalState::Trapped, 4));
+        assert!(px.abs() * spacing < 1e-9 && py.abs() * spacing < 1e-9);
+        assert!(
+            dz.abs() < 1e-6 * delta_eq,
+            "dz = {dz:e} m, δ_eq = {delta_eq:e} m"
+        );
+        assert!(e.worst_excess_mgdl().unwrap() < 1e-6);
+    }
+}
+
+/// Bo = 1000: the sticking speed is far above any impact speed in a 2 d_l fall
+/// (v_cr grows with Bo; at Bo 8 it is already ≈ 0.3 v_g), so every fine sticks at its first
+/// contact: one collision each, all trapped, and no energy created beyond 1e-6 m_f g d_l
+/// (the cohesive well is deep: U reaches −F_c δ ≈ −10³ m g δ).
+#[test]
+fn bond_1000_every_fine_sticks_at_first_contact_without_energy_gain() {
+    let s = scene(
+        "normal = dmt(bond = 1000)  damping = restitution(0.8)  tangential = mindlin(friction = 0.1)  rolling = sds(friction = 0.5)",
+        "10 MPa",
+        24,
+        30.0,
+    );
+    let bed = lattice(&s, 4, 0.75);
+    let scales = EnergyScales::of(&s);
+    let run = run_percolation(
+        &s,
+        &bed,
+        &Energy(scales),
+        &EngineSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    for (f, e) in run.fines.iter().zip(&run.observers) {
+        assert_eq!((f.state, f.collisions), (FinalState::Trapped, 1), "{f:?}");
+        let excess = e.worst_excess_mgdl().unwrap();
+        assert!(excess < 1e-6, "fine {}: excess {excess:e}", f.fine);
+    }
+}
+
+/// e_n = 0.01 and e_n = 1, E = 1 GPa: no NaN, no energy created beyond 1e-6 m_f g d_l
+/// (contacts only dissipate; the bound is one adaptive bounce's error), largest overlap
+/// below the 5 % blow-up bound. At e_n = 0.01 with Bo 8 the sticking speed is far above
+/// the impact speed (v_cr grows as e_n falls), so most fines never leave their first
+/// contact (a fine may still slide off a sphere and land again: at least 3/4 with one).
+#[test]
+fn extreme_restitution_and_stiff_material_create_no_energy() {
+    let cases = [
+        (
+            "normal = dmt(bond = 8)  damping = restitution(0.01)  tangential = mindlin(friction = 0.1)",
+            "10 MPa",
+            true,
+        ),
+        (
+            "normal = dmt(bond = 8)  damping = restitution(1)  tangential = mindlin(friction = 0.1)",
+            "10 MPa",
+            false,
+        ),
+        (
+            "normal = dmt(bond = 8)  damping = restitution(0.8)  tangential = mindlin(friction = 0.1)",
+            "1 GPa",
+            false,
+        ),
+    ];
+    for (contact, young, all_trap) in cases {
+        let s = scene(contact, young, 12, 40.0);
+        let bed = lattice(&s, 4, 0.75);
+        let scales = EnergyScales::of(&s);
+        let run = run_percolation(
+            &s,
+            &bed,
+            &Energy(scales),
+            &EngineSettings::default(),
+            &|_| {},
+        )
+        .unwrap_or_else(|e| panic!("{contact}, {young}: {e}"));
+        let worst = run
+            .observers
+            .iter()
+            .filter_map(EnergyRecorder::worst_excess_mgdl)
+            .fold(f64::NEG_INFINITY, f64::max);
+        println!(
+            "{contact}, E = {young}: worst excess {worst:.3e} m g d_l, max overlap {:.3e} d_f",
+            run.stats.max_overlap / s.scales.d_f
+        );
+        assert!(worst < 1e-6 && worst.is_finite());
+        assert!(run.stats.max_overlap / s.scales.d_f < 0.05);
+        assert!(run.fines.iter().all(|f| f.position.is_finite()));
+        if all_trap {
+            let single = run.fines.iter().filter(|f| f.collisions == 1).count();
+            assert!(4 * single >= 3 * run.fines.len(), "{:?}", run.fines);
+        }
+    }
+}
+
+/// E = 0.1 MPa: a fine hitting at ≈ v_g overlaps ≈ 1 % d_f × 100^{2/5} ≈ 6 % d_f, past
+/// the 5 % bound, and that overlap is what the force law gives: the run stops, and the
+/// message names a soft material, not the time step.
+#[test]
+fn a_soft_material_is_named_as_the_cause_not_dt() {
+    let s = scene(
+        "normal = dmt(bond = 8)  damping = restitution(0.8)  tangential = mindlin(friction = 0.1)",
+        "0.1 MPa",
+        12,
+        40.0,
+    );
+    let bed = lattice(&s, 4, 0.75);
+    let err = run_percolation(&s, &bed, &(), &EngineSettings::default(), &|_| {}).unwrap_err();
+    let message = err.to_string();
+    println!("{message}");
+    assert!(matches!(err, EngineError::BlowUp { .. }));
+    assert!(message.contains("physical") && message.contains("young"));
+    assert!(!message.contains("reduce dt"));
+}
+
+/// A fine released inside a sphere (release plane 0.2 d_l above the highest centre, below
+/// R_l + R_f = 0.57 d_l): a clear error before any step, naming the fine, the sphere and
+/// the smallest valid release; through the CLI, exit code 1.
+#[test]
+fn a_fine_released_overlapping_a_sphere_is_a_clear_error() {
+    let mut s = scene(
+        "normal = hertz  damping = restitution(0.8)",
+        "10 MPa",
+        50,
+        5.0,
+    );
+    if let Experiment::Percolation { release, .. } = &mut s.experiment {
+        *release = 0.2 * s.scales.d_l;
+    }
+    let bed = lattice(&s, 4, 0.75);
+    let err = run_percolation(&s, &bed, &(), &EngineSettings::default(), &|_| {}).unwrap_err();
+    let message = err.to_string();
+    assert!(
+        matches!(err, EngineError::ReleaseOverlap { .. }),
+        "{message}"
+    );
+    assert!(message.contains("released inside bed sphere") && message.contains("release ≥"));
+
+    let dir = std::env::temp_dir().join(format!("percolate-hard-release-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("inside.scn");
+    std::fs::write(
+        &file,
+        r#"name = "inside"
+seed = 1
+material glass { density = 2500 kg/m^3  young = 10 MPa  poisson = 0.17 }
+particle large { material = glass  diameter = 4 mm }
+particle fine  { material = glass  diameter = 4 mm / 7 }
+contact fine large { normal = hertz  damping = restitution(0.8) }
+bed { particle = large  box = [4, 4, 3] * d_l  solid_fraction = 0.5 }
+percolation { fines = fine  count = 200  release = 0.1 d_l  until = 5 t_g  dt = 0.1 t_c }
+measure trap_depth { below = -2 d_l  bins = 10 }
+"#,
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_percolate"))
+        .args(["run", file.to_str().unwrap(), "--quiet", "--out"])
+        .arg(dir.join("out"))
+        .arg("--cache")
+        .arg(dir.join("cache"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!("{stderr}");
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("released inside bed sphere"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
