@@ -470,3 +470,34 @@ measure trap_depth { below = -2 d_l  bins = 10 }
     assert!(stderr.contains("released inside bed sphere"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Cost of the energy account against no observer, on the quickstart's contact model and a
+/// generated 8×8×12 d_l bed, 300 fines, same run (timing only, so ignored):
+/// `cargo test --release --test it hard_cases::energy_account_cost -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn energy_account_cost() {
+    use crate::engine_support::{Knobs, bed_of, scene as knob_scene};
+    let s = knob_scene(&Knobs {
+        count: 300,
+        bed: [8.0, 8.0, 12.0],
+        ..Default::default()
+    });
+    let bed = bed_of(&s);
+    let scales = EnergyScales::of(&s);
+    let settings = EngineSettings::default();
+    for _ in 0..2 {
+        let t = std::time::Instant::now();
+        let bare = run_percolation(&s, &bed, &(), &settings, &|_| {}).unwrap();
+        let plain = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        let with = run_percolation(&s, &bed, &Energy(scales), &settings, &|_| {}).unwrap();
+        let energy = t.elapsed().as_secs_f64();
+        assert_eq!(bare.fines, with.fines, "observing changes nothing");
+        println!(
+            "no observer {plain:.3} s, energy account {energy:.3} s (×{:.3}), {} integrated steps",
+            energy / plain,
+            bare.stats.contact_steps
+        );
+    }
+}
