@@ -24,9 +24,7 @@ pub mod report;
 pub mod schemes;
 
 use crate::bed::{self, Bed};
-use crate::engine::percolation::{
-    EngineSettings, EngineStats, FinalState, Recording, run_percolation,
-};
+use crate::engine::percolation::{EngineSettings, EngineStats, FinalState, run_percolation};
 use crate::measure::trap_depth;
 use crate::scene::{BedSpec, Experiment, Integrator, Scene};
 use kernel::ImpactError;
@@ -278,8 +276,7 @@ fn percolate(scene: &Scene, bed: &Bed, exact_free_flight: bool) -> Result<RunNum
         exact_free_flight,
         ..EngineSettings::default()
     };
-    let run = run_percolation(scene, bed, &Recording::default(), &settings, &|_| {})
-        .map_err(|e| e.to_string())?;
+    let run = run_percolation(scene, bed, &(), &settings, &|_| {}).map_err(|e| e.to_string())?;
     Ok(RunNumbers {
         trap: trap_numbers(scene, bed, &run.fines),
         stats: run.stats,

@@ -4,8 +4,11 @@
 pub mod collisions;
 pub mod contact_fraction;
 pub mod critical_velocity;
+pub mod energy;
 pub mod force_curve;
 pub mod horizontal_velocity;
+pub mod positions;
+pub mod recording;
 pub mod restitution;
 pub mod trap_depth;
 pub mod trapping_probability;

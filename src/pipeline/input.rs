@@ -8,7 +8,7 @@
 
 use serde::Serialize;
 
-use crate::engine::percolation::Recording;
+use crate::measure::recording::Recording;
 use crate::scene::{BedSpec, ContactSpec, Experiment, Measure, Particle, Scene};
 
 /// What one stage receives.
