@@ -405,7 +405,7 @@ fn run(
                 missing
             ));
         }
-        match pipeline::write_outputs_with(scenario, &outputs, &records, &provenance, &out_dir) {
+        match report::write_outputs_with(scenario, &outputs, &records, &provenance, &out_dir) {
             Ok(_) => {
                 if !missing.is_empty() {
                     report_missing(scenario, &missing, cluster);

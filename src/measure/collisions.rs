@@ -7,6 +7,7 @@
 //! free interval shorter than 10 Δt (≈ t_c), i.e. micro-rebounds.
 
 use super::{MeasureOutput, Scalar};
+use crate::tables::schema;
 
 /// `k d_l` and its debounced variant from the event columns (`z_dl`, `free_before_s`) and
 /// the fines' final heights (exited fines clamped to the bottom).
@@ -44,8 +45,8 @@ pub fn output(k_dl: f64, k_dl_debounced: f64) -> MeasureOutput {
     MeasureOutput {
         tables: vec![],
         scalars: vec![
-            ("k_dl".into(), Scalar::Number(k_dl)),
-            ("k_dl_debounced".into(), Scalar::Number(k_dl_debounced)),
+            (schema::summary::K_DL.into(), Scalar::Number(k_dl)),
+            (schema::summary::K_DL_DEBOUNCED.into(), Scalar::Number(k_dl_debounced)),
         ],
     }
 }

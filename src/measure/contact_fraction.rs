@@ -2,12 +2,13 @@
 //! sphere (docs/physics.md §11.6; all trapped fines, not only those below z0).
 
 use super::{MeasureOutput, Scalar};
+use crate::tables::schema;
 
 pub fn single_contact_fraction(state: &[String], contacts_at_end: &[u64]) -> (f64, usize) {
     let trapped: Vec<u64> = state
         .iter()
         .zip(contacts_at_end)
-        .filter(|(s, _)| *s == "trapped")
+        .filter(|(s, _)| *s == schema::fines::TRAPPED)
         .map(|(_, &c)| c)
         .collect();
     let single = trapped.iter().filter(|&&c| c == 1).count();
@@ -22,7 +23,7 @@ pub fn single_contact_fraction(state: &[String], contacts_at_end: &[u64]) -> (f6
 pub fn output(fraction: f64) -> MeasureOutput {
     MeasureOutput {
         tables: vec![],
-        scalars: vec![("single_contact_fraction".into(), Scalar::Number(fraction))],
+        scalars: vec![(schema::summary::SINGLE_CONTACT_FRACTION.into(), Scalar::Number(fraction))],
     }
 }
 

@@ -4,14 +4,15 @@
 use super::{MeasureOutput, Scalar};
 use crate::physics::collision::NormalCollision;
 use crate::scene::Scene;
+use crate::tables::schema;
 
 pub fn critical_velocity(scene: &Scene) -> MeasureOutput {
     let v_cr = NormalCollision::from_scene(scene).critical_velocity().v_cr;
     MeasureOutput {
         tables: vec![],
         scalars: vec![
-            ("v_cr_ms".into(), Scalar::Number(v_cr)),
-            ("v_cr_vg".into(), Scalar::Number(v_cr / scene.scales.v_g)),
+            (schema::summary::V_CR_MS.into(), Scalar::Number(v_cr)),
+            (schema::summary::V_CR_VG.into(), Scalar::Number(v_cr / scene.scales.v_g)),
         ],
     }
 }

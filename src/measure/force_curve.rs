@@ -5,6 +5,7 @@ use super::MeasureOutput;
 use crate::physics::collision::force_curve as sample_force_law;
 use crate::scene::{Measure, Scene};
 use crate::tables::Table;
+use crate::tables::schema::force_curve as fc;
 
 pub fn force_curve(scene: &Scene) -> MeasureOutput {
     let overlaps: &[f64] = scene
@@ -19,22 +20,22 @@ pub fn force_curve(scene: &Scene) -> MeasureOutput {
     let weight = scene.fine.mass() * scene.scales.g;
     let d_f = scene.scales.d_f;
     let table = Table::new()
-        .f64("overlap_m", samples.iter().map(|s| s.overlap).collect())
+        .f64(fc::OVERLAP_M, samples.iter().map(|s| s.overlap).collect())
         .f64(
-            "overlap_df",
+            fc::OVERLAP_DF,
             samples.iter().map(|s| s.overlap / d_f).collect(),
         )
-        .f64("force_n", samples.iter().map(|s| s.force).collect())
+        .f64(fc::FORCE_N, samples.iter().map(|s| s.force).collect())
         .f64(
-            "force_over_weight",
+            fc::FORCE_OVER_WEIGHT,
             samples.iter().map(|s| s.force / weight).collect(),
         )
         .string(
-            "branch",
+            fc::BRANCH,
             samples.iter().map(|s| s.branch.to_string()).collect(),
         );
     MeasureOutput {
-        tables: vec![("force_curve".into(), table)],
+        tables: vec![(fc::TABLE.into(), table)],
         scalars: vec![],
     }
 }

@@ -4,6 +4,7 @@
 
 use super::{MeasureOutput, Scalar};
 use crate::tables::Table;
+use crate::tables::schema::{self, horizontal_velocity as hv};
 
 /// PDF over `bins` equal bins of v_hor/v_g on [0, max]; returns (centres, pdf_free, pdf_all).
 pub fn pdf(
@@ -87,12 +88,12 @@ pub fn cdf_at(
 pub fn output(centres: Vec<f64>, pdf_free: Vec<f64>, pdf_all: Vec<f64>) -> MeasureOutput {
     let v_peak = peak(&centres, &pdf_free);
     let table = Table::new()
-        .f64("v_hor_vg", centres)
-        .f64("pdf", pdf_free)
-        .f64("pdf_with_contacts", pdf_all);
+        .f64(hv::V_HOR_VG, centres)
+        .f64(hv::PDF, pdf_free)
+        .f64(hv::PDF_WITH_CONTACTS, pdf_all);
     MeasureOutput {
-        tables: vec![("horizontal_velocity".into(), table)],
-        scalars: vec![("v_hor_peak_vg".into(), Scalar::Number(v_peak))],
+        tables: vec![(hv::TABLE.into(), table)],
+        scalars: vec![(schema::summary::V_HOR_PEAK_VG.into(), Scalar::Number(v_peak))],
     }
 }
 

@@ -7,6 +7,7 @@ use super::MeasureOutput;
 use crate::physics::collision::NormalCollision;
 use crate::scene::{Experiment, Scene};
 use crate::tables::Table;
+use crate::tables::schema::restitution as rest;
 
 pub fn restitution(scene: &Scene) -> MeasureOutput {
     let speeds: &[f64] = match &scene.experiment {
@@ -18,24 +19,24 @@ pub fn restitution(scene: &Scene) -> MeasureOutput {
     let solutions: Vec<_> = speeds.par_iter().map(|&v0| collision.solve(v0)).collect();
     let v_g = scene.scales.v_g;
     let table = Table::new()
-        .f64("v0_ms", solutions.iter().map(|s| s.v0).collect())
-        .f64("v0_vg", solutions.iter().map(|s| s.v0 / v_g).collect())
-        .f64("e_eff", solutions.iter().map(|s| s.e_eff).collect())
-        .bool("stuck", solutions.iter().map(|s| s.stuck).collect())
+        .f64(rest::V0_MS, solutions.iter().map(|s| s.v0).collect())
+        .f64(rest::V0_VG, solutions.iter().map(|s| s.v0 / v_g).collect())
+        .f64(rest::E_EFF, solutions.iter().map(|s| s.e_eff).collect())
+        .bool(rest::STUCK, solutions.iter().map(|s| s.stuck).collect())
         .f64(
-            "contact_time_s",
+            rest::CONTACT_TIME_S,
             solutions.iter().map(|s| s.contact_time).collect(),
         )
         .f64(
-            "max_overlap_m",
+            rest::MAX_OVERLAP_M,
             solutions.iter().map(|s| s.max_overlap).collect(),
         )
         .u64(
-            "solver_steps",
+            rest::SOLVER_STEPS,
             solutions.iter().map(|s| s.steps as u64).collect(),
         );
     MeasureOutput {
-        tables: vec![("restitution".into(), table)],
+        tables: vec![(rest::TABLE.into(), table)],
         scalars: vec![],
     }
 }

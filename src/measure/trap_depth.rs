@@ -10,6 +10,7 @@
 
 use super::{MeasureOutput, Scalar};
 use crate::tables::Table;
+use crate::tables::schema::{summary as sum, trap_depth as td};
 
 /// Trap statistics of one point, lengths in units of d_l.
 #[derive(Clone, Debug, PartialEq)]
@@ -137,24 +138,24 @@ pub fn truncated_lambda(depths: &[f64], length: f64) -> f64 {
 pub fn output(result: &TrapDepth) -> MeasureOutput {
     let h = &result.histogram;
     let table = Table::new()
-        .f64("z_dl", h.iter().map(|r| r.0).collect())
-        .f64("pdf", h.iter().map(|r| r.1).collect())
-        .f64("fit", h.iter().map(|r| r.2).collect());
+        .f64(td::Z_DL, h.iter().map(|r| r.0).collect())
+        .f64(td::PDF, h.iter().map(|r| r.1).collect())
+        .f64(td::FIT, h.iter().map(|r| r.2).collect());
     let number = |x: f64| Scalar::Number(x);
     MeasureOutput {
-        tables: vec![("trap_depth".into(), table)],
+        tables: vec![(td::TABLE.into(), table)],
         scalars: vec![
-            ("lambda_dl".into(), number(result.lambda_dl)),
-            ("inv_lambda".into(), number(result.inv_lambda)),
-            ("inv_lambda_err".into(), number(result.inv_lambda_err)),
+            (sum::LAMBDA_DL.into(), number(result.lambda_dl)),
+            (sum::INV_LAMBDA.into(), number(result.inv_lambda)),
+            (sum::INV_LAMBDA_ERR.into(), number(result.inv_lambda_err)),
             (
-                "lambda_truncated_dl".into(),
+                sum::LAMBDA_TRUNCATED_DL.into(),
                 number(result.lambda_truncated_dl),
             ),
-            ("trapped".into(), number(result.trapped as f64)),
-            ("exited".into(), number(result.exited as f64)),
-            ("free".into(), number(result.free as f64)),
-            ("trapped_below".into(), number(result.trapped_below as f64)),
+            (sum::TRAPPED.into(), number(result.trapped as f64)),
+            (sum::EXITED.into(), number(result.exited as f64)),
+            (sum::FREE.into(), number(result.free as f64)),
+            (sum::TRAPPED_BELOW.into(), number(result.trapped_below as f64)),
         ],
     }
 }

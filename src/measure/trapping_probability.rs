@@ -3,6 +3,7 @@
 //! inverse trapping length `d_l/λ = −k d_l ln(1 − P_t)` (docs/physics.md §11.4).
 
 use super::{MeasureOutput, Scalar};
+use crate::tables::schema;
 
 pub fn collision_prediction(k_dl: f64, p_t: f64) -> f64 {
     -k_dl * (1.0 - p_t).ln()
@@ -12,9 +13,9 @@ pub fn output(p_t: f64, k_dl: f64) -> MeasureOutput {
     MeasureOutput {
         tables: vec![],
         scalars: vec![
-            ("p_t".into(), Scalar::Number(p_t)),
+            (schema::summary::P_T.into(), Scalar::Number(p_t)),
             (
-                "collision_prediction".into(),
+                schema::summary::COLLISION_PREDICTION.into(),
                 Scalar::Number(collision_prediction(k_dl, p_t)),
             ),
         ],

@@ -1,26 +1,27 @@
 //! Assemble a run: the summary table (one row per sweep point), the per-measurement tables
-//! (all points concatenated), `run.json`, and the report, written into a staging folder
+//! (all points concatenated), `run.json`, and the report (written by the caller's function,
+//! `report::write_report`: the pipeline does not know the report), into a staging folder
 //! that is then published as the output folder in one step (see [`super::publish`]).
 
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 use crate::measure::Scalar;
-use crate::report;
 use crate::scene::{Scenario, VariableValue};
-use crate::tables::{self, Table};
+use crate::tables::{self, Table, schema};
 
 use super::StageOutput;
+use super::provenance::Provenance;
 use super::publish;
 use super::runner::StageRecord;
 
 /// Tables whose name starts with this are stage-internal (e.g. the engine's raw v_hor
 /// samples): cached, read by measurements, not written to the report folder.
-pub const RAW_PREFIX: &str = "raw_";
+pub const RAW_PREFIX: &str = schema::RAW_PREFIX;
 
 /// Published tables too large to hold combined in memory (one event per collision): written
 /// part by part, straight from the stage outputs, and not offered to the report.
-pub const STREAMED: &[&str] = &["collisions"];
+pub const STREAMED: &[&str] = &[schema::collisions::TABLE];
 
 /// Everything a run produced, as plain data (the report reads this).
 pub struct RunOutputs<'a> {
@@ -32,7 +33,7 @@ pub struct RunOutputs<'a> {
     /// Per-measurement tables with every point's rows, by name, in first-appearance order.
     pub tables: Vec<(String, Table)>,
     /// How the run was invoked (command line, `--set`, threads, warnings), for the report.
-    pub provenance: &'a report::Provenance,
+    pub provenance: &'a Provenance,
 }
 
 #[derive(Serialize)]
@@ -41,32 +42,21 @@ struct RunJson<'a> {
     stages: &'a [StageRecord],
 }
 
-/// [`write_outputs_with`] for a run whose provenance is unknown (a library call).
-pub fn write_outputs(
-    scenario: &Scenario,
-    stages: &[StageOutput],
-    records: &[StageRecord],
-    out_dir: &Path,
-) -> Result<Vec<PathBuf>, String> {
-    write_outputs_with(
-        scenario,
-        stages,
-        records,
-        &report::Provenance::default(),
-        out_dir,
-    )
-}
+/// What writes a run's report into the staging folder (`report::write_report`); returns
+/// the paths it wrote.
+pub type ReportWriter<'w> = &'w dyn Fn(&RunOutputs, &Path) -> Result<Vec<PathBuf>, String>;
 
 /// Build the summary and combined tables, then write them, `run.json` and the report
-/// (which states `provenance`) into a staging folder and publish it as `out_dir` in one
-/// step ([`publish`]): the folder is either wholly the previous run or wholly this one.
-/// Returns the paths published.
-pub fn write_outputs_with(
+/// (`write_report`, which states `provenance`) into a staging folder and publish it as
+/// `out_dir` in one step ([`publish`]): the folder is either wholly the previous run or
+/// wholly this one. Returns the paths published.
+pub fn publish_run(
     scenario: &Scenario,
     stages: &[StageOutput],
     records: &[StageRecord],
-    provenance: &report::Provenance,
+    provenance: &Provenance,
     out_dir: &Path,
+    write_report: ReportWriter,
 ) -> Result<Vec<PathBuf>, String> {
     let layout = Layout::of(scenario, stages);
     let summary = summary_table(scenario, stages, &layout)?;
@@ -79,31 +69,35 @@ pub fn write_outputs_with(
         tables: combined,
         provenance,
     };
-    publish::publish(out_dir, |staging| write_files(&outputs, &layout, staging))
+    publish::publish(out_dir, |staging| {
+        let mut written = write_files(&outputs, &layout, staging)?;
+        written.extend(write_report(&outputs, staging)?);
+        Ok(written)
+    })
 }
 
-/// Write every output file of a run into `dir` (a fresh staging folder).
+/// Write every table and `run.json` of a run into `dir` (a fresh staging folder).
 fn write_files(outputs: &RunOutputs, layout: &Layout, dir: &Path) -> Result<Vec<PathBuf>, String> {
     let mut written = Vec::new();
     // Every published table, each written from its parts (one per point, or one in all).
-    let mut published: Vec<(&str, Parts)> = vec![("summary", Parts::Whole(vec![&outputs.summary]))];
+    let mut published: Vec<(&str, TableParts)> = vec![(schema::summary::TABLE, TableParts::Whole(vec![&outputs.summary]))];
     for name in STREAMED {
         let parts = layout.parts(outputs.stages, name);
         if !parts.is_empty() {
-            published.push((name, Parts::Labelled(parts.label, parts.parts)));
+            published.push((name, TableParts::Labelled(parts.label, parts.parts)));
         }
     }
     published.extend(
         outputs
             .tables
             .iter()
-            .map(|(n, t)| (n.as_str(), Parts::Whole(vec![t]))),
+            .map(|(n, t)| (n.as_str(), TableParts::Whole(vec![t]))),
     );
     for (name, parts) in published {
         let path = dir.join(format!("{name}.parquet"));
         let bytes = match &parts {
-            Parts::Whole(parts) => tables::parquet_bytes_of_parts(parts),
-            Parts::Labelled(label, parts) => tables::parquet_bytes_of_labelled_parts(label, parts),
+            TableParts::Whole(parts) => tables::parquet_bytes_of_parts(parts),
+            TableParts::Labelled(label, parts) => tables::parquet_bytes_of_labelled_parts(label, parts),
         }
         .map_err(|e| format!("{}: {e}", path.display()))?;
         publish::write_staged(&path, &bytes)?;
@@ -122,13 +116,12 @@ fn write_files(outputs: &RunOutputs, layout: &Layout, dir: &Path) -> Result<Vec<
     let run_path = dir.join("run.json");
     publish::write_staged(&run_path, &run_json)?;
     written.push(run_path);
-    written.extend(report::write_report(outputs, dir)?);
     Ok(written)
 }
 
 /// The rows of one published table: whole tables, or stage tables each labelled with the
 /// point (or bed) it belongs to.
-enum Parts<'a> {
+enum TableParts<'a> {
     Whole(Vec<&'a Table>),
     Labelled(&'static str, Vec<(u64, &'a Table)>),
 }
@@ -215,10 +208,10 @@ impl Layout {
 }
 
 /// The column that says which sweep point a row belongs to.
-pub const POINT_LABEL: &str = "point";
+pub const POINT_LABEL: &str = schema::POINT;
 /// The column that says which distinct bed a row of a bed table belongs to (the summary's
 /// `bed` column maps each point to it).
-pub const BED_LABEL: &str = "bed";
+pub const BED_LABEL: &str = schema::BED;
 
 /// A scalar as a summary cell: NaN (a result that does not apply) and ±∞ (λ when nothing
 /// is trapped) are written as null, as is a result the point does not have.
@@ -317,7 +310,7 @@ fn summary_table(
                 .sum()
         })
         .collect();
-    Ok(table.f64("wall_s", wall))
+    Ok(table.f64(schema::summary::WALL_S, wall))
 }
 
 fn combined_tables(

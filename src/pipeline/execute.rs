@@ -4,7 +4,7 @@
 use crate::measure::{self, MeasureOutput, Scalar};
 use crate::physics::collision::accuracy_table;
 use crate::scene::Scene;
-use crate::tables::{self, Table};
+use crate::tables::{self, Table, schema::solver_accuracy as acc};
 
 use super::input::StageInput;
 use super::progress::Progress;
@@ -47,27 +47,27 @@ pub fn execute(
 fn solver_accuracy(scene: &Scene) -> MeasureOutput {
     let rows = accuracy_table(scene);
     let table = Table::new()
-        .f64("rtol", rows.iter().map(|r| r.rtol).collect())
+        .f64(acc::RTOL, rows.iter().map(|r| r.rtol).collect())
         .f64(
-            "steps_per_solve",
+            acc::STEPS_PER_SOLVE,
             rows.iter().map(|r| r.steps_per_solve).collect(),
         )
         .f64(
-            "error_e_eff_bo0",
+            acc::ERROR_E_EFF_BO0,
             rows.iter().map(|r| r.error_e_eff_bo0).collect(),
         );
     // Wall-clock timings are not reproducible: they stay out of the published tables and
     // reach the report only through the stage-internal table.
     let timing = Table::new()
-        .f64("rtol", rows.iter().map(|r| r.rtol).collect())
+        .f64(acc::RTOL, rows.iter().map(|r| r.rtol).collect())
         .f64(
-            "seconds_per_solve",
+            acc::SECONDS_PER_SOLVE,
             rows.iter().map(|r| r.seconds_per_solve).collect(),
         );
     MeasureOutput {
         tables: vec![
-            ("solver_accuracy".into(), table),
-            (SOLVER_TIMING.into(), timing),
+            (acc::TABLE.into(), table),
+            (acc::TIMING_TABLE.into(), timing),
         ],
         scalars: vec![],
     }
@@ -75,8 +75,6 @@ fn solver_accuracy(scene: &Scene) -> MeasureOutput {
 
 const SCALARS: &str = "scalars.json";
 
-/// Stage-internal table of the solver's seconds per solve (see [`super::assemble::RAW_PREFIX`]).
-pub const SOLVER_TIMING: &str = "raw_solver_timing";
 
 pub fn to_artifacts(output: &MeasureOutput) -> Result<Artifacts, String> {
     let mut artifacts = Artifacts::default();

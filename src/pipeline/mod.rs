@@ -9,15 +9,17 @@ pub mod fault;
 pub mod input;
 pub mod key;
 pub mod progress;
+mod provenance;
 pub mod publish;
 pub mod runner;
 pub mod stage;
 mod stages;
 pub mod store;
 
-pub use assemble::{RunOutputs, write_outputs, write_outputs_with};
+pub use assemble::{ReportWriter, RunOutputs, publish_run};
 pub use key::StageKey;
 pub use progress::Progress;
+pub use provenance::Provenance;
 pub use runner::{Runner, StageError, StageRecord};
 pub use stage::{Plan, PlannedStage, StageKind, plan_scene};
 pub use store::Store;

@@ -56,7 +56,7 @@ impl StageKind {
             StageKind::ForceCurve => 2,
             StageKind::SolverAccuracy => 3,
             StageKind::Bed => 2,
-            StageKind::Pair => 5,
+            StageKind::Pair => 6,
             StageKind::Percolation => 7,
             StageKind::PercolationMeasure(_) => 3,
         }

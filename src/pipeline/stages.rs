@@ -4,18 +4,18 @@
 use crate::engine::pair::TrajectoryRow;
 use crate::measure::{self, MeasureOutput, Scalar};
 use crate::scene::{BedSpec, Experiment, Measure, Scene};
-use crate::tables::Table;
+use crate::tables::{Table, schema};
 
 use super::input::{BedInput, MeasureInput, PercolationInput};
 use super::progress::Progress;
 
 /// The engine's raw records (stage-internal, not written to the report folder): the
 /// measurements read them and publish what they define (`collisions`, `positions`).
-pub const RAW_SAMPLES: &str = "raw_horizontal_samples";
+pub const RAW_SAMPLES: &str = schema::raw_horizontal_samples::TABLE;
 /// The collision events are published by the engine stage itself (not copied by the
 /// measurement: they are the largest table of a run).
-pub const COLLISIONS: &str = "collisions";
-pub const RAW_POSITIONS: &str = "raw_positions";
+pub const COLLISIONS: &str = schema::collisions::TABLE;
+pub const RAW_POSITIONS: &str = schema::positions::RAW_TABLE;
 
 /// The static bed: generated (docs/physics.md §9) or loaded, with its acceptance numbers.
 pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
@@ -31,51 +31,53 @@ pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
     .map_err(|e| e.to_string())?;
     let stats = crate::bed::stats(&built);
     let d_l = input.diameter;
+    use schema::{bed as b, bed_phi, bed_rdf, summary as sum};
     let bed_table = Table::new()
-        .f64("x_m", built.centres.iter().map(|c| c.x).collect())
-        .f64("y_m", built.centres.iter().map(|c| c.y).collect())
-        .f64("z_m", built.centres.iter().map(|c| c.z).collect())
-        .f64("diameter_m", built.diameters.clone());
+        .f64(b::X_M, built.centres.iter().map(|c| c.x).collect())
+        .f64(b::Y_M, built.centres.iter().map(|c| c.y).collect())
+        .f64(b::Z_M, built.centres.iter().map(|c| c.z).collect())
+        .f64(b::DIAMETER_M, built.diameters.clone());
     let rdf = Table::new()
-        .f64("r_d", stats.rdf.iter().map(|r| r.0).collect())
-        .f64("g", stats.rdf.iter().map(|r| r.1).collect());
+        .f64(bed_rdf::R_D, stats.rdf.iter().map(|r| r.0).collect())
+        .f64(bed_rdf::G, stats.rdf.iter().map(|r| r.1).collect());
     let phi = Table::new()
-        .f64("z_d", stats.phi_profile.iter().map(|r| r.0).collect())
-        .f64("phi", stats.phi_profile.iter().map(|r| r.1).collect());
+        .f64(bed_phi::Z_D, stats.phi_profile.iter().map(|r| r.0).collect())
+        .f64(bed_phi::PHI, stats.phi_profile.iter().map(|r| r.1).collect());
     let number = Scalar::Number;
     Ok(MeasureOutput {
         tables: vec![
-            ("bed".into(), bed_table),
-            ("bed_rdf".into(), rdf),
-            ("bed_phi".into(), phi),
+            (b::TABLE.into(), bed_table),
+            (bed_rdf::TABLE.into(), rdf),
+            (bed_phi::TABLE.into(), phi),
         ],
         scalars: vec![
-            ("bed_spheres".into(), number(stats.count as f64)),
+            (sum::BED_SPHERES.into(), number(stats.count as f64)),
             (
-                "bed_solid_fraction_interior".into(),
+                sum::BED_SOLID_FRACTION_INTERIOR.into(),
                 number(stats.solid_fraction_interior),
             ),
-            ("bed_max_overlap_d".into(), number(stats.max_overlap)),
+            (sum::BED_MAX_OVERLAP_D.into(), number(stats.max_overlap)),
             (
-                "bed_mean_contacts".into(),
+                sum::BED_MEAN_CONTACTS.into(),
                 number(stats.mean_contact_number),
             ),
-            ("bed_height_dl".into(), number(built.height() / d_l)),
+            (sum::BED_HEIGHT_DL.into(), number(built.height() / d_l)),
             // Packing anisotropy: the spread of the contact fabric's eigenvalues (0 for an
             // isotropic packing) and its vertical component (1/3 if isotropic).
             (
-                "bed_fabric_anisotropy".into(),
+                sum::BED_FABRIC_ANISOTROPY.into(),
                 number(stats.fabric_eigenvalues[0] - stats.fabric_eigenvalues[2]),
             ),
-            ("bed_fabric_zz".into(), number(stats.fabric_zz)),
+            (sum::BED_FABRIC_ZZ.into(), number(stats.fabric_zz)),
         ],
     })
 }
 
 /// Rebuild the bed from the bed stage's table (the percolation stage's input).
 pub fn bed_from_output(scene: &Scene, output: &MeasureOutput) -> Result<crate::bed::Bed, String> {
-    let t = table(output, "bed")?;
-    let (x, y, z) = (f64s(t, "x_m")?, f64s(t, "y_m")?, f64s(t, "z_m")?);
+    use schema::bed as b;
+    let t = table(output, b::TABLE)?;
+    let (x, y, z) = (f64s(t, b::X_M)?, f64s(t, b::Y_M)?, f64s(t, b::Z_M)?);
     let box_size = match &scene.bed {
         Some(BedSpec::Generate { box_size, .. }) | Some(BedSpec::File { box_size, .. }) => {
             *box_size
@@ -86,26 +88,27 @@ pub fn bed_from_output(scene: &Scene, output: &MeasureOutput) -> Result<crate::b
         centres: (0..x.len())
             .map(|i| glam::DVec3::new(x[i], y[i], z[i]))
             .collect(),
-        diameters: f64s(t, "diameter_m")?.to_vec(),
+        diameters: f64s(t, b::DIAMETER_M)?.to_vec(),
         box_size,
     })
 }
 
 fn trajectory_table(rows: &[TrajectoryRow]) -> Table {
+    use schema::trajectory as c;
     let col = |f: &dyn Fn(&TrajectoryRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
     Table::new()
-        .f64("t_s", col(&|r| r.t_s))
-        .f64("x_m", col(&|r| r.position[0]))
-        .f64("y_m", col(&|r| r.position[1]))
-        .f64("z_m", col(&|r| r.position[2]))
-        .f64("vx", col(&|r| r.velocity[0]))
-        .f64("vy", col(&|r| r.velocity[1]))
-        .f64("vz", col(&|r| r.velocity[2]))
-        .f64("wx", col(&|r| r.angular_velocity[0]))
-        .f64("wy", col(&|r| r.angular_velocity[1]))
-        .f64("wz", col(&|r| r.angular_velocity[2]))
-        .f64("overlap_m", col(&|r| r.overlap_m))
-        .bool("in_contact", rows.iter().map(|r| r.in_contact).collect())
+        .f64(c::T_S, col(&|r| r.t_s))
+        .f64(c::X_M, col(&|r| r.position[0]))
+        .f64(c::Y_M, col(&|r| r.position[1]))
+        .f64(c::Z_M, col(&|r| r.position[2]))
+        .f64(c::VX, col(&|r| r.velocity[0]))
+        .f64(c::VY, col(&|r| r.velocity[1]))
+        .f64(c::VZ, col(&|r| r.velocity[2]))
+        .f64(c::WX, col(&|r| r.angular_velocity[0]))
+        .f64(c::WY, col(&|r| r.angular_velocity[1]))
+        .f64(c::WZ, col(&|r| r.angular_velocity[2]))
+        .f64(c::OVERLAP_M, col(&|r| r.overlap_m))
+        .bool(c::IN_CONTACT, rows.iter().map(|r| r.in_contact).collect())
 }
 
 /// The fall the paper states for its two-particle figure (docs/physics.md §10): 2 d_f.
@@ -136,43 +139,51 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
             (2.0 * g * d).sqrt() * (1.0 - (offset / reach).powi(2)).sqrt(),
         )
     };
+    // v_cr of the scene's law with the fine's own mass: the target is fixed, so the fine
+    // alone carries the momentum (docs/physics.md §14.2); the report compares v_n with it.
+    let m_f = crate::physics::params::PairConstants::new(&scene.large, &scene.fine).fine_mass;
+    let v_cr_ms = crate::physics::collision::NormalCollision::with_mass(scene, m_f)
+        .critical_velocity()
+        .v_cr;
+    use schema::pair_outcomes as o;
     let rows = [
-        ("scenario", drop, &run),
-        ("paper", PAPER_DROP_DF * scene.scales.d_f, &paper),
+        (o::SCENARIO, drop, &run),
+        (o::PAPER, PAPER_DROP_DF * scene.scales.d_f, &paper),
     ];
     let outcomes = Table::new()
-        .string("geometry", rows.iter().map(|r| r.0.to_string()).collect())
-        .f64("drop_m", rows.iter().map(|r| r.1).collect())
+        .string(o::GEOMETRY, rows.iter().map(|r| r.0.to_string()).collect())
+        .f64(o::DROP_M, rows.iter().map(|r| r.1).collect())
         .f64(
-            "impact_speed_ms",
+            o::IMPACT_SPEED_MS,
             rows.iter().map(|r| impact(r.1).0).collect(),
         )
         .f64(
-            "impact_normal_ms",
+            o::IMPACT_NORMAL_MS,
             rows.iter().map(|r| impact(r.1).1).collect(),
         )
+        .f64(o::V_CR_MS, vec![v_cr_ms; rows.len()])
         .string(
-            "outcome",
+            o::OUTCOME,
             rows.iter()
                 .map(|r| r.2.outcome.as_str().to_string())
                 .collect(),
         )
         .f64(
-            "contact_time_s",
+            o::CONTACT_TIME_S,
             rows.iter().map(|r| r.2.contact_time_s).collect(),
         )
         .f64(
-            "slide_angle_deg",
+            o::SLIDE_ANGLE_DEG,
             rows.iter().map(|r| r.2.slide_angle_deg).collect(),
         )
         .f64(
-            "rest_angle_deg",
+            o::REST_ANGLE_DEG,
             rows.iter()
                 .map(|r| r.2.rest_angle_deg.unwrap_or(f64::NAN))
                 .collect(),
         );
     let mut output = MeasureOutput {
-        tables: vec![("pair_outcomes".into(), outcomes)],
+        tables: vec![(o::TABLE.into(), outcomes)],
         scalars: vec![],
     };
     if scene
@@ -182,30 +193,30 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
     {
         output
             .tables
-            .push(("trajectory".into(), trajectory_table(&run.trajectory)));
+            .push((schema::trajectory::TABLE.into(), trajectory_table(&run.trajectory)));
         output.tables.push((
-            "trajectory_paper".into(),
+            schema::trajectory::PAPER_TABLE.into(),
             trajectory_table(&paper.trajectory),
         ));
     }
     if scene.measures.contains(&Measure::Outcome) {
         output.scalars = vec![
             (
-                "outcome".into(),
+                schema::summary::OUTCOME.into(),
                 Scalar::Text(run.outcome.as_str().to_string()),
             ),
-            ("contact_time_s".into(), Scalar::Number(run.contact_time_s)),
+            (schema::summary::CONTACT_TIME_S.into(), Scalar::Number(run.contact_time_s)),
             (
-                "slide_angle_deg".into(),
+                schema::summary::SLIDE_ANGLE_DEG.into(),
                 Scalar::Number(run.slide_angle_deg),
             ),
             (
-                "rest_angle_deg".into(),
+                schema::summary::REST_ANGLE_DEG.into(),
                 Scalar::Number(run.rest_angle_deg.unwrap_or(f64::NAN)),
             ),
-            ("settled".into(), Scalar::Text(run.settled.to_string())),
+            (schema::summary::SETTLED.into(), Scalar::Text(run.settled.to_string())),
             (
-                "outcome_paper_drop".into(),
+                schema::summary::OUTCOME_PAPER_DROP.into(),
                 Scalar::Text(paper.outcome.as_str().to_string()),
             ),
         ];
@@ -239,55 +250,55 @@ pub fn percolation(
     let z_dl = |z: f64| (z - top) / d_l;
     let fines = &run.fines;
     let state_text = |s: &FinalState| match s {
-        FinalState::Trapped => "trapped",
-        FinalState::Exited => "exited",
-        FinalState::Free => "free",
+        FinalState::Trapped => schema::fines::TRAPPED,
+        FinalState::Exited => schema::fines::EXITED,
+        FinalState::Free => schema::fines::FREE,
     };
     let fines_table = Table::new()
-        .u64("fine", fines.iter().map(|f| f.fine as u64).collect())
-        .f64("x_dl", fines.iter().map(|f| f.position.x / d_l).collect())
-        .f64("y_dl", fines.iter().map(|f| f.position.y / d_l).collect())
-        .f64("z_dl", fines.iter().map(|f| z_dl(f.position.z)).collect())
+        .u64(schema::fines::FINE, fines.iter().map(|f| f.fine as u64).collect())
+        .f64(schema::fines::X_DL, fines.iter().map(|f| f.position.x / d_l).collect())
+        .f64(schema::fines::Y_DL, fines.iter().map(|f| f.position.y / d_l).collect())
+        .f64(schema::fines::Z_DL, fines.iter().map(|f| z_dl(f.position.z)).collect())
         .string(
-            "state",
+            schema::fines::STATE,
             fines
                 .iter()
                 .map(|f| state_text(&f.state).to_string())
                 .collect(),
         )
-        .f64("t_end_s", fines.iter().map(|f| f.t_end).collect())
+        .f64(schema::fines::T_END_S, fines.iter().map(|f| f.t_end).collect())
         .u64(
-            "collisions",
+            schema::fines::COLLISIONS,
             fines.iter().map(|f| f.collisions as u64).collect(),
         )
         .u64(
-            "contacts_at_end",
+            schema::fines::CONTACTS_AT_END,
             fines.iter().map(|f| f.contacts_at_end as u64).collect(),
         )
         .f64(
-            "z_release_dl",
+            schema::fines::Z_RELEASE_DL,
             fines.iter().map(|f| z_dl(f.z_release)).collect(),
         );
-    let mut tables = vec![("fines".to_string(), fines_table)];
+    let mut tables = vec![(schema::fines::TABLE.to_string(), fines_table)];
     if recording.collisions {
         let e = &run.collisions;
         tables.push((
             COLLISIONS.into(),
             Table::new()
-                .u64("fine", e.iter().map(|c| c.fine as u64).collect())
-                .f64("t_s", e.iter().map(|c| c.t).collect())
-                .f64("z_dl", e.iter().map(|c| z_dl(c.z)).collect())
+                .u64(schema::collisions::FINE, e.iter().map(|c| c.fine as u64).collect())
+                .f64(schema::collisions::T_S, e.iter().map(|c| c.t).collect())
+                .f64(schema::collisions::Z_DL, e.iter().map(|c| z_dl(c.z)).collect())
                 .u64(
-                    "bed_sphere",
+                    schema::collisions::BED_SPHERE,
                     e.iter().map(|c| c.bed_sphere as u64).collect(),
                 )
-                .f64("v_normal_vg", e.iter().map(|c| c.v_normal / v_g).collect())
+                .f64(schema::collisions::V_NORMAL_VG, e.iter().map(|c| c.v_normal / v_g).collect())
                 .f64(
-                    "v_tangential_vg",
+                    schema::collisions::V_TANGENTIAL_VG,
                     e.iter().map(|c| c.v_tangential / v_g).collect(),
                 )
-                .bool("rebounded", e.iter().map(|c| c.rebounded).collect())
-                .f64("free_before_s", e.iter().map(|c| c.free_before).collect()),
+                .bool(schema::collisions::REBOUNDED, e.iter().map(|c| c.rebounded).collect())
+                .f64(schema::collisions::FREE_BEFORE_S, e.iter().map(|c| c.free_before).collect()),
         ));
     }
     if recording.horizontal_samples {
@@ -295,11 +306,11 @@ pub fn percolation(
         tables.push((
             RAW_SAMPLES.into(),
             Table::new()
-                .u64("fine", h.iter().map(|x| x.fine as u64).collect())
-                .f64("t_s", h.iter().map(|x| x.t).collect())
-                .f64("z_dl", h.iter().map(|x| z_dl(x.z)).collect())
-                .f64("v_hor_vg", h.iter().map(|x| x.v_hor / v_g).collect())
-                .bool("in_contact", h.iter().map(|x| x.in_contact).collect()),
+                .u64(schema::raw_horizontal_samples::FINE, h.iter().map(|x| x.fine as u64).collect())
+                .f64(schema::raw_horizontal_samples::T_S, h.iter().map(|x| x.t).collect())
+                .f64(schema::raw_horizontal_samples::Z_DL, h.iter().map(|x| z_dl(x.z)).collect())
+                .f64(schema::raw_horizontal_samples::V_HOR_VG, h.iter().map(|x| x.v_hor / v_g).collect())
+                .bool(schema::raw_horizontal_samples::IN_CONTACT, h.iter().map(|x| x.in_contact).collect()),
         ));
     }
     if !recording.snapshots.is_empty() {
@@ -308,17 +319,17 @@ pub fn percolation(
         tables.push((
             RAW_POSITIONS.into(),
             Table::new()
-                .f64("time_s", p.iter().map(|r| r.time).collect())
-                .f64("time_tg", p.iter().map(|r| r.time / t_g).collect())
-                .u64("fine", p.iter().map(|r| r.fine as u64).collect())
-                .f64("x_dl", p.iter().map(|r| r.position.x / d_l).collect())
-                .f64("y_dl", p.iter().map(|r| r.position.y / d_l).collect())
-                .f64("z_dl", p.iter().map(|r| z_dl(r.position.z)).collect())
-                .string("state", p.iter().map(|r| r.state.to_string()).collect())
-                .f64("vx_vg", p.iter().map(|r| r.velocity.x / v_g).collect())
-                .f64("vy_vg", p.iter().map(|r| r.velocity.y / v_g).collect())
-                .f64("vz_vg", p.iter().map(|r| r.velocity.z / v_g).collect())
-                .u64("contacts", p.iter().map(|r| r.contacts as u64).collect()),
+                .f64(schema::positions::TIME_S, p.iter().map(|r| r.time).collect())
+                .f64(schema::positions::TIME_TG, p.iter().map(|r| r.time / t_g).collect())
+                .u64(schema::positions::FINE, p.iter().map(|r| r.fine as u64).collect())
+                .f64(schema::positions::X_DL, p.iter().map(|r| r.position.x / d_l).collect())
+                .f64(schema::positions::Y_DL, p.iter().map(|r| r.position.y / d_l).collect())
+                .f64(schema::positions::Z_DL, p.iter().map(|r| z_dl(r.position.z)).collect())
+                .string(schema::positions::STATE, p.iter().map(|r| r.state.to_string()).collect())
+                .f64(schema::positions::VX_VG, p.iter().map(|r| r.velocity.x / v_g).collect())
+                .f64(schema::positions::VY_VG, p.iter().map(|r| r.velocity.y / v_g).collect())
+                .f64(schema::positions::VZ_VG, p.iter().map(|r| r.velocity.z / v_g).collect())
+                .u64(schema::positions::CONTACTS, p.iter().map(|r| r.contacts as u64).collect()),
         ));
     }
     let stats = &run.stats;
@@ -326,14 +337,14 @@ pub fn percolation(
     Ok(MeasureOutput {
         tables,
         scalars: vec![
-            ("contact_steps".into(), number(stats.contact_steps as f64)),
+            (schema::summary::CONTACT_STEPS.into(), number(stats.contact_steps as f64)),
             (
-                "free_flight_jumps".into(),
+                schema::summary::FREE_FLIGHT_JUMPS.into(),
                 number(stats.free_flight_jumps as f64),
             ),
-            ("steps_skipped".into(), number(stats.steps_skipped as f64)),
+            (schema::summary::STEPS_SKIPPED.into(), number(stats.steps_skipped as f64)),
             (
-                "max_overlap_df".into(),
+                schema::summary::MAX_OVERLAP_DF.into(),
                 number(stats.max_overlap / scene.scales.d_f),
             ),
         ],
@@ -374,14 +385,14 @@ pub fn percolation_measure(
     let (d_l, z0_dl, dt) = (input.d_l, input.z0_dl, input.dt);
     if let Measure::TrappingProbability = input.measure {
         let run = inputs[0];
-        let v_cr_vg = scalar(&inputs[1..2], "v_cr_vg")?;
-        let k_dl = scalar(&inputs[2..], "k_dl")?;
+        let v_cr_vg = scalar(&inputs[1..2], schema::summary::V_CR_VG)?;
+        let k_dl = scalar(&inputs[2..], schema::summary::K_DL)?;
         let samples = table(run, RAW_SAMPLES)?;
         let p_t = measure::horizontal_velocity::cdf_at(
-            f64s(samples, "v_hor_vg")?,
-            f64s(samples, "z_dl")?,
+            f64s(samples, schema::raw_horizontal_samples::V_HOR_VG)?,
+            f64s(samples, schema::raw_horizontal_samples::Z_DL)?,
             samples
-                .column_bool("in_contact")
+                .column_bool(schema::raw_horizontal_samples::IN_CONTACT)
                 .ok_or("column `in_contact` missing")?,
             z0_dl,
             v_cr_vg,
@@ -389,12 +400,12 @@ pub fn percolation_measure(
         return Ok(measure::trapping_probability::output(p_t, k_dl));
     }
     let (bed, run) = (inputs[0], inputs[1]);
-    let fines = table(run, "fines")?;
-    let z = f64s(fines, "z_dl")?;
+    let fines = table(run, schema::fines::TABLE)?;
+    let z = f64s(fines, schema::fines::Z_DL)?;
     let state = fines
-        .column_string("state")
+        .column_string(schema::fines::STATE)
         .ok_or("column `state` missing")?;
-    let z_bottom_dl = -scalar(&[bed], "bed_height_dl")?;
+    let z_bottom_dl = -scalar(&[bed], schema::summary::BED_HEIGHT_DL)?;
     Ok(match &input.measure {
         Measure::TrapDepth { below, bins } => {
             let result = measure::trap_depth::estimate(z, state, below / d_l, z_bottom_dl, *bins);
@@ -403,8 +414,8 @@ pub fn percolation_measure(
         Measure::Collisions => {
             let events = table(run, COLLISIONS)?;
             let (k, k_debounced) = measure::collisions::collisions_per_dl(
-                f64s(events, "z_dl")?,
-                f64s(events, "free_before_s")?,
+                f64s(events, schema::collisions::Z_DL)?,
+                f64s(events, schema::collisions::FREE_BEFORE_S)?,
                 z,
                 z0_dl,
                 z_bottom_dl,
@@ -414,7 +425,7 @@ pub fn percolation_measure(
         }
         Measure::ContactFraction => {
             let contacts = fines
-                .column_u64("contacts_at_end")
+                .column_u64(schema::fines::CONTACTS_AT_END)
                 .ok_or("column `contacts_at_end` missing")?;
             let (fraction, _) = measure::contact_fraction::single_contact_fraction(state, contacts);
             measure::contact_fraction::output(fraction)
@@ -422,10 +433,10 @@ pub fn percolation_measure(
         Measure::HorizontalVelocity { bins } => {
             let samples = table(run, RAW_SAMPLES)?;
             let (centres, free, all) = measure::horizontal_velocity::pdf(
-                f64s(samples, "v_hor_vg")?,
-                f64s(samples, "z_dl")?,
+                f64s(samples, schema::raw_horizontal_samples::V_HOR_VG)?,
+                f64s(samples, schema::raw_horizontal_samples::Z_DL)?,
                 samples
-                    .column_bool("in_contact")
+                    .column_bool(schema::raw_horizontal_samples::IN_CONTACT)
                     .ok_or("column `in_contact` missing")?,
                 z0_dl,
                 *bins,
@@ -435,7 +446,7 @@ pub fn percolation_measure(
         Measure::Positions { .. } => {
             let snapshots = table(run, RAW_POSITIONS)?;
             MeasureOutput {
-                tables: vec![("positions".into(), snapshots.clone())],
+                tables: vec![(schema::positions::TABLE.into(), snapshots.clone())],
                 scalars: vec![],
             }
         }

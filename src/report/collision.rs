@@ -5,7 +5,8 @@
 use super::context::{self, Parts, Section, new_figure};
 use super::plot::{Series, Style};
 use crate::pipeline::RunOutputs;
-use crate::pipeline::execute::SOLVER_TIMING;
+use crate::scene::Measure;
+use crate::tables::schema::{self, force_curve as fc, restitution as rest, solver_accuracy as acc};
 use crate::tables::{self, Table};
 
 /// The figure group of the sweep-level figures.
@@ -22,7 +23,9 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let labels = context::point_labels(scenario);
     let f = |x: f64| context::fmt_number(x, 3);
 
-    if let Some(table) = context::table(outputs, "restitution") {
+    let declared = |m: &dyn Fn(&Measure) -> bool| scenario.points[0].measures.iter().any(m);
+    if declared(&|m| matches!(m, Measure::Restitution)) {
+        let table = context::required_table(outputs, rest::TABLE)?;
         for (figure_label, series_points) in &groups.by_figure {
             let mut figure = new_figure(
                 &format!(
@@ -34,7 +37,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             );
             figure.log_x = true;
             for (label, point) in series_points {
-                let (x, y) = columns_for_point(table, *point, "v0_vg", "e_eff");
+                let (x, y) = columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::E_EFF)?;
                 figure.series.push(Series::new(
                     label,
                     x.into_iter().zip(y).collect(),
@@ -49,7 +52,15 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         }
     }
 
-    let v_cr = context::numbers(&outputs.summary, "v_cr_vg");
+    let v_cr = if declared(&|m| matches!(m, Measure::CriticalVelocity)) {
+        Some(context::column(
+            &outputs.summary,
+            schema::summary::TABLE,
+            schema::summary::V_CR_VG,
+        )?)
+    } else {
+        None
+    };
     if let Some(v_cr) = v_cr.as_ref().filter(|_| scenario.points.len() > 1) {
         let (x_name, curves) = (&groups.x_name, &groups.curves);
         let mut figure = new_figure(
@@ -74,14 +85,19 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     }
 
     let mut pull_off = Vec::new();
-    if let Some(table) = context::table(outputs, "force_curve") {
-        force_curve_figures(outputs, table, &mut parts, &mut pull_off);
+    if declared(&|m| matches!(m, Measure::ForceCurve { .. })) {
+        let table = context::required_table(outputs, fc::TABLE)?;
+        force_curve_figures(outputs, table, &mut parts, &mut pull_off)?;
     }
 
     // Summary: v_cr per point (or its range), and the pull-off of each law.
     let mut summary = Vec::new();
     if let Some(v_cr) = &v_cr {
-        let v_ms = context::numbers(&outputs.summary, "v_cr_ms").unwrap_or_default();
+        let v_ms = context::column(
+            &outputs.summary,
+            schema::summary::TABLE,
+            schema::summary::V_CR_MS,
+        )?;
         let n = scenario.points.len();
         let line = |p: usize| {
             format!(
@@ -136,7 +152,11 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     parts.summary = summary.join(" ");
 
     if let Some(v_cr) = &v_cr {
-        let v_ms = context::numbers(&outputs.summary, "v_cr_ms").unwrap_or_default();
+        let v_ms = context::column(
+            &outputs.summary,
+            schema::summary::TABLE,
+            schema::summary::V_CR_MS,
+        )?;
         let table = Table::new()
             .string("case", labels.iter().map(|(l, _)| l.clone()).collect())
             .f64("v_cr (m/s)", v_ms)
@@ -157,7 +177,6 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     ];
 
     for m in &scenario.points[0].measures {
-        use crate::scene::Measure;
         let (title, body) = match m {
             Measure::Restitution => (
                 "Measurement `restitution`",
@@ -193,9 +212,9 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         });
     }
 
-    if let Some(table) = context::table(outputs, "solver_accuracy") {
-        let first_point = table_points(table).first().copied().unwrap_or(0);
-        let mut rows = filter_point(table, first_point);
+    if let Some(table) = context::table(outputs, acc::TABLE) {
+        let first_point = context::point_column(table).first().copied().unwrap_or(0);
+        let mut rows = context::rows_of_point(table, first_point);
         // Seconds per solve come from the stage-internal timing table (not reproducible,
         // so not in solver_accuracy.parquet).
         let timing = outputs
@@ -203,12 +222,18 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             .iter()
             .find(|s| {
                 s.points.contains(&first_point)
-                    && s.output.tables.iter().any(|(n, _)| n == SOLVER_TIMING)
+                    && s.output.tables.iter().any(|(n, _)| n == acc::TIMING_TABLE)
             })
-            .and_then(|s| s.output.tables.iter().find(|(n, _)| n == SOLVER_TIMING))
-            .and_then(|(_, t)| t.column_f64("seconds_per_solve"));
+            .and_then(|s| {
+                s.output
+                    .tables
+                    .iter()
+                    .find(|(n, _)| n == acc::TIMING_TABLE)
+            })
+            .map(|(_, t)| context::column(t, acc::TIMING_TABLE, acc::SECONDS_PER_SOLVE))
+            .transpose()?;
         if let Some(seconds) = timing.filter(|s| s.len() == rows.len()) {
-            rows = rows.f64("seconds_per_solve", seconds.to_vec());
+            rows = rows.f64(acc::SECONDS_PER_SOLVE, seconds);
         }
         parts.sections.push(Section {
             title: "Cost against error of the normal-collision solver".into(),
@@ -231,7 +256,7 @@ fn force_curve_figures(
     table: &Table,
     parts: &mut Parts,
     pull_off: &mut Vec<String>,
-) {
+) -> Result<(), String> {
     let scenario = outputs.scenario;
     let law_swept = scenario.swept.iter().any(|n| {
         scenario.points[0]
@@ -257,8 +282,8 @@ fn force_curve_figures(
             label.to_string()
         }
     };
-    let weight_forces = table.column_f64("force_over_weight").unwrap_or_default();
-    let overlaps = table.column_f64("overlap_df").unwrap_or_default();
+    let weight_forces = &context::column(table, fc::TABLE, fc::FORCE_OVER_WEIGHT)?;
+    let overlaps = &context::column(table, fc::TABLE, fc::OVERLAP_DF)?;
     let tension = weight_forces.iter().fold(0.0f64, |m, f| m.max(-f));
     let zoom_limit = overlaps
         .iter()
@@ -277,8 +302,8 @@ fn force_curve_figures(
     let zoom_start = (3.0 * tension_start).min(-0.1 * zoom_limit.max(0.0));
     let labels = context::point_labels(scenario);
     for (label, point) in &labels {
-        let (_, f_load) = branch_columns(table, *point, "loading");
-        let (_, f_unload) = branch_columns(table, *point, "unloading");
+        let (_, f_load) = branch_columns(table, *point, fc::LOADING)?;
+        let (_, f_unload) = branch_columns(table, *point, fc::UNLOADING)?;
         let max_tension = f_load
             .iter()
             .chain(&f_unload)
@@ -310,8 +335,8 @@ fn force_curve_figures(
         );
         figure.size = Some((900, 520));
         for (k, (label, point)) in labels.iter().enumerate() {
-            for branch in ["loading", "unloading"] {
-                let (x, y) = branch_columns(table, *point, branch);
+            for branch in [fc::LOADING, fc::UNLOADING] {
+                let (x, y) = branch_columns(table, *point, branch)?;
                 let points: Vec<(f64, f64)> = x
                     .into_iter()
                     .zip(y)
@@ -320,12 +345,12 @@ fn force_curve_figures(
                 if points.is_empty() {
                     continue;
                 }
-                let name = if branch == "loading" {
+                let name = if branch == fc::LOADING {
                     legend(*point, label)
                 } else {
                     format!("{}, unloading", legend(*point, label))
                 };
-                let style = if branch == "loading" {
+                let style = if branch == fc::LOADING {
                     Style::Line
                 } else {
                     Style::Dashed
@@ -340,50 +365,40 @@ fn force_curve_figures(
             .push(super::plot::Marker::horizontal(0.0, "F_n = 0"));
         parts.chart(MAIN, stem, figure);
     }
+    Ok(())
 }
 
-fn table_points(table: &Table) -> Vec<usize> {
-    let mut points: Vec<usize> = table
-        .column_u64("point")
-        .unwrap_or_default()
-        .iter()
-        .map(|&p| p as usize)
-        .collect();
-    points.dedup();
-    points
+/// Columns `x` and `y` of the rows of point `point`.
+fn columns_for_point(
+    table: &Table,
+    table_name: &str,
+    point: usize,
+    x: &str,
+    y: &str,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let t = context::rows_of_point(table, point);
+    Ok((
+        context::column(&t, table_name, x)?,
+        context::column(&t, table_name, y)?,
+    ))
 }
 
-fn filter_point(table: &Table, point: usize) -> Table {
-    let mask: Vec<bool> = table
-        .column_u64("point")
-        .unwrap_or_default()
-        .iter()
-        .map(|&p| p as usize == point)
-        .collect();
-    table.filter(&mask)
-}
-
-fn columns_for_point(table: &Table, point: usize, x: &str, y: &str) -> (Vec<f64>, Vec<f64>) {
-    let t = filter_point(table, point);
-    (
-        t.column_f64(x).unwrap_or_default().to_vec(),
-        t.column_f64(y).unwrap_or_default().to_vec(),
-    )
-}
-
-fn branch_columns(table: &Table, point: usize, branch: &str) -> (Vec<f64>, Vec<f64>) {
-    let points = table.column_u64("point").unwrap_or_default();
-    let branches = table.column_string("branch").unwrap_or_default();
+/// (δ/d_f, F/m_f g) of branch `branch` (loading or unloading) of point `point`.
+fn branch_columns(
+    table: &Table,
+    point: usize,
+    branch: &str,
+) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let points = context::point_column(table);
+    let branches = context::text_column(table, fc::TABLE, fc::BRANCH)?;
     let mask: Vec<bool> = points
         .iter()
         .zip(branches)
-        .map(|(&p, b)| p as usize == point && b == branch)
+        .map(|(&p, b)| p == point && b == branch)
         .collect();
     let t = table.filter(&mask);
-    (
-        t.column_f64("overlap_df").unwrap_or_default().to_vec(),
-        t.column_f64("force_over_weight")
-            .unwrap_or_default()
-            .to_vec(),
-    )
+    Ok((
+        context::column(&t, fc::TABLE, fc::OVERLAP_DF)?,
+        context::column(&t, fc::TABLE, fc::FORCE_OVER_WEIGHT)?,
+    ))
 }

@@ -16,7 +16,10 @@
 
 pub mod plot;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use crate::pipeline::{StageOutput, StageRecord};
+use crate::scene::Scenario;
 
 use minijinja::value::{Value, ValueKind};
 use minijinja::{Environment, ErrorKind, UndefinedBehavior};
@@ -141,10 +144,42 @@ pub fn write_figure(figure: &Figure, path: &Path) -> Result<(), ReportError> {
     })
 }
 
+/// Assemble a run's tables and publish them with `run.json` and the report into `out_dir`
+/// ([`crate::pipeline::publish_run`] with [`write_report`]), for a run whose provenance is
+/// unknown (a library call).
+pub fn write_outputs(
+    scenario: &Scenario,
+    stages: &[StageOutput],
+    records: &[StageRecord],
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, String> {
+    write_outputs_with(scenario, stages, records, &Provenance::default(), out_dir)
+}
+
+/// [`write_outputs`] with the run's `provenance` (command line, `--set`, threads, warnings),
+/// which the report states.
+pub fn write_outputs_with(
+    scenario: &Scenario,
+    stages: &[StageOutput],
+    records: &[StageRecord],
+    provenance: &Provenance,
+    out_dir: &Path,
+) -> Result<Vec<PathBuf>, String> {
+    crate::pipeline::publish_run(
+        scenario,
+        stages,
+        records,
+        provenance,
+        out_dir,
+        &write_report,
+    )
+}
+
 pub mod collision;
 pub mod context;
 pub mod pair;
 pub mod percolation;
 pub mod provenance;
-pub use context::write_report;
+pub mod write;
 pub use provenance::Provenance;
+pub use write::write_report;

@@ -8,23 +8,22 @@ use serde_json::json;
 
 use super::context::{self, Parts};
 use super::plot::{self, Figure, Series, Style};
-use crate::physics::collision::NormalCollision;
-use crate::physics::params::PairConstants;
 use crate::pipeline::RunOutputs;
-use crate::scene::Scenario;
+use crate::scene::{Measure, Scenario};
+use crate::tables::schema::{pair_outcomes as po, trajectory as tr};
 use crate::tables::{self, Table};
 
-/// The two geometries: the table of trajectories, the `geometry` value in `pair_outcomes`,
-/// the file stem and the heading.
+/// The two geometries: the table of trajectories, the `geometry` value in `pair_outcomes`
+/// and the file stem.
 const GEOMETRIES: [(&str, &str, &str); 2] = [
-    ("trajectory", "scenario", "pair_scenario"),
-    ("trajectory_paper", "paper", "pair_paper"),
+    (tr::TABLE, po::SCENARIO, "pair_scenario"),
+    (tr::PAPER_TABLE, po::PAPER, "pair_paper"),
 ];
 
 /// At most this many samples are drawn per path: enough for a smooth curve on ~400 px.
 const MAX_PATH_SAMPLES: usize = 2000;
 
-/// One row of `pair_outcomes` (or of the summary, for the scenario geometry without it).
+/// One row of `pair_outcomes`.
 #[derive(Clone, Debug)]
 struct OutcomeRow {
     point: usize,
@@ -32,6 +31,8 @@ struct OutcomeRow {
     drop_m: f64,
     impact_speed_ms: f64,
     impact_normal_ms: f64,
+    /// v_cr of the case's law with the fine's mass (computed by the pair stage).
+    v_cr_ms: f64,
     outcome: String,
     contact_time_s: f64,
     slide_angle_deg: f64,
@@ -42,21 +43,28 @@ struct OutcomeRow {
 pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let scenario = outputs.scenario;
     let labels = context::point_labels(scenario);
-    let rows = outcome_rows(outputs);
-    let v_cr: Vec<f64> = scenario
-        .points
-        .iter()
-        .map(critical_velocity_fixed_target)
-        .collect();
+    let rows = outcome_rows(outputs)?;
     let mut parts = Parts::default();
 
     let mut cases: Vec<serde_json::Value> =
         labels.iter().map(|(label, point)| json!({"label": label, "point": point, "scenario": null, "paper": null})).collect();
     let mut headings = serde_json::Map::new();
+    let trajectories = scenario.points[0]
+        .measures
+        .iter()
+        .any(|m| matches!(m, Measure::Trajectory { .. }));
     for (table_name, geometry, stem) in GEOMETRIES {
-        let Some(table) = context::table_or_raw(outputs, table_name) else {
-            headings.insert(geometry.into(), json!(null));
-            continue;
+        let table = match context::table_or_raw(outputs, table_name) {
+            Some(table) => table,
+            None if trajectories => {
+                return Err(format!(
+                    "the report needs table `{table_name}` (measure trajectory), which the run did not produce"
+                ));
+            }
+            None => {
+                headings.insert(geometry.into(), json!(null));
+                continue;
+            }
         };
         let fall = rows
             .iter()
@@ -85,7 +93,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
                 "{label} — {heading}{}",
                 outcome.map(|o| format!(": {o}")).unwrap_or_default()
             );
-            let figure = path_figure(scenario, *point, &samples, &title);
+            let figure = path_figure(scenario, *point, &samples, table_name, &title)?;
             let file_stem = format!("{stem}_{point}");
             cases[*point][geometry] = json!({"title": title, "file": format!("{file_stem}.svg")});
             parts.chart(&heading, file_stem, figure);
@@ -93,10 +101,9 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     }
 
     cases.retain(|c| !c["scenario"].is_null() || !c["paper"].is_null());
-    let outcome_table = outcome_table(scenario, &labels, &rows, &v_cr);
-    let explanation = explanation(scenario, &labels, &rows, &v_cr);
+    let outcome_table = outcome_table(scenario, &labels, &rows);
+    let explanation = explanation(scenario, &labels, &rows);
     for m in &scenario.points[0].measures {
-        use crate::scene::Measure;
         let (title, body) = match m {
             Measure::Outcome => (
                 "Measurement `outcome`",
@@ -175,74 +182,55 @@ fn summary(labels: &[(String, usize)], rows: &[OutcomeRow]) -> String {
     text
 }
 
-/// v_cr of the scene's normal law and damping with the fine's own mass m_f: the large
-/// sphere of the pair experiment is fixed, so the fine alone carries the momentum (§14.2).
-fn critical_velocity_fixed_target(scene: &crate::scene::Scene) -> f64 {
-    let m_f = PairConstants::new(&scene.large, &scene.fine).fine_mass;
-    NormalCollision::with_mass(scene, m_f)
-        .critical_velocity()
-        .v_cr
-}
-
-/// Rows of `pair_outcomes`; without it, the scenario geometry from the summary.
-fn outcome_rows(outputs: &RunOutputs) -> Vec<OutcomeRow> {
-    let text = |t: &Table, name: &str, n: usize| -> Vec<String> {
-        t.column_string(name)
-            .map(|v| v.to_vec())
-            .unwrap_or_else(|| vec![String::new(); n])
-    };
-    let nums = |t: &Table, name: &str, n: usize| -> Vec<f64> {
-        context::numbers(t, name).unwrap_or_else(|| vec![f64::NAN; n])
-    };
-    let (t, from_summary) = match context::table(outputs, "pair_outcomes") {
-        Some(t) => (t, false),
-        None => (&outputs.summary, true),
-    };
-    let n = t.len();
+/// The rows of `pair_outcomes` (both geometries of every case).
+fn outcome_rows(outputs: &RunOutputs) -> Result<Vec<OutcomeRow>, String> {
+    let t = context::required_table(outputs, po::TABLE)?;
+    let nums = |name: &str| context::column(t, po::TABLE, name);
+    let text = |name: &str| context::text_column(t, po::TABLE, name);
     let points = context::point_column(t);
-    let geometry = if from_summary {
-        vec!["scenario".to_string(); n]
-    } else {
-        text(t, "geometry", n)
-    };
-    let drop = match &outputs.scenario.points[0].experiment {
-        crate::scene::Experiment::Pair { drop, .. } if from_summary => vec![*drop; n],
-        _ => nums(t, "drop_m", n),
-    };
-    let (speed, normal) = (
-        nums(t, "impact_speed_ms", n),
-        nums(t, "impact_normal_ms", n),
+    let (geometry, outcome) = (text(po::GEOMETRY)?, text(po::OUTCOME)?);
+    let (drop, speed, normal, v_cr) = (
+        nums(po::DROP_M)?,
+        nums(po::IMPACT_SPEED_MS)?,
+        nums(po::IMPACT_NORMAL_MS)?,
+        nums(po::V_CR_MS)?,
     );
-    let outcome = text(t, "outcome", n);
     let (contact, slide, rest) = (
-        nums(t, "contact_time_s", n),
-        nums(t, "slide_angle_deg", n),
-        nums(t, "rest_angle_deg", n),
+        nums(po::CONTACT_TIME_S)?,
+        nums(po::SLIDE_ANGLE_DEG)?,
+        nums(po::REST_ANGLE_DEG)?,
     );
-    (0..n)
+    Ok((0..t.len())
         .map(|i| OutcomeRow {
             point: points.get(i).copied().unwrap_or(i),
             geometry: geometry[i].clone(),
             drop_m: drop[i],
             impact_speed_ms: speed[i],
             impact_normal_ms: normal[i],
+            v_cr_ms: v_cr[i],
             outcome: outcome[i].clone(),
             contact_time_s: contact[i],
             slide_angle_deg: slide[i],
             rest_angle_deg: rest[i],
         })
-        .collect()
+        .collect())
 }
 
 /// The fine centre's path in the x–z plane (units of d_l, target centre at the origin)
 /// coloured by t/t_g, the target's outline and the fine's outline at the end; equal aspect
 /// so that the sphere is round.
-fn path_figure(scenario: &Scenario, point: usize, samples: &Table, title: &str) -> Figure {
+fn path_figure(
+    scenario: &Scenario,
+    point: usize,
+    samples: &Table,
+    table_name: &str,
+    title: &str,
+) -> Result<Figure, String> {
     let scales = &scenario.points[point].scales;
     let d_l = scales.d_l;
-    let x = context::numbers(samples, "x_m").unwrap_or_default();
-    let z = context::numbers(samples, "z_m").unwrap_or_default();
-    let t = context::numbers(samples, "t_s").unwrap_or_default();
+    let x = context::column(samples, table_name, tr::X_M)?;
+    let z = context::column(samples, table_name, tr::Z_M)?;
+    let t = context::column(samples, table_name, tr::T_S)?;
     let n = x.len().min(z.len()).min(t.len());
     let stride = n.div_ceil(MAX_PATH_SAMPLES).max(1);
     let mut keep: Vec<usize> = (0..n).step_by(stride).collect();
@@ -276,7 +264,7 @@ fn path_figure(scenario: &Scenario, point: usize, samples: &Table, title: &str) 
         colour_by: Some(time),
         ..Series::default()
     });
-    figure
+    Ok(figure)
 }
 
 /// Both geometries per case: fall, impact speeds, v_cr, outcome, contact time, angles.
@@ -284,7 +272,6 @@ fn outcome_table(
     scenario: &Scenario,
     labels: &[(String, usize)],
     rows: &[OutcomeRow],
-    v_cr: &[f64],
 ) -> String {
     let mut ordered: Vec<&OutcomeRow> = Vec::new();
     for (_, point) in labels {
@@ -318,11 +305,8 @@ fn outcome_table(
         .opt_f64("fall (d_f)", column(&|r| r.drop_m / scales(r).d_f))
         .opt_f64("impact speed (m/s)", column(&|r| r.impact_speed_ms))
         .opt_f64("normal impact v_n (m/s)", column(&|r| r.impact_normal_ms))
-        .opt_f64("v_cr (m/s)", column(&|r| v_cr[r.point]))
-        .opt_f64(
-            "v_n / v_cr",
-            column(&|r| r.impact_normal_ms / v_cr[r.point]),
-        )
+        .opt_f64("v_cr (m/s)", column(&|r| r.v_cr_ms))
+        .opt_f64("v_n / v_cr", column(&|r| r.impact_normal_ms / r.v_cr_ms))
         .string(
             "outcome",
             ordered.iter().map(|r| r.outcome.clone()).collect(),
@@ -342,7 +326,6 @@ fn explanation(
     scenario: &Scenario,
     labels: &[(String, usize)],
     rows: &[OutcomeRow],
-    v_cr: &[f64],
 ) -> String {
     let f = |x: f64| context::fmt_number(x, 3);
     let scales = &scenario.points[0].scales;
@@ -373,13 +356,13 @@ fn explanation(
             );
             let above: Vec<String> = rows
                 .iter()
-                .filter(|r| r.impact_normal_ms > v_cr[r.point])
-                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(v_cr[r.point])))
+                .filter(|r| r.impact_normal_ms > r.v_cr_ms)
+                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(r.v_cr_ms)))
                 .collect();
             let below: Vec<String> = rows
                 .iter()
-                .filter(|r| r.impact_normal_ms <= v_cr[r.point])
-                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(v_cr[r.point])))
+                .filter(|r| r.impact_normal_ms <= r.v_cr_ms)
+                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(r.v_cr_ms)))
                 .collect();
             if below.is_empty() {
                 text += &format!("v_n exceeds v_cr in every case: {}. ", above.join("; "));

@@ -11,6 +11,7 @@ use super::plot::{self, ErrorBars, Figure, MapCurve, Marker, Series, Style};
 use crate::pipeline::RunOutputs;
 use crate::scene::{Measure, Scenario};
 use crate::tables::Table;
+use crate::tables::schema::{self, summary as sum};
 
 /// Points with fewer fines trapped below z0 (or, for the contact fraction, trapped at all)
 /// give unreliable statistics: hatched on the maps, flagged in the text (docs/physics.md §11.2).
@@ -57,13 +58,13 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let scenario = outputs.scenario;
     let mut parts = Parts::default();
     sweep_figures(outputs, &mut parts)?;
-    pull_off_figure(outputs, &mut parts);
-    bed_section(outputs, &mut parts);
-    trap_depth_figures(outputs, &mut parts);
-    trapped_position_figures(outputs, &mut parts);
-    horizontal_velocity_figures(outputs, &mut parts);
-    impact_speed_figures(outputs, &mut parts);
-    snapshot_figures(outputs, &mut parts);
+    pull_off_figure(outputs, &mut parts)?;
+    bed_section(outputs, &mut parts)?;
+    trap_depth_figures(outputs, &mut parts)?;
+    trapped_position_figures(outputs, &mut parts)?;
+    horizontal_velocity_figures(outputs, &mut parts)?;
+    impact_speed_figures(outputs, &mut parts)?;
+    snapshot_figures(outputs, &mut parts)?;
     parts.main_groups = if scenario.points.len() > 1 {
         vec![SWEEP_GROUP.into()]
     } else {
@@ -75,7 +76,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let (table, notes) = results_table(outputs);
     parts.results_table = Some(table);
     parts.results_notes = notes;
-    parts.sections = measurement_sections(outputs);
+    parts.sections = measurement_sections(outputs)?;
     parts.extra.insert(
         "percolation".into(),
         json!({
@@ -112,13 +113,29 @@ fn summary_column(outputs: &RunOutputs, name: &str) -> Option<Vec<f64>> {
     context::numbers(&outputs.summary, name).filter(|v| v.iter().any(|x| x.is_finite()))
 }
 
+/// Whether the scenario declares a measurement that `is` accepts.
+fn declares(scenario: &Scenario, is: impl Fn(&Measure) -> bool) -> bool {
+    scenario.points[0].measures.iter().any(is)
+}
+
+/// Summary column `name` of a declared measurement (`declared`): None when the measurement
+/// is not declared or gives no finite value (a result that does not apply); a declared
+/// measurement whose column is missing is an error, not a figure silently left out.
+fn measured(outputs: &RunOutputs, declared: bool, name: &str) -> Result<Option<Vec<f64>>, String> {
+    if !declared {
+        return Ok(None);
+    }
+    let values = context::column(&outputs.summary, sum::TABLE, name)?;
+    Ok(Some(values).filter(|v| v.iter().any(|x| x.is_finite())))
+}
+
 /// λ/d_l of point `point`: `lambda_dl`, else 1/`inv_lambda`.
 fn lambda_of(outputs: &RunOutputs, point: usize) -> f64 {
-    let lambda = summary_value(outputs, "lambda_dl", point);
+    let lambda = summary_value(outputs, sum::LAMBDA_DL, point);
     if lambda.is_finite() {
         lambda
     } else {
-        1.0 / summary_value(outputs, "inv_lambda", point)
+        1.0 / summary_value(outputs, sum::INV_LAMBDA, point)
     }
 }
 
@@ -141,7 +158,7 @@ fn f(x: f64) -> String {
 
 /// The rows of a bed table that belong to the first distinct bed.
 fn first_bed(table: &Table) -> Table {
-    match context::numbers(table, "bed") {
+    match context::numbers(table, schema::BED) {
         Some(bed) => table.filter(&bed.iter().map(|&b| b == 0.0).collect::<Vec<_>>()),
         None => table.clone(),
     }
@@ -149,21 +166,22 @@ fn first_bed(table: &Table) -> Table {
 
 /// The bed's statistics (Markdown, under the group's heading) and its figures: a slice
 /// through the middle of the bed (x–z), a view of its top layer (x–y), g(r) and φ(z).
-fn bed_section(outputs: &RunOutputs, parts: &mut Parts) {
+fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     let scenario = outputs.scenario;
     let d_l = scenario.points[0].scales.d_l;
     let group = BED_GROUP;
     // Bed tables hold every distinct bed of the run (column `bed`); the figures show the
     // first, the one of point 0.
-    let bed = context::table(outputs, "bed").map(first_bed);
+    use schema::{bed as b, bed_phi, bed_rdf};
+    let bed = Some(first_bed(context::required_table(outputs, b::TABLE)?));
     let box_dl = box_size_dl(scenario);
     let mut lines = Vec::new();
     if let Some(bed) = &bed {
         let (x, y, z, d) = (
-            context::numbers(bed, "x_m").unwrap_or_default(),
-            context::numbers(bed, "y_m").unwrap_or_default(),
-            context::numbers(bed, "z_m").unwrap_or_default(),
-            context::numbers(bed, "diameter_m").unwrap_or_default(),
+            context::column(bed, b::TABLE, b::X_M)?,
+            context::column(bed, b::TABLE, b::Y_M)?,
+            context::column(bed, b::TABLE, b::Z_M)?,
+            context::column(bed, b::TABLE, b::DIAMETER_M)?,
         );
         let n = x.len().min(y.len()).min(z.len()).min(d.len());
         lines.push(format!("- spheres: {n}"));
@@ -231,36 +249,37 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) {
         }
     }
     for (name, text, unit) in [
-        ("bed_spheres", "spheres (summary)", ""),
+        (sum::BED_SPHERES, "spheres (summary)", ""),
         (
-            "bed_solid_fraction_interior",
+            sum::BED_SOLID_FRACTION_INTERIOR,
             "solid fraction in the interior (2 d_l from top and bottom)",
             "",
         ),
-        ("bed_max_overlap_d", "maximum overlap", " d_l"),
-        ("bed_mean_contacts", "mean contact number", ""),
+        (sum::BED_MAX_OVERLAP_D, "maximum overlap", " d_l"),
+        (sum::BED_MEAN_CONTACTS, "mean contact number", ""),
         (
-            "bed_fabric_anisotropy",
+            sum::BED_FABRIC_ANISOTROPY,
             "fabric anisotropy (largest − smallest eigenvalue of ⟨n ⊗ n⟩; 0 if isotropic)",
             "",
         ),
         (
-            "bed_fabric_zz",
+            sum::BED_FABRIC_ZZ,
             "vertical share of contact directions F_zz (1/3 if isotropic)",
             "",
         ),
-        ("bed_height_dl", "bed height", " d_l"),
+        (sum::BED_HEIGHT_DL, "bed height", " d_l"),
     ] {
-        if bed.is_some() && name == "bed_spheres" {
+        if bed.is_some() && name == sum::BED_SPHERES {
             continue; // counted from the table above
         }
         if let Some(v) = summary_column(outputs, name) {
             lines.push(format!("- {text}: {}{unit}", f(v[0])));
         }
     }
-    if let Some(rdf) = &context::table(outputs, "bed_rdf").map(first_bed) {
-        let r = context::numbers(rdf, "r_d").unwrap_or_default();
-        let g = context::numbers(rdf, "g").unwrap_or_default();
+    {
+        let rdf = &first_bed(context::required_table(outputs, bed_rdf::TABLE)?);
+        let r = context::column(rdf, bed_rdf::TABLE, bed_rdf::R_D)?;
+        let g = context::column(rdf, bed_rdf::TABLE, bed_rdf::G)?;
         let mut figure =
             context::new_figure("Bed: radial distribution function", "r / d_l", "g(r)");
         figure.series.push(Series::new(
@@ -274,9 +293,10 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) {
             .push(Marker::vertical(1.0, "contact r = d_l"));
         parts.chart(group, "bed_rdf", figure);
     }
-    if let Some(profile) = &context::table(outputs, "bed_phi").map(first_bed) {
-        let z = context::numbers(profile, "z_d").unwrap_or_default();
-        let phi = context::numbers(profile, "phi").unwrap_or_default();
+    {
+        let profile = &first_bed(context::required_table(outputs, bed_phi::TABLE)?);
+        let z = context::column(profile, bed_phi::TABLE, bed_phi::Z_D)?;
+        let phi = context::column(profile, bed_phi::TABLE, bed_phi::PHI)?;
         let mut figure = context::new_figure(
             "Bed: solid fraction against height",
             "solid fraction φ",
@@ -301,6 +321,7 @@ fn bed_section(outputs: &RunOutputs, parts: &mut Parts) {
     if !lines.is_empty() {
         parts.group_text.push((group.into(), lines.join("\n")));
     }
+    Ok(())
 }
 
 /// The bed's box in units of d_l, if declared.
@@ -349,16 +370,18 @@ fn depth_markers(z0: f64, lambda: f64, vertical: bool) -> Vec<Marker> {
 }
 
 /// Per point: the PDF of trap heights below z0 on a log axis, with the fit e^{−s/λ}/λ.
-fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(table) = context::table(outputs, "trap_depth") else {
-        return;
-    };
+fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
+    use schema::trap_depth as td;
+    if !declares(outputs.scenario, |m| matches!(m, Measure::TrapDepth { .. })) {
+        return Ok(());
+    }
+    let table = context::required_table(outputs, td::TABLE)?;
     let labels = context::point_labels(outputs.scenario);
     for point in shown_points(table) {
         let rows = context::rows_of_point(table, point);
-        let z = context::numbers(&rows, "z_dl").unwrap_or_default();
-        let pdf = context::numbers(&rows, "pdf").unwrap_or_default();
-        let fit = context::numbers(&rows, "fit").unwrap_or_default();
+        let z = context::column(&rows, td::TABLE, td::Z_DL)?;
+        let pdf = context::column(&rows, td::TABLE, td::PDF)?;
+        let fit = context::column(&rows, td::TABLE, td::FIT)?;
         let lambda = lambda_of(outputs, point);
         let mut figure = context::new_figure(
             &format!(
@@ -382,24 +405,24 @@ fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) {
         figure.markers = depth_markers(z0_dl(outputs.scenario, point), lambda, true);
         parts.chart(TRAP_GROUP, format!("trap_depth_{point}"), figure);
     }
+    Ok(())
 }
 
 /// Per point: where the trapped fines came to rest (x–z), with z0, z0 − λ, z0 − 3λ.
-fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(fines) = context::table(outputs, "fines") else {
-        return;
-    };
+fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
+    use schema::fines as fi;
+    let fines = context::required_table(outputs, fi::TABLE)?;
     let labels = context::point_labels(outputs.scenario);
     for point in shown_points(fines) {
         let rows = context::rows_of_point(fines, point);
-        let x = context::numbers(&rows, "x_dl").unwrap_or_default();
-        let z = context::numbers(&rows, "z_dl").unwrap_or_default();
-        let state = rows.column_string("state").unwrap_or_default();
+        let x = context::column(&rows, fi::TABLE, fi::X_DL)?;
+        let z = context::column(&rows, fi::TABLE, fi::Z_DL)?;
+        let state = context::text_column(&rows, fi::TABLE, fi::STATE)?;
         let trapped: Vec<(f64, f64)> = x
             .iter()
             .zip(&z)
             .zip(state)
-            .filter(|(_, s)| *s == "trapped")
+            .filter(|(_, s)| *s == fi::TRAPPED)
             .map(|((x, z), _)| (*x, *z))
             .collect();
         let lambda = lambda_of(outputs, point);
@@ -416,7 +439,7 @@ fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) {
         figure.x_range = box_size_dl(outputs.scenario).map(|b| (0.0, b[0]));
         figure.series.push(scatter("trapped", trapped));
         figure.markers = depth_markers(z0_dl(outputs.scenario, point), lambda, false);
-        let height = summary_value(outputs, "bed_height_dl", point);
+        let height = summary_value(outputs, sum::BED_HEIGHT_DL, point);
         if height.is_finite() {
             figure
                 .markers
@@ -428,14 +451,19 @@ fn trapped_position_figures(outputs: &RunOutputs, parts: &mut Parts) {
             figure,
         );
     }
+    Ok(())
 }
 
 /// The v_hor PDFs of free fines below z0: one figure per value of the swept variables after
 /// the first, one curve per value of the first; the expected peak at v_g/3 marked.
-fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(table) = context::table(outputs, "horizontal_velocity") else {
-        return;
-    };
+fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
+    use schema::horizontal_velocity as hv;
+    if !declares(outputs.scenario, |m| {
+        matches!(m, Measure::HorizontalVelocity { .. })
+    }) {
+        return Ok(());
+    }
+    let table = context::required_table(outputs, hv::TABLE)?;
     let groups = context::point_groups(outputs.scenario);
     let present = context::point_column(table);
     let figures: Vec<_> = groups
@@ -455,8 +483,8 @@ fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) {
         );
         for (name, point) in &series {
             let rows = context::rows_of_point(table, *point);
-            let v = context::numbers(&rows, "v_hor_vg").unwrap_or_default();
-            let pdf = context::numbers(&rows, "pdf").unwrap_or_default();
+            let v = context::column(&rows, hv::TABLE, hv::V_HOR_VG)?;
+            let pdf = context::column(&rows, hv::TABLE, hv::PDF)?;
             if !v.is_empty() {
                 figure.series.push(Series::new(
                     name.clone(),
@@ -472,6 +500,7 @@ fn horizontal_velocity_figures(outputs: &RunOutputs, parts: &mut Parts) {
             figure,
         );
     }
+    Ok(())
 }
 
 /// v_cr of a fine hitting a fixed bed sphere head on (1-D normal-collision equation with
@@ -486,47 +515,61 @@ fn v_cr_fixed_vg(scene: &crate::scene::Scene) -> f64 {
 
 /// Per point: (normal impact speeds in v_g of the collisions below z0, how many rebounded),
 /// read from the engine's collision events part by part (the table is not combined).
-fn impact_speeds(outputs: &RunOutputs) -> Vec<(usize, Vec<f64>, usize)> {
-    let mut per_point: Vec<(usize, Vec<f64>, usize)> = Vec::new();
-    // A stage's event table carries no point (it may serve several): its rows belong to
-    // every point the stage serves.
+fn impact_speeds(outputs: &RunOutputs) -> Result<Vec<(usize, Vec<f64>, usize)>, String> {
+    use schema::collisions as co;
+    // (point, the events that belong to it): a stage's event table carries no point (it may
+    // serve several), so its rows belong to every point the stage serves; a combined table
+    // (a library caller's, with a `point` column) is split by that column.
+    use std::borrow::Cow;
+    let mut parts: Vec<(usize, Cow<Table>)> = Vec::new();
     for stage in outputs.stages {
-        let Some(part) = stage
-            .output
-            .tables
-            .iter()
-            .find(|(n, _)| n == "collisions")
-            .map(|(_, t)| t)
-        else {
-            continue;
-        };
-        let v = context::numbers(part, "v_normal_vg").unwrap_or_default();
-        let z = context::numbers(part, "z_dl").unwrap_or_default();
-        let rebounded = context::numbers(part, "rebounded").unwrap_or_default();
-        for &p in &stage.points {
-            let z0 = z0_dl(outputs.scenario, p.min(outputs.scenario.points.len() - 1));
-            let mut speeds = Vec::new();
-            let mut bounced = 0;
-            for i in 0..v.len().min(z.len()) {
-                if z[i] < z0 {
-                    speeds.push(v[i]);
-                    bounced += usize::from(rebounded.get(i).copied().unwrap_or(0.0) > 0.5);
-                }
-            }
-            per_point.push((p, speeds, bounced));
+        if let Some((_, part)) = stage.output.tables.iter().find(|(n, _)| n == co::TABLE) {
+            parts.extend(stage.points.iter().map(|&p| (p, Cow::Borrowed(part))));
         }
     }
+    if let Some(combined) = context::table(outputs, co::TABLE) {
+        let mut points = context::point_column(combined);
+        points.sort_unstable();
+        points.dedup();
+        parts.extend(
+            points
+                .into_iter()
+                .map(|p| (p, Cow::Owned(context::rows_of_point(combined, p)))),
+        );
+    }
+    let mut per_point: Vec<(usize, Vec<f64>, usize)> = Vec::new();
+    for (p, part) in &parts {
+        let v = context::column(part, co::TABLE, co::V_NORMAL_VG)?;
+        let z = context::column(part, co::TABLE, co::Z_DL)?;
+        let rebounded = context::column(part, co::TABLE, co::REBOUNDED)?;
+        let z0 = z0_dl(outputs.scenario, (*p).min(outputs.scenario.points.len() - 1));
+        let mut speeds = Vec::new();
+        let mut bounced = 0;
+        for i in 0..v.len().min(z.len()) {
+            if z[i] < z0 {
+                speeds.push(v[i]);
+                bounced += usize::from(rebounded.get(i).copied().unwrap_or(0.0) > 0.5);
+            }
+        }
+        per_point.push((*p, speeds, bounced));
+    }
     per_point.sort_by_key(|e| e.0);
-    per_point
+    Ok(per_point)
 }
 
 /// The PDF of the normal impact speed of collisions below z0, one curve per point (at most
 /// [`MAX_FIGURES_PER_KIND`] curves), with v_cr marked when the figure has one curve:
 /// impacts slower than v_cr can stick (docs/physics.md §11.4).
-fn impact_speed_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let speeds = impact_speeds(outputs);
+fn impact_speed_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
+    let speeds = impact_speeds(outputs)?;
     if speeds.is_empty() {
-        return;
+        if declares(outputs.scenario, |m| matches!(m, Measure::Collisions)) {
+            return Err(format!(
+                "the report needs table `{}` (measure collisions), which the run did not produce",
+                schema::collisions::TABLE
+            ));
+        }
+        return Ok(());
     }
     let scenario = outputs.scenario;
     let labels = context::point_labels(scenario);
@@ -576,32 +619,30 @@ fn impact_speed_figures(outputs: &RunOutputs, parts: &mut Parts) {
         }
     }
     parts.chart(COLLISION_GROUP, "impact_speed", figure);
+    Ok(())
 }
 
 /// Snapshots of the fines at the requested times, moving and trapped coloured apart.
-fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
-    let Some(table) = context::table(outputs, "positions") else {
-        return;
-    };
+fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
+    use schema::positions as pos;
+    if !declares(outputs.scenario, |m| matches!(m, Measure::Positions { .. })) {
+        return Ok(());
+    }
+    let table = context::required_table(outputs, pos::TABLE)?;
     let labels = context::point_labels(outputs.scenario);
     let mut points = context::point_column(table);
     points.sort_unstable();
     points.dedup();
-    let t_tg = context::numbers(table, "time_tg")
-        .or_else(|| {
-            let t_g = outputs.scenario.points[0].scales.t_g;
-            context::numbers(table, "time_s").map(|t| t.iter().map(|t| t / t_g).collect())
-        })
-        .unwrap_or_default();
+    let t_tg = context::column(table, pos::TABLE, pos::TIME_TG)?;
     let mut times: Vec<f64> = t_tg.clone();
     times.sort_by(f64::total_cmp);
     times.dedup();
     let times = context::pick_evenly(&times, MAX_FIGURES_PER_KIND);
     let points = context::pick_evenly(&points, (MAX_FIGURES_PER_KIND / times.len().max(1)).max(1));
     let all_points = context::point_column(table);
-    let x = context::numbers(table, "x_dl").unwrap_or_default();
-    let z = context::numbers(table, "z_dl").unwrap_or_default();
-    let state = table.column_string("state").unwrap_or_default();
+    let x = context::column(table, pos::TABLE, pos::X_DL)?;
+    let z = context::column(table, pos::TABLE, pos::Z_DL)?;
+    let state = context::text_column(table, pos::TABLE, pos::STATE)?;
     for &point in &points {
         for (k, &time) in times.iter().enumerate() {
             let mut moving = Vec::new();
@@ -617,8 +658,8 @@ fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
                     continue;
                 }
                 match state[i].as_str() {
-                    "trapped" => trapped.push((x[i], z[i])),
-                    "moving" | "free" => moving.push((x[i], z[i])),
+                    pos::TRAPPED => trapped.push((x[i], z[i])),
+                    pos::MOVING | schema::fines::FREE => moving.push((x[i], z[i])),
                     _ => {}
                 }
             }
@@ -637,7 +678,7 @@ fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
             figure.series.push(scatter("moving", moving));
             figure.series.push(scatter("trapped", trapped));
             figure.markers.push(Marker::horizontal(0.0, "bed top"));
-            let height = summary_value(outputs, "bed_height_dl", point);
+            let height = summary_value(outputs, sum::BED_HEIGHT_DL, point);
             if height.is_finite() {
                 figure
                     .markers
@@ -646,6 +687,7 @@ fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) {
             parts.chart("Snapshots", format!("snapshot_{point}_{k}"), figure);
         }
     }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -780,15 +822,19 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
     }
     let group = SWEEP_GROUP;
     let swept = context::numeric_swept(scenario);
-    let trapped_below = summary_column(outputs, "trapped_below");
+    let trap_depth = declares(scenario, |m| matches!(m, Measure::TrapDepth { .. }));
+    let collisions = declares(scenario, |m| matches!(m, Measure::Collisions));
+    let probability = declares(scenario, |m| matches!(m, Measure::TrappingProbability));
+    let contact_fraction = declares(scenario, |m| matches!(m, Measure::ContactFraction));
+    let trapped_below = measured(outputs, trap_depth, sum::TRAPPED_BELOW)?;
     let reliable = |p: usize| {
         trapped_below
             .as_ref()
             .map(|t| t.get(p).is_some_and(|&n| n >= RELIABLE_TRAPPED))
             .unwrap_or(true)
     };
-    let inv_lambda = summary_column(outputs, "inv_lambda");
-    let inv_err = summary_column(outputs, "inv_lambda_err");
+    let inv_lambda = measured(outputs, trap_depth, sum::INV_LAMBDA)?;
+    let inv_err = measured(outputs, trap_depth, sum::INV_LAMBDA_ERR)?;
 
     if let Some(inv) = &inv_lambda {
         if let Some((x, y)) = map_axes(scenario) {
@@ -830,7 +876,7 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
     } else {
         swept.first().cloned()
     };
-    if let (Some(x_name), Some(k)) = (&x_bo, summary_column(outputs, "k_dl")) {
+    if let (Some(x_name), Some(k)) = (&x_bo, measured(outputs, collisions, sum::K_DL)?) {
         let mut figure = curve_figure(
             outputs,
             "Collisions per d_l of descent below z0",
@@ -839,7 +885,7 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
             &k,
             None,
         );
-        if let Some(k_db) = summary_column(outputs, "k_dl_debounced") {
+        if let Some(k_db) = measured(outputs, collisions, sum::K_DL_DEBOUNCED)? {
             let debounced = curve_figure(outputs, "", x_name, "", &k_db, None);
             // Each debounced curve dashed in the colour of its raw count.
             for (i, s) in debounced.series.into_iter().enumerate() {
@@ -854,7 +900,7 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
         }
         parts.chart(group, "k_dl", figure);
     }
-    if let (Some(x_name), Some(p_t)) = (&x_bo, summary_column(outputs, "p_t")) {
+    if let (Some(x_name), Some(p_t)) = (&x_bo, measured(outputs, probability, sum::P_T)?) {
         let mut figure = curve_figure(
             outputs,
             "Trapping probability per collision",
@@ -866,8 +912,10 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
         figure.y_label = "P_t = ∫₀^v_cr PDF(v_hor)".into();
         parts.chart(group, "p_t", figure);
     }
-    if let (Some(inv), Some(prediction)) =
-        (&inv_lambda, summary_column(outputs, "collision_prediction"))
+    if let (Some(inv), Some(prediction)) = (
+        &inv_lambda,
+        measured(outputs, probability, sum::COLLISION_PREDICTION)?,
+    )
     {
         let mut figure = context::new_figure(
             "Measured d_l/λ against the collisional prediction",
@@ -906,8 +954,10 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
 
     let has = |n: &str| swept.iter().any(|s| s == n);
     if !(has("Bo") && has("mu"))
-        && let (Some(x_name), Some(fraction)) =
-            (&x_bo, summary_column(outputs, "single_contact_fraction"))
+        && let (Some(x_name), Some(fraction)) = (
+            &x_bo,
+            measured(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?,
+        )
     {
         let figure = curve_figure(
             outputs,
@@ -950,8 +1000,8 @@ fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> 
             figure.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
             parts.chart(group, "inv_lambda_mu_tilde", figure);
         }
-        if let Some(fraction) = summary_column(outputs, "single_contact_fraction") {
-            let trapped = summary_column(outputs, "trapped");
+        if let Some(fraction) = measured(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)? {
+            let trapped = measured(outputs, trap_depth, sum::TRAPPED)?;
             let ok = |p: usize| {
                 trapped
                     .as_ref()
@@ -1060,7 +1110,7 @@ fn percent(share: f64) -> String {
 
 /// Bed depth available below z0 at point `p`, d_l (NaN without the bed height).
 fn depth_below_z0(outputs: &RunOutputs, p: usize) -> f64 {
-    let height = summary_value(outputs, "bed_height_dl", p);
+    let height = summary_value(outputs, sum::BED_HEIGHT_DL, p);
     height + z0_dl(outputs.scenario, p)
 }
 
@@ -1076,29 +1126,29 @@ fn summary_text(outputs: &RunOutputs) -> String {
     let v = |name: &str, p: usize| summary_value(outputs, name, p);
     let mut out = Vec::new();
     let headline = |p: usize, at: &str| {
-        let inv = v("inv_lambda", p);
-        let mut text = format!("**d_l/λ = {}**", with_error(inv, v("inv_lambda_err", p)));
+        let inv = v(sum::INV_LAMBDA, p);
+        let mut text = format!("**d_l/λ = {}**", with_error(inv, v(sum::INV_LAMBDA_ERR, p)));
         if inv.is_finite() && inv > 0.0 {
             text += &format!(
                 " (λ = {} d_l)",
-                lambda_with_error(inv, v("inv_lambda_err", p))
+                lambda_with_error(inv, v(sum::INV_LAMBDA_ERR, p))
             );
         } else {
             text += " (λ not estimated: no fine trapped below z0)";
         }
         text += at;
-        let trapped = v("trapped", p);
+        let trapped = v(sum::TRAPPED, p);
         if trapped.is_finite() && count > 0.0 {
             text += &format!(
                 "; {} of the {} fines trapped ({} below z0)",
                 percent(trapped / count),
                 count,
-                v("trapped_below", p)
+                v(sum::TRAPPED_BELOW, p)
             );
         }
         text
     };
-    if has("inv_lambda") {
+    if has(sum::INV_LAMBDA) {
         if n == 1 {
             out.push(format!(
                 "{}. The estimate uses the trap depths below z0 = {} d_l.",
@@ -1115,7 +1165,7 @@ fn summary_text(outputs: &RunOutputs) -> String {
             }
             out.push(text);
         } else {
-            let inv = summary_column(outputs, "inv_lambda").unwrap_or_default();
+            let inv = summary_column(outputs, sum::INV_LAMBDA).unwrap_or_default();
             let finite: Vec<usize> = (0..n).filter(|&p| inv[p].is_finite()).collect();
             let lo = finite
                 .iter()
@@ -1128,9 +1178,9 @@ fn summary_text(outputs: &RunOutputs) -> String {
             if let (Some(lo), Some(hi)) = (lo, hi) {
                 out.push(format!(
                     "Over the {n} sweep points d_l/λ runs from {} at {} to {} at {} (every point in the table below).",
-                    with_error(inv[lo], v("inv_lambda_err", lo)),
+                    with_error(inv[lo], v(sum::INV_LAMBDA_ERR, lo)),
                     case(&labels, lo),
-                    with_error(inv[hi], v("inv_lambda_err", hi)),
+                    with_error(inv[hi], v(sum::INV_LAMBDA_ERR, hi)),
                     case(&labels, hi)
                 ));
             }
@@ -1152,29 +1202,29 @@ fn summary_text(outputs: &RunOutputs) -> String {
             )
         })
     };
-    if let Some(k) = range("k_dl") {
+    if let Some(k) = range(sum::K_DL) {
         others.push(format!(
             "a fine collides k d_l = {k} times per d_l of descent below z0"
         ));
     }
-    if let Some(share) = summary_column(outputs, "single_contact_fraction") {
+    if let Some(share) = summary_column(outputs, sum::SINGLE_CONTACT_FRACTION) {
         if n == 1 {
             others.push(format!(
                 "{} of the trapped fines rest on a single bed sphere",
                 percent(share[0])
             ));
-        } else if let Some(r) = range("single_contact_fraction") {
+        } else if let Some(r) = range(sum::SINGLE_CONTACT_FRACTION) {
             others.push(format!(
                 "the share of trapped fines resting on a single sphere runs {r}"
             ));
         }
     }
-    if let Some(p_t) = range("p_t") {
+    if let Some(p_t) = range(sum::P_T) {
         others.push(format!(
             "the trapping probability per collision P_t = {p_t}"
         ));
     }
-    if let Some(peak) = range("v_hor_peak_vg") {
+    if let Some(peak) = range(sum::V_HOR_PEAK_VG) {
         others.push(format!(
             "the horizontal speed of free fines below z0 peaks at {peak} v_g"
         ));
@@ -1205,11 +1255,11 @@ fn caveats(outputs: &RunOutputs) -> Vec<String> {
                 context::fmt_number(lambda, 3)
             ));
         }
-        let below = summary_value(outputs, "trapped_below", p);
+        let below = summary_value(outputs, sum::TRAPPED_BELOW, p);
         if below.is_finite() && below < RELIABLE_TRAPPED {
             few.push(format!("{} ({below})", case(&labels, p)));
         }
-        let still = summary_value(outputs, "free", p);
+        let still = summary_value(outputs, sum::FREE, p);
         if still.is_finite() && still > 0.0 {
             free.push(format!("{} ({still})", case(&labels, p)));
         }
@@ -1234,7 +1284,7 @@ fn caveats(outputs: &RunOutputs) -> Vec<String> {
             free.join("; ")
         ));
     }
-    if let Some(overlap) = summary_column(outputs, "bed_max_overlap_d")
+    if let Some(overlap) = summary_column(outputs, sum::BED_MAX_OVERLAP_D)
         && overlap.iter().any(|&o| o > 0.01)
     {
         out.push(format!(
@@ -1332,39 +1382,39 @@ fn results_table(outputs: &RunOutputs) -> (String, Vec<String>) {
         (0..n).map(|p| case(&labels, p)).collect(),
         false,
     )];
-    if has("inv_lambda") {
+    if has(sum::INV_LAMBDA) {
         columns.push((
             "d_l/λ ± SE".into(),
             (0..n)
-                .map(|p| with_error(v("inv_lambda", p), v("inv_lambda_err", p)))
+                .map(|p| with_error(v(sum::INV_LAMBDA, p), v(sum::INV_LAMBDA_ERR, p)))
                 .collect(),
             true,
         ));
         columns.push((
             "λ (d_l)".into(),
             (0..n)
-                .map(|p| lambda_with_error(v("inv_lambda", p), v("inv_lambda_err", p)))
+                .map(|p| lambda_with_error(v(sum::INV_LAMBDA, p), v(sum::INV_LAMBDA_ERR, p)))
                 .collect(),
             true,
         ));
     }
     for (name, header) in [
-        ("trapped", "trapped"),
-        ("trapped_below", "trapped below z0"),
-        ("exited", "exited"),
-        ("free", "free at end"),
+        (sum::TRAPPED, "trapped"),
+        (sum::TRAPPED_BELOW, "trapped below z0"),
+        (sum::EXITED, "exited"),
+        (sum::FREE, "free at end"),
     ] {
         if has(name) {
             columns.push((header.into(), count_column(name), true));
         }
     }
     for (name, header, digits) in [
-        ("k_dl", "k d_l", 3),
-        ("p_t", "P_t", 3),
-        ("collision_prediction", "−k d_l ln(1 − P_t)", 3),
-        ("single_contact_fraction", "single-contact share", 3),
-        ("v_hor_peak_vg", "v_hor peak (v_g)", 3),
-        ("v_cr_vg", "v_cr (v_g)", 3),
+        (sum::K_DL, "k d_l", 3),
+        (sum::P_T, "P_t", 3),
+        (sum::COLLISION_PREDICTION, "−k d_l ln(1 − P_t)", 3),
+        (sum::SINGLE_CONTACT_FRACTION, "single-contact share", 3),
+        (sum::V_HOR_PEAK_VG, "v_hor peak (v_g)", 3),
+        (sum::V_CR_VG, "v_cr (v_g)", 3),
     ] {
         if has(name) {
             columns.push((header.into(), number_column(name, digits), true));
@@ -1404,7 +1454,7 @@ fn results_table(outputs: &RunOutputs) -> (String, Vec<String>) {
          \"—\": no value (see the conventions)."
             .to_string(),
     ];
-    if has("trapped") {
+    if has(sum::TRAPPED) {
         notes.push(format!(
             "Counts are out of {} fines released per point.",
             fines_count(scenario)
@@ -1414,9 +1464,9 @@ fn results_table(outputs: &RunOutputs) -> (String, Vec<String>) {
 }
 
 /// One section per declared measurement: what it measures and its values.
-fn measurement_sections(outputs: &RunOutputs) -> Vec<context::Section> {
+fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::Section>, String> {
     let scenario = outputs.scenario;
-    let impacts = impact_speeds(outputs);
+    let impacts = impact_speeds(outputs)?;
     let labels = context::point_labels(scenario);
     let n = scenario.points.len();
     let v = |name: &str, p: usize| summary_value(outputs, name, p);
@@ -1451,8 +1501,8 @@ fn measurement_sections(outputs: &RunOutputs) -> Vec<context::Section> {
                     per_point(&|p| {
                         let mut text = format!(
                             "k d_l = {}; debounced (free intervals shorter than 10 Δt ignored) {}",
-                            context::fmt_number(v("k_dl", p), 4),
-                            context::fmt_number(v("k_dl_debounced", p), 4)
+                            context::fmt_number(v(sum::K_DL, p), 4),
+                            context::fmt_number(v(sum::K_DL_DEBOUNCED, p), 4)
                         );
                         if let Some((_, speeds, rebounded)) = impacts.iter().find(|e| e.0 == p) {
                             let v_cr = v_cr_fixed_vg(&scenario.points[p]);
@@ -1476,8 +1526,8 @@ fn measurement_sections(outputs: &RunOutputs) -> Vec<context::Section> {
                      cohesion and friction on one sphere, rather than in a pore between several; docs/physics.md §11.5).\n\n{}",
                     per_point(&|p| format!(
                         "{} of {} trapped fines on a single sphere.",
-                        percent(v("single_contact_fraction", p)),
-                        v("trapped", p)
+                        percent(v(sum::SINGLE_CONTACT_FRACTION, p)),
+                        v(sum::TRAPPED, p)
                     ))
                 ),
             ),
@@ -1488,7 +1538,7 @@ fn measurement_sections(outputs: &RunOutputs) -> Vec<context::Section> {
                      the collisional model expects a peak near v_g/3.\n\n{}",
                     per_point(&|p| format!(
                         "peak at {} v_g.",
-                        context::fmt_number(v("v_hor_peak_vg", p), 3)
+                        context::fmt_number(v(sum::V_HOR_PEAK_VG, p), 3)
                     ))
                 ),
             ),
@@ -1499,10 +1549,10 @@ fn measurement_sections(outputs: &RunOutputs) -> Vec<context::Section> {
                      collisional prediction d_l/λ ≈ −k d_l ln(1 − P_t).\n\n{}",
                     per_point(&|p| format!(
                         "P_t = {}, prediction {} against measured d_l/λ = {} (v_cr = {} v_g).",
-                        context::fmt_number(v("p_t", p), 3),
-                        context::fmt_number(v("collision_prediction", p), 3),
-                        with_error(v("inv_lambda", p), v("inv_lambda_err", p)),
-                        context::fmt_number(v("v_cr_vg", p), 3)
+                        context::fmt_number(v(sum::P_T, p), 3),
+                        context::fmt_number(v(sum::COLLISION_PREDICTION, p), 3),
+                        with_error(v(sum::INV_LAMBDA, p), v(sum::INV_LAMBDA_ERR, p)),
+                        context::fmt_number(v(sum::V_CR_VG, p), 3)
                     ))
                 ),
             ),
@@ -1521,14 +1571,14 @@ fn measurement_sections(outputs: &RunOutputs) -> Vec<context::Section> {
             body,
         });
     }
-    out
+    Ok(out)
 }
 
 /// For a sweep over the normal law with JKR among the laws: d_l/λ against the Bond number
 /// of the actual pull-off force (3πσ r_eff for JKR, 4πσ r_eff for DMT, over m_f g), one
 /// line per law, next to the curves against the swept Bo (which, with `bond_dmt`, is the
 /// DMT value for both).
-fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) {
+fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     use crate::scene::NormalSpec;
     let scenario = outputs.scenario;
     if scenario.points.len() < 2
@@ -1537,12 +1587,13 @@ fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) {
             .iter()
             .any(|s| matches!(s.contact.normal, NormalSpec::Jkr { .. }))
     {
-        return;
+        return Ok(());
     }
-    let Some(inv) = summary_column(outputs, "inv_lambda") else {
-        return;
+    let trap_depth = declares(scenario, |m| matches!(m, Measure::TrapDepth { .. }));
+    let Some(inv) = measured(outputs, trap_depth, sum::INV_LAMBDA)? else {
+        return Ok(());
     };
-    let inv_err = summary_column(outputs, "inv_lambda_err");
+    let inv_err = measured(outputs, trap_depth, sum::INV_LAMBDA_ERR)?;
     // Per law: (Bo of the pull-off, d_l/λ, its standard error) per point.
     type Line<'a> = (&'a str, Vec<(f64, f64, f64)>);
     let mut lines: Vec<Line> = Vec::new();
@@ -1585,4 +1636,5 @@ fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) {
         ));
     }
     parts.chart(SWEEP_GROUP, "inv_lambda_pull_off", figure);
+    Ok(())
 }

@@ -13,6 +13,7 @@ mod atomic;
 mod markdown;
 mod parquet;
 pub mod particles;
+pub mod schema;
 
 pub use atomic::write_atomic;
 pub use markdown::{format_significant, markdown};

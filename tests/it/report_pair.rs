@@ -1,7 +1,8 @@
 //! The pair report from synthetic tables: a path figure per case and geometry (x–z, equal
 //! aspect, coloured by time), the outcome table of both geometries, and the explanation
-//! computed from the numbers (v_n against v_cr), never from hard-coded outcomes. A missing
-//! paper-geometry table must not fail.
+//! computed from the numbers (v_n against v_cr), never from hard-coded outcomes. A table the
+//! pair stage always writes (`pair_outcomes`, both trajectories when declared) that is
+//! missing is an error naming it, not a report with a figure silently left out.
 
 use std::path::{Path, PathBuf};
 
@@ -68,7 +69,18 @@ fn path(point: u64, d_l: f64, d_f: f64, theta1_deg: f64, leaves: bool) -> Table 
         .bool("in_contact", rows.iter().map(|r| r.3).collect())
 }
 
-fn outcomes(d_f: f64, g: f64) -> Table {
+/// v_cr of each case as the pair stage computes it (1-D normal-collision equation with the
+/// fine's mass, docs/physics.md §14.2), so that the report's explanation is checked against
+/// the physics rather than against a number written here.
+fn v_cr_ms(scenario: &Scenario, point: usize) -> f64 {
+    let scene = &scenario.points[point];
+    let m_f = percolate::physics::params::PairConstants::new(&scene.large, &scene.fine).fine_mass;
+    percolate::physics::collision::NormalCollision::with_mass(scene, m_f)
+        .critical_velocity()
+        .v_cr
+}
+
+fn outcomes(scenario: &Scenario, d_f: f64, g: f64) -> Table {
     // Free fall onto θ0 = asin(0.5 d_l / (R_l + R_f)) = 61.04° for d_f = d_l/7.
     let cos_theta0 = (1.0f64 - (0.5f64 / (0.5 * (1.0 + 1.0 / 7.0))).powi(2)).sqrt();
     let mut point = Vec::new();
@@ -77,6 +89,7 @@ fn outcomes(d_f: f64, g: f64) -> Table {
     let mut speed = Vec::new();
     let mut normal = Vec::new();
     let mut outcome = Vec::new();
+    let mut v_cr = Vec::new();
     let scenario_outcomes = ["rebound", "stick", "slide_trap", "slide_detach"];
     for p in 0..4u64 {
         for (geo, fall) in [("scenario", 0.25), ("paper", 2.0)] {
@@ -86,6 +99,7 @@ fn outcomes(d_f: f64, g: f64) -> Table {
             drop.push(fall * d_f);
             speed.push(v);
             normal.push(v * cos_theta0);
+            v_cr.push(v_cr_ms(scenario, p as usize));
             outcome.push(if geo == "paper" {
                 "rebound".to_string()
             } else {
@@ -100,6 +114,7 @@ fn outcomes(d_f: f64, g: f64) -> Table {
         .f64("drop_m", drop)
         .f64("impact_speed_ms", speed)
         .f64("impact_normal_ms", normal)
+        .f64("v_cr_ms", v_cr)
         .string("outcome", outcome)
         .f64("contact_time_s", vec![1e-4; n])
         .opt_f64("slide_angle_deg", vec![Some(12.0); n])
@@ -160,7 +175,7 @@ fn pair_report_shows_both_geometries_and_explains_them() {
         tables: vec![
             ("trajectory".into(), scene),
             ("trajectory_paper".into(), paper),
-            ("pair_outcomes".into(), outcomes(s.d_f, s.g)),
+            ("pair_outcomes".into(), outcomes(&scenario, s.d_f, s.g)),
         ],
     };
     let dir = out_dir("report_pair");
@@ -215,37 +230,55 @@ fn pair_report_shows_both_geometries_and_explains_them() {
 }
 
 #[test]
-fn pair_report_without_the_paper_geometry_or_outcome_table() {
+fn a_missing_pair_table_is_an_error_naming_it() {
     let scenario = scenario();
-    let (scene, _) = trajectories(&scenario);
+    let s = scenario.points[0].scales;
+    let (scene, paper) = trajectories(&scenario);
+    let all = [
+        ("trajectory", scene),
+        ("trajectory_paper", paper),
+        ("pair_outcomes", outcomes(&scenario, s.d_f, s.g)),
+    ];
+    for (left_out, _) in &all {
+        let outputs = RunOutputs {
+            scenario: &scenario,
+            provenance: &Provenance::default(),
+            stages: &[],
+            records: &[],
+            summary: summary(),
+            tables: all
+                .iter()
+                .filter(|(name, _)| name != left_out)
+                .map(|(name, t)| (name.to_string(), t.clone()))
+                .collect(),
+        };
+        let dir = out_dir(&format!("report_pair_without_{left_out}"));
+        let err = write_report(&outputs, &dir).expect_err(left_out);
+        assert!(err.contains(&format!("`{left_out}`")), "{left_out}: {err}");
+    }
+    // A renamed column is an error too, naming the table and the column the report reads.
+    let full = outcomes(&scenario, s.d_f, s.g);
+    let mut renamed = Table::new();
+    for column in full.columns() {
+        let name = if column.name == "v_cr_ms" { "v_crit_ms" } else { &column.name };
+        renamed.push_column(name, column.data.clone()).unwrap();
+    }
+    let (scene, paper) = trajectories(&scenario);
     let outputs = RunOutputs {
         scenario: &scenario,
         provenance: &Provenance::default(),
         stages: &[],
         records: &[],
         summary: summary(),
-        tables: vec![("trajectory".into(), scene)],
+        tables: vec![
+            ("trajectory".into(), scene),
+            ("trajectory_paper".into(), paper),
+            ("pair_outcomes".into(), renamed),
+        ],
     };
-    let dir = out_dir("report_pair_partial");
-    let written = write_report(&outputs, &dir).unwrap();
-    assert_eq!(written.len(), 5, "{written:?}");
-    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(md.contains("paper geometry (no trajectory)"), "{md}");
+    let err = write_report(&outputs, &out_dir("report_pair_renamed")).expect_err("renamed");
     assert!(
-        md.contains("| slide_trap |"),
-        "outcomes from the summary:\n{md}"
+        err.contains("`v_cr_ms`") && err.contains("`pair_outcomes`"),
+        "{err}"
     );
-    // Nothing at all: still a report.
-    let empty = RunOutputs {
-        scenario: &scenario,
-        provenance: &Provenance::default(),
-        stages: &[],
-        records: &[],
-        summary: summary(),
-        tables: vec![],
-    };
-    let dir = out_dir("report_pair_empty");
-    write_report(&empty, &dir).unwrap();
-    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(md.contains("*No trajectories were recorded.*"), "{md}");
 }
