@@ -46,7 +46,10 @@ pub fn output(k_dl: f64, k_dl_debounced: f64) -> MeasureOutput {
         tables: vec![],
         scalars: vec![
             (schema::summary::K_DL.into(), Scalar::Number(k_dl)),
-            (schema::summary::K_DL_DEBOUNCED.into(), Scalar::Number(k_dl_debounced)),
+            (
+                schema::summary::K_DL_DEBOUNCED.into(),
+                Scalar::Number(k_dl_debounced),
+            ),
         ],
     }
 }

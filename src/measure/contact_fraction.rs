@@ -23,7 +23,10 @@ pub fn single_contact_fraction(state: &[String], contacts_at_end: &[u64]) -> (f6
 pub fn output(fraction: f64) -> MeasureOutput {
     MeasureOutput {
         tables: vec![],
-        scalars: vec![(schema::summary::SINGLE_CONTACT_FRACTION.into(), Scalar::Number(fraction))],
+        scalars: vec![(
+            schema::summary::SINGLE_CONTACT_FRACTION.into(),
+            Scalar::Number(fraction),
+        )],
     }
 }
 

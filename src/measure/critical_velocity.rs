@@ -12,7 +12,10 @@ pub fn critical_velocity(scene: &Scene) -> MeasureOutput {
         tables: vec![],
         scalars: vec![
             (schema::summary::V_CR_MS.into(), Scalar::Number(v_cr)),
-            (schema::summary::V_CR_VG.into(), Scalar::Number(v_cr / scene.scales.v_g)),
+            (
+                schema::summary::V_CR_VG.into(),
+                Scalar::Number(v_cr / scene.scales.v_g),
+            ),
         ],
     }
 }

@@ -93,7 +93,10 @@ pub fn output(centres: Vec<f64>, pdf_free: Vec<f64>, pdf_all: Vec<f64>) -> Measu
         .f64(hv::PDF_WITH_CONTACTS, pdf_all);
     MeasureOutput {
         tables: vec![(hv::TABLE.into(), table)],
-        scalars: vec![(schema::summary::V_HOR_PEAK_VG.into(), Scalar::Number(v_peak))],
+        scalars: vec![(
+            schema::summary::V_HOR_PEAK_VG.into(),
+            Scalar::Number(v_peak),
+        )],
     }
 }
 

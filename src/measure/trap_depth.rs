@@ -155,7 +155,10 @@ pub fn output(result: &TrapDepth) -> MeasureOutput {
             (sum::TRAPPED.into(), number(result.trapped as f64)),
             (sum::EXITED.into(), number(result.exited as f64)),
             (sum::FREE.into(), number(result.free as f64)),
-            (sum::TRAPPED_BELOW.into(), number(result.trapped_below as f64)),
+            (
+                sum::TRAPPED_BELOW.into(),
+                number(result.trapped_below as f64),
+            ),
         ],
     }
 }

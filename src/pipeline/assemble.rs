@@ -80,7 +80,10 @@ pub fn publish_run(
 fn write_files(outputs: &RunOutputs, layout: &Layout, dir: &Path) -> Result<Vec<PathBuf>, String> {
     let mut written = Vec::new();
     // Every published table, each written from its parts (one per point, or one in all).
-    let mut published: Vec<(&str, TableParts)> = vec![(schema::summary::TABLE, TableParts::Whole(vec![&outputs.summary]))];
+    let mut published: Vec<(&str, TableParts)> = vec![(
+        schema::summary::TABLE,
+        TableParts::Whole(vec![&outputs.summary]),
+    )];
     for name in STREAMED {
         let parts = layout.parts(outputs.stages, name);
         if !parts.is_empty() {
@@ -97,7 +100,9 @@ fn write_files(outputs: &RunOutputs, layout: &Layout, dir: &Path) -> Result<Vec<
         let path = dir.join(format!("{name}.parquet"));
         let bytes = match &parts {
             TableParts::Whole(parts) => tables::parquet_bytes_of_parts(parts),
-            TableParts::Labelled(label, parts) => tables::parquet_bytes_of_labelled_parts(label, parts),
+            TableParts::Labelled(label, parts) => {
+                tables::parquet_bytes_of_labelled_parts(label, parts)
+            }
         }
         .map_err(|e| format!("{}: {e}", path.display()))?;
         publish::write_staged(&path, &bytes)?;

@@ -75,7 +75,6 @@ fn solver_accuracy(scene: &Scene) -> MeasureOutput {
 
 const SCALARS: &str = "scalars.json";
 
-
 pub fn to_artifacts(output: &MeasureOutput) -> Result<Artifacts, String> {
     let mut artifacts = Artifacts::default();
     for (name, table) in &output.tables {

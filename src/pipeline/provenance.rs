@@ -51,7 +51,6 @@ pub fn shell_quote(word: &str) -> String {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

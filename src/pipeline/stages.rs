@@ -41,8 +41,14 @@ pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
         .f64(bed_rdf::R_D, stats.rdf.iter().map(|r| r.0).collect())
         .f64(bed_rdf::G, stats.rdf.iter().map(|r| r.1).collect());
     let phi = Table::new()
-        .f64(bed_phi::Z_D, stats.phi_profile.iter().map(|r| r.0).collect())
-        .f64(bed_phi::PHI, stats.phi_profile.iter().map(|r| r.1).collect());
+        .f64(
+            bed_phi::Z_D,
+            stats.phi_profile.iter().map(|r| r.0).collect(),
+        )
+        .f64(
+            bed_phi::PHI,
+            stats.phi_profile.iter().map(|r| r.1).collect(),
+        );
     let number = Scalar::Number;
     Ok(MeasureOutput {
         tables: vec![
@@ -191,9 +197,10 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
         .iter()
         .any(|m| matches!(m, Measure::Trajectory { .. }))
     {
-        output
-            .tables
-            .push((schema::trajectory::TABLE.into(), trajectory_table(&run.trajectory)));
+        output.tables.push((
+            schema::trajectory::TABLE.into(),
+            trajectory_table(&run.trajectory),
+        ));
         output.tables.push((
             schema::trajectory::PAPER_TABLE.into(),
             trajectory_table(&paper.trajectory),
@@ -205,7 +212,10 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
                 schema::summary::OUTCOME.into(),
                 Scalar::Text(run.outcome.as_str().to_string()),
             ),
-            (schema::summary::CONTACT_TIME_S.into(), Scalar::Number(run.contact_time_s)),
+            (
+                schema::summary::CONTACT_TIME_S.into(),
+                Scalar::Number(run.contact_time_s),
+            ),
             (
                 schema::summary::SLIDE_ANGLE_DEG.into(),
                 Scalar::Number(run.slide_angle_deg),
@@ -214,7 +224,10 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
                 schema::summary::REST_ANGLE_DEG.into(),
                 Scalar::Number(run.rest_angle_deg.unwrap_or(f64::NAN)),
             ),
-            (schema::summary::SETTLED.into(), Scalar::Text(run.settled.to_string())),
+            (
+                schema::summary::SETTLED.into(),
+                Scalar::Text(run.settled.to_string()),
+            ),
             (
                 schema::summary::OUTCOME_PAPER_DROP.into(),
                 Scalar::Text(paper.outcome.as_str().to_string()),
@@ -255,10 +268,22 @@ pub fn percolation(
         FinalState::Free => schema::fines::FREE,
     };
     let fines_table = Table::new()
-        .u64(schema::fines::FINE, fines.iter().map(|f| f.fine as u64).collect())
-        .f64(schema::fines::X_DL, fines.iter().map(|f| f.position.x / d_l).collect())
-        .f64(schema::fines::Y_DL, fines.iter().map(|f| f.position.y / d_l).collect())
-        .f64(schema::fines::Z_DL, fines.iter().map(|f| z_dl(f.position.z)).collect())
+        .u64(
+            schema::fines::FINE,
+            fines.iter().map(|f| f.fine as u64).collect(),
+        )
+        .f64(
+            schema::fines::X_DL,
+            fines.iter().map(|f| f.position.x / d_l).collect(),
+        )
+        .f64(
+            schema::fines::Y_DL,
+            fines.iter().map(|f| f.position.y / d_l).collect(),
+        )
+        .f64(
+            schema::fines::Z_DL,
+            fines.iter().map(|f| z_dl(f.position.z)).collect(),
+        )
         .string(
             schema::fines::STATE,
             fines
@@ -266,7 +291,10 @@ pub fn percolation(
                 .map(|f| state_text(&f.state).to_string())
                 .collect(),
         )
-        .f64(schema::fines::T_END_S, fines.iter().map(|f| f.t_end).collect())
+        .f64(
+            schema::fines::T_END_S,
+            fines.iter().map(|f| f.t_end).collect(),
+        )
         .u64(
             schema::fines::COLLISIONS,
             fines.iter().map(|f| f.collisions as u64).collect(),
@@ -285,20 +313,35 @@ pub fn percolation(
         tables.push((
             COLLISIONS.into(),
             Table::new()
-                .u64(schema::collisions::FINE, e.iter().map(|c| c.fine as u64).collect())
+                .u64(
+                    schema::collisions::FINE,
+                    e.iter().map(|c| c.fine as u64).collect(),
+                )
                 .f64(schema::collisions::T_S, e.iter().map(|c| c.t).collect())
-                .f64(schema::collisions::Z_DL, e.iter().map(|c| z_dl(c.z)).collect())
+                .f64(
+                    schema::collisions::Z_DL,
+                    e.iter().map(|c| z_dl(c.z)).collect(),
+                )
                 .u64(
                     schema::collisions::BED_SPHERE,
                     e.iter().map(|c| c.bed_sphere as u64).collect(),
                 )
-                .f64(schema::collisions::V_NORMAL_VG, e.iter().map(|c| c.v_normal / v_g).collect())
+                .f64(
+                    schema::collisions::V_NORMAL_VG,
+                    e.iter().map(|c| c.v_normal / v_g).collect(),
+                )
                 .f64(
                     schema::collisions::V_TANGENTIAL_VG,
                     e.iter().map(|c| c.v_tangential / v_g).collect(),
                 )
-                .bool(schema::collisions::REBOUNDED, e.iter().map(|c| c.rebounded).collect())
-                .f64(schema::collisions::FREE_BEFORE_S, e.iter().map(|c| c.free_before).collect()),
+                .bool(
+                    schema::collisions::REBOUNDED,
+                    e.iter().map(|c| c.rebounded).collect(),
+                )
+                .f64(
+                    schema::collisions::FREE_BEFORE_S,
+                    e.iter().map(|c| c.free_before).collect(),
+                ),
         ));
     }
     if recording.horizontal_samples {
@@ -306,11 +349,26 @@ pub fn percolation(
         tables.push((
             RAW_SAMPLES.into(),
             Table::new()
-                .u64(schema::raw_horizontal_samples::FINE, h.iter().map(|x| x.fine as u64).collect())
-                .f64(schema::raw_horizontal_samples::T_S, h.iter().map(|x| x.t).collect())
-                .f64(schema::raw_horizontal_samples::Z_DL, h.iter().map(|x| z_dl(x.z)).collect())
-                .f64(schema::raw_horizontal_samples::V_HOR_VG, h.iter().map(|x| x.v_hor / v_g).collect())
-                .bool(schema::raw_horizontal_samples::IN_CONTACT, h.iter().map(|x| x.in_contact).collect()),
+                .u64(
+                    schema::raw_horizontal_samples::FINE,
+                    h.iter().map(|x| x.fine as u64).collect(),
+                )
+                .f64(
+                    schema::raw_horizontal_samples::T_S,
+                    h.iter().map(|x| x.t).collect(),
+                )
+                .f64(
+                    schema::raw_horizontal_samples::Z_DL,
+                    h.iter().map(|x| z_dl(x.z)).collect(),
+                )
+                .f64(
+                    schema::raw_horizontal_samples::V_HOR_VG,
+                    h.iter().map(|x| x.v_hor / v_g).collect(),
+                )
+                .bool(
+                    schema::raw_horizontal_samples::IN_CONTACT,
+                    h.iter().map(|x| x.in_contact).collect(),
+                ),
         ));
     }
     if !recording.snapshots.is_empty() {
@@ -319,17 +377,50 @@ pub fn percolation(
         tables.push((
             RAW_POSITIONS.into(),
             Table::new()
-                .f64(schema::positions::TIME_S, p.iter().map(|r| r.time).collect())
-                .f64(schema::positions::TIME_TG, p.iter().map(|r| r.time / t_g).collect())
-                .u64(schema::positions::FINE, p.iter().map(|r| r.fine as u64).collect())
-                .f64(schema::positions::X_DL, p.iter().map(|r| r.position.x / d_l).collect())
-                .f64(schema::positions::Y_DL, p.iter().map(|r| r.position.y / d_l).collect())
-                .f64(schema::positions::Z_DL, p.iter().map(|r| z_dl(r.position.z)).collect())
-                .string(schema::positions::STATE, p.iter().map(|r| r.state.to_string()).collect())
-                .f64(schema::positions::VX_VG, p.iter().map(|r| r.velocity.x / v_g).collect())
-                .f64(schema::positions::VY_VG, p.iter().map(|r| r.velocity.y / v_g).collect())
-                .f64(schema::positions::VZ_VG, p.iter().map(|r| r.velocity.z / v_g).collect())
-                .u64(schema::positions::CONTACTS, p.iter().map(|r| r.contacts as u64).collect()),
+                .f64(
+                    schema::positions::TIME_S,
+                    p.iter().map(|r| r.time).collect(),
+                )
+                .f64(
+                    schema::positions::TIME_TG,
+                    p.iter().map(|r| r.time / t_g).collect(),
+                )
+                .u64(
+                    schema::positions::FINE,
+                    p.iter().map(|r| r.fine as u64).collect(),
+                )
+                .f64(
+                    schema::positions::X_DL,
+                    p.iter().map(|r| r.position.x / d_l).collect(),
+                )
+                .f64(
+                    schema::positions::Y_DL,
+                    p.iter().map(|r| r.position.y / d_l).collect(),
+                )
+                .f64(
+                    schema::positions::Z_DL,
+                    p.iter().map(|r| z_dl(r.position.z)).collect(),
+                )
+                .string(
+                    schema::positions::STATE,
+                    p.iter().map(|r| r.state.to_string()).collect(),
+                )
+                .f64(
+                    schema::positions::VX_VG,
+                    p.iter().map(|r| r.velocity.x / v_g).collect(),
+                )
+                .f64(
+                    schema::positions::VY_VG,
+                    p.iter().map(|r| r.velocity.y / v_g).collect(),
+                )
+                .f64(
+                    schema::positions::VZ_VG,
+                    p.iter().map(|r| r.velocity.z / v_g).collect(),
+                )
+                .u64(
+                    schema::positions::CONTACTS,
+                    p.iter().map(|r| r.contacts as u64).collect(),
+                ),
         ));
     }
     let stats = &run.stats;
@@ -337,12 +428,18 @@ pub fn percolation(
     Ok(MeasureOutput {
         tables,
         scalars: vec![
-            (schema::summary::CONTACT_STEPS.into(), number(stats.contact_steps as f64)),
+            (
+                schema::summary::CONTACT_STEPS.into(),
+                number(stats.contact_steps as f64),
+            ),
             (
                 schema::summary::FREE_FLIGHT_JUMPS.into(),
                 number(stats.free_flight_jumps as f64),
             ),
-            (schema::summary::STEPS_SKIPPED.into(), number(stats.steps_skipped as f64)),
+            (
+                schema::summary::STEPS_SKIPPED.into(),
+                number(stats.steps_skipped as f64),
+            ),
             (
                 schema::summary::MAX_OVERLAP_DF.into(),
                 number(stats.max_overlap / scene.scales.d_f),

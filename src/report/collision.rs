@@ -37,7 +37,8 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             );
             figure.log_x = true;
             for (label, point) in series_points {
-                let (x, y) = columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::E_EFF)?;
+                let (x, y) =
+                    columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::E_EFF)?;
                 figure.series.push(Series::new(
                     label,
                     x.into_iter().zip(y).collect(),
@@ -162,13 +163,25 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             .f64("v_cr (m/s)", v_ms)
             .f64("v_cr / v_g", v_cr.clone());
         parts.results_table = Some(tables::markdown(&table, 200, 4));
-        parts.results_notes.push(
-            "All columns, with the swept values in SI units, are in `summary.parquet`; e_eff per impact speed is in `restitution.parquet`.".into(),
-        );
+        parts.results_notes.push(format!(
+            "All columns, with the swept values in SI units, are in `summary.parquet`{}.",
+            if context::table(outputs, rest::TABLE).is_some() {
+                "; e_eff per impact speed is in `restitution.parquet`"
+            } else {
+                ""
+            }
+        ));
     } else {
-        parts.results_table = Some(
-            "This scenario declares no scalar measurement; the curves are in the figures above and in the tables (`force_curve.parquet`, `restitution.parquet`).".into(),
-        );
+        // Only the tables this run wrote (a report must not name a file that is not there).
+        let curves: Vec<String> = [fc::TABLE, rest::TABLE]
+            .iter()
+            .filter(|t| context::table(outputs, t).is_some())
+            .map(|t| format!("`{t}.parquet`"))
+            .collect();
+        parts.results_table = Some(format!(
+            "This scenario declares no scalar measurement; the curves are in the figures above and in the tables ({}).",
+            curves.join(", ")
+        ));
     }
     parts.conventions = vec![
         "Speeds in m/s and in units of v_g = √(g d_l); overlaps δ in units of d_f (δ > 0 in contact, δ < 0 a gap); forces in units of the fine's weight m_f g.".into(),
@@ -224,12 +237,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
                 s.points.contains(&first_point)
                     && s.output.tables.iter().any(|(n, _)| n == acc::TIMING_TABLE)
             })
-            .and_then(|s| {
-                s.output
-                    .tables
-                    .iter()
-                    .find(|(n, _)| n == acc::TIMING_TABLE)
-            })
+            .and_then(|s| s.output.tables.iter().find(|(n, _)| n == acc::TIMING_TABLE))
             .map(|(_, t)| context::column(t, acc::TIMING_TABLE, acc::SECONDS_PER_SOLVE))
             .transpose()?;
         if let Some(seconds) = timing.filter(|s| s.len() == rows.len()) {

@@ -268,11 +268,7 @@ fn path_figure(
 }
 
 /// Both geometries per case: fall, impact speeds, v_cr, outcome, contact time, angles.
-fn outcome_table(
-    scenario: &Scenario,
-    labels: &[(String, usize)],
-    rows: &[OutcomeRow],
-) -> String {
+fn outcome_table(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeRow]) -> String {
     let mut ordered: Vec<&OutcomeRow> = Vec::new();
     for (_, point) in labels {
         for (_, geometry, _) in GEOMETRIES {
@@ -322,11 +318,7 @@ fn outcome_table(
 
 /// Why the geometries differ, from the numbers: per geometry the impact, where v_n stands
 /// against v_cr, and the outcomes.
-fn explanation(
-    scenario: &Scenario,
-    labels: &[(String, usize)],
-    rows: &[OutcomeRow],
-) -> String {
+fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeRow]) -> String {
     let f = |x: f64| context::fmt_number(x, 3);
     let scales = &scenario.points[0].scales;
     let mut paragraphs = Vec::new();

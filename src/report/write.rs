@@ -226,4 +226,3 @@ fn parameters_section(scenario: &Scenario) -> Section {
         ),
     }
 }
-

@@ -471,7 +471,8 @@ fn run(source: &str, cache: &Path, out: &Path) -> BTreeMap<String, Table> {
     std::fs::create_dir_all(out).unwrap();
     match pipeline::run_stages(&scenario, &store, &Progress::silent()) {
         Ok(run) => {
-            percolate::report::write_outputs(&scenario, &run.outputs, &run.records, out).expect("written");
+            percolate::report::write_outputs(&scenario, &run.outputs, &run.records, out)
+                .expect("written");
             tables_in(out)
         }
         Err(e) => {

@@ -36,7 +36,8 @@ fn summary() -> Table {
     let scenario = percolate::dsl::load_source(Path::new("trends.scn"), SCENARIO, &[]).unwrap();
     let store = Store::new(dir.join("cache"));
     let run = pipeline::run_stages(&scenario, &store, &Progress::silent()).unwrap();
-    percolate::report::write_outputs(&scenario, &run.outputs, &run.records, &dir.join("out")).unwrap();
+    percolate::report::write_outputs(&scenario, &run.outputs, &run.records, &dir.join("out"))
+        .unwrap();
     let table = percolate::tables::read_parquet(&dir.join("out/summary.parquet")).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     table

@@ -38,7 +38,8 @@ fn run(source: &str, overrides: &[&str], cache: &Path, out: &Path) -> Vec<StageR
     let store = Store::new(cache);
     let progress = Progress::silent();
     let run = pipeline::run_stages(&scenario, &store, &progress).expect("run succeeds");
-    percolate::report::write_outputs(&scenario, &run.outputs, &run.records, out).expect("outputs written");
+    percolate::report::write_outputs(&scenario, &run.outputs, &run.records, out)
+        .expect("outputs written");
     run.records
 }
 

@@ -40,7 +40,10 @@ fn substituted(name: &str, edits: &[(&str, &str)]) -> String {
 /// The size edits shared by the paper-size percolation scenarios.
 const SMALL_BED: [(&str, &str); 2] = [
     ("count   = 10000", "count   = 300"),
-    ("box            = [16, 16, 32] * d_l", "box            = [6, 6, 12] * d_l"),
+    (
+        "box            = [16, 16, 32] * d_l",
+        "box            = [6, 6, 12] * d_l",
+    ),
 ];
 
 /// The scenario run by the test: the reference file, reduced where it is paper size.
@@ -66,7 +69,10 @@ fn reduced(name: &str) -> String {
         ]),
         "dmt-vs-jkr" => with_bed(&[("sweep Bo  = [2, 4, 8, 12, 16, 24]", "sweep Bo  = [4, 16]")]),
         "stiffness" => with_bed(&[
-            ("sweep E  = [1, 3, 10, 30, 100] * 1 MPa", "sweep E  = [1, 100] * 1 MPa"),
+            (
+                "sweep E  = [1, 3, 10, 30, 100] * 1 MPa",
+                "sweep E  = [1, 100] * 1 MPa",
+            ),
             ("sweep Bo = [0, 4, 8, 12, 16]", "sweep Bo = [0, 8]"),
         ]),
         _ => substituted(name, &[]),
@@ -99,9 +105,9 @@ fn run(name: &str) -> (Scenario, PathBuf) {
     (scenario, out)
 }
 
-/// The figure stems (or stem prefixes, ending in `_`) that the scenario's experiment, sweep
-/// and declared measurements promise: the report's contract, written down independently
-/// of the code that draws them.
+/// The figure stems that the scenario's experiment, sweep and declared measurements
+/// promise: the report's contract, written down independently of the code that draws them.
+/// A stem is met by `stem.svg` or by per-point or per-panel files `stem_….svg`.
 fn promised(scenario: &Scenario) -> Vec<String> {
     let scene = &scenario.points[0];
     let sweep = scenario.points.len() > 1;
@@ -114,12 +120,12 @@ fn promised(scenario: &Scenario) -> Vec<String> {
     }
     let percolation = scene.experiment.keyword() == "percolation";
     if percolation {
-        stems.push("trapped_positions_");
+        stems.push("trapped_positions");
     }
     for m in &scene.measures {
         match m {
             Measure::TrapDepth { .. } => {
-                stems.push("trap_depth_");
+                stems.push("trap_depth");
                 if sweep {
                     stems.push("inv_lambda_x");
                 }
@@ -151,11 +157,11 @@ fn promised(scenario: &Scenario) -> Vec<String> {
             Measure::TrappingProbability if sweep => {
                 stems.extend(["p_t", "collision_prediction"]);
             }
-            Measure::Positions { .. } => stems.push("snapshot_"),
+            Measure::Positions { .. } => stems.push("snapshot"),
             Measure::Restitution => stems.push("restitution"),
             Measure::CriticalVelocity if sweep => stems.push("critical_velocity"),
             Measure::ForceCurve { .. } => stems.extend(["force_curve", "force_curve_contact"]),
-            Measure::Trajectory { .. } => stems.extend(["pair_scenario_", "pair_paper_"]),
+            Measure::Trajectory { .. } => stems.extend(["pair_scenario", "pair_paper"]),
             _ => {}
         }
     }
@@ -220,9 +226,11 @@ fn svg_options() -> usvg::Options<'static> {
     options
 }
 
-/// The figure as a PNG on white; also the share of coloured pixels (saturation above that
-/// of grey text, axes and grid lines) in its central region, where the plot area lies.
-fn render_png(svg: &str, options: &usvg::Options) -> (Vec<u8>, f64) {
+/// The figure as a PNG on white, and the number of coloured pixels (saturation above that
+/// of grey text, axes and grid lines) inside its plot area: the frame between the y axis and
+/// the right end of the x axis, above the x axis (found as the longest straight runs of dark
+/// pixels), so that legend swatches and the colour bar do not count as data.
+fn render_png(svg: &str, options: &usvg::Options) -> (Vec<u8>, usize) {
     let tree = usvg::Tree::from_str(svg, options).expect("the SVG parses");
     let size = tree.size().to_int_size();
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).expect("a size");
@@ -230,20 +238,51 @@ fn render_png(svg: &str, options: &usvg::Options) -> (Vec<u8>, f64) {
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
     let (w, h) = (pixmap.width() as usize, pixmap.height() as usize);
     let data = pixmap.data();
-    let (mut coloured, mut total) = (0usize, 0usize);
-    for y in h / 6..h * 5 / 6 {
-        for x in w / 6..w * 5 / 6 {
-            let i = 4 * (y * w + x);
-            let (r, g, b) = (data[i], data[i + 1], data[i + 2]);
-            let spread = r.max(g).max(b) - r.min(g).min(b);
-            coloured += usize::from(spread > 40);
-            total += 1;
+    let rgb = |x: usize, y: usize| {
+        let i = 4 * (y * w + x);
+        (data[i], data[i + 1], data[i + 2])
+    };
+    let dark = |x: usize, y: usize| {
+        let (r, g, b) = rgb(x, y);
+        r.max(g).max(b) < 140 && r.max(g).max(b) - r.min(g).min(b) < 20
+    };
+    // Longest run of dark pixels along a line: (length, start, end).
+    let longest = |n: usize, at: &dyn Fn(usize) -> bool| {
+        let (mut best, mut start) = ((0, 0, 0), 0);
+        for k in 0..=n {
+            if k < n && at(k) {
+                continue;
+            }
+            if k - start > best.0 {
+                best = (k - start, start, k);
+            }
+            start = k + 1;
+        }
+        best
+    };
+    // The x axis: the longest horizontal dark run; the y axis starts at its left end.
+    let (x_axis_row, x_run) = (0..h)
+        .map(|y| (y, longest(w, &|x| dark(x, y))))
+        .max_by_key(|(_, run)| run.0)
+        .unwrap();
+    let y_axis_col = x_run.1;
+    let y_run = longest(h, &|y| {
+        dark(y_axis_col, y) || (y_axis_col + 1 < w && dark(y_axis_col + 1, y))
+    });
+    let (mut x0, mut x1, mut y0, mut y1) = (y_axis_col + 2, x_run.2, y_run.1, x_axis_row);
+    if x1.saturating_sub(x0) * y1.saturating_sub(y0) < w * h / 10 {
+        // No frame found (a map whose cells cover its axes): all but the title band and
+        // the right fifth, where a legend or colour bar would be.
+        (x0, x1, y0, y1) = (0, w * 4 / 5, 40.min(h), h);
+    }
+    let mut coloured = 0usize;
+    for y in y0..y1.saturating_sub(1) {
+        for x in x0..x1 {
+            let (r, g, b) = rgb(x, y);
+            coloured += usize::from(r.max(g).max(b) - r.min(g).min(b) > 40);
         }
     }
-    (
-        pixmap.encode_png().expect("PNG encoding"),
-        coloured as f64 / total as f64,
-    )
+    (pixmap.encode_png().expect("PNG encoding"), coloured)
 }
 
 /// Runs `name` and checks its report's figures and tables; writes the PNGs when
@@ -254,12 +293,13 @@ fn check_scenario(name: &str) -> PathBuf {
     let linked = linked_figures(&md);
     assert!(!linked.is_empty(), "{name}: the report links no figure");
     for stem in promised(&scenario) {
-        let found = if stem.ends_with('_') {
-            linked.iter().any(|f| f.starts_with(&stem))
-        } else {
-            linked.iter().any(|f| *f == format!("{stem}.svg"))
-        };
-        assert!(found, "{name}: promised figure `{stem}` missing; linked: {linked:?}");
+        let found = linked
+            .iter()
+            .any(|f| *f == format!("{stem}.svg") || f.starts_with(&format!("{stem}_")));
+        assert!(
+            found,
+            "{name}: promised figure `{stem}` missing; linked: {linked:?}"
+        );
     }
     for table in named_tables(&md) {
         assert!(
@@ -280,19 +320,22 @@ fn check_scenario(name: &str) -> PathBuf {
         assert!(svg.len() > 500, "{name}: {file} is nearly empty");
         assert!(has_data_series(&svg), "{name}: {file} draws no data series");
         let (png, ink) = render_png(&svg, &options);
-        // A drawn curve or scatter covers well over 0.1 % of the plot area at 720 × 480;
-        // an empty frame (axes, grid and labels are grey or black) covers none.
-        assert!(ink > 1e-3, "{name}: {file} has no coloured ink in its plot area ({ink})");
         if let Some(dir) = &png_dir {
             let png_path = dir.join(file.replace(".svg", ".png"));
             std::fs::write(&png_path, png).unwrap();
         }
+        // One data marker (a 3 px disc) is about 30 coloured pixels; an empty frame (axes,
+        // grid and labels are grey or black) has none.
+        assert!(
+            ink >= 20,
+            "{name}: {file} has no coloured ink in its plot area ({ink} px)"
+        );
     }
     out
 }
 
 fn column(table: &Table, name: &str) -> Vec<f64> {
-    table.floats(name).unwrap_or_else(|| panic!("column {name}"))
+    percolate::report::context::numbers(table, name).unwrap_or_else(|| panic!("column {name}"))
 }
 
 #[test]
@@ -355,7 +398,8 @@ fn report_figures_cover_every_reference_scenario() {
         .unwrap()
         .filter_map(|e| {
             let path = e.ok()?.path();
-            (path.extension()? == "scn").then(|| path.file_stem().unwrap().to_string_lossy().into_owned())
+            (path.extension()? == "scn")
+                .then(|| path.file_stem().unwrap().to_string_lossy().into_owned())
         })
         .collect();
     names.sort();

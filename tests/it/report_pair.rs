@@ -260,7 +260,11 @@ fn a_missing_pair_table_is_an_error_naming_it() {
     let full = outcomes(&scenario, s.d_f, s.g);
     let mut renamed = Table::new();
     for column in full.columns() {
-        let name = if column.name == "v_cr_ms" { "v_crit_ms" } else { &column.name };
+        let name = if column.name == "v_cr_ms" {
+            "v_crit_ms"
+        } else {
+            &column.name
+        };
         renamed.push_column(name, column.data.clone()).unwrap();
     }
     let (scene, paper) = trajectories(&scenario);

@@ -39,6 +39,7 @@ fn full_scenario() -> Scenario {
          measure trap_depth {{ below = -2 d_l  bins = 10 }}\n\
          measure collisions\nmeasure contact_fraction\n\
          measure horizontal_velocity {{ bins = 20 }}\n\
+         measure trapping_probability\n\
          measure positions {{ at = [1, 10] * t_g }}\n"
     ))
 }
@@ -447,8 +448,13 @@ fn one_variable_sweep_with_only_trap_tables() {
         .u64("point", vec![0, 1, 2])
         .f64("Bo", vec![0.0, 8.0, 16.0])
         .f64("inv_lambda", lambda.iter().map(|l| 1.0 / l).collect())
+        .f64("inv_lambda_err", lambda.iter().map(|l| 0.1 / l).collect())
         .f64("trapped_below", vec![10.0, 200.0, 500.0]);
+    let (bed, rdf, phi) = bed();
     let tables = vec![
+        ("bed".to_string(), bed),
+        ("bed_rdf".into(), rdf),
+        ("bed_phi".into(), phi),
         ("fines".to_string(), Table::concat(&fines).unwrap()),
         (
             "trap_depth".into(),
@@ -478,20 +484,24 @@ fn one_variable_sweep_with_only_trap_tables() {
     assert!(
         !names
             .iter()
-            .any(|n| n.contains("map") || n.starts_with("bed") || n.starts_with("snapshot")),
+            .any(|n| n.contains("map") || n.starts_with("snapshot") || n.starts_with("v_hor")),
         "{names:?}"
     );
+    // The bed of a percolation run is always shown.
+    assert!(names.contains(&"bed_side.svg".to_string()), "{names:?}");
     // z0 comes from the scene's trap_depth (below = −3 d_l).
     let svg = read(&dir, "trap_depth_1.svg");
     assert!(svg.contains("z0") && svg.contains("λ = 5 d_l"));
     let md = read(&dir, "report.md");
-    assert!(!md.contains("## The bed"), "{md}");
+    assert!(md.contains("## The bed"), "{md}");
     assert!(
         md.contains("- Fewer than 100 fines trapped below z0") && md.contains("Bo = 0 ("),
         "{md}"
     );
 
-    // Nothing but the summary: still a report.
+    // Nothing but the summary: the tables a percolation run always has (the bed, the fines)
+    // and those of the declared trap_depth are missing, which is an error naming one of
+    // them, not a report with its figures silently left out.
     let bare = RunOutputs {
         scenario: &scenario,
         provenance: &Provenance::default(),
@@ -500,11 +510,6 @@ fn one_variable_sweep_with_only_trap_tables() {
         summary: Table::new().u64("point", vec![0, 1, 2]),
         tables: vec![],
     };
-    let dir = out_dir("report_percolation_bare");
-    write_report(&bare, &dir).unwrap();
-    let md = read(&dir, "report.md");
-    assert!(
-        md.contains("*No trap counts were measured.*") && md.contains("*No figures for this run.*"),
-        "{md}"
-    );
+    let err = write_report(&bare, &out_dir("report_percolation_bare")).expect_err("bare");
+    assert!(err.contains("the report"), "{err}");
 }

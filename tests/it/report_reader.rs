@@ -288,6 +288,43 @@ fn a_sweep_over_the_law_draws_one_line_per_law_and_the_pull_off_panel() {
     );
 }
 
+/// The tables every percolation report reads (the bed, its g(r) and φ(z), the fines) and
+/// those of `trap_depth`, minimal: one bed sphere, one fine per point trapped at z = −3 d_l.
+/// The caveats below come from the summary; these only let the report draw its figures.
+fn minimal_percolation_tables(points: u64) -> Vec<(String, Table)> {
+    let bed = Table::new()
+        .f64("x_m", vec![0.002])
+        .f64("y_m", vec![0.002])
+        .f64("z_m", vec![0.002])
+        .f64("diameter_m", vec![0.004]);
+    let rdf = Table::new()
+        .f64("r_d", vec![1.0, 2.0])
+        .f64("g", vec![1.0, 1.0]);
+    let phi = Table::new()
+        .f64("z_d", vec![-0.5, -1.5])
+        .f64("phi", vec![0.6, 0.6]);
+    let n = points as usize;
+    let fines = Table::new()
+        .u64("point", (0..points).collect())
+        .u64("fine", vec![0; n])
+        .f64("x_dl", vec![1.0; n])
+        .f64("y_dl", vec![1.0; n])
+        .f64("z_dl", vec![-3.0; n])
+        .string("state", vec!["trapped".to_string(); n]);
+    let trap_depth = Table::new()
+        .u64("point", (0..points).collect())
+        .f64("z_dl", vec![-3.0; n])
+        .f64("pdf", vec![1.0; n])
+        .f64("fit", vec![1.0; n]);
+    vec![
+        ("bed".into(), bed),
+        ("bed_rdf".into(), rdf),
+        ("bed_phi".into(), phi),
+        ("fines".into(), fines),
+        ("trap_depth".into(), trap_depth),
+    ]
+}
+
 #[test]
 fn caveats_for_a_long_trapping_length_and_a_missing_estimate() {
     // The Bo = 0 case of the issue: λ = 32.8 d_l in a 16 d_l bed, and a point where nothing
@@ -322,7 +359,7 @@ fn caveats_for_a_long_trapping_length_and_a_missing_estimate() {
             stages: &[],
             records: &[],
             summary,
-            tables: vec![],
+            tables: minimal_percolation_tables(3),
         };
         let dir = temp_dir(&format!("caveats-{tag}"));
         write_report(&outputs, &dir).unwrap();
