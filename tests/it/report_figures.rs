@@ -96,7 +96,7 @@ fn run(name: &str) -> (Scenario, PathBuf) {
     let path = dir.join(format!("{name}.scn"));
     let scenario = percolate::dsl::load_source(&path, &source, &[])
         .unwrap_or_else(|d| panic!("{name}: {d:?}"));
-    let store = Store::new(&dir.join("cache"));
+    let store = Store::new(dir.join("cache"));
     let stages = pipeline::run_stages(&scenario, &store, &Progress::silent())
         .unwrap_or_else(|e| panic!("{name}: {e}"));
     let out = dir.join("out");

@@ -20,7 +20,7 @@ pub(super) fn depth_markers(z0: f64, lambda: f64, bottom: f64, vertical: bool) -
     }
     // A level below the bed bottom (λ longer than the bed, stated in the caveats) is not
     // drawn: a marker widens its axis, and the bed would shrink to a line.
-    levels.retain(|(v, _)| !(*v < bottom));
+    levels.retain(|(v, _)| bottom.is_nan() || *v >= bottom);
     levels
         .into_iter()
         .map(|(v, label)| {
@@ -115,6 +115,8 @@ pub(super) fn trapped_position_figures(
         figure.series.push(scatter("trapped", trapped));
         let height = summary_value(outputs, sum::BED_HEIGHT_DL, point);
         figure.markers = depth_markers(z0_dl(outputs.scenario, point), lambda, -height, false);
+        // The bed top always in view, also when every fine rests deep in the bed.
+        figure.markers.push(Marker::horizontal(0.0, "bed top"));
         if height.is_finite() {
             figure
                 .markers
