@@ -9,7 +9,7 @@
 use super::{MeasureOutput, Scalar};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{ContactStart, FineHooks, Frame};
-use crate::tables::Table;
+use crate::tables::{Table, schema};
 use glam::DVec3;
 
 /// One free → contact transition (§11.3), with the impact kinematics.
@@ -84,20 +84,20 @@ impl FineHooks for CollisionRecorder {
 /// The `collisions` table in the paper's frame (z from the bed top, in d_l; speeds in v_g).
 pub fn events_table(e: &[CollisionEvent], d_l: f64, top: f64, v_g: f64) -> Table {
     Table::new()
-        .u64("fine", e.iter().map(|c| c.fine as u64).collect())
-        .f64("t_s", e.iter().map(|c| c.t).collect())
-        .f64("z_dl", e.iter().map(|c| (c.z - top) / d_l).collect())
+        .u64(schema::collisions::FINE, e.iter().map(|c| c.fine as u64).collect())
+        .f64(schema::collisions::T_S, e.iter().map(|c| c.t).collect())
+        .f64(schema::collisions::Z_DL, e.iter().map(|c| (c.z - top) / d_l).collect())
         .u64(
-            "bed_sphere",
+            schema::collisions::BED_SPHERE,
             e.iter().map(|c| c.bed_sphere as u64).collect(),
         )
-        .f64("v_normal_vg", e.iter().map(|c| c.v_normal / v_g).collect())
+        .f64(schema::collisions::V_NORMAL_VG, e.iter().map(|c| c.v_normal / v_g).collect())
         .f64(
-            "v_tangential_vg",
+            schema::collisions::V_TANGENTIAL_VG,
             e.iter().map(|c| c.v_tangential / v_g).collect(),
         )
-        .bool("rebounded", e.iter().map(|c| c.rebounded).collect())
-        .f64("free_before_s", e.iter().map(|c| c.free_before).collect())
+        .bool(schema::collisions::REBOUNDED, e.iter().map(|c| c.rebounded).collect())
+        .f64(schema::collisions::FREE_BEFORE_S, e.iter().map(|c| c.free_before).collect())
 }
 
 /// `k d_l` and its debounced variant from the event columns (`z_dl`, `free_before_s`) and
@@ -136,8 +136,11 @@ pub fn output(k_dl: f64, k_dl_debounced: f64) -> MeasureOutput {
     MeasureOutput {
         tables: vec![],
         scalars: vec![
-            ("k_dl".into(), Scalar::Number(k_dl)),
-            ("k_dl_debounced".into(), Scalar::Number(k_dl_debounced)),
+            (schema::summary::K_DL.into(), Scalar::Number(k_dl)),
+            (
+                schema::summary::K_DL_DEBOUNCED.into(),
+                Scalar::Number(k_dl_debounced),
+            ),
         ],
     }
 }

@@ -7,6 +7,7 @@ use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
 use crate::engine::percolation::flight::parabola;
 use crate::tables::Table;
+use crate::tables::schema::{self, horizontal_velocity as hv};
 
 /// A sample of the horizontal speed of an untrapped fine below the bed top (§11.4, §14.7).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,11 +79,11 @@ impl FineHooks for SampleRecorder {
 /// The raw sample table in the paper's frame (z from the bed top in d_l, v_hor in v_g).
 pub fn samples_table(h: &[HorizontalSample], d_l: f64, top: f64, v_g: f64) -> Table {
     Table::new()
-        .u64("fine", h.iter().map(|x| x.fine as u64).collect())
-        .f64("t_s", h.iter().map(|x| x.t).collect())
-        .f64("z_dl", h.iter().map(|x| (x.z - top) / d_l).collect())
-        .f64("v_hor_vg", h.iter().map(|x| x.v_hor / v_g).collect())
-        .bool("in_contact", h.iter().map(|x| x.in_contact).collect())
+        .u64(schema::raw_horizontal_samples::FINE, h.iter().map(|x| x.fine as u64).collect())
+        .f64(schema::raw_horizontal_samples::T_S, h.iter().map(|x| x.t).collect())
+        .f64(schema::raw_horizontal_samples::Z_DL, h.iter().map(|x| (x.z - top) / d_l).collect())
+        .f64(schema::raw_horizontal_samples::V_HOR_VG, h.iter().map(|x| x.v_hor / v_g).collect())
+        .bool(schema::raw_horizontal_samples::IN_CONTACT, h.iter().map(|x| x.in_contact).collect())
 }
 
 /// PDF over `bins` equal bins of v_hor/v_g on [0, max]; returns (centres, pdf_free, pdf_all).
@@ -167,12 +168,15 @@ pub fn cdf_at(
 pub fn output(centres: Vec<f64>, pdf_free: Vec<f64>, pdf_all: Vec<f64>) -> MeasureOutput {
     let v_peak = peak(&centres, &pdf_free);
     let table = Table::new()
-        .f64("v_hor_vg", centres)
-        .f64("pdf", pdf_free)
-        .f64("pdf_with_contacts", pdf_all);
+        .f64(hv::V_HOR_VG, centres)
+        .f64(hv::PDF, pdf_free)
+        .f64(hv::PDF_WITH_CONTACTS, pdf_all);
     MeasureOutput {
-        tables: vec![("horizontal_velocity".into(), table)],
-        scalars: vec![("v_hor_peak_vg".into(), Scalar::Number(v_peak))],
+        tables: vec![(hv::TABLE.into(), table)],
+        scalars: vec![(
+            schema::summary::V_HOR_PEAK_VG.into(),
+            Scalar::Number(v_peak),
+        )],
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
 use crate::engine::percolation::FinalState;
-use crate::tables::Table;
+use crate::tables::{Table, schema};
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -141,18 +141,18 @@ impl FineHooks for SnapshotRecorder {
 /// in v_g, times also in t_g).
 pub fn positions_table(p: &[SnapshotRow], d_l: f64, top: f64, v_g: f64, t_g: f64) -> Table {
     Table::new()
-        .f64("time_s", p.iter().map(|r| r.time).collect())
-        .f64("time_tg", p.iter().map(|r| r.time / t_g).collect())
-        .u64("fine", p.iter().map(|r| r.fine as u64).collect())
-        .f64("x_dl", p.iter().map(|r| r.position.x / d_l).collect())
-        .f64("y_dl", p.iter().map(|r| r.position.y / d_l).collect())
+        .f64(schema::positions::TIME_S, p.iter().map(|r| r.time).collect())
+        .f64(schema::positions::TIME_TG, p.iter().map(|r| r.time / t_g).collect())
+        .u64(schema::positions::FINE, p.iter().map(|r| r.fine as u64).collect())
+        .f64(schema::positions::X_DL, p.iter().map(|r| r.position.x / d_l).collect())
+        .f64(schema::positions::Y_DL, p.iter().map(|r| r.position.y / d_l).collect())
         .f64(
-            "z_dl",
+            schema::positions::Z_DL,
             p.iter().map(|r| (r.position.z - top) / d_l).collect(),
         )
-        .string("state", p.iter().map(|r| r.state.to_string()).collect())
-        .f64("vx_vg", p.iter().map(|r| r.velocity.x / v_g).collect())
-        .f64("vy_vg", p.iter().map(|r| r.velocity.y / v_g).collect())
-        .f64("vz_vg", p.iter().map(|r| r.velocity.z / v_g).collect())
-        .u64("contacts", p.iter().map(|r| r.contacts as u64).collect())
+        .string(schema::positions::STATE, p.iter().map(|r| r.state.to_string()).collect())
+        .f64(schema::positions::VX_VG, p.iter().map(|r| r.velocity.x / v_g).collect())
+        .f64(schema::positions::VY_VG, p.iter().map(|r| r.velocity.y / v_g).collect())
+        .f64(schema::positions::VZ_VG, p.iter().map(|r| r.velocity.z / v_g).collect())
+        .u64(schema::positions::CONTACTS, p.iter().map(|r| r.contacts as u64).collect())
 }
