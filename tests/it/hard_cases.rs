@@ -397,14 +397,14 @@ fn extreme_restitution_and_stiff_material_create_no_energy() {
     }
 }
 
-/// E = 0.1 MPa: a fine hitting at ≈ v_g overlaps ≈ 1 % d_f × 100^{2/5} ≈ 6 % d_f, past
-/// the 5 % bound, and that overlap is what the force law gives: the run stops, and the
-/// message names a soft material, not the time step.
+/// E = 0.01 MPa: a fine hitting at ≈ v_g overlaps ≈ 1 % d_f × 1000^{2/5} ≈ 16 % d_f, past
+/// the 10 % bound of the small-contact model, and that overlap is what the force law
+/// gives: the run stops, and the message names a soft material, not the time step.
 #[test]
 fn a_soft_material_is_named_as_the_cause_not_dt() {
     let s = scene(
         "normal = dmt(bond = 8)  damping = restitution(0.8)  tangential = mindlin(friction = 0.1)",
-        "0.1 MPa",
+        "0.01 MPa",
         12,
         40.0,
     );
@@ -415,6 +415,24 @@ fn a_soft_material_is_named_as_the_cause_not_dt() {
     assert!(matches!(err, EngineError::BlowUp { .. }));
     assert!(message.contains("physical") && message.contains("young"));
     assert!(!message.contains("reduce dt"));
+}
+
+/// E = 0.1 MPa, the same impacts: ≈ 1 % d_f × 100^{2/5} ≈ 6 % d_f, a physical overlap below
+/// the 10 % bound (softer than the study's 1 MPa, which reaches ≈ 5 %): the run completes,
+/// every fine ends in a classified state and the overlap is reported, not hidden.
+#[test]
+fn a_physical_overlap_past_five_percent_runs_and_is_reported() {
+    let s = scene(
+        "normal = dmt(bond = 8)  damping = restitution(0.8)  tangential = mindlin(friction = 0.1)",
+        "0.1 MPa",
+        12,
+        40.0,
+    );
+    let bed = lattice(&s, 4, 0.75);
+    let run = run_percolation(&s, &bed, &(), &EngineSettings::default(), &|_| {})
+        .expect("a physical overlap below 10 % d_f is not a blow-up");
+    let worst = run.stats.max_overlap / s.scales.d_f;
+    assert!(worst > 0.05 && worst < 0.10, "max overlap {worst} d_f");
 }
 
 /// A fine released inside a sphere (release plane 0.2 d_l above the highest centre, below

@@ -39,9 +39,14 @@ use glam::DVec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-/// Overlap beyond which a step is a numerical blow-up, in d_f: a resolved contact of a fine
-/// hitting at v_g overlaps by ≈ 1 % of d_f (§8), so 5 % means Δt does not resolve it.
-pub const BLOW_UP_OVERLAP_DF: f64 = 0.05;
+/// Overlap at which a run stops, in d_f. A resolved contact of a fine hitting at v_g
+/// overlaps ≈ 1 % of d_f at E = 10 MPa (§8), and δ ∝ E^(-2/5) v^(4/5): the study's softest
+/// material (E = 1 MPa, `stiffness.scn`) reaches ≈ 5.1 % d_f at the fastest of 10⁴ fines,
+/// a physical overlap the run must accept (the report warns past 1 %, §8). At 10 % the
+/// contact radius a = √(r_eff δ) is half of r_eff, where Hertz's small-contact theory no
+/// longer holds (Johnson, Contact Mechanics, §4.2: a ≪ R), so the run stops there; the
+/// cause (a too-soft material, or a step that gained energy) is diagnosed in `error.rs`.
+pub const BLOW_UP_OVERLAP_DF: f64 = 0.10;
 
 /// Reach margin of the neighbour grid beyond contact, in d_l (the free-flight distance a
 /// fine is guaranteed anywhere in the voids; larger margins lengthen candidate lists).
