@@ -25,6 +25,7 @@ pub mod diag;
 pub mod dsl;
 pub mod engine;
 pub mod measure;
+pub mod paper;
 pub mod physics;
 pub mod pipeline;
 pub mod report;

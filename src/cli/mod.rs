@@ -29,7 +29,9 @@ struct Cli {
 enum Command {
     /// Run scenarios (default: the embedded quickstart) and write tables and a report.
     Run {
-        /// Scenario files (.scn); none = the embedded quickstart scenario.
+        /// Scenario files (.scn) or one folder of them; none = the embedded quickstart
+        /// scenario. A folder writes each scenario to `<out>/<name>/` (default out:
+        /// `reports/<folder name>/`) and a folder report `<out>/report.md`.
         files: Vec<PathBuf>,
         #[command(flatten)]
         common: Common,
@@ -46,6 +48,7 @@ enum Command {
     Diff { a: PathBuf, b: PathBuf },
     /// Validate scenarios and print what would run: experiment, sweep points, stages.
     Check {
+        /// Scenario files (.scn) or folders of them.
         #[arg(required = true)]
         files: Vec<PathBuf>,
         #[command(flatten)]
@@ -70,7 +73,8 @@ enum Command {
     /// Print the stages of a scenario with their keys and whether the cache holds them;
     /// with `--slurm`, a submit script for a Slurm cluster instead.
     Plan {
-        /// A scenario file (none = the embedded quickstart, as for `run`).
+        /// A scenario file or a folder of them (none = the embedded quickstart, as for
+        /// `run`). A folder lists every scenario's stages and the distinct keys of the set.
         file: Option<PathBuf>,
         #[command(flatten)]
         common: Common,
@@ -133,6 +137,14 @@ struct Common {
     /// No progress or stage lines; warnings and errors only.
     #[arg(long, short)]
     quiet: bool,
+    /// Multiply every percolation fine count by F (0 < F ≤ 1, at least one fine), for a
+    /// quick run of a paper-size set; `--scale-bed` also shrinks the bed.
+    #[arg(long, value_name = "F")]
+    scale: Option<f64>,
+    /// With --scale: shrink the generated bed's box by F^(1/3) in each direction (x and y
+    /// at least 4 d_l, z at least 8 d_l), so that the bed and the fines shrink together.
+    #[arg(long, requires = "scale")]
+    scale_bed: bool,
 }
 
 impl Common {
@@ -281,6 +293,67 @@ fn fits(scenario: &Scenario) -> Result<(Vec<PlannedStage>, Estimate), i32> {
     }
 }
 
+/// The scenario files of the command line: a folder stands for its `*.scn` files in
+/// file-name order (a stable order, so a folder always runs the same way). Also returns
+/// the folder when the arguments are exactly one folder (a folder run, see [`run`]).
+fn expand(files: &[PathBuf]) -> Result<(Vec<PathBuf>, Option<PathBuf>), i32> {
+    let mut out = Vec::new();
+    let mut folder = None;
+    for f in files {
+        if !f.is_dir() {
+            out.push(f.clone());
+            continue;
+        }
+        let entries = std::fs::read_dir(f).map_err(|e| {
+            eprintln!("error: {}: {e}", f.display());
+            2
+        })?;
+        let mut found: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "scn"))
+            .collect();
+        if found.is_empty() {
+            eprintln!("error: {}: the folder holds no .scn file", f.display());
+            return Err(2);
+        }
+        found.sort();
+        out.extend(found);
+        folder = Some(f.clone());
+    }
+    if files.len() != 1 {
+        folder = None;
+    }
+    Ok((out, folder))
+}
+
+/// `--scale F` (and `--scale-bed`): fewer fines (and a smaller generated bed) at every
+/// percolation point, for a quick run of a paper-size set. Applied after the checker, so
+/// the file's own values are checked as written; the scaled counts enter the stage keys.
+fn apply_scale(scenario: &mut Scenario, common: &Common) -> Result<(), i32> {
+    let Some(f) = common.scale else { return Ok(()) };
+    if !(f > 0.0 && f <= 1.0) {
+        eprintln!("error: --scale {f} is out of range: use 0 < F ≤ 1");
+        return Err(2);
+    }
+    for scene in &mut scenario.points {
+        if let crate::scene::Experiment::Percolation { count, .. } = &mut scene.experiment {
+            *count = ((*count as f64 * f).round() as usize).max(1);
+        }
+        if common.scale_bed
+            && let Some(crate::scene::BedSpec::Generate { box_size, .. }) = &mut scene.bed
+        {
+            // Lengths shrink as F^(1/3), so the bed's volume follows the fine count.
+            let d_l = scene.scales.d_l;
+            let k = f.cbrt();
+            let floors = [4.0 * d_l, 4.0 * d_l, 8.0 * d_l];
+            for (l, floor) in box_size.iter_mut().zip(floors) {
+                *l = (*l * k).max(floor.min(*l));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Load one scenario (a file, or the embedded quickstart when `file` is None).
 fn load(file: Option<&Path>, common: &Common) -> Result<Scenario, i32> {
     let loaded = match file {
@@ -291,10 +364,11 @@ fn load(file: Option<&Path>, common: &Common) -> Result<Scenario, i32> {
             &common.set,
         ),
     };
-    let scenario = loaded.map_err(|diagnostics| {
+    let mut scenario = loaded.map_err(|diagnostics| {
         eprint!("{}", diagnostics.render());
         2
     })?;
+    apply_scale(&mut scenario, common)?;
     for w in &scenario.warnings {
         eprintln!("{w}");
     }
@@ -337,6 +411,12 @@ fn run(
     cluster: &Cluster,
     threads: usize,
 ) -> i32 {
+    let started = std::time::Instant::now();
+    let (files, folder) = match expand(files) {
+        Ok(f) => f,
+        Err(code) => return code,
+    };
+    let files = &files[..];
     let scenarios: Vec<Scenario> = match load_all_fitting(files, common) {
         Ok(s) => s.into_iter().map(|(s, _, _)| s).collect(),
         Err(code) => return code,
@@ -351,7 +431,29 @@ fn run(
     let progress = Progress::new(common.quiet);
     let store = Store::new(common.cache_dir());
     let refs: Vec<&Scenario> = scenarios.iter().collect();
-    let folders = match outputs::output_folders(&refs, out, true) {
+    // A folder run writes every scenario below one root, with the folder report beside them.
+    let root = folder.as_ref().map(|f| {
+        out.map(Path::to_path_buf).unwrap_or_else(|| {
+            let name = f
+                .canonicalize()
+                .ok()
+                .and_then(|c| c.file_name().map(|n| n.to_os_string()))
+                .unwrap_or_else(|| "folder".into());
+            Path::new("reports").join(name)
+        })
+    });
+    if let Some(root) = &root
+        && let Err(e) = std::fs::create_dir_all(root)
+    {
+        eprintln!("error: {}: {e}", root.display());
+        return 2;
+    }
+    let out_of = match (&root, scenarios.len()) {
+        (Some(root), 1) => Some(root.join(&scenarios[0].name)),
+        (Some(root), _) => Some(root.clone()),
+        (None, _) => out.map(Path::to_path_buf),
+    };
+    let folders = match outputs::output_folders(&refs, out_of.as_deref(), true) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e}");
@@ -364,6 +466,7 @@ fn run(
     }
     store.remove_dead_temporaries();
     let mut code = 0;
+    let mut written: Vec<(&Scenario, PathBuf)> = Vec::new();
     for (scenario, out_dir) in scenarios.iter().zip(folders) {
         progress.info(&format!(
             "{}: {} experiment, {} sweep point{}",
@@ -411,6 +514,7 @@ fn run(
                     report_missing(scenario, &missing, cluster);
                     code = 1;
                 }
+                written.push((scenario, out_dir.clone()));
                 let ran = records.iter().filter(|r| !r.hit).count();
                 progress.info(&format!(
                     "{}: {} stage{} ran, {} cached; report: {}",
@@ -431,11 +535,37 @@ fn run(
             }
         }
     }
+    if let Some(root) = &root {
+        let run = crate::paper::FolderRun {
+            root,
+            scenarios: &written,
+            failed: scenarios.len() - written.len(),
+            wall_s: started.elapsed().as_secs_f64(),
+            threads,
+            scale: common.scale,
+            scale_bed: common.scale_bed,
+            command: std::env::args().collect(),
+        };
+        match crate::paper::write_report(&run) {
+            Ok(path) => progress.info(&format!("folder report: {}", path.display())),
+            Err(e) => {
+                eprintln!(
+                    "error: writing the folder report in {}: {e}",
+                    root.display()
+                );
+                code = 1;
+            }
+        }
+    }
     code
 }
 
 fn check(files: &[PathBuf], common: &Common) -> i32 {
-    let scenarios = match load_all_fitting(files, common) {
+    let files = match expand(files) {
+        Ok((f, _)) => f,
+        Err(code) => return code,
+    };
+    let scenarios = match load_all_fitting(&files, common) {
         Ok(s) => s,
         Err(code) => return code,
     };
@@ -493,7 +623,79 @@ fn describe(scenario: &Scenario, stages: &[PlannedStage], estimate: &Estimate) -
     text
 }
 
+/// `plan DIR`: every scenario's stages, each key marked with the first scenario that
+/// lists it (`=NAME`: the same stage, computed once and shared), then the set's totals.
+fn plan_folder(dir: &Path, common: &Common) -> i32 {
+    let files = match expand(&[dir.to_path_buf()]) {
+        Ok((f, _)) => f,
+        Err(code) => return code,
+    };
+    let scenarios = match load_all_fitting(&files, common) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let store = Store::new(common.cache_dir());
+    if let Err(e) = store.check_root() {
+        eprintln!("error: {e}");
+        return 2;
+    }
+    let mut first: std::collections::HashMap<String, String> = std::collections::HashMap::new();
+    let (mut listed, mut hits) = (0usize, 0usize);
+    let mut work: std::collections::BTreeMap<&str, f64> = std::collections::BTreeMap::new();
+    println!(
+        "{:<24} {:<6} {:<20} {:<12} {:<6} {:<24} work",
+        "scenario", "point", "stage", "key", "cache", "shared"
+    );
+    for (scenario, stages, estimate) in &scenarios {
+        for (stage, e) in stages.iter().zip(&estimate.stages) {
+            listed += 1;
+            let key = stage.key.hex();
+            let shared = match first.get(&key) {
+                Some(owner) => format!("={owner}"),
+                None => {
+                    first.insert(key.clone(), scenario.name.clone());
+                    *work.entry(e.work_unit).or_default() += e.work;
+                    if store.contains(&stage.key) {
+                        hits += 1;
+                    }
+                    String::new()
+                }
+            };
+            println!(
+                "{:<24} {:<6} {:<20} {:<12} {:<6} {:<24} ≤ {} {}",
+                scenario.name,
+                stage.point(),
+                stage.kind.name(),
+                stage.key.short(),
+                if store.contains(&stage.key) {
+                    "hit"
+                } else {
+                    "miss"
+                },
+                shared,
+                pipeline::estimate::human_count(e.work),
+                e.work_unit
+            );
+        }
+    }
+    println!(
+        "{} scenarios, {listed} stages listed, {} distinct keys ({hits} in the cache)",
+        scenarios.len(),
+        first.len()
+    );
+    for (unit, w) in work {
+        println!(
+            "distinct work ≤ {} {unit} (upper bound)",
+            pipeline::estimate::human_count(w)
+        );
+    }
+    0
+}
+
 fn plan(file: Option<&Path>, common: &Common) -> i32 {
+    if let Some(dir) = file.filter(|f| f.is_dir()) {
+        return plan_folder(dir, common);
+    }
     let scenario = match load(file, common) {
         Ok(s) => s,
         Err(code) => return code,

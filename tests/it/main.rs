@@ -22,6 +22,7 @@ mod engine_quickstart;
 mod input_limits;
 mod outputs_concurrency;
 mod pair_outcomes;
+mod paper;
 mod percolation_physics;
 mod physics_caps;
 mod physics_collision;

@@ -1,0 +1,981 @@
+//! The 18 figures of docs/physics.md §15, each drawn from its scenario's published tables
+//! with the report's plotting API ([`crate::report::plot`]), with its caption and a
+//! sentence on what it shows (numbers computed here, from the same tables).
+
+// Points are indexed across parallel summary columns; iterators over one of them would hide that.
+#![allow(clippy::needless_range_loop)]
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::{Data, Run, fmt, label, ls_lambda, numeric};
+use crate::report::plot::{self, ErrorBars, Figure, MapCurve, Marker, Series, Style};
+
+/// (x, y, SE of y) along one curve.
+type Curve = Vec<(f64, f64, f64)>;
+/// Curves keyed by the value of the grouping variable.
+type Groups = Vec<(f64, Curve)>;
+
+/// Points of `run` grouped by column `group` (in order of first appearance), each group
+/// holding (x, y, SE of y) from columns `x`, `y`, `err` (err may be absent: NaN).
+fn grouped(run: &Run, group: &str, x: &str, y: &str, err: &str) -> Groups {
+    let (g, xs, ys, es) = (run.col(group), run.col(x), run.col(y), run.col(err));
+    let mut out: Groups = Vec::new();
+    for p in 0..g.len() {
+        let entry = match out.iter_mut().position(|(v, _)| *v == g[p]) {
+            Some(i) => &mut out[i].1,
+            None => {
+                out.push((g[p], Vec::new()));
+                &mut out.last_mut().unwrap().1
+            }
+        };
+        entry.push((xs[p], ys[p], es[p]));
+    }
+    for (_, pts) in &mut out {
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    out
+}
+
+/// Adds the groups as series (with error bars where the SE is finite).
+fn add_groups(
+    fig: &mut Figure,
+    groups: &[(f64, Curve)],
+    name: &str,
+    style: Style,
+    suffix: &str,
+    colour_offset: usize,
+) {
+    for (i, (v, pts)) in groups.iter().enumerate() {
+        let keep: Vec<&(f64, f64, f64)> = pts.iter().filter(|p| p.1.is_finite()).collect();
+        let mut s = Series::new(
+            format!("{name} = {}{suffix}", fmt(*v)),
+            keep.iter().map(|p| (p.0, p.1)).collect(),
+            style,
+        );
+        s.colour = Some(i + colour_offset);
+        fig.series.push(s);
+        if keep.iter().any(|p| p.2.is_finite()) {
+            fig.error_bars.push(ErrorBars {
+                series: fig.series.len() - 1,
+                errors: keep.iter().map(|p| p.2).collect(),
+            });
+        }
+    }
+}
+
+struct Out<'a> {
+    root: &'a Path,
+    md: &'a mut String,
+    files: Vec<String>,
+}
+
+impl Out<'_> {
+    fn figure(&mut self, file: &str, fig: &Figure) -> Result<(), String> {
+        crate::report::write_figure(fig, &self.root.join(file)).map_err(|e| e.to_string())?;
+        self.files.push(file.to_string());
+        let _ = writeln!(self.md, "![{}]({file})\n", fig.title);
+        Ok(())
+    }
+
+    fn svg(&mut self, file: &str, title: &str, svg: String) -> Result<(), String> {
+        crate::tables::write_atomic(&self.root.join(file), svg.as_bytes())
+            .map_err(|e| e.to_string())?;
+        self.files.push(file.to_string());
+        let _ = writeln!(self.md, "![{title}]({file})\n");
+        Ok(())
+    }
+
+    fn heading(&mut self, n: u32, caption: &str) {
+        let _ = writeln!(self.md, "### Figure {n}. {caption}\n");
+    }
+
+    fn text(&mut self, s: &str) {
+        let _ = writeln!(self.md, "{s}\n");
+    }
+
+    fn missing(&mut self, n: u32) {
+        let _ = writeln!(
+            self.md,
+            "### Figure {n}\n\nNot in this run (no `fig{n:02}-…` scenario).\n"
+        );
+    }
+}
+
+fn base(title: &str, x: &str, y: &str) -> Figure {
+    Figure {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        ..Figure::default()
+    }
+}
+
+/// Every figure; returns the files written.
+pub fn write_all(data: &Data, root: &Path, md: &mut String) -> Result<Vec<String>, String> {
+    md.push_str("## Figures\n\n");
+    let mut out = Out {
+        root,
+        md,
+        files: Vec::new(),
+    };
+    type Draw = fn(&Data, &mut Out) -> Result<bool, String>;
+    let all: [(u32, Draw); 18] = [
+        (1, fig01),
+        (2, fig02),
+        (3, fig03),
+        (4, fig04),
+        (5, fig05),
+        (6, fig06),
+        (7, fig07),
+        (8, fig08),
+        (9, fig09),
+        (10, fig10),
+        (11, fig11),
+        (12, fig12),
+        (13, fig13),
+        (14, fig14),
+        (15, fig15),
+        (16, fig16),
+        (17, fig17),
+        (18, fig18),
+    ];
+    for (n, draw) in all {
+        if !draw(data, &mut out)? {
+            out.missing(n);
+        }
+    }
+    Ok(out.files)
+}
+
+fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(1, false) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("force_curve.parquet") else {
+        return Ok(false);
+    };
+    let (point, x, f) = (
+        numeric(&t, "point").unwrap_or_default(),
+        numeric(&t, "overlap_df").unwrap_or_default(),
+        numeric(&t, "force_over_weight").unwrap_or_default(),
+    );
+    let branch = match t.column("branch").map(|c| &c.data) {
+        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
+        _ => vec![String::new(); point.len()],
+    };
+    let laws = run.strs("law");
+    let mut fig = base(
+        "Normal force against overlap, σ = 0.003 J/m²",
+        "overlap δ / d_f",
+        "F_n / m_f g",
+    );
+    for (p, law) in laws.iter().enumerate() {
+        for (b, style) in [("loading", Style::Line), ("unloading", Style::Dashed)] {
+            let pts: Vec<(f64, f64)> = (0..point.len())
+                .filter(|&k| point[k] as usize == p && branch[k] == b)
+                .map(|k| (x[k], f[k]))
+                .collect();
+            if !pts.is_empty() {
+                let mut s = Series::new(format!("{law} ({b})"), pts, style);
+                s.colour = Some(p);
+                fig.series.push(s);
+            }
+        }
+    }
+    fig.markers.push(Marker::horizontal(0.0, "F = 0"));
+    let min_force = f.iter().copied().fold(f64::INFINITY, f64::min);
+    out.heading(1, "Normal force against overlap for Hertz, DMT and JKR at σ = 0.003 J/m² (docs/physics.md §2).");
+    out.figure("fig01-force-overlap.svg", &fig)?;
+    out.text(&format!(
+        "DMT is Hertz shifted down by the constant pull-off 4πσ r_eff; JKR is attractive \
+         already at negative overlap and has a separate unloading branch; the most tensile \
+         force drawn is {} m_f g.",
+        fmt(min_force)
+    ));
+    Ok(true)
+}
+
+fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(2, false) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("positions.parquet") else {
+        return Ok(false);
+    };
+    let g = |c| numeric(&t, c).unwrap_or_default();
+    let (point, time, fine, x, z) = (g("point"), g("time_tg"), g("fine"), g("x_dl"), g("z_dl"));
+    let state = match t.column("state").map(|c| &c.data) {
+        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
+        _ => vec![String::new(); point.len()],
+    };
+    out.heading(
+        2,
+        "Snapshots of the fines (side view, x against z) at successive times, μ = 0.01: \
+         moving fines and trapped fines in different colours; one panel per time, left to right.",
+    );
+    let mut sentence = Vec::new();
+    for p in 0..run.summary.len() {
+        let mut times: Vec<f64> = (0..point.len())
+            .filter(|&k| point[k] as usize == p)
+            .map(|k| time[k])
+            .collect();
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        let mut fig = base(
+            &format!("Snapshots, {}", label(run, p)),
+            "x / d_l (panels shifted by 18 d_l per time)",
+            "z / d_l",
+        );
+        fig.size = Some((1100, 500));
+        // At most 2000 fines per panel keep the file small; every k-th fine, the same ones
+        // in every panel.
+        let stride = (run.count(p) / 2000.0).ceil().max(1.0) as u64;
+        let mut trapped_last = 0usize;
+        for (st, colour) in [("moving", 0usize), ("trapped", 1)] {
+            let pts: Vec<(f64, f64)> = (0..point.len())
+                .filter(|&k| point[k] as usize == p && state[k] == st)
+                .filter(|&k| (fine[k] as u64).is_multiple_of(stride))
+                .map(|k| {
+                    let i = times.iter().position(|&tt| tt == time[k]).unwrap_or(0);
+                    (x[k] + 18.0 * i as f64, z[k])
+                })
+                .collect();
+            let mut s = Series::new(st, pts, Style::Points);
+            s.colour = Some(colour);
+            fig.series.push(s);
+        }
+        if let Some(&last) = times.last() {
+            trapped_last = (0..point.len())
+                .filter(|&k| point[k] as usize == p && time[k] == last && state[k] == "trapped")
+                .count();
+        }
+        fig.markers.push(Marker::horizontal(-2.0, "z0"));
+        out.figure(&format!("fig02-snapshots-{p}.svg"), &fig)?;
+        sentence.push(format!(
+            "{}: panels at t = {} t_g; {} of {} fines trapped at the last",
+            label(run, p),
+            times.iter().map(|t| fmt(*t)).collect::<Vec<_>>().join(", "),
+            trapped_last,
+            run.count(p)
+        ));
+    }
+    out.text(&format!(
+        "Fines trapped at the last snapshot tell how far cohesion holds them: {}.",
+        sentence.join("; ")
+    ));
+    Ok(true)
+}
+
+fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(3, false) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("fines.parquet") else {
+        return Ok(false);
+    };
+    let g = |c| numeric(&t, c).unwrap_or_default();
+    let (point, x, z) = (g("point"), g("x_dl"), g("z_dl"));
+    let state = match t.column("state").map(|c| &c.data) {
+        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
+        _ => vec![String::new(); point.len()],
+    };
+    let lambda = run.col("lambda_dl");
+    let mut fig = base(
+        "Final positions of trapped fines, μ = 0.01 (one panel per Bo)",
+        "x / d_l (panels shifted by 18 d_l per Bo)",
+        "z / d_l",
+    );
+    fig.size = Some((1100, 500));
+    let n = run.summary.len();
+    let mut trapped = Series::new("trapped fines", Vec::new(), Style::Points);
+    trapped.colour = Some(1);
+    let mut lines = Series::new("z0, z0 − λ, z0 − 3λ", Vec::new(), Style::Line);
+    lines.colour = Some(3);
+    for p in 0..n {
+        let off = 18.0 * p as f64;
+        let stride = (run.count(p) / 2000.0).ceil().max(1.0) as usize;
+        trapped.points.extend(
+            (0..point.len())
+                .filter(|&k| point[k] as usize == p && state[k] == "trapped")
+                .step_by(stride)
+                .map(|k| (x[k] + off, z[k])),
+        );
+        for depth in [0.0, lambda[p], 3.0 * lambda[p]] {
+            let zz = -2.0 - depth;
+            if zz.is_finite() && zz > -40.0 {
+                lines
+                    .points
+                    .extend([(off, zz), (off + 16.0, zz), (f64::NAN, f64::NAN)]);
+            }
+        }
+    }
+    fig.series.push(trapped);
+    fig.series.push(lines);
+    out.heading(
+        3,
+        "Where the fines end up trapped, μ = 0.01, Bo increasing from left to right, with z0, \
+         z0 − λ and z0 − 3λ marked in each panel (at most 2000 fines drawn per panel).",
+    );
+    out.figure("fig03-trapped-positions.svg", &fig)?;
+    out.text(&format!(
+        "The lines are z0 and λ, 3λ below it (censored MLE): λ = {} d_l for {}; λ rests on few fines where fewer than 100 are trapped below z0 (see the λ table).",
+        (0..n)
+            .map(|p| fmt(lambda[p]))
+            .collect::<Vec<_>>()
+            .join(", "),
+        (0..n).map(|p| label(run, p)).collect::<Vec<_>>().join("; ")
+    ));
+    Ok(true)
+}
+
+fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(4, false) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("trap_depth.parquet") else {
+        return Ok(false);
+    };
+    let g = |c| numeric(&t, c).unwrap_or_default();
+    let (point, z, pdf, fit) = (g("point"), g("z_dl"), g("pdf"), g("fit"));
+    let ls = ls_lambda(run);
+    let lambda = run.col("lambda_dl");
+    let mut fig = base(
+        "PDF of the trapping depth below z0, μ = 0.01",
+        "depth below z0, s / d_l",
+        "PDF (per d_l)",
+    );
+    fig.log_y = true;
+    for p in 0..run.summary.len() {
+        let rows: Vec<usize> = (0..point.len())
+            .filter(|&k| point[k] as usize == p)
+            .collect();
+        let s_of = |k: usize| -2.0 - z[k];
+        let mut hist = Series::new(
+            label(run, p),
+            rows.iter()
+                .filter(|&&k| pdf[k] > 0.0)
+                .map(|&k| (s_of(k), pdf[k]))
+                .collect(),
+            Style::Points,
+        );
+        hist.colour = Some(p);
+        fig.series.push(hist);
+        let mut mle = Series::new(
+            format!("MLE λ = {}", fmt(lambda[p])),
+            rows.iter()
+                .filter(|&&k| fit[k] > 0.0)
+                .map(|&k| (s_of(k), fit[k]))
+                .collect(),
+            Style::Line,
+        );
+        mle.colour = Some(p);
+        fig.series.push(mle);
+        if let Some(l) = ls[p] {
+            // The LS curve with its own amplitude: A = Σ p e / Σ e² at the fitted λ.
+            let (mut pe, mut ee) = (0.0, 0.0);
+            for &k in &rows {
+                let e = (-s_of(k) / l).exp();
+                pe += pdf[k] * e;
+                ee += e * e;
+            }
+            let a = if ee > 0.0 { pe / ee } else { 0.0 };
+            let mut lsq = Series::new(
+                format!("LS fit λ = {}", fmt(l)),
+                rows.iter()
+                    .map(|&k| (s_of(k), a * (-s_of(k) / l).exp()))
+                    .filter(|q| q.1 > 0.0)
+                    .collect(),
+                Style::Dashed,
+            );
+            lsq.colour = Some(p);
+            fig.series.push(lsq);
+        }
+    }
+    out.heading(
+        4,
+        "Distributions of the trapping depth below z0 (points: histogram; solid: the censored \
+         MLE exponential e^{−s/λ}/λ; dashed: the study's least-squares exponential fit of the \
+         PDF), μ = 0.01; the study reports λ = 5.3 d_l at Bo = 24.",
+    );
+    out.figure("fig04-trap-depth-pdf.svg", &fig)?;
+    let last = run.summary.len().saturating_sub(1);
+    out.text(&format!(
+        "An exponential is a straight line on this log scale; at {} our MLE gives λ = {} d_l \
+         and the LS fit {} d_l (row 2 of the agreement table).",
+        label(run, last),
+        fmt(lambda[last]),
+        fmt(ls[last].unwrap_or(f64::NAN))
+    ));
+    Ok(true)
+}
+
+/// d_l/λ against `x` per `group`, the study's scheme solid, the adaptive one dashed.
+fn scheme_pair(
+    data: &Data,
+    n: u32,
+    x: &str,
+    group: &str,
+    group_name: &str,
+    x_of: Option<fn(f64, f64) -> f64>,
+    fig: &mut Figure,
+) -> Vec<(bool, Groups)> {
+    let mut all = Vec::new();
+    for adaptive in [false, true] {
+        let Some(run) = data.fig(n, adaptive) else {
+            continue;
+        };
+        let mut groups = grouped(run, group, x, "inv_lambda", "inv_lambda_err");
+        if let Some(f) = x_of {
+            for (g, pts) in &mut groups {
+                for p in pts.iter_mut() {
+                    p.0 = f(p.0, *g);
+                }
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+        }
+        let (style, suffix) = if adaptive {
+            (Style::Dashed, " (adaptive)")
+        } else {
+            (Style::LinePoints, " (synchronized)")
+        };
+        add_groups(fig, &groups, group_name, style, suffix, 0);
+        all.push((adaptive, groups));
+    }
+    all
+}
+
+/// Sentence comparing the schemes at their common points: mean difference in SE.
+fn scheme_sentence(all: &[(bool, Groups)]) -> String {
+    let (Some(sync), Some(adapt)) = (
+        all.iter().find(|a| !a.0).map(|a| &a.1),
+        all.iter().find(|a| a.0).map(|a| &a.1),
+    ) else {
+        return String::new();
+    };
+    let mut diffs = Vec::new();
+    for (g, pts) in adapt {
+        let Some((_, spts)) = sync.iter().find(|(sg, _)| sg == g) else {
+            continue;
+        };
+        for q in pts {
+            if let Some(s) = spts.iter().find(|s| s.0 == q.0) {
+                let se = (q.2 * q.2 + s.2 * s.2).sqrt();
+                if se > 0.0 && (q.1 - s.1).is_finite() {
+                    diffs.push((q.1 - s.1) / se);
+                }
+            }
+        }
+    }
+    if diffs.is_empty() {
+        return String::new();
+    }
+    let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
+    let beyond = diffs.iter().filter(|d| d.abs() > 2.0).count();
+    format!(
+        " Adaptive minus synchronized over their {} common points: mean {} combined SE, {} \
+         beyond 2 SE.",
+        diffs.len(),
+        fmt(mean),
+        beyond
+    )
+}
+
+fn fig05(data: &Data, out: &mut Out) -> Result<bool, String> {
+    if data.fig(5, false).is_none() {
+        return Ok(false);
+    }
+    let mut fig = base("d_l/λ against Bo", "Bo", "d_l / λ");
+    let all = scheme_pair(data, 5, "Bo", "mu", "μ", None, &mut fig);
+    out.heading(
+        5,
+        "Inverse trapping distance d_l/λ against the Bond number for μ = 0.05, 0.1, 0.2, 0.3 \
+         (±1 SE); solid: the study's scheme (synchronized Verlet, dt = 0.1 t_c), dashed: the \
+         adaptive integrator.",
+    );
+    out.figure("fig05-inverse-lambda-vs-bond.svg", &fig)?;
+    out.text(&format!(
+        "Row 3 of the agreement table tests the monotonicity, the linearity above Bo = 6 and \
+         the slopes.{}",
+        scheme_sentence(&all)
+    ));
+    Ok(true)
+}
+
+fn fig06(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(6, false) else {
+        return Ok(false);
+    };
+    let mut fig = base("d_l/λ against μ", "μ", "d_l / λ");
+    fig.log_x = true;
+    let groups = grouped(run, "Bo", "mu", "inv_lambda", "inv_lambda_err");
+    add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
+    out.heading(6, "Inverse trapping distance d_l/λ against the sliding friction μ for 4 ≤ Bo ≤ 24 (±1 SE; log μ axis).");
+    out.figure("fig06-inverse-lambda-vs-friction.svg", &fig)?;
+    out.text("Row 4 of the agreement table locates the kink of each curve and tests the saturation above μ = 0.3.");
+    Ok(true)
+}
+
+/// A (Bo, μ) map of summary column `col` (NaN where fewer than 100 fines count).
+fn map(run: &Run, col: &str, count_col: &str) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    let (bo, mu, v, n) = (
+        run.col("Bo"),
+        run.col("mu"),
+        run.col(col),
+        run.col(count_col),
+    );
+    let mut xs: Vec<f64> = bo.clone();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let mut ys: Vec<f64> = mu.clone();
+    ys.sort_by(f64::total_cmp);
+    ys.dedup();
+    let mut values = vec![vec![f64::NAN; xs.len()]; ys.len()];
+    for p in 0..bo.len() {
+        let ix = xs.iter().position(|&x| x == bo[p]).unwrap_or(0);
+        let iy = ys.iter().position(|&y| y == mu[p]).unwrap_or(0);
+        values[iy][ix] = if n[p] >= 100.0 { v[p] } else { f64::NAN };
+    }
+    (xs, ys, values)
+}
+
+fn fig07(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(7, false) else {
+        return Ok(false);
+    };
+    let (xs, ys, values) = map(run, "inv_lambda", "trapped_below");
+    let svg = plot::heatmap_svg(
+        "d_l/λ over (Bo, μ)",
+        "Bo",
+        "μ",
+        &xs,
+        &ys,
+        &values,
+        "d_l / λ",
+    )
+    .map_err(|e| e.to_string())?;
+    let hatched = values.iter().flatten().filter(|v| v.is_nan()).count();
+    out.heading(7, "d_l/λ over the (Bo, μ) plane; hatched: fewer than 100 fines trapped below z0 (λ unreliable).");
+    out.svg("fig07-bond-friction-map.svg", "d_l/λ over (Bo, μ)", svg)?;
+    let max = values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    out.text(&format!(
+        "The largest d_l/λ on the map is {}; {hatched} of {} cells are hatched.",
+        fmt(max),
+        xs.len() * ys.len()
+    ));
+    Ok(true)
+}
+
+fn fig08(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(8, false) else {
+        return Ok(false);
+    };
+    let mut fig = base("d_l/λ against Young's modulus", "E (MPa)", "d_l / λ");
+    fig.log_x = true;
+    let mut groups = grouped(run, "Bo", "E", "inv_lambda", "inv_lambda_err");
+    for (_, pts) in &mut groups {
+        for p in pts.iter_mut() {
+            p.0 /= 1e6;
+        }
+    }
+    add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
+    out.heading(8, "d_l/λ against Young's modulus E for Bo = 0, 4, 8, 12, 16, μ = 0.1 (±1 SE; dt = 0.1 t_c follows E).");
+    out.figure("fig08-stiffness.svg", &fig)?;
+    out.text("Row 5 of the agreement table tests the influence of E at Bo = 0, the ordering in E and the spread between Bo values; the study's softest modulus, 1 MPa, cannot run (the scenario's comment says why).");
+    Ok(true)
+}
+
+fn fig09(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(9, false) else {
+        return Ok(false);
+    };
+    let (law, bo, inv, err) = (
+        run.strs("law"),
+        run.col("Bo"),
+        run.col("inv_lambda"),
+        run.col("inv_lambda_err"),
+    );
+    let kinds = ["dmt(bond", "jkr(bond_dmt", "jkr(bond ="];
+    let names = ["DMT", "JKR, same σ (Bo_DMT)", "JKR, same pull-off (Bo)"];
+    let mut main = base(
+        "DMT against JKR, μ = 0.1 (against Bo_DMT)",
+        "Bo_DMT = 4πσ r_eff / m_f g",
+        "d_l / λ",
+    );
+    let mut inset = base(
+        "DMT against JKR, μ = 0.1 (against the pull-off Bond number)",
+        "pull-off Bo = F_c / m_f g",
+        "d_l / λ",
+    );
+    for (i, kind) in kinds.iter().enumerate() {
+        let rows: Vec<usize> = (0..law.len())
+            .filter(|&p| law[p].starts_with(kind))
+            .collect();
+        // Bo_DMT of each law: jkr(bond = Bo) has σ = Bo W/(3π r_eff), i.e. Bo_DMT = 4/3 Bo;
+        // its pull-off is Bo. jkr(bond_dmt = Bo) pulls off at 3/4 Bo (docs/physics.md §2.4).
+        let (to_dmt, to_pull) = match i {
+            0 => (1.0, 1.0),
+            1 => (1.0, 0.75),
+            _ => (4.0 / 3.0, 1.0),
+        };
+        for (fig, scale) in [(&mut main, to_dmt), (&mut inset, to_pull)] {
+            let mut s = Series::new(
+                names[i],
+                rows.iter().map(|&p| (bo[p] * scale, inv[p])).collect(),
+                Style::LinePoints,
+            );
+            s.colour = Some(i);
+            fig.series.push(s);
+            fig.error_bars.push(ErrorBars {
+                series: fig.series.len() - 1,
+                errors: rows.iter().map(|&p| err[p]).collect(),
+            });
+        }
+    }
+    out.heading(9, "DMT against JKR at μ = 0.1: d_l/λ against the DMT-equivalent Bond number (same surface energy), and, second, against the pull-off Bond number (±1 SE).");
+    out.figure("fig09-dmt-vs-jkr.svg", &main)?;
+    out.figure("fig09-dmt-vs-jkr-pull-off.svg", &inset)?;
+    out.text("At equal pull-off force JKR has 4/3 the surface energy of DMT; row 6 of the agreement table gives the differences in SE.");
+    Ok(true)
+}
+
+fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(10, false) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("trajectory.parquet") else {
+        return Ok(false);
+    };
+    let g = |c| numeric(&t, c).unwrap_or_default();
+    let (point, x, z) = (g("point"), g("x_m"), g("z_m"));
+    let d_l = run.scenario.points[0].scales.d_l;
+    let r = (d_l + run.scenario.points[0].scales.d_f) / 2.0 / d_l;
+    let mut fig = base(
+        "One fine on one fixed sphere: the four outcomes",
+        "x / d_l",
+        "z / d_l",
+    );
+    fig.equal_aspect = true;
+    let mut target = Series::new(
+        "contact surface (R_l + R_f)",
+        plot::circle_outline(0.0, 0.0, r, 120),
+        Style::Dashed,
+    );
+    target.colour = Some(7);
+    fig.series.push(target);
+    let outcomes = run.strs("outcome");
+    let paper = run.strs("outcome_paper_drop");
+    for p in 0..run.summary.len() {
+        let mut s = Series::new(
+            format!("{}: {}", label(run, p), outcomes[p]),
+            (0..point.len())
+                .filter(|&k| point[k] as usize == p)
+                .map(|k| (x[k] / d_l, z[k] / d_l))
+                .collect(),
+            Style::Line,
+        );
+        s.colour = Some(p);
+        fig.series.push(s);
+    }
+    out.heading(10, "The four post-impact behaviours of one fine dropped 0.25 d_f onto one fixed sphere with a 0.5 d_l offset (paths of the fine's centre; docs/physics.md §10).");
+    out.figure("fig10-two-particle.svg", &fig)?;
+    let mut table = String::from(
+        "| case | outcome (0.25 d_f fall) | outcome (the study's 2 d_f fall) |\n|---|---|---|\n",
+    );
+    for p in 0..run.summary.len() {
+        let _ = writeln!(
+            table,
+            "| {} | {} | {} |",
+            label(run, p),
+            outcomes[p],
+            paper[p]
+        );
+    }
+    out.text(&format!(
+        "{table}\nAt the fall the study states (2 d_f), the normal impact speed exceeds v_cr and \
+         the fine rebounds; the four behaviours appear at a 0.25 d_f fall (docs/physics.md §10)."
+    ));
+    Ok(true)
+}
+
+fn fig11(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(11, false) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("restitution.parquet") else {
+        return Ok(false);
+    };
+    let g = |c| numeric(&t, c).unwrap_or_default();
+    let (point, v, e) = (g("point"), g("v0_vg"), g("e_eff"));
+    let (bo, vcr) = (run.col("Bo"), run.col("v_cr_vg"));
+    let mut fig = base(
+        "Effective restitution against impact speed, e_n = 0.8",
+        "v0 / v_g",
+        "e_eff",
+    );
+    fig.log_x = true;
+    for p in 0..run.summary.len() {
+        let mut s = Series::new(
+            format!("Bo = {}", fmt(bo[p])),
+            (0..point.len())
+                .filter(|&k| point[k] as usize == p)
+                .map(|k| (v[k], e[k]))
+                .collect(),
+            Style::Line,
+        );
+        s.colour = Some(p);
+        fig.series.push(s);
+        if vcr[p].is_finite() {
+            fig.markers
+                .push(Marker::vertical(vcr[p], format!("v_cr(Bo {})", fmt(bo[p]))));
+        }
+    }
+    fig.markers.push(Marker::horizontal(0.8, "e_n"));
+    out.heading(11, "Effective restitution e_eff against the impact speed v0/v_g for several Bo at e_n = 0.8, with v_cr (the smallest speed that rebounds) marked; the 1-D normal-collision equation.");
+    out.figure("fig11-effective-restitution.svg", &fig)?;
+    out.text("Below v_cr the fine sticks (e_eff = 0); row 7 of the agreement table gives e_eff at Bo = 0 and at the highest speed.");
+    Ok(true)
+}
+
+fn fig12(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(12, false) else {
+        return Ok(false);
+    };
+    let (e, en, bo, vcr) = (
+        run.col("E"),
+        run.col("e_n"),
+        run.col("Bo"),
+        run.col("v_cr_vg"),
+    );
+    let mut main = base(
+        "Critical velocity against Bo, E = 10 MPa",
+        "Bo",
+        "v_cr / v_g",
+    );
+    main.log_x = true;
+    main.log_y = true;
+    let mut inset = base(
+        "Critical velocity against E, Bo = 8",
+        "E (MPa)",
+        "v_cr / v_g",
+    );
+    inset.log_x = true;
+    inset.log_y = true;
+    let mut ens: Vec<f64> = en.clone();
+    ens.sort_by(f64::total_cmp);
+    ens.dedup();
+    for (i, &ei) in ens.iter().enumerate() {
+        let mut a = Series::new(
+            format!("e_n = {}", fmt(ei)),
+            (0..e.len())
+                .filter(|&p| en[p] == ei && e[p] == 1e7)
+                .map(|p| (bo[p], vcr[p]))
+                .collect(),
+            Style::LinePoints,
+        );
+        a.colour = Some(i);
+        main.series.push(a);
+        let mut b = Series::new(
+            format!("e_n = {}", fmt(ei)),
+            (0..e.len())
+                .filter(|&p| en[p] == ei && bo[p] == 8.0)
+                .map(|p| (e[p] / 1e6, vcr[p]))
+                .collect(),
+            Style::LinePoints,
+        );
+        b.colour = Some(i);
+        inset.series.push(b);
+    }
+    out.heading(12, "Critical velocity v_cr against Bo for e_n = 0.2, 0.4, 0.6, 0.8 (E = 10 MPa), and, second, against E at Bo = 8.");
+    out.figure("fig12-critical-velocity.svg", &main)?;
+    out.figure("fig12-critical-velocity-vs-e.svg", &inset)?;
+    out.text("Row 7 of the agreement table checks the ordering of v_cr in Bo, e_n and E at every grid step.");
+    Ok(true)
+}
+
+/// The collision-model scenario (figures 13–16 share its points).
+fn collision_run<'a>(data: &'a Data, n: u32) -> Option<&'a Run<'a>> {
+    data.fig(n, false)
+}
+
+fn fig13(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 13) else {
+        return Ok(false);
+    };
+    let Some(t) = run.table("horizontal_velocity.parquet") else {
+        return Ok(false);
+    };
+    let g = |c| numeric(&t, c).unwrap_or_default();
+    let (point, v, pdf) = (g("point"), g("v_hor_vg"), g("pdf"));
+    let (bo, peak) = (run.col("Bo"), run.col("v_hor_peak_vg"));
+    let mut fig = base(
+        "PDF of the horizontal speed of free fines below z0, μ = 0.05",
+        "v_hor / v_g",
+        "PDF",
+    );
+    // Three Bo per e_n keep the legend readable; every point's PDF is in the table.
+    let shown = [2.0, 8.0, 24.0];
+    let mut i = 0;
+    for p in 0..run.summary.len() {
+        if !shown.contains(&bo[p]) {
+            continue;
+        }
+        let mut s = Series::new(
+            label(run, p),
+            (0..point.len())
+                .filter(|&k| point[k] as usize == p)
+                .map(|k| (v[k], pdf[k]))
+                .collect(),
+            Style::Line,
+        );
+        s.colour = Some(i);
+        i += 1;
+        fig.series.push(s);
+    }
+    fig.markers.push(Marker::vertical(1.0 / 3.0, "v_g/3"));
+    let finite: Vec<f64> = peak.iter().copied().filter(|x| x.is_finite()).collect();
+    out.heading(13, "PDF of the horizontal speed v_hor of free fines below z0 (untrapped, touching nothing), μ = 0.05, for Bo = 2, 8, 24 at e_n = 0.4, 0.6, 0.8.");
+    out.figure("fig13-horizontal-velocity.svg", &fig)?;
+    out.text(&format!(
+        "The distributions peak at v_hor = {} … {} v_g over the {} points (row 9 of the agreement table).",
+        fmt(finite.iter().copied().fold(f64::INFINITY, f64::min)),
+        fmt(finite.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+        finite.len()
+    ));
+    Ok(true)
+}
+
+fn by_en(run: &Run, y: &str, err: Option<&str>, fig: &mut Figure) {
+    let groups = grouped(run, "e_n", "Bo", y, err.unwrap_or("-"));
+    add_groups(fig, &groups, "e_n", Style::LinePoints, "", 0);
+}
+
+fn fig14(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 14) else {
+        return Ok(false);
+    };
+    let mut fig = base("Trapping probability per collision", "Bo", "P_t");
+    by_en(run, "p_t", None, &mut fig);
+    out.heading(14, "Trapping probability per collision P_t = ∫₀^{v_cr} PDF(v_hor) against Bo, one curve per e_n (μ = 0.05).");
+    out.figure("fig14-trapping-probability.svg", &fig)?;
+    out.text(
+        "P_t is the share of free fines' horizontal speeds below the head-on v_cr of figure 12 (Bo = 0 has no v_cr: P_t = 0).",
+    );
+    Ok(true)
+}
+
+fn fig15(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 15) else {
+        return Ok(false);
+    };
+    let mut fig = base(
+        "Collision frequency",
+        "Bo",
+        "k d_l (collisions per d_l of descent)",
+    );
+    by_en(run, "k_dl", None, &mut fig);
+    out.heading(15, "Collision frequency k d_l (free → contact transitions per d_l of descent below z0) against Bo for e_n = 0.4, 0.6, 0.8 (μ = 0.05).");
+    out.figure("fig15-collision-frequency.svg", &fig)?;
+    let k = run.col("k_dl");
+    let finite: Vec<f64> = k.iter().copied().filter(|x| x.is_finite()).collect();
+    out.text(&format!(
+        "k d_l lies between {} and {} over the points.",
+        fmt(finite.iter().copied().fold(f64::INFINITY, f64::min)),
+        fmt(finite.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+    ));
+    Ok(true)
+}
+
+fn fig16(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 16) else {
+        return Ok(false);
+    };
+    let mut fig = base(
+        "d_l/λ against the collision model",
+        "−k d_l ln(1 − P_t)",
+        "d_l / λ",
+    );
+    let groups = grouped(
+        run,
+        "e_n",
+        "collision_prediction",
+        "inv_lambda",
+        "inv_lambda_err",
+    );
+    add_groups(&mut fig, &groups, "e_n", Style::LinePoints, "", 0);
+    let max = groups
+        .iter()
+        .flat_map(|g| g.1.iter().map(|p| p.0.max(p.1)))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let mut diag = Series::new("slope 1", vec![(0.0, 0.0), (max, max)], Style::Dashed);
+    diag.colour = Some(7);
+    fig.series.push(diag);
+    out.heading(16, "Measured d_l/λ against the collision-model prediction −k d_l ln(1 − P_t) (docs/physics.md §11.4), μ = 0.05, one curve per e_n, with the line of slope 1.");
+    out.figure("fig16-collision-model.svg", &fig)?;
+    out.text("Each curve runs from Bo = 0 (bottom left) to Bo = 24; the agreement table gives the fitted slopes.");
+    Ok(true)
+}
+
+fn fig17(data: &Data, out: &mut Out) -> Result<bool, String> {
+    if data.fig(17, false).is_none() {
+        return Ok(false);
+    }
+    let mut fig = base(
+        "d_l/λ against μ̃ = μ √(4Bo² − 1)",
+        "μ̃ = μ √(4 Bo² − 1)",
+        "d_l / λ",
+    );
+    fig.log_x = true;
+    let all = scheme_pair(
+        data,
+        17,
+        "mu",
+        "Bo",
+        "Bo",
+        Some(|mu, bo| mu * (4.0 * bo * bo - 1.0).sqrt()),
+        &mut fig,
+    );
+    fig.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
+    out.heading(17, "d_l/λ against the reduced friction μ̃ = μ√(4Bo² − 1) (docs/physics.md §11.5) for Bo = 4 … 24 (±1 SE); solid: the study's scheme, dashed: the adaptive integrator.");
+    out.figure("fig17-inverse-lambda-vs-mu-tilde.svg", &fig)?;
+    out.text(&format!(
+        "μ̃ ≥ 1 is the condition for a fine to rest on a single sphere; the curves for different Bo bend near it.{}",
+        scheme_sentence(&all)
+    ));
+    Ok(true)
+}
+
+fn fig18(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(18, false) else {
+        return Ok(false);
+    };
+    let (xs, ys, values) = map(run, "single_contact_fraction", "trapped");
+    let curve = MapCurve {
+        label: "μ √(4Bo² − 1) = 1".into(),
+        points: (0..200)
+            .map(|i| 0.55 + (24.0 - 0.55) * i as f64 / 199.0)
+            .map(|bo| (bo, 1.0 / (4.0 * bo * bo - 1.0).sqrt()))
+            .collect(),
+    };
+    let svg = plot::heatmap_with_curve_svg(
+        "Single-contact share of trapped fines over (Bo, μ)",
+        "Bo",
+        "μ",
+        &xs,
+        &ys,
+        &values,
+        "single-contact share",
+        Some(&curve),
+    )
+    .map_err(|e| e.to_string())?;
+    out.heading(18, "Share of trapped fines resting on exactly one bed sphere over the (Bo, μ) plane, with the static-equilibrium curve μ√(4Bo² − 1) = 1; hatched: fewer than 100 fines trapped.");
+    out.svg("fig18-single-contact-map.svg", "single-contact share", svg)?;
+    out.text("Above the curve a fine can rest on one sphere; below it a resting fine needs a second contact (docs/physics.md §11.5). Row 13 of the agreement table counts the cells on the predicted side.");
+    Ok(true)
+}

@@ -1,0 +1,441 @@
+//! The study reproduced figure by figure (issue #10): the report of a folder run,
+//! `percolate run scenarios/paper/` → `reports/paper/report.md`.
+//!
+//! Each scenario of the folder has already been run and published in `ROOT/<name>/`; this
+//! module reads only those published tables (`summary.parquet`, `trap_depth.parquet`,
+//! `fines.parquet`, …), never the cache or the engine, and writes the figures numbered as
+//! docs/physics.md §15 ([`figures`]), the study's λ fit beside ours ([`fit`]), the agreement
+//! table of the study's statements ([`agreement`]), the run time and the versions.
+//! A scenario is recognised by its name: `figNN-…` is figure NN, `…-adaptive` its run with
+//! the adaptive integrator. A folder without such names gets an index of its scenarios.
+
+mod agreement;
+mod figures;
+pub mod fit;
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::scene::{Experiment, Integrator, Scenario};
+use crate::tables::{ColumnData, Table, read_parquet};
+
+/// What the command line hands over after a folder run.
+pub struct FolderRun<'a> {
+    /// `reports/<folder>/`: the scenarios' folders are below it.
+    pub root: &'a Path,
+    /// Every scenario whose outputs were published, with its folder.
+    pub scenarios: &'a [(&'a Scenario, PathBuf)],
+    /// Scenarios that failed (their figures are missing).
+    pub failed: usize,
+    /// Wall time of the whole folder run, s.
+    pub wall_s: f64,
+    pub threads: usize,
+    /// `--scale F` (None = the files' own counts).
+    pub scale: Option<f64>,
+    pub scale_bed: bool,
+    pub command: Vec<String>,
+}
+
+/// One published scenario: its figure number, scheme and tables.
+pub(crate) struct Run<'a> {
+    pub scenario: &'a Scenario,
+    pub fig: Option<u32>,
+    pub adaptive: bool,
+    pub dir: PathBuf,
+    pub summary: Table,
+}
+
+impl Run<'_> {
+    /// A numeric summary column as floats (counts too; null → NaN); NaNs if absent.
+    pub fn col(&self, name: &str) -> Vec<f64> {
+        numeric(&self.summary, name).unwrap_or_else(|| vec![f64::NAN; self.summary.len()])
+    }
+
+    /// A text summary column (empty strings if absent).
+    pub fn strs(&self, name: &str) -> Vec<String> {
+        match self.summary.column(name).map(|c| &c.data) {
+            Some(ColumnData::Str(v)) => v.clone(),
+            _ => vec![String::new(); self.summary.len()],
+        }
+    }
+
+    /// Another published table of this scenario, if it wrote one.
+    pub fn table(&self, file: &str) -> Option<Table> {
+        let path = self.dir.join(file);
+        path.exists().then(|| read_parquet(&path).ok()).flatten()
+    }
+
+    /// The fine count of point `p` (after `--scale`).
+    pub fn count(&self, p: usize) -> f64 {
+        match self.scenario.points.get(p).map(|s| &s.experiment) {
+            Some(Experiment::Percolation { count, .. }) => *count as f64,
+            _ => f64::NAN,
+        }
+    }
+
+    /// The integrator's name, as the scenario declares it.
+    pub fn scheme(&self) -> &'static str {
+        match self.scenario.points.first().map(|s| &s.experiment) {
+            Some(Experiment::Percolation { integrator, .. })
+            | Some(Experiment::Pair { integrator, .. }) => match integrator {
+                Integrator::Synchronized => "synchronized",
+                Integrator::Standard => "standard",
+                Integrator::Adaptive { .. } => "adaptive",
+            },
+            _ => "1-D solver",
+        }
+    }
+}
+
+/// A numeric column of any stored kind as f64 (null → NaN).
+pub(crate) fn numeric(table: &Table, name: &str) -> Option<Vec<f64>> {
+    Some(match &table.column(name)?.data {
+        ColumnData::F64(v) => v.clone(),
+        ColumnData::OptF64(v) => v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
+        ColumnData::U64(v) => v.iter().map(|&x| x as f64).collect(),
+        ColumnData::I64(v) => v.iter().map(|&x| x as f64).collect(),
+        ColumnData::Bool(v) => v.iter().map(|&x| f64::from(u8::from(x))).collect(),
+        ColumnData::Str(_) => return None,
+    })
+}
+
+/// `fig05-…-adaptive` → (Some(5), true).
+fn figure_of(name: &str) -> (Option<u32>, bool) {
+    let fig = name
+        .strip_prefix("fig")
+        .and_then(|r| r.get(..2))
+        .and_then(|d| d.parse().ok());
+    (fig, name.ends_with("-adaptive"))
+}
+
+/// All published runs, by figure.
+pub(crate) struct Data<'a> {
+    pub runs: Vec<Run<'a>>,
+}
+
+impl Data<'_> {
+    /// The run of figure `fig` with the study's scheme (`adaptive` false) or the adaptive one.
+    pub fn fig(&self, fig: u32, adaptive: bool) -> Option<&Run<'_>> {
+        self.runs
+            .iter()
+            .find(|r| r.fig == Some(fig) && r.adaptive == adaptive)
+    }
+}
+
+/// Writes `ROOT/report.md` and its figures; returns the report's path.
+pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
+    let mut runs = Vec::new();
+    for (scenario, dir) in run.scenarios {
+        let summary = read_parquet(&dir.join("summary.parquet")).map_err(|e| e.to_string())?;
+        let (fig, adaptive) = figure_of(&scenario.name);
+        runs.push(Run {
+            scenario,
+            fig,
+            adaptive,
+            dir: dir.clone(),
+            summary,
+        });
+    }
+    let data = Data { runs };
+    let mut md = String::new();
+    let folder = run
+        .root
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    if data.runs.iter().all(|r| r.fig.is_none()) {
+        writeln!(md, "# {folder}\n\nScenarios of this folder run:\n").ok();
+        for r in &data.runs {
+            let rel = r.dir.strip_prefix(run.root).unwrap_or(&r.dir);
+            writeln!(md, "- [{}]({}/report.md)", r.scenario.name, rel.display()).ok();
+        }
+    } else {
+        intro(&mut md, run);
+        let figs = figures::write_all(&data, run.root, &mut md)?;
+        lambda_fit_section(&data, &mut md);
+        agreement::section(&data, &mut md);
+        timing_section(&data, run, &figs, &mut md);
+    }
+    let path = run.root.join("report.md");
+    crate::tables::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(path)
+}
+
+fn intro(md: &mut String, run: &FolderRun) {
+    md.push_str(
+        "# The study reproduced, figure by figure\n\n\
+         Zhang, Zhang, Ottino, Umbanhowar & Lueptow, *Percolation of a cohesive fine particle \
+         in a static bed*, arXiv:2605.19845 (2026) — \"the study\". Single cohesive fine \
+         spheres (d_f = d_l/7, glass, ρ = 2500 kg/m³, E = 10 MPa, ν = 0.17, e_n = 0.8 unless \
+         a figure varies them) fall from rest under gravity through a frozen random packing of \
+         large spheres (16 × 16 × 32 d_l, periodic in x and y, solid fraction 0.6, open bottom) \
+         and stop where cohesion (DMT, Bond number Bo = pull-off force / weight) and friction \
+         (sliding μ, rolling μ_r = 0.5) hold them. Fines do not interact; each point releases \
+         10⁴ of them at random x, y just above the bed and runs for 500 t_g (t_g = √(d_l/g)). \
+         Depths are in d_l, z = 0 at the bed top, z0 = −2 d_l; λ is the trapping distance \
+         below z0 (censored maximum likelihood with the exits, docs/physics.md §11.2), SE = λ/√n \
+         with n the fines trapped below z0. Every figure is numbered as docs/physics.md §15 \
+         and was drawn from the tables in the scenario folders beside this file.\n\n",
+    );
+    if let Some(f) = run.scale {
+        let _ = writeln!(
+            md,
+            "**Quick run at `--scale {f}`{}**: every fine count is multiplied by {f}, so the \
+             statistical errors are about {:.1}× the study-size ones and statements may not \
+             be resolved; the numbers below are not the reproduction.\n",
+            if run.scale_bed {
+                " with a shrunk bed (`--scale-bed`)"
+            } else {
+                ""
+            },
+            1.0 / f.sqrt()
+        );
+    }
+    if run.failed > 0 {
+        let _ = writeln!(
+            md,
+            "**{} scenario(s) failed**; their figures and rows are missing (see the run's \
+             errors).\n",
+            run.failed
+        );
+    }
+}
+
+/// A short label of a percolation point, e.g. `Bo 8, μ 0.1`.
+pub(crate) fn label(run: &Run, p: usize) -> String {
+    let mut parts = Vec::new();
+    for (col, name) in [("Bo", "Bo"), ("mu", "μ"), ("e_n", "e_n")] {
+        if run.scenario.swept.iter().any(|s| s == col) {
+            parts.push(format!("{name} {}", fmt(run.col(col)[p])));
+        }
+    }
+    if run.scenario.swept.iter().any(|s| s == "E") {
+        parts.push(format!("E {} MPa", fmt(run.col("E")[p] / 1e6)));
+    }
+    if run.scenario.swept.iter().any(|s| s == "law") {
+        parts.push(run.strs("law")[p].clone());
+    }
+    parts.join(", ")
+}
+
+/// A number in 3 significant digits (— for NaN).
+pub(crate) fn fmt(x: f64) -> String {
+    if x.is_finite() {
+        crate::tables::format_significant(x, 3)
+    } else {
+        "—".to_string()
+    }
+}
+
+/// The study's least-squares λ (from the trap-depth PDF) of every point of `run`, by point.
+pub(crate) fn ls_lambda(run: &Run) -> Vec<Option<f64>> {
+    let n = run.summary.len();
+    let Some(table) = run.table("trap_depth.parquet") else {
+        return vec![None; n];
+    };
+    let (Some(point), Some(z), Some(pdf)) = (
+        numeric(&table, "point"),
+        numeric(&table, "z_dl"),
+        numeric(&table, "pdf"),
+    ) else {
+        return vec![None; n];
+    };
+    let z0 = crate::pipeline::input::DEFAULT_Z0_DL;
+    (0..n)
+        .map(|p| {
+            let bins: Vec<(f64, f64)> = (0..point.len())
+                .filter(|&k| point[k] as usize == p)
+                .map(|k| (z0 - z[k], pdf[k]))
+                .collect();
+            fit::exponential_ls(&bins)
+        })
+        .collect()
+}
+
+/// The study's λ fit beside ours for every distinct percolation point of the set.
+fn lambda_fit_section(data: &Data, md: &mut String) {
+    md.push_str(
+        "## λ: the study's fit against the censored maximum likelihood\n\n\
+         The study fits an exponential to the PDF of trap depths below z0. We fit \
+         `A e^{−s/λ}` to the same histogram (`trap_depth.parquet`, 40 bins from z0 to the bed \
+         bottom, equal weights, least squares; `src/paper/fit.rs`) and compare with our \
+         primary estimator, the censored maximum likelihood, which also counts the fines that \
+         left through the bottom or were still moving. Δ = d_l/λ_fit − d_l/λ_MLE, in units of \
+         the MLE's SE. A point shared by several figures is listed once.\n\n\
+         | figure | point | scheme | n | d_l/λ (MLE) ± SE | d_l/λ (LS fit) | Δ | Δ/SE |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    let mut seen = std::collections::HashSet::new();
+    let mut ratios: Vec<f64> = Vec::new();
+    let mut rel: Vec<f64> = Vec::new();
+    for run in &data.runs {
+        if run.summary.column("inv_lambda").is_none() {
+            continue;
+        }
+        let ls = ls_lambda(run);
+        let (inv, err, n) = (
+            run.col("inv_lambda"),
+            run.col("inv_lambda_err"),
+            run.col("trapped_below"),
+        );
+        for p in 0..run.summary.len() {
+            let id = format!("{} {}", run.scheme(), point_identity(run, p));
+            if !seen.insert(id) {
+                continue;
+            }
+            let fit_inv = ls[p].map_or(f64::NAN, |l| 1.0 / l);
+            let delta = fit_inv - inv[p];
+            let ratio = delta / err[p];
+            if ratio.is_finite() && n[p] >= 100.0 {
+                ratios.push(ratio);
+                rel.push(delta / inv[p]);
+            }
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} ± {} | {} | {} | {} |",
+                run.fig.map_or(String::from("—"), |f| f.to_string()),
+                label(run, p),
+                run.scheme(),
+                n[p],
+                fmt(inv[p]),
+                fmt(err[p]),
+                fmt(fit_inv),
+                fmt(delta),
+                fmt(ratio)
+            );
+        }
+    }
+    if !ratios.is_empty() {
+        let mut abs: Vec<f64> = ratios.iter().map(|r| r.abs()).collect();
+        abs.sort_by(f64::total_cmp);
+        let mut arel: Vec<f64> = rel.iter().map(|r| r.abs()).collect();
+        arel.sort_by(f64::total_cmp);
+        let _ = writeln!(
+            md,
+            "\nOver the {} points with n ≥ 100: the median |Δ| is {} SE ({} % of d_l/λ), the \
+             largest {} SE ({} %); the fit is higher at {} of them. The choice of estimator \
+             moves d_l/λ by more than 2 SE at {} points.\n",
+            abs.len(),
+            fmt(abs[abs.len() / 2]),
+            fmt(100.0 * arel[arel.len() / 2]),
+            fmt(abs[abs.len() - 1]),
+            fmt(100.0 * arel[arel.len() - 1]),
+            ratios.iter().filter(|r| **r > 0.0).count(),
+            abs.iter().filter(|r| **r > 2.0).count()
+        );
+    }
+}
+
+/// The physics of point `p` without names (the same point in two figures is one text).
+fn point_identity(run: &Run, p: usize) -> String {
+    ["Bo", "mu", "e_n", "E"]
+        .iter()
+        .map(|c| format!("{:e}", run.col(c)[p]))
+        .chain(std::iter::once(run.strs("law")[p].clone()))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Stage seconds of a scenario's `run.json`: (computed in this run, cache hits, stages).
+fn stage_seconds(dir: &Path) -> (f64, usize, usize) {
+    let Ok(text) = std::fs::read_to_string(dir.join("run.json")) else {
+        return (0.0, 0, 0);
+    };
+    let Ok(json) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return (0.0, 0, 0);
+    };
+    let stages = json["stages"].as_array().cloned().unwrap_or_default();
+    let computed: f64 = stages
+        .iter()
+        .filter(|s| s["hit"] == false)
+        .filter_map(|s| s["seconds"].as_f64())
+        .sum();
+    let hits = stages.iter().filter(|s| s["hit"] == true).count();
+    (computed, hits, stages.len())
+}
+
+/// Peak resident memory of this process (VmHWM of /proc/self/status), bytes.
+fn peak_memory() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
+
+fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String) {
+    let _ = write!(
+        md,
+        "## Run time and versions\n\n\
+         This report: {} scenarios, {} figure files, written by `{}` in {:.0} s of wall time on \
+         {} thread(s){}; peak resident memory {}.\n\n\
+         | scenario | points | stages | cache hits | computed in this run (s) |\n|---|---|---|---|---|\n",
+        data.runs.len(),
+        figs.len(),
+        run.command
+            .iter()
+            .map(|w| crate::report::provenance::shell_quote(w))
+            .collect::<Vec<_>>()
+            .join(" "),
+        run.wall_s,
+        run.threads,
+        run.scale
+            .map_or(String::new(), |f| format!(", --scale {f}")),
+        peak_memory().map_or("—".into(), crate::pipeline::estimate::human_bytes),
+    );
+    let mut total = 0.0;
+    for r in &data.runs {
+        let (s, hits, n) = stage_seconds(&r.dir);
+        total += s;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {n} | {hits} | {s:.1} |",
+            r.scenario.name,
+            r.summary.len()
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nStage time computed in this run: {total:.0} s (a stage shared by several scenarios \
+         is computed once, by the first scenario that needs it, and is a cache hit for the \
+         others; a rerun after editing one scenario recomputes only that scenario's new \
+         stages).\n"
+    );
+    let mut schemes: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
+    for r in &data.runs {
+        schemes
+            .entry(r.scheme())
+            .or_default()
+            .push(&r.scenario.name);
+    }
+    md.push_str("Schemes used (docs/physics.md §7, issue #9):\n\n");
+    for (scheme, names) in &schemes {
+        let what = match *scheme {
+            "synchronized" => "the study's synchronized velocity Verlet (§7.2), fixed dt = 0.1 t_c",
+            "adaptive" => "percolate's adaptive integrator (default tolerance 1e-4 per impact)",
+            "standard" => "LAMMPS velocity Verlet (§7.1)",
+            _ => "the 1-D normal-collision solver (§12)",
+        };
+        let _ = writeln!(md, "- {scheme}: {what} — {}", names.join(", "));
+    }
+    use crate::pipeline::StageKind as K;
+    let versions = [
+        K::Bed,
+        K::Percolation,
+        K::Pair,
+        K::Restitution,
+        K::CriticalVelocity,
+        K::ForceCurve,
+    ]
+    .iter()
+    .map(|k| format!("{} v{}", k.name(), k.version()))
+    .collect::<Vec<_>>()
+    .join(", ");
+    let _ = writeln!(
+        md,
+        "\nStage code versions: {versions}, measurements v{}. percolate {}{}.\n",
+        K::PercolationMeasure(crate::scene::Measure::Collisions).version(),
+        crate::report::provenance::version(),
+        crate::report::provenance::git_commit().map_or(String::new(), |c| format!(", commit {c}"))
+    );
+}
