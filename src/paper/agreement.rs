@@ -397,7 +397,7 @@ fn row5(data: &Data) -> Row {
     Row {
         states,
         measured: format!(
-            "Bo = 0: range over E {} of mean {}; Spearman ρ(E, d_l/λ) for Bo > 0: {}; d_l/λ(1 MPa)/d_l/λ(100 MPa) by Bo: {}; spread over Bo {} at {} MPa, {} at {} MPa",
+            "Bo = 0: range over E {} of mean {}; Spearman ρ(E, d_l/λ) for Bo > 0: {}; d_l/λ at the softest over the stiffest E by Bo: {}; spread over Bo {} at {} MPa, {} at {} MPa",
             fmt(spread0), fmt(mean0),
             rhos.iter().map(|r| fmt(*r)).collect::<Vec<_>>().join(", "),
             ratios.iter().map(|r| format!("{}: {}", fmt(r.0), fmt(r.1))).collect::<Vec<_>>().join(", "),

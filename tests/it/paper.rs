@@ -114,11 +114,15 @@ fn paper_folder_runs_end_to_end_at_small_scale() {
     let summary =
         percolate::tables::read_parquet(&out.join("fig07-bond-friction-map/summary.parquet"))
             .unwrap();
-    let count = |c: &str| summary.column_u64(c).unwrap().to_vec();
+    let count = |c: &str| {
+        summary
+            .floats(c)
+            .unwrap_or_else(|| panic!("summary column {c}"))
+    };
     let (t, e, f) = (count("trapped"), count("exited"), count("free"));
     assert_eq!(summary.len(), 63);
     for p in 0..summary.len() {
-        assert_eq!(t[p] + e[p] + f[p], 100, "point {p}");
+        assert_eq!(t[p] + e[p] + f[p], 100.0, "point {p}");
     }
 
     // `plan` of the folder: shared points are one key, and everything is now cached.
