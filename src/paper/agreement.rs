@@ -390,20 +390,27 @@ fn row5(data: &Data) -> Row {
         es.last().copied().unwrap_or(f64::NAN),
     );
     let (s_soft, s_stiff) = (spread_at(soft), spread_at(stiff));
-    let a = spread0 <= 0.1 * mean0;
+    // "Negligible": every E's d_l/λ at Bo = 0 within 2 combined SE of the baseline 10 MPa.
+    let base0 = c0.iter().find(|q| q.0 == 1e7).copied();
+    let worst0 = base0.map_or(f64::NAN, |b| {
+        c0.iter()
+            .map(|q| (q.1 - b.1).abs() / (q.2 * q.2 + b.2 * b.2).sqrt().max(1e-300))
+            .fold(0.0, f64::max)
+    });
+    let a = worst0 <= 2.0;
     let b = rhos.iter().all(|r| *r <= -0.9);
     let c = ratios.windows(2).all(|w| w[1].1 >= w[0].1 - 0.05) && !ratios.is_empty();
     let d = s_stiff < s_soft;
     Row {
         states,
         measured: format!(
-            "Bo = 0: range over E {} of mean {}; Spearman ρ(E, d_l/λ) for Bo > 0: {}; d_l/λ at the softest over the stiffest E by Bo: {}; spread over Bo {} at {} MPa, {} at {} MPa",
-            fmt(spread0), fmt(mean0),
+            "Bo = 0: range over E {} of mean {}, largest difference from 10 MPa {} SE; Spearman ρ(E, d_l/λ) for Bo > 0: {}; d_l/λ at the softest over the stiffest E by Bo: {}; spread over Bo {} at {} MPa, {} at {} MPa",
+            fmt(spread0), fmt(mean0), fmt(worst0),
             rhos.iter().map(|r| fmt(*r)).collect::<Vec<_>>().join(", "),
             ratios.iter().map(|r| format!("{}: {}", fmt(r.0), fmt(r.1))).collect::<Vec<_>>().join(", "),
             fmt(s_soft), fmt(soft / 1e6), fmt(s_stiff), fmt(stiff / 1e6)
         ),
-        criterion: "Bo = 0 range ≤ 10 % of mean; ρ ≤ −0.9 at every Bo > 0; soft/stiff ratio non-decreasing in Bo (±0.05); spread smaller at the stiffest E".into(),
+        criterion: "Bo = 0: every E within 2 SE of 10 MPa; ρ ≤ −0.9 at every Bo > 0; soft/stiff ratio non-decreasing in Bo (±0.05); spread smaller at the stiffest E".into(),
         agrees: Some(a && b && c && d),
         why_not: format!(
             "E negligible at Bo = 0 {}, softer traps more {}, most at large Bo {}, spread shrinks {}; the contact time, and so dt = 0.1 t_c, follows E, and the rolling stiffness k_r = k_t a (§14.4, not stated by the study) scales with E as well",
