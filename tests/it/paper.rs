@@ -161,3 +161,52 @@ fn paper_folder_runs_end_to_end_at_small_scale() {
     );
     let _ = std::fs::remove_dir_all(&tmp);
 }
+
+#[test]
+fn scale_is_checked_and_shrinks_the_bed_on_request() {
+    let tmp = temp_dir("scale");
+    let file = repo().join("scenarios/paper/fig03-trapped-positions.scn");
+    let file = file.to_str().unwrap();
+    for bad in ["0", "1.5", "-0.1", "nan"] {
+        let out = percolate(&["check", file, &format!("--scale={bad}")], &tmp);
+        assert_eq!(out.status.code(), Some(2), "--scale {bad}");
+        assert!(
+            text(&out.stderr).contains("--scale"),
+            "{}",
+            text(&out.stderr)
+        );
+    }
+    // The quickstart (8 × 8 × 16 d_l, 1173 spheres) at --scale 0.125 --scale-bed: a box
+    // of half the side in each direction (the floors 4 × 4 × 8 d_l), 125 fines.
+    let out_dir = tmp.join("qs");
+    let run = percolate(
+        &[
+            "run",
+            "--scale",
+            "0.125",
+            "--scale-bed",
+            "--quiet",
+            "--cache",
+            tmp.join("cache").to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
+        &tmp,
+    );
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    let summary = percolate::tables::read_parquet(&out_dir.join("summary.parquet")).unwrap();
+    let col = |c: &str| summary.floats(c).unwrap_or_else(|| panic!("{c}"))[0];
+    assert_eq!(col("trapped") + col("exited") + col("free"), 125.0);
+    let spheres = summary
+        .floats("bed_spheres")
+        .or_else(|| {
+            summary
+                .column_u64("bed_spheres")
+                .map(|v| v.iter().map(|&x| x as f64).collect())
+        })
+        .unwrap()[0];
+    // An eighth of the volume at the same solid fraction: 1173/8 ≈ 147 spheres (growth
+    // fills a box to φ = 0.6 up to one sphere either way, and walls cut a few more).
+    assert!((130.0..=165.0).contains(&spheres), "{spheres} spheres");
+    let _ = std::fs::remove_dir_all(&tmp);
+}
