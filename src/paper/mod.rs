@@ -20,6 +20,10 @@ use std::path::{Path, PathBuf};
 use crate::scene::{Experiment, Integrator, Scenario};
 use crate::tables::{ColumnData, Table, read_parquet};
 
+/// z0 in d_l, the study's reference depth (docs/physics.md §0, §11.2); every scenario of the
+/// set declares `trap_depth { below = -2 d_l }`.
+pub(crate) const Z0_DL: f64 = -2.0;
+
 /// What the command line hands over after a folder run.
 pub struct FolderRun<'a> {
     /// `reports/<folder>/`: the scenarios' folders are below it.
@@ -241,7 +245,7 @@ pub(crate) fn ls_lambda(run: &Run) -> Vec<Option<f64>> {
     ) else {
         return vec![None; n];
     };
-    let z0 = crate::pipeline::input::DEFAULT_Z0_DL;
+    let z0 = Z0_DL;
     (0..n)
         .map(|p| {
             let bins: Vec<(f64, f64)> = (0..point.len())
