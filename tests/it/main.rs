@@ -24,6 +24,7 @@ mod hard_cases;
 mod input_limits;
 mod outputs_concurrency;
 mod pair_outcomes;
+mod paper;
 mod percolation_physics;
 mod physics_caps;
 mod physics_collision;
