@@ -8,8 +8,8 @@
 use super::{TrapNumbers, trap_depth_z0};
 use crate::bed::Bed;
 use crate::engine::percolation::{EngineSettings, EngineStats};
-use crate::measure::recording::{Recording, run_percolation};
 use crate::measure::collisions::collisions_per_dl;
+use crate::measure::recording::{Recording, run_percolation};
 use crate::scene::{Experiment, Integrator, Scene};
 
 /// Standard errors of the difference within which two settings agree.

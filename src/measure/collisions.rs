@@ -84,20 +84,35 @@ impl FineHooks for CollisionRecorder {
 /// The `collisions` table in the paper's frame (z from the bed top, in d_l; speeds in v_g).
 pub fn events_table(e: &[CollisionEvent], d_l: f64, top: f64, v_g: f64) -> Table {
     Table::new()
-        .u64(schema::collisions::FINE, e.iter().map(|c| c.fine as u64).collect())
+        .u64(
+            schema::collisions::FINE,
+            e.iter().map(|c| c.fine as u64).collect(),
+        )
         .f64(schema::collisions::T_S, e.iter().map(|c| c.t).collect())
-        .f64(schema::collisions::Z_DL, e.iter().map(|c| (c.z - top) / d_l).collect())
+        .f64(
+            schema::collisions::Z_DL,
+            e.iter().map(|c| (c.z - top) / d_l).collect(),
+        )
         .u64(
             schema::collisions::BED_SPHERE,
             e.iter().map(|c| c.bed_sphere as u64).collect(),
         )
-        .f64(schema::collisions::V_NORMAL_VG, e.iter().map(|c| c.v_normal / v_g).collect())
+        .f64(
+            schema::collisions::V_NORMAL_VG,
+            e.iter().map(|c| c.v_normal / v_g).collect(),
+        )
         .f64(
             schema::collisions::V_TANGENTIAL_VG,
             e.iter().map(|c| c.v_tangential / v_g).collect(),
         )
-        .bool(schema::collisions::REBOUNDED, e.iter().map(|c| c.rebounded).collect())
-        .f64(schema::collisions::FREE_BEFORE_S, e.iter().map(|c| c.free_before).collect())
+        .bool(
+            schema::collisions::REBOUNDED,
+            e.iter().map(|c| c.rebounded).collect(),
+        )
+        .f64(
+            schema::collisions::FREE_BEFORE_S,
+            e.iter().map(|c| c.free_before).collect(),
+        )
 }
 
 /// `k d_l` and its debounced variant from the event columns (`z_dl`, `free_before_s`) and

@@ -79,11 +79,26 @@ impl FineHooks for SampleRecorder {
 /// The raw sample table in the paper's frame (z from the bed top in d_l, v_hor in v_g).
 pub fn samples_table(h: &[HorizontalSample], d_l: f64, top: f64, v_g: f64) -> Table {
     Table::new()
-        .u64(schema::raw_horizontal_samples::FINE, h.iter().map(|x| x.fine as u64).collect())
-        .f64(schema::raw_horizontal_samples::T_S, h.iter().map(|x| x.t).collect())
-        .f64(schema::raw_horizontal_samples::Z_DL, h.iter().map(|x| (x.z - top) / d_l).collect())
-        .f64(schema::raw_horizontal_samples::V_HOR_VG, h.iter().map(|x| x.v_hor / v_g).collect())
-        .bool(schema::raw_horizontal_samples::IN_CONTACT, h.iter().map(|x| x.in_contact).collect())
+        .u64(
+            schema::raw_horizontal_samples::FINE,
+            h.iter().map(|x| x.fine as u64).collect(),
+        )
+        .f64(
+            schema::raw_horizontal_samples::T_S,
+            h.iter().map(|x| x.t).collect(),
+        )
+        .f64(
+            schema::raw_horizontal_samples::Z_DL,
+            h.iter().map(|x| (x.z - top) / d_l).collect(),
+        )
+        .f64(
+            schema::raw_horizontal_samples::V_HOR_VG,
+            h.iter().map(|x| x.v_hor / v_g).collect(),
+        )
+        .bool(
+            schema::raw_horizontal_samples::IN_CONTACT,
+            h.iter().map(|x| x.in_contact).collect(),
+        )
 }
 
 /// PDF over `bins` equal bins of v_hor/v_g on [0, max]; returns (centres, pdf_free, pdf_all).

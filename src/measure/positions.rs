@@ -141,18 +141,48 @@ impl FineHooks for SnapshotRecorder {
 /// in v_g, times also in t_g).
 pub fn positions_table(p: &[SnapshotRow], d_l: f64, top: f64, v_g: f64, t_g: f64) -> Table {
     Table::new()
-        .f64(schema::positions::TIME_S, p.iter().map(|r| r.time).collect())
-        .f64(schema::positions::TIME_TG, p.iter().map(|r| r.time / t_g).collect())
-        .u64(schema::positions::FINE, p.iter().map(|r| r.fine as u64).collect())
-        .f64(schema::positions::X_DL, p.iter().map(|r| r.position.x / d_l).collect())
-        .f64(schema::positions::Y_DL, p.iter().map(|r| r.position.y / d_l).collect())
+        .f64(
+            schema::positions::TIME_S,
+            p.iter().map(|r| r.time).collect(),
+        )
+        .f64(
+            schema::positions::TIME_TG,
+            p.iter().map(|r| r.time / t_g).collect(),
+        )
+        .u64(
+            schema::positions::FINE,
+            p.iter().map(|r| r.fine as u64).collect(),
+        )
+        .f64(
+            schema::positions::X_DL,
+            p.iter().map(|r| r.position.x / d_l).collect(),
+        )
+        .f64(
+            schema::positions::Y_DL,
+            p.iter().map(|r| r.position.y / d_l).collect(),
+        )
         .f64(
             schema::positions::Z_DL,
             p.iter().map(|r| (r.position.z - top) / d_l).collect(),
         )
-        .string(schema::positions::STATE, p.iter().map(|r| r.state.to_string()).collect())
-        .f64(schema::positions::VX_VG, p.iter().map(|r| r.velocity.x / v_g).collect())
-        .f64(schema::positions::VY_VG, p.iter().map(|r| r.velocity.y / v_g).collect())
-        .f64(schema::positions::VZ_VG, p.iter().map(|r| r.velocity.z / v_g).collect())
-        .u64(schema::positions::CONTACTS, p.iter().map(|r| r.contacts as u64).collect())
+        .string(
+            schema::positions::STATE,
+            p.iter().map(|r| r.state.to_string()).collect(),
+        )
+        .f64(
+            schema::positions::VX_VG,
+            p.iter().map(|r| r.velocity.x / v_g).collect(),
+        )
+        .f64(
+            schema::positions::VY_VG,
+            p.iter().map(|r| r.velocity.y / v_g).collect(),
+        )
+        .f64(
+            schema::positions::VZ_VG,
+            p.iter().map(|r| r.velocity.z / v_g).collect(),
+        )
+        .u64(
+            schema::positions::CONTACTS,
+            p.iter().map(|r| r.contacts as u64).collect(),
+        )
 }

@@ -20,10 +20,6 @@ use std::path::{Path, PathBuf};
 use crate::scene::{Experiment, Integrator, Scenario};
 use crate::tables::{ColumnData, Table, read_parquet};
 
-/// z0 in d_l, the study's reference depth (docs/physics.md §0, §11.2); every scenario of the
-/// set declares `trap_depth { below = -2 d_l }`.
-pub(crate) const Z0_DL: f64 = -2.0;
-
 /// What the command line hands over after a folder run.
 pub struct FolderRun<'a> {
     /// `reports/<folder>/`: the scenarios' folders are below it.
@@ -245,9 +241,9 @@ pub(crate) fn ls_lambda(run: &Run) -> Vec<Option<f64>> {
     ) else {
         return vec![None; n];
     };
-    let z0 = Z0_DL;
     (0..n)
         .map(|p| {
+            let z0 = run.scenario.points[p].z0_dl();
             let bins: Vec<(f64, f64)> = (0..point.len())
                 .filter(|&k| point[k] as usize == p)
                 .map(|k| (z0 - z[k], pdf[k]))
@@ -378,7 +374,7 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
         figs.len(),
         run.command
             .iter()
-            .map(|w| crate::report::provenance::shell_quote(w))
+            .map(|w| crate::pipeline::shell_quote(w))
             .collect::<Vec<_>>()
             .join(" "),
         run.wall_s,

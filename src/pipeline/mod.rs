@@ -19,7 +19,7 @@ pub mod store;
 pub use assemble::{ReportWriter, RunOutputs, publish_run};
 pub use key::StageKey;
 pub use progress::Progress;
-pub use provenance::Provenance;
+pub use provenance::{Provenance, shell_quote};
 pub use runner::{Runner, StageError, StageRecord};
 pub use stage::{Plan, PlannedStage, StageKind, plan_scene};
 pub use store::Store;
