@@ -352,7 +352,7 @@ pub fn percolation(
         .chain(recording.energy.then(|| {
             // NaN (null) when no step was integrated.
             let x = run.energy_excess_max.unwrap_or(f64::NAN);
-            ("energy_excess_max".to_string(), number(x))
+            (schema::summary::ENERGY_EXCESS_MAX.to_string(), number(x))
         }))
         .collect(),
     })

@@ -60,6 +60,10 @@ pub mod summary {
     pub const FREE_FLIGHT_JUMPS: &str = "free_flight_jumps";
     pub const STEPS_SKIPPED: &str = "steps_skipped";
     pub const MAX_OVERLAP_DF: &str = "max_overlap_df";
+    /// Worst energy created by the integrator, E − E_release, m_f g d_l (`measure energy`).
+    pub const ENERGY_EXCESS_MAX: &str = "energy_excess_max";
+    /// Worst |E + W_dissipated − E_release| of a fine, m_f g d_l (`measure energy`).
+    pub const ENERGY_IMBALANCE_MAX: &str = "energy_imbalance_max";
 }
 
 /// The bed's spheres (one copy per distinct bed).

@@ -194,6 +194,12 @@ pub(super) fn summary_text(outputs: &RunOutputs) -> String {
     out.join("\n\n")
 }
 
+/// The study's bound on fine–sphere overlap, in d_f (docs/physics.md §8).
+const OVERLAP_BOUND_DF: f64 = 0.01;
+/// Energy error a fine may carry before the report flags it, in m_f g d_l: 1 % of the energy
+/// a fine loses falling one bed diameter, far above the adaptive default's error (≲ 1e-4).
+const ENERGY_BOUND_MGDL: f64 = 0.01;
+
 /// Where the results need care: λ longer than the bed below z0, too few fines trapped below
 /// z0, fines still free at the end, a bed with overlaps.
 pub(super) fn caveats(outputs: &RunOutputs) -> Vec<String> {
@@ -242,6 +248,50 @@ pub(super) fn caveats(outputs: &RunOutputs) -> Vec<String> {
             "Fines still moving when `until` ended the run (counted as censored at their depth): {}. A longer `until` would settle them.",
             free.join("; ")
         ));
+    }
+    // Fine–sphere overlaps past 1 % of d_f, the study's own bound (docs/physics.md §8): a
+    // soft material or a coarse step; the run accepted them (below the 10 % stop).
+    let deep: Vec<String> = (0..n)
+        .filter_map(|p| {
+            let o = summary_value(outputs, sum::MAX_OVERLAP_DF, p);
+            (o.is_finite() && o > OVERLAP_BOUND_DF)
+                .then(|| format!("{} ({} d_f)", case(&labels, p), context::fmt_number(o, 3)))
+        })
+        .collect();
+    if !deep.is_empty() {
+        out.push(format!(
+            "The largest fine–sphere overlap exceeds 1 % of d_f (the study's bound for the small-overlap contact laws) at {}: \
+             the material is soft for Hertz's small-contact theory or dt is coarse; compare with a stiffer `young` or `integrator = adaptive`.",
+            deep.join("; ")
+        ));
+    }
+    // The per-fine energy account (`measure energy`): energy the integrator created.
+    for (column, what) in [
+        (
+            sum::ENERGY_IMBALANCE_MAX,
+            "imbalance |E + W_dissipated − E_release|",
+        ),
+        (sum::ENERGY_EXCESS_MAX, "excess E − E_release"),
+    ] {
+        let bad: Vec<String> = (0..n)
+            .filter_map(|p| {
+                let x = summary_value(outputs, column, p);
+                (x.is_finite() && x.abs() > ENERGY_BOUND_MGDL).then(|| {
+                    format!(
+                        "{} ({} m_f g d_l)",
+                        case(&labels, p),
+                        context::fmt_number(x, 3)
+                    )
+                })
+            })
+            .collect();
+        if !bad.is_empty() {
+            out.push(format!(
+                "The worst energy {what} of a fine is above {ENERGY_BOUND_MGDL} m_f g d_l at {}: the integrator's error is \
+                 not negligible there; tighten the tolerance or reduce dt.",
+                bad.join("; ")
+            ));
+        }
     }
     if let Some(overlap) = summary_column(outputs, sum::BED_MAX_OVERLAP_D)
         && overlap.iter().any(|&o| o > 0.01)
