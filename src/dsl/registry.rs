@@ -855,6 +855,13 @@ pub const MEASURES: &[Measure] = &[
         ],
         doc: "positions of all fines at given times",
     },
+    Measure {
+        name: "energy",
+        experiment: "percolation",
+        build: |_| scene::Measure::Energy,
+        params: &[],
+        doc: "worst energy imbalance and excess per fine",
+    },
 ];
 
 pub fn measure(name: &str) -> Option<&'static Measure> {

@@ -86,6 +86,8 @@ struct Evaluation {
     torque: DVec3,
     /// The normal-dashpot part of `force`, `−Σ η_n (v·n) n`.
     dashpot: DVec3,
+    /// Gravity + the normal law's conservative force (the energy account's split).
+    conservative: DVec3,
     /// `Σ n ∫_{δ₀}^{δ₁} η_n dδ` over the contacts from the previous position (zero without).
     impulse: DVec3,
     /// (η_n, n) per contact, to rebuild the dashpot at the end velocity.
@@ -116,6 +118,7 @@ fn evaluate<L: ContactLaw>(
         force: p.fine_mass * p.gravity,
         torque: DVec3::ZERO,
         dashpot: DVec3::ZERO,
+        conservative: p.fine_mass * p.gravity,
         impulse: DVec3::ZERO,
         dashpots: [(0.0, DVec3::ZERO); MAX_CONTACTS],
         len: 0,
@@ -142,6 +145,8 @@ fn evaluate<L: ContactLaw>(
         e.force += out.force;
         e.torque += out.torque;
         let eta = out.normal_damping;
+        // F_n holds the dashpot −η_n v·n (frozen.rs): the rest is the law's U'(δ).
+        e.conservative += (out.normal_force + eta * v.dot(n)) * n;
         if eta != 0.0 {
             e.dashpot -= eta * v.dot(n) * n;
         }
@@ -304,8 +309,17 @@ fn substep<L: ContactLaw>(
     out.fine.velocity = v1;
     out.fine.force = conservative + dashpot;
     out.fine.dashpot = dashpot;
+    out.fine.conservative_force = e.conservative;
     out.fine.angular_velocity = w_half + 0.5 * h / p.fine_inertia * e.torque;
     out.fine.torque = e.torque;
+    out.fine.add_nonconservative_work(
+        h,
+        s.fine.velocity,
+        s.fine.angular_velocity,
+        s.fine.conservative_force,
+        p.fine_mass,
+        p.fine_inertia,
+    );
     out
 }
 
@@ -326,6 +340,7 @@ fn refresh<L: ContactLaw>(law: &L, s: &mut State<L::History>, cands: &Candidates
     s.fine.force = e.force;
     s.fine.torque = e.torque;
     s.fine.dashpot = e.dashpot;
+    s.fine.conservative_force = e.conservative;
 }
 
 /// Sub-steps per contact time scale inside an impact at `tolerance` (error of e_eff and of
@@ -450,6 +465,7 @@ pub fn advance<L: ContactLaw>(
             s.fine.position = x + v * tau + 0.5 * g * (tau * tau);
             s.fine.velocity = v + g * tau;
             s.fine.force = p.fine_mass * g;
+            s.fine.conservative_force = s.fine.force;
             s.fine.torque = DVec3::ZERO;
             s.fine.dashpot = DVec3::ZERO;
             s.fine.impact_left = 0.0;

@@ -32,9 +32,41 @@ pub struct FineState {
     /// Adaptive: every contact below its caps at the last sub-step (reported by the steps
     /// that fall inside a sub-step longer than Δt).
     pub below_caps: bool,
+    /// The conservative part of `force` (gravity + the normal law's elastic and cohesive
+    /// force, dashpot excluded), N: the energy account's split of each step's impulse.
+    pub conservative_force: DVec3,
+    /// Work done on the fine since release by every force but gravity and the normal law's
+    /// conservative part (dashpots, tangential, rolling and twisting slots), J: −(energy
+    /// dissipated + energy held in the slot springs). Only accumulated, never fed back.
+    pub nonconservative_work: f64,
 }
 
 impl FineState {
+    /// Add the non-conservative work of one step of length `h` from the state before it
+    /// (`v0`, `w0`, conservative force `fc0`) to `self`, the state after it (issue #9).
+    ///
+    /// The step's impulse m Δv splits into the conservative part, by the trapezoid rule
+    /// `h (F_c0 + F_c1)/2` (velocity Verlet's own), and the rest, whose work is taken at the
+    /// mean velocity; every torque is non-conservative. Then `ΔE_kin = W_c + W_nc` holds
+    /// exactly, and `E_kin + E_pot + U − W_nc − E_release` is the error of the conservative
+    /// integration alone (second order for Verlet, first for the n_half lag of §7.2).
+    #[inline]
+    pub fn add_nonconservative_work(
+        &mut self,
+        h: f64,
+        v0: DVec3,
+        w0: DVec3,
+        fc0: DVec3,
+        mass: f64,
+        inertia: f64,
+    ) {
+        let v_mean = 0.5 * (v0 + self.velocity);
+        let w_mean = 0.5 * (w0 + self.angular_velocity);
+        let impulse = mass * (self.velocity - v0) - 0.5 * h * (fc0 + self.conservative_force);
+        self.nonconservative_work +=
+            impulse.dot(v_mean) + inertia * (self.angular_velocity - w0).dot(w_mean);
+    }
+
     /// A fine at rest at `position`; call [`crate::engine::integrator::initial_forces`]
     /// (or set `force`) before the first step.
     pub fn at_rest(position: DVec3) -> Self {

@@ -113,6 +113,11 @@ pub fn step<L: ContactLaw>(
             tolerance,
         );
     }
+    let (v0, w0, fc0) = (
+        fine.velocity,
+        fine.angular_velocity,
+        fine.conservative_force,
+    );
     let half = 0.5 * params.dt;
     fine.velocity += half / params.fine_mass * fine.force;
     fine.position += params.dt * fine.velocity;
@@ -120,6 +125,14 @@ pub fn step<L: ContactLaw>(
     let events = contact_forces(law, fine, contacts, spheres, params, params.dt);
     fine.velocity += half / params.fine_mass * fine.force;
     fine.angular_velocity += half / params.fine_inertia * fine.torque;
+    fine.add_nonconservative_work(
+        params.dt,
+        v0,
+        w0,
+        fc0,
+        params.fine_mass,
+        params.fine_inertia,
+    );
     events
 }
 
@@ -140,6 +153,7 @@ fn contact_forces<L: ContactLaw>(
         ..Default::default()
     };
     let mut force = params.fine_mass * params.gravity;
+    let mut conservative = force;
     let mut torque = DVec3::ZERO;
     let mut kept: u32 = 0;
     let mut all_below = true;
@@ -186,6 +200,8 @@ fn contact_forces<L: ContactLaw>(
             all_below &= law.below_caps(&kinematics, &contacts.histories()[slot], margin);
         }
         force += out.force;
+        // F_n holds the dashpot −η_n v·n_half (frozen.rs): the rest is the law's U'(δ).
+        conservative += (out.normal_force + out.normal_damping * v.dot(n_half)) * n_half;
         torque += out.torque;
         kept |= 1 << slot;
         events.max_overlap = events.max_overlap.max(overlap);
@@ -193,6 +209,7 @@ fn contact_forces<L: ContactLaw>(
     const _: () = assert!(MAX_CONTACTS <= 32);
     contacts.retain_mask(kept);
     fine.force = force;
+    fine.conservative_force = conservative;
     fine.torque = torque;
     events.contacts_after = contacts.len();
     events.below_caps = params.cap_margin.is_some() && all_below && !contacts.is_empty();

@@ -11,6 +11,14 @@
 //! tallied term by term, so an error that is absorbed by a spring or hidden in dissipation
 //! is not seen (a lower bound on the imbalance).
 //!
+//! The account is closed by the work W_nc of every non-conservative force (dashpots,
+//! tangential, rolling, twisting), which the engine accumulates per step in
+//! [`FineState::nonconservative_work`]: `W_nc = −(D + S)`, so the imbalance
+//! `E(t) − W_nc(t) − E_release` is zero for exact dynamics and, per fine, is the error of
+//! the conservative integration (gravity and the normal law, whatever the frame the
+//! scheme applies it in). Reported as its worst absolute value, in m_f g d_l. It does not
+//! split D from S, so energy made inside a slot spring itself is not seen by it.
+//!
 //! Cost: one neighbour query and one U(δ) per integrated step (free flight is exact and
 //! skipped), so it is opt-in ([`Recording::energy`](super::recording::Recording)).
 
@@ -72,6 +80,8 @@ pub struct EnergyRecorder {
     release: f64,
     /// Worst `E(t) − E_release` seen at an integrated step, J (−∞ before any).
     pub worst_excess: f64,
+    /// Worst `|E(t) − W_nc(t) − E_release|`, J (0 before any step).
+    pub worst_imbalance: f64,
     /// Integrated steps checked.
     pub checked: u64,
 }
@@ -82,6 +92,7 @@ impl EnergyRecorder {
             scales,
             release: f64::NAN,
             worst_excess: f64::NEG_INFINITY,
+            worst_imbalance: 0.0,
             checked: 0,
         }
     }
@@ -89,6 +100,11 @@ impl EnergyRecorder {
     /// The worst excess in m_f g d_l (`None` when no step was integrated).
     pub fn worst_excess_mgdl(&self) -> Option<f64> {
         (self.checked > 0).then(|| self.worst_excess / self.scales.unit)
+    }
+
+    /// The worst imbalance in m_f g d_l (`None` when no step was integrated).
+    pub fn worst_imbalance_mgdl(&self) -> Option<f64> {
+        (self.checked > 0).then(|| self.worst_imbalance / self.scales.unit)
     }
 
     fn check(&mut self, frame: &Frame, fine: &FineState) {
@@ -100,13 +116,21 @@ impl EnergyRecorder {
             f64::INFINITY
         };
         self.worst_excess = self.worst_excess.max(excess);
+        let imbalance = (e - fine.nonconservative_work - self.release).abs();
+        // NaN-safe: a non-finite account is the worst imbalance.
+        self.worst_imbalance = if imbalance.is_finite() {
+            self.worst_imbalance.max(imbalance)
+        } else {
+            f64::INFINITY
+        };
         self.checked += 1;
     }
 }
 
 impl FineHooks for EnergyRecorder {
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
-        self.release = self.scales.energy(frame, fine);
+        // W_nc counts from here (a fine is released at rest, with nothing accumulated).
+        self.release = self.scales.energy(frame, fine) - fine.nonconservative_work;
     }
     /// Free flight is the exact parabola: energy is conserved there up to round-off, and
     /// the next integrated step checks the state it leads to.

@@ -44,6 +44,7 @@ impl Recording {
                     recording.horizontal_samples = true;
                 }
                 Measure::Positions { at, .. } => recording.snapshots.extend(at),
+                Measure::Energy => recording.energy = true,
                 _ => {}
             }
         }
@@ -118,6 +119,9 @@ pub struct PercolationRun {
     /// Worst energy excess over all fines, m_f g d_l ([`super::energy`]; `None` when not
     /// recorded or no step was integrated).
     pub energy_excess_max: Option<f64>,
+    /// Worst |energy imbalance| over all fines, m_f g d_l ([`super::energy`]; `None` as
+    /// above).
+    pub energy_imbalance_max: Option<f64>,
     pub stats: EngineStats,
 }
 
@@ -135,6 +139,12 @@ pub fn merge(run: engine::EngineRun<FineRecorders>) -> PercolationRun {
         }
         if let Some(x) = energy.as_ref().and_then(EnergyRecorder::worst_excess_mgdl) {
             out.energy_excess_max = Some(out.energy_excess_max.map_or(x, |m: f64| m.max(x)));
+        }
+        if let Some(x) = energy
+            .as_ref()
+            .and_then(EnergyRecorder::worst_imbalance_mgdl)
+        {
+            out.energy_imbalance_max = Some(out.energy_imbalance_max.map_or(x, |m: f64| m.max(x)));
         }
         if let Some(s) = samples {
             out.samples.extend(s.samples);

@@ -57,7 +57,7 @@ impl StageKind {
             StageKind::SolverAccuracy => 3,
             StageKind::Bed => 2,
             StageKind::Pair => 6,
-            StageKind::Percolation => 7,
+            StageKind::Percolation => 8,
             StageKind::PercolationMeasure(_) => 3,
         }
     }

@@ -354,6 +354,10 @@ pub fn percolation(
             let x = run.energy_excess_max.unwrap_or(f64::NAN);
             ("energy_excess_max".to_string(), number(x))
         }))
+        .chain(recording.energy.then(|| {
+            let x = run.energy_imbalance_max.unwrap_or(f64::NAN);
+            ("energy_imbalance_max".to_string(), number(x))
+        }))
         .collect(),
     })
 }
@@ -450,6 +454,13 @@ pub fn percolation_measure(
             );
             measure::horizontal_velocity::output(centres, free, all)
         }
+        Measure::Energy => MeasureOutput {
+            tables: vec![],
+            scalars: ["energy_imbalance_max", "energy_excess_max"]
+                .into_iter()
+                .map(|name| Ok((name.to_string(), Scalar::Number(scalar(&[run], name)?))))
+                .collect::<Result<_, String>>()?,
+        },
         Measure::Positions { .. } => {
             let snapshots = table(run, RAW_POSITIONS)?;
             MeasureOutput {

@@ -329,6 +329,8 @@ pub enum Measure {
     /// Snapshots of all fines at the given times, s; `export`: particle files written with
     /// them.
     Positions { at: Vec<f64>, export: Vec<Export> },
+    /// The per-fine energy account (issue #9): worst imbalance and excess, m_f g d_l.
+    Energy,
 }
 
 impl Measure {
@@ -345,6 +347,7 @@ impl Measure {
             Measure::HorizontalVelocity { .. } => "horizontal_velocity",
             Measure::TrappingProbability => "trapping_probability",
             Measure::Positions { .. } => "positions",
+            Measure::Energy => "energy",
         }
     }
 }

@@ -501,3 +501,54 @@ fn energy_account_cost() {
         );
     }
 }
+
+/// The worst |E − W_nc − E_release| over all fines of `s`, in m_f g d_l (issue #9).
+fn worst_imbalance(s: &Scene) -> f64 {
+    let bed = crate::engine_support::bed_of(s);
+    let run = run_percolation(
+        s,
+        &bed,
+        &Energy(EnergyScales::of(s)),
+        &EngineSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    run.observers
+        .iter()
+        .filter_map(EnergyRecorder::worst_imbalance_mgdl)
+        .fold(0.0, f64::max)
+}
+
+/// `measure energy` closes the account on the quickstart's contact model (DMT Bo 8,
+/// e_n 0.8, Mindlin, SDS, Marshall): dissipation and slot springs are tallied as the work
+/// W_nc of the non-conservative forces, so the imbalance is the integrator's error on the
+/// conservative forces alone. Adaptive default (tolerance 1e-4 per impact): the energy
+/// error of one impact is ≲ 0.6 × tolerance of the impact energy (≲ m_f g d_l at the
+/// bed's speeds), over the ≲ 100 contacts of a fine in 20 t_g at most 100 × 1e-4 = 1e-2
+/// m_f g d_l if every error added up; the bound 1e-2 is that worst case. The synchronized
+/// scheme at dt = 0.1 t_c applies the normal force along n_half (first order in dt, the
+/// energy jump at contact onset): its imbalance must be larger.
+#[test]
+fn measure_energy_closes_the_account_adaptive_far_better_than_synchronized() {
+    use crate::engine_support::{Knobs, scene as knob_scene};
+    let knobs = Knobs {
+        count: 40,
+        bed: [4.0, 4.0, 6.0],
+        measures: "measure energy",
+        ..Default::default()
+    };
+    let adaptive = knob_scene(&knobs);
+    assert!(
+        percolate::measure::recording::Recording::of(&adaptive).energy,
+        "`measure energy` turns the account on"
+    );
+    let mut synchronized = adaptive.clone();
+    if let Experiment::Percolation { integrator, .. } = &mut synchronized.experiment {
+        *integrator = percolate::scene::Integrator::Synchronized;
+    }
+    let a = worst_imbalance(&adaptive);
+    let s = worst_imbalance(&synchronized);
+    println!("worst |imbalance|: adaptive {a:.3e}, synchronized {s:.3e} m_f g d_l");
+    assert!(a.is_finite() && a < 1e-2, "adaptive imbalance {a:e}");
+    assert!(s > 3.0 * a, "synchronized {s:e} against adaptive {a:e}");
+}
