@@ -552,3 +552,116 @@ fn measure_energy_closes_the_account_adaptive_far_better_than_synchronized() {
     assert!(a.is_finite() && a < 1e-2, "adaptive imbalance {a:e}");
     assert!(s > 3.0 * a, "synchronized {s:e} against adaptive {a:e}");
 }
+
+/// A grazing impact: a frictionless elastic fine dropped 0.25 d_f onto one sphere at an
+/// offset of 0.9999 (R_l + R_f) from its axis (pair experiment, adaptive default). The
+/// normal speed at touch is ≈ 1.4 % of the speed, so the contact is a faint, long brush:
+/// it must be seen (some sample in contact, no pass through the sphere: |x| never below
+/// R_l + R_f by more than the Hertz overlap of a head-on impact at the full speed) and
+/// conserve energy. Bound 1e-6 m_f g d_l: every force is conservative (e_n = 1, μ = 0),
+/// and the adaptive scheme's error per bounce is ≈ 1e-6 of the impact energy (README),
+/// which is ≤ m_f g d_l here.
+#[test]
+fn a_grazing_impact_is_seen_and_conserves_energy() {
+    let source = r#"name = "grazing"
+seed = 1
+material glass { density = 2500 kg/m^3  young = 10 MPa  poisson = 0.17 }
+particle large { material = glass  diameter = 4 mm }
+particle fine  { material = glass  diameter = d_l / 7 }
+contact fine large { normal = hertz  damping = restitution(1) }
+pair { target = large  projectile = fine  drop = 0.25 d_f  offset = 0.9999 * (d_l + d_f) / 2  until = 3 t_g  dt = 0.1 t_c }
+measure trajectory
+"#;
+    let scenario = load_source(Path::new("grazing.scn"), source, &[])
+        .unwrap_or_else(|d| panic!("grazing scenario does not check: {d:?}"));
+    let s = scenario.points.into_iter().next().unwrap();
+    let run = percolate::engine::pair::run_pair(&s).unwrap();
+    let scales = EnergyScales::of(&s);
+    let energy = |r: &percolate::engine::pair::TrajectoryRow| {
+        let v = DVec3::from_array(r.velocity);
+        let w = DVec3::from_array(r.angular_velocity);
+        0.5 * scales.mass * v.length_squared()
+            + 0.5 * scales.inertia * w.length_squared()
+            + scales.mass * scales.g * r.position[2]
+            + if r.overlap_m > 0.0 {
+                use percolate::physics::contact::normal::NormalModel;
+                scales.law.potential(r.overlap_m)
+            } else {
+                0.0
+            }
+    };
+    let e0 = energy(&run.trajectory[0]);
+    let worst = run
+        .trajectory
+        .iter()
+        .map(|r| (energy(r) - e0).abs() / scales.unit)
+        .fold(0.0, f64::max);
+    let deepest = run
+        .trajectory
+        .iter()
+        .map(|r| r.overlap_m)
+        .fold(f64::NEG_INFINITY, f64::max);
+    // Head-on Hertz overlap at the touch speed √(2 g · 0.25 d_f), an upper bound.
+    let c = PairConstants::new(&s.large, &s.fine);
+    let v_touch = (2.0 * s.scales.g * 0.25 * s.scales.d_f).sqrt();
+    let head_on = (1.25 * c.fine_mass * v_touch * v_touch
+        / (4.0 / 3.0 * c.effective_modulus * c.effective_radius.sqrt()))
+    .powf(0.4);
+    println!(
+        "grazing: {:?}, worst |ΔE| {worst:.3e} m_f g d_l, deepest overlap {deepest:.3e} m (head-on {head_on:.3e} m)",
+        run.outcome
+    );
+    assert!(
+        run.trajectory.iter().any(|r| r.in_contact),
+        "the grazing contact was missed"
+    );
+    assert!(deepest > 0.0 && deepest < head_on, "overlap {deepest:e} m");
+    assert!(
+        worst < 1e-6,
+        "grazing impact energy error {worst:e} m_f g d_l"
+    );
+}
+
+/// Observers side by side: the test watch and the energy account.
+struct WatchAndAccount(EnergyScales);
+
+impl Hooks for WatchAndAccount {
+    type Fine = (Watch, EnergyRecorder);
+    fn fine(&self, index: u32) -> (Watch, EnergyRecorder) {
+        (WatchAll(self.0).fine(index), EnergyRecorder::new(self.0))
+    }
+}
+
+/// Fines touching two spheres at once while sliding (the quickstart's frictional,
+/// cohesive contact: DMT Bo 8, e_n 0.8, Mindlin μ 0.1, SDS, Marshall) in the pores of a
+/// lattice, where a fine slides into a throat between two or more spheres: the account
+/// E − W_nc − E_release closes. Bound: as for the quickstart (≲ 100 impacts of error
+/// ≲ 1e-4 m_f g d_l each), 1e-2 m_f g d_l.
+#[test]
+fn a_fine_sliding_on_two_spheres_at_once_closes_the_energy_account() {
+    let s = scene(
+        "normal = dmt(bond = 8)  damping = restitution(0.8)  tangential = mindlin(friction = 0.1)  rolling = sds(friction = 0.5)  twisting = marshall",
+        "10 MPa",
+        12,
+        30.0,
+    );
+    let bed = lattice(&s, 4, 0.75);
+    let scales = EnergyScales::of(&s);
+    let run = run_percolation(
+        &s,
+        &bed,
+        &WatchAndAccount(scales),
+        &EngineSettings::default(),
+        &|_| {},
+    )
+    .unwrap();
+    let mut multi = 0;
+    let mut worst: f64 = 0.0;
+    for (w, e) in &run.observers {
+        multi += w.multi_contact_steps;
+        worst = worst.max(e.worst_imbalance_mgdl().unwrap_or(0.0));
+    }
+    println!("two-sphere steps {multi}, worst |imbalance| {worst:.3e} m_f g d_l");
+    assert!(multi > 0, "no fine touched two spheres at once");
+    assert!(worst < 1e-2, "imbalance {worst:e} m_f g d_l");
+}
