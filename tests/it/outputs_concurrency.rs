@@ -736,7 +736,13 @@ fn cache_ls_and_gc() {
     let freed: u64 = keys[3..].iter().map(|k| all[k].1).sum();
     assert!(stdout.contains("removed 2 entries"), "{stdout}");
     assert!(
-        stdout.contains(&format!("{:.1} kB", freed as f64 / 1e3)),
+        // The CLI prints bytes below 1 kB and kB above (src/cli/cache.rs `size`); which
+        // entries are the oldest depends on the stage keys' order, so either can occur.
+        stdout.contains(&if freed < 1000 {
+            format!("{freed} B freed")
+        } else {
+            format!("{:.1} kB", freed as f64 / 1e3)
+        }),
         "{freed} B: {stdout}"
     );
     assert!(live_tmp.exists(), "an entry being written is never deleted");
