@@ -586,7 +586,7 @@ fn fig08(data: &Data, out: &mut Out) -> Result<bool, String> {
     add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
     out.heading(8, "d_l/λ against Young's modulus E for Bo = 0, 4, 8, 12, 16, μ = 0.1 (±1 SE; dt = 0.1 t_c follows E).");
     out.figure("fig08-stiffness.svg", &fig)?;
-    out.text("Row 5 of the agreement table tests the influence of E at Bo = 0, the ordering in E and the spread between Bo values; the study's softest modulus, 1 MPa, cannot run (the scenario's comment says why).");
+    out.text("Row 5 of the agreement table tests the influence of E at Bo = 0, the ordering in E and the spread between Bo values; the study's softest modulus, 1 MPa, overlaps up to ≈ 5 % of d_f at its fastest impacts, a physical overlap past the study's own 1 % bound (see the stiffness scenario's caveats).");
     Ok(true)
 }
 
