@@ -27,6 +27,20 @@
 //! keys and runs them through the content-addressed cache ([`pipeline::run_stages`]).
 //! [`bench`] measures speed against error on paired settings ([`bench::run`], `percolate
 //! bench`). [`cli`] is the command line on top ([`cli::main`]).
+//!
+//! Who imports whom (top-level modules; checked by `tests/it/layers.rs`, which also keeps
+//! every folder's child modules free of cycles):
+//!
+//! - leaves: [`bed`], [`tables`], [`diag`], [`units`], [`scene`]
+//! - [`physics`] → scene
+//! - [`engine`] → bed, physics, scene (not measure: measurements observe through hooks)
+//! - [`measure`] → bed, engine, physics, scene, tables
+//! - [`dsl`] → bed, diag, engine, physics, scene, units
+//! - [`pipeline`] → bed, dsl, engine, measure, physics, scene, tables
+//! - [`report`] → physics, pipeline, scene, tables
+//! - [`paper`] → pipeline, report, scene, tables
+//! - [`bench`] → bed, dsl, engine, measure, physics, report, scene, tables
+//! - [`cli`] → bench, dsl, paper, pipeline, report, scene, tables
 
 pub mod bed;
 pub mod bench;

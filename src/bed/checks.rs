@@ -1,9 +1,12 @@
 //! Geometric checks shared by generated and loaded beds (docs/physics.md §9, acceptance test).
 
 use super::cells::CellList;
-use super::growth::MAX_SOLID_FRACTION;
 use super::{Bed, BedError};
 use glam::DVec3;
+
+/// Largest accepted solid fraction of a generated bed: random close packing is ≈ 0.64 and
+/// walls lower it (here, not in `growth`, because the input checks own it).
+pub const MAX_SOLID_FRACTION: f64 = 0.62;
 
 /// Relative overlap tolerance for a loaded bed: pairs with `d_ij − r_ij > 1e-6 d_ij` are
 /// rejected. Why strict: the narrowest three-sphere throat leaves a fine only 0.0059 d_l per

@@ -19,13 +19,12 @@
 
 use super::cells::{CellList, wrap_coordinate};
 use super::checks;
+pub use super::checks::MAX_SOLID_FRACTION;
 use super::{Bed, BedError};
 use glam::DVec3;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-/// Largest accepted solid fraction: random close packing is ≈ 0.64 and walls lower it.
-pub const MAX_SOLID_FRACTION: f64 = 0.62;
 /// φ of the first growth step (docs/physics.md §9.2).
 const START_SOLID_FRACTION: f64 = 0.30;
 /// Growth increment of φ per step (docs/physics.md §9.2).

@@ -22,6 +22,7 @@ mod engine_percolation;
 mod engine_quickstart;
 mod hard_cases;
 mod input_limits;
+mod layers;
 mod outputs_concurrency;
 mod pair_outcomes;
 mod paper;

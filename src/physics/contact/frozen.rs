@@ -1,17 +1,15 @@
 //! The frozen contact law: one sub-model per slot, composed at compile time, and the one
 //! dispatch point that turns a scene's [`ContactSpec`](crate::scene::ContactSpec) into it.
 
-use super::damping::{
-    DampingModel, NoDamping, Restitution, restitution::restitution_damping_coefficient,
-};
-use super::normal::{AnyNormal, NormalModel};
-use super::rolling::{self, NoRolling, RollingModel, RollingVisitor};
+use super::damping::{self, DampingModel, DampingVisitor};
+use super::normal::{self, NormalModel, NormalVisitor};
+use super::rolling::{self, RollingModel, RollingVisitor};
 use super::slot::SlotInput;
-use super::tangential::{Mindlin, NoTangential, TangentialModel};
-use super::twisting::{Marshall, NoTwisting, TwistingModel};
+use super::tangential::{self, NoTangential, TangentialModel, TangentialVisitor};
+use super::twisting::{self, NoTwisting, TwistingModel, TwistingVisitor};
 use super::{ContactLaw, ContactOutput, ContactVisitor, Kinematics};
 use crate::physics::params::PairConstants;
-use crate::scene::{DampingSpec, Scene, TangentialSpec, TwistingSpec};
+use crate::scene::{ContactSpec, Scene};
 
 /// Per-contact history: one typed part per history-carrying slot; `()` for absent ones.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -137,97 +135,120 @@ where
 }
 
 /// Hand the scene's contact law, frozen, to `visitor` (the one generic dispatch point).
-/// Frozen-bed convention: the damping coefficient C uses the fine's mass m_f (§14.2).
-/// A twisting model without a tangential one is dropped: its cap μ_tw F_n0 = (2/3) a μ F_n0
-/// is zero without friction, so its torque is identically zero.
+/// Each slot's generated `freeze` matches its spec once and passes the concrete model on to
+/// the next slot, in the order normal, damping, tangential, rolling, twisting; so a slot
+/// with a new model needs no code here.
 pub fn visit_contact_law<V: ContactVisitor>(scene: &Scene, visitor: V) -> V::Output {
     let c = PairConstants::new(&scene.large, &scene.fine);
-    let parts = Parts { scene, c };
-    match AnyNormal::new(&scene.contact.normal, &c) {
-        AnyNormal::Hertz(n) => parts.damping(n, visitor),
-        AnyNormal::Dmt(n) => parts.damping(n, visitor),
-        AnyNormal::Jkr(n) => parts.damping(n, visitor),
+    let chain = Chain {
+        contact: &scene.contact,
+        c: &c,
+        parts: (),
+        twisting: (),
+        visitor,
+    };
+    normal::freeze(&scene.contact.normal, &c, chain)
+}
+
+/// The slots frozen so far (`parts`), the spec of the others and the final visitor; each
+/// slot's visitor impl below freezes the next slot. `twisting` is the [`TwistingRule`],
+/// fixed with the tangential slot.
+struct Chain<'a, P, W, V> {
+    contact: &'a ContactSpec,
+    c: &'a PairConstants,
+    parts: P,
+    twisting: W,
+    visitor: V,
+}
+
+impl<'a, P, W, V> Chain<'a, P, W, V> {
+    /// The chain with `parts` frozen and the twisting rule `twisting`.
+    fn with<Q, X>(self, parts: Q, twisting: X) -> Chain<'a, Q, X, V> {
+        Chain {
+            contact: self.contact,
+            c: self.c,
+            parts,
+            twisting,
+            visitor: self.visitor,
+        }
+    }
+
+    /// The chain with `parts` frozen.
+    fn then<Q>(self, parts: Q) -> Chain<'a, Q, W, V> {
+        Chain {
+            contact: self.contact,
+            c: self.c,
+            parts,
+            twisting: self.twisting,
+            visitor: self.visitor,
+        }
     }
 }
 
-/// The slot-by-slot matches of [`visit_contact_law`], one slot per method.
-struct Parts<'a> {
-    scene: &'a Scene,
-    c: PairConstants,
+impl<V: ContactVisitor> NormalVisitor for Chain<'_, (), (), V> {
+    type Output = V::Output;
+    fn visit<N: NormalModel>(self, n: N) -> V::Output {
+        let (contact, c) = (self.contact, self.c);
+        damping::freeze_optional(contact.damping.as_ref(), c, self.then((n,)))
+    }
 }
 
-impl Parts<'_> {
-    fn damping<N: NormalModel, V: ContactVisitor>(&self, n: N, v: V) -> V::Output {
-        match self.scene.contact.damping {
-            None => self.tangential(n, NoDamping, v),
-            Some(DampingSpec::Restitution { restitution }) => {
-                let coefficient = restitution_damping_coefficient(
-                    restitution,
-                    self.c.effective_modulus,
-                    self.c.effective_radius,
-                    self.c.fine_mass,
-                );
-                self.tangential(n, Restitution { coefficient }, v)
-            }
+impl<N: NormalModel, V: ContactVisitor> DampingVisitor for Chain<'_, (N,), (), V> {
+    type Output = V::Output;
+    fn visit<D: DampingModel>(self, d: D) -> V::Output {
+        let (contact, c, (n,)) = (self.contact, self.c, self.parts);
+        match &contact.tangential {
+            None => TangentialVisitor::visit(self.with((n, d), Frictionless), NoTangential),
+            Some(spec) => tangential::freeze(spec, c, self.with((n, d), WithFriction)),
         }
     }
+}
 
-    fn tangential<N: NormalModel, D: DampingModel, V: ContactVisitor>(
-        &self,
-        n: N,
-        d: D,
-        v: V,
-    ) -> V::Output {
-        match self.scene.contact.tangential {
-            None => self.rolling(n, d, NoTangential, v),
-            Some(TangentialSpec::Mindlin { friction, damping }) => {
-                let t = Mindlin {
-                    stiffness: 8.0 * self.c.effective_shear_modulus,
-                    friction,
-                    damping_ratio: damping,
-                };
-                self.rolling(n, d, t, v)
-            }
-        }
+impl<N, D, W, V> TangentialVisitor for Chain<'_, (N, D), W, V>
+where
+    N: NormalModel,
+    D: DampingModel,
+    W: TwistingRule,
+    V: ContactVisitor,
+{
+    type Output = V::Output;
+    fn visit<T: TangentialModel>(self, t: T) -> V::Output {
+        let (contact, c, (n, d)) = (self.contact, self.c, self.parts);
+        rolling::freeze_optional(contact.rolling.as_ref(), c, self.then((n, d, t)))
     }
+}
 
-    fn rolling<N: NormalModel, D: DampingModel, T: TwistingSlot, V: ContactVisitor>(
-        &self,
-        n: N,
-        d: D,
-        t: T,
-        v: V,
-    ) -> V::Output {
-        match &self.scene.contact.rolling {
-            None => t.twisting(self, n, d, NoRolling, v),
-            Some(spec) => rolling::freeze(
-                spec,
-                &self.c,
-                Twisting {
-                    parts: self,
-                    n,
-                    d,
-                    t,
-                    v,
-                },
-            ),
-        }
+impl<N, D, T, W, V> RollingVisitor for Chain<'_, (N, D, T), W, V>
+where
+    N: NormalModel,
+    D: DampingModel,
+    T: TangentialModel,
+    W: TwistingRule,
+    V: ContactVisitor,
+{
+    type Output = V::Output;
+    fn visit<R: RollingModel>(self, r: R) -> V::Output {
+        let (n, d, t) = self.parts;
+        W::twisting(self.then((n, d, t, r)))
     }
+}
 
-    fn finish<N, D, T, R, W, V>(&self, n: N, d: D, t: T, r: R, w: W, v: V) -> V::Output
-    where
-        N: NormalModel,
-        D: DampingModel,
-        T: TangentialModel,
-        R: RollingModel,
-        W: TwistingModel,
-        V: ContactVisitor,
-    {
-        v.visit(FrozenLaw {
-            normal: n,
-            damping: d,
-            tangential: t,
-            rolling: r,
+impl<N, D, T, R, W, V> TwistingVisitor for Chain<'_, (N, D, T, R), W, V>
+where
+    N: NormalModel,
+    D: DampingModel,
+    T: TangentialModel,
+    R: RollingModel,
+    V: ContactVisitor,
+{
+    type Output = V::Output;
+    fn visit<M: TwistingModel>(self, w: M) -> V::Output {
+        let (normal, damping, tangential, rolling) = self.parts;
+        self.visitor.visit(FrozenLaw {
+            normal,
+            damping,
+            tangential,
+            rolling,
             twisting: w,
             fine_radius: self.c.fine_radius,
             effective_radius: self.c.effective_radius,
@@ -235,68 +256,48 @@ impl Parts<'_> {
     }
 }
 
-/// The slots after rolling, waiting for the frozen rolling model.
-struct Twisting<'a, 'b, N, D, T, V> {
-    parts: &'a Parts<'b>,
-    n: N,
-    d: D,
-    t: T,
-    v: V,
+/// Whether the twisting slot is frozen from the spec. A twisting model without a tangential
+/// one is dropped: its cap μ_tw F_n0 = (2/3) a μ F_n0 is zero without friction (§6), so its
+/// torque is identically zero; as a type, so that those combinations are never instantiated.
+trait TwistingRule: Sized {
+    fn twisting<N, D, T, R, V>(chain: Chain<'_, (N, D, T, R), Self, V>) -> V::Output
+    where
+        N: NormalModel,
+        D: DampingModel,
+        T: TangentialModel,
+        R: RollingModel,
+        V: ContactVisitor;
 }
 
-impl<N: NormalModel, D: DampingModel, T: TwistingSlot, V: ContactVisitor> RollingVisitor
-    for Twisting<'_, '_, N, D, T, V>
-{
-    type Output = V::Output;
-    fn visit<R: RollingModel>(self, r: R) -> V::Output {
-        self.t.twisting(self.parts, self.n, self.d, r, self.v)
+/// A tangential model is declared: the twisting slot as declared.
+struct WithFriction;
+
+/// Frictionless: no twisting.
+struct Frictionless;
+
+impl TwistingRule for WithFriction {
+    fn twisting<N, D, T, R, V>(chain: Chain<'_, (N, D, T, R), Self, V>) -> V::Output
+    where
+        N: NormalModel,
+        D: DampingModel,
+        T: TangentialModel,
+        R: RollingModel,
+        V: ContactVisitor,
+    {
+        let (contact, c) = (chain.contact, chain.c);
+        twisting::freeze_optional(contact.twisting.as_ref(), c, chain)
     }
 }
 
-/// The twisting slot's match, per tangential model (no twisting without friction), so that
-/// impossible combinations are never instantiated.
-trait TwistingSlot: TangentialModel {
-    fn twisting<N: NormalModel, D: DampingModel, R: RollingModel, V: ContactVisitor>(
-        self,
-        parts: &Parts<'_>,
-        n: N,
-        d: D,
-        r: R,
-        v: V,
-    ) -> V::Output;
-}
-
-impl TwistingSlot for NoTangential {
-    fn twisting<N: NormalModel, D: DampingModel, R: RollingModel, V: ContactVisitor>(
-        self,
-        parts: &Parts<'_>,
-        n: N,
-        d: D,
-        r: R,
-        v: V,
-    ) -> V::Output {
-        parts.finish(n, d, self, r, NoTwisting, v)
-    }
-}
-
-impl TwistingSlot for Mindlin {
-    fn twisting<N: NormalModel, D: DampingModel, R: RollingModel, V: ContactVisitor>(
-        self,
-        parts: &Parts<'_>,
-        n: N,
-        d: D,
-        r: R,
-        v: V,
-    ) -> V::Output {
-        match parts.scene.contact.twisting {
-            None => parts.finish(n, d, self, r, NoTwisting, v),
-            Some(TwistingSpec::Marshall { lammps_stiffness }) => {
-                let w = Marshall {
-                    shear_modulus: parts.c.effective_shear_modulus,
-                    lammps_stiffness,
-                };
-                parts.finish(n, d, self, r, w, v)
-            }
-        }
+impl TwistingRule for Frictionless {
+    fn twisting<N, D, T, R, V>(chain: Chain<'_, (N, D, T, R), Self, V>) -> V::Output
+    where
+        N: NormalModel,
+        D: DampingModel,
+        T: TangentialModel,
+        R: RollingModel,
+        V: ContactVisitor,
+    {
+        TwistingVisitor::visit(chain, NoTwisting)
     }
 }

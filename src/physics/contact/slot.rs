@@ -1,6 +1,68 @@
-//! What the tangential, rolling and twisting slots see of one contact at one step.
+//! What the tangential, rolling and twisting slots see of one contact at one step, and the
+//! shape every slot shares: a one-line-per-model list ([`slot_models!`]) and [`FromSpec`].
 
+use crate::physics::params::PairConstants;
 use glam::DVec3;
+
+/// A sub-model built from its scene spec and the pair's constants: the one place where a
+/// model's frozen parameters are derived from the declared ones.
+pub trait FromSpec<Spec>: Sized {
+    /// `spec` is this model's own variant (the slot's generated `freeze` dispatches on it).
+    fn freeze(spec: &Spec, c: &PairConstants) -> Self;
+}
+
+/// A slot's models, one line each: `Spec variant => module::Type`. A line declares the
+/// model's file (`pub mod`, `pub use`) and the match arm that freezes that variant into the
+/// concrete type through [`FromSpec`], so the engine gets a monomorphised law; a variant
+/// without a line (or a line without a variant) does not compile.
+///
+/// Generates the slot's visitor trait (`visit<M: Model>`), `freeze(spec, c, visitor)` and,
+/// for a slot that may be left out (`none NoModel`), `freeze_optional(Option<&Spec>, …)`.
+macro_rules! slot_models {
+    (
+        $spec:ident => $trait_:ident, visitor $visitor:ident $(, none $none:ident)?;
+        $($variant:ident => $module:ident :: $model:ident),+ $(,)?
+    ) => {
+        $(
+            pub mod $module;
+            pub use $module::$model;
+        )+
+
+        /// Receives this slot's frozen model as a concrete type.
+        pub(crate) trait $visitor {
+            type Output;
+            fn visit<M: $trait_>(self, model: M) -> Self::Output;
+        }
+
+        /// Freezes a declared spec with the pair's constants and hands the model to `visitor`.
+        pub(crate) fn freeze<V: $visitor>(
+            spec: &$spec,
+            c: &$crate::physics::params::PairConstants,
+            visitor: V,
+        ) -> V::Output {
+            match spec {
+                $($spec::$variant { .. } => visitor.visit(
+                    <$model as $crate::physics::contact::slot::FromSpec<$spec>>::freeze(spec, c),
+                ),)+
+            }
+        }
+
+        $(
+            #[doc = concat!("[`freeze`], with a slot left out (`None`) as [`", stringify!($none), "`].")]
+            pub(crate) fn freeze_optional<V: $visitor>(
+                spec: Option<&$spec>,
+                c: &$crate::physics::params::PairConstants,
+                visitor: V,
+            ) -> V::Output {
+                match spec {
+                    None => visitor.visit($none),
+                    Some(spec) => freeze(spec, c, visitor),
+                }
+            }
+        )?
+    };
+}
+pub(crate) use slot_models;
 
 /// Per-step contact quantities shared by the history-carrying slots (§4–§7.2).
 #[derive(Clone, Copy, Debug)]

@@ -8,13 +8,20 @@
 //! drawn across the gap.
 //!
 //! One file per part: [`figure`] (the data of a chart), [`axis`] (ranges and ticks),
-//! [`colour`] (palette, viridis), [`chart`] ([`render_svg`]) and [`heatmap`] (maps).
+//! [`colour`] (palette, viridis), [`chart`] ([`render_svg`], which draws in layers:
+//! [`frame`] (extent, axes, layout, mesh), [`reference`] (reference lines and their
+//! labels), [`series`] (error bars, lines, points), [`legend`] (legend, colour bar)) and
+//! [`heatmap`] (maps).
 
 mod axis;
 mod chart;
 mod colour;
 mod figure;
+mod frame;
 mod heatmap;
+mod legend;
+mod reference;
+mod series;
 
 pub use chart::render_svg;
 pub use colour::{series_colour, viridis};

@@ -1,8 +1,14 @@
 //! Damping slot: the normal dashpot coefficient η_n(δ) (docs/physics.md §3).
 
-pub mod restitution;
+use super::slot::slot_models;
+use crate::scene::DampingSpec;
 
-pub use restitution::Restitution;
+// The slot's models, one line each: `DampingSpec` variant => module::Type (`slot_models!`
+// in slot.rs generates `pub mod`, `DampingVisitor`, `freeze` and `freeze_optional`).
+slot_models! {
+    DampingSpec => DampingModel, visitor DampingVisitor, none NoDamping;
+    Restitution => restitution::Restitution,
+}
 
 /// A normal damping law: `F_damp = −η_n(δ) v_n`.
 pub trait DampingModel: Copy + std::fmt::Debug + Send + Sync + 'static {

@@ -2,6 +2,9 @@
 //! Hertz stiffness for every normal law, so cohesion does not change the dashpot.
 
 use super::DampingModel;
+use crate::physics::contact::slot::FromSpec;
+use crate::physics::params::PairConstants;
+use crate::scene::DampingSpec;
 
 /// `C = 2√(5/6) (−ln e_n)/√(π² + ln² e_n) · √(2 E_eff √r_eff m)` (§3.1), N s m^-5/4.
 /// `m` = m_eff for the two-body collision, m_f against a frozen sphere (§14.2).
@@ -32,6 +35,25 @@ pub fn restitution_damping(coefficient: f64, overlap: f64) -> f64 {
 pub struct Restitution {
     /// C, N s m^-5/4.
     pub coefficient: f64,
+}
+
+impl FromSpec<DampingSpec> for Restitution {
+    /// Against a frozen sphere C uses the fine's mass m_f (docs/physics.md §14.2).
+    fn freeze(spec: &DampingSpec, c: &PairConstants) -> Self {
+        // Irrefutable while the slot has one model; a second one makes the `else` reachable.
+        #[allow(irrefutable_let_patterns)]
+        let DampingSpec::Restitution { restitution } = *spec else {
+            unreachable!("the damping dispatch hands each model its own spec")
+        };
+        Restitution {
+            coefficient: restitution_damping_coefficient(
+                restitution,
+                c.effective_modulus,
+                c.effective_radius,
+                c.fine_mass,
+            ),
+        }
+    }
 }
 
 impl DampingModel for Restitution {

@@ -1,6 +1,8 @@
 //! DMT: Hertz plus a constant pull-off inside the contact (docs/physics.md §2.2).
 
 use super::NormalModel;
+use crate::physics::contact::slot::FromSpec;
+use crate::scene::NormalSpec;
 use super::hertz::{hertz_contact_radius, hertz_force, hertz_potential};
 use crate::physics::params::PairConstants;
 use std::f64::consts::PI;
@@ -50,6 +52,15 @@ impl Dmt {
             effective_radius: c.effective_radius,
             pull_off: dmt_pull_off_force(surface_energy, c.effective_radius),
         }
+    }
+}
+
+impl FromSpec<NormalSpec> for Dmt {
+    fn freeze(spec: &NormalSpec, c: &PairConstants) -> Self {
+        let NormalSpec::Dmt { surface_energy } = *spec else {
+            unreachable!("the normal dispatch hands each model its own spec")
+        };
+        Dmt::new(c, surface_energy)
     }
 }
 

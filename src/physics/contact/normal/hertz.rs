@@ -1,6 +1,8 @@
 //! Hertz: `F_ne = K δ^{3/2}` (docs/physics.md §2.1).
 
 use super::NormalModel;
+use crate::physics::contact::slot::FromSpec;
+use crate::scene::NormalSpec;
 use crate::physics::params::PairConstants;
 
 /// Hertz elastic force `F_ne = K δ^{3/2}` for δ > 0, else 0; K = (4/3) E_eff √r_eff (§2.1).
@@ -44,6 +46,15 @@ impl Hertz {
             stiffness: c.hertz_stiffness,
             effective_radius: c.effective_radius,
         }
+    }
+}
+
+impl FromSpec<NormalSpec> for Hertz {
+    fn freeze(spec: &NormalSpec, c: &PairConstants) -> Self {
+        let NormalSpec::Hertz = *spec else {
+            unreachable!("the normal dispatch hands each model its own spec")
+        };
+        Hertz::new(c)
     }
 }
 

@@ -1,6 +1,8 @@
 //! JKR in the LAMMPS convention (docs/physics.md §2.4), E ≡ E_eff, R ≡ r_eff.
 
 use super::NormalModel;
+use crate::physics::contact::slot::FromSpec;
+use crate::scene::NormalSpec;
 use crate::physics::params::PairConstants;
 use std::f64::consts::PI;
 
@@ -104,6 +106,15 @@ impl Jkr {
                 c.effective_modulus,
             ),
         }
+    }
+}
+
+impl FromSpec<NormalSpec> for Jkr {
+    fn freeze(spec: &NormalSpec, c: &PairConstants) -> Self {
+        let NormalSpec::Jkr { surface_energy } = *spec else {
+            unreachable!("the normal dispatch hands each model its own spec")
+        };
+        Jkr::new(c, surface_energy)
     }
 }
 

@@ -1,18 +1,84 @@
 //! Normal slot: the elastic/cohesive normal force F_ne(δ) (docs/physics.md §2).
 //!
-//! One file per law; each implements [`NormalModel`]. [`AnyNormal`] is the checked
-//! choice of a scene, matched once (outside any inner loop) by the dispatch point.
+//! One file per law; each implements [`NormalModel`] and [`FromSpec`]. The frozen law gets
+//! the concrete type through `freeze`; [`AnyNormal`] is the same choice as a value, for the
+//! code that evaluates the law outside the inner loop (collision solve, stability, energy).
 
-pub mod dmt;
-pub mod hertz;
-pub mod jkr;
-
-pub use dmt::Dmt;
-pub use hertz::Hertz;
-pub use jkr::Jkr;
-
+use super::slot::{FromSpec, slot_models};
 use crate::physics::params::PairConstants;
 use crate::scene::NormalSpec;
+
+/// The slot's models, one line each: `NormalSpec` variant => module::Type. Passes the list to
+/// [`slot_models!`](super::slot::slot_models) (`pub mod`, `NormalVisitor`, `freeze`) and
+/// builds [`AnyNormal`] from it, the runtime choice used outside the inner loop.
+macro_rules! normal_models {
+    ($($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
+        slot_models! {
+            NormalSpec => NormalModel, visitor NormalVisitor;
+            $($variant => $module::$model),+
+        }
+
+        /// The normal law of a scene, resolved from its [`NormalSpec`].
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub enum AnyNormal {
+            $($variant($model),)+
+        }
+
+        impl AnyNormal {
+            pub fn new(spec: &NormalSpec, constants: &PairConstants) -> Self {
+                match spec {
+                    $(NormalSpec::$variant { .. } => {
+                        AnyNormal::$variant(FromSpec::freeze(spec, constants))
+                    })+
+                }
+            }
+        }
+
+        impl NormalModel for AnyNormal {
+            fn elastic_force(&self, overlap: f64) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.elastic_force(overlap),)+
+                }
+            }
+            fn potential(&self, overlap: f64) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.potential(overlap),)+
+                }
+            }
+            fn contact_radius(&self, overlap: f64) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.contact_radius(overlap),)+
+                }
+            }
+            fn separation_overlap(&self) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.separation_overlap(),)+
+                }
+            }
+            fn cap_force(&self, elastic: f64, damping: f64) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.cap_force(elastic, damping),)+
+                }
+            }
+            fn pull_off_force(&self) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.pull_off_force(),)+
+                }
+            }
+            fn stiffness(&self) -> f64 {
+                match self {
+                    $(AnyNormal::$variant(m) => m.stiffness(),)+
+                }
+            }
+        }
+    };
+}
+
+normal_models! {
+    Hertz => hertz::Hertz,
+    Dmt => dmt::Dmt,
+    Jkr => jkr::Jkr,
+}
 
 /// A normal elastic/cohesive law of the fine–large contact.
 pub trait NormalModel: Copy + std::fmt::Debug + Send + Sync + 'static {
@@ -58,80 +124,6 @@ pub trait NormalModel: Copy + std::fmt::Debug + Send + Sync + 'static {
         let cohesive = (2.0 * f_c * (f_c / k).powf(2.0 / 3.0) / mass).sqrt();
         let v = speed.max(cohesive).max(f64::MIN_POSITIVE);
         crate::physics::params::HERTZ_TIME_CONSTANT * (mass * mass / (k * k * v)).powf(0.2)
-    }
-}
-
-/// The normal law of a scene, resolved from its [`NormalSpec`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum AnyNormal {
-    Hertz(Hertz),
-    Dmt(Dmt),
-    Jkr(Jkr),
-}
-
-impl AnyNormal {
-    pub fn new(spec: &NormalSpec, constants: &PairConstants) -> Self {
-        match *spec {
-            NormalSpec::Hertz => AnyNormal::Hertz(Hertz::new(constants)),
-            NormalSpec::Dmt { surface_energy } => {
-                AnyNormal::Dmt(Dmt::new(constants, surface_energy))
-            }
-            NormalSpec::Jkr { surface_energy } => {
-                AnyNormal::Jkr(Jkr::new(constants, surface_energy))
-            }
-        }
-    }
-}
-
-impl NormalModel for AnyNormal {
-    fn elastic_force(&self, overlap: f64) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.elastic_force(overlap),
-            AnyNormal::Dmt(m) => m.elastic_force(overlap),
-            AnyNormal::Jkr(m) => m.elastic_force(overlap),
-        }
-    }
-    fn potential(&self, overlap: f64) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.potential(overlap),
-            AnyNormal::Dmt(m) => m.potential(overlap),
-            AnyNormal::Jkr(m) => m.potential(overlap),
-        }
-    }
-    fn contact_radius(&self, overlap: f64) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.contact_radius(overlap),
-            AnyNormal::Dmt(m) => m.contact_radius(overlap),
-            AnyNormal::Jkr(m) => m.contact_radius(overlap),
-        }
-    }
-    fn separation_overlap(&self) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.separation_overlap(),
-            AnyNormal::Dmt(m) => m.separation_overlap(),
-            AnyNormal::Jkr(m) => m.separation_overlap(),
-        }
-    }
-    fn cap_force(&self, elastic: f64, damping: f64) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.cap_force(elastic, damping),
-            AnyNormal::Dmt(m) => m.cap_force(elastic, damping),
-            AnyNormal::Jkr(m) => m.cap_force(elastic, damping),
-        }
-    }
-    fn pull_off_force(&self) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.pull_off_force(),
-            AnyNormal::Dmt(m) => m.pull_off_force(),
-            AnyNormal::Jkr(m) => m.pull_off_force(),
-        }
-    }
-    fn stiffness(&self) -> f64 {
-        match self {
-            AnyNormal::Hertz(m) => m.stiffness(),
-            AnyNormal::Dmt(m) => m.stiffness(),
-            AnyNormal::Jkr(m) => m.stiffness(),
-        }
     }
 }
 

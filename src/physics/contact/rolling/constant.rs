@@ -1,7 +1,7 @@
 //! Constant directional torque rolling resistance (Ai et al. 2011, model A; docs/physics.md §5.1).
 
-use super::{FromSpec, RollingModel};
-use crate::physics::contact::slot::SlotInput;
+use super::RollingModel;
+use crate::physics::contact::slot::{FromSpec, SlotInput};
 use crate::physics::params::PairConstants;
 use crate::scene::RollingSpec;
 use glam::DVec3;
@@ -42,7 +42,7 @@ pub struct Constant {
     pub effective_radius: f64,
 }
 
-impl FromSpec for Constant {
+impl FromSpec<RollingSpec> for Constant {
     fn freeze(spec: &RollingSpec, c: &PairConstants) -> Self {
         let RollingSpec::Constant { friction } = *spec else {
             unreachable!("the rolling dispatch hands each model its own spec")

@@ -1,9 +1,9 @@
 //! Spring–dashpot–slider rolling resistance (docs/physics.md §5, LAMMPS `rolling sds`).
 
-use super::{FromSpec, RollingModel};
+use super::RollingModel;
 use crate::physics::params::PairConstants;
 use crate::scene::RollingSpec;
-use crate::physics::contact::slot::{SlotInput, coulomb_cap, rotate_into_tangent_plane};
+use crate::physics::contact::slot::{FromSpec, SlotInput, coulomb_cap, rotate_into_tangent_plane};
 use glam::DVec3;
 
 /// Default rolling spring `k_r = k_t a`, the contact's current Mindlin spring (§14.4), N/m.
@@ -50,7 +50,7 @@ impl Sds {
     }
 }
 
-impl FromSpec for Sds {
+impl FromSpec<RollingSpec> for Sds {
     fn freeze(spec: &RollingSpec, c: &PairConstants) -> Self {
         let RollingSpec::Sds {
             friction,

@@ -2,7 +2,9 @@
 //! `tangential mindlin`), with the two-stage rotation of the synchronized Verlet (§7.2.4).
 
 use super::TangentialModel;
-use crate::physics::contact::slot::{SlotInput, coulomb_cap, rotate_into_tangent_plane};
+use crate::physics::contact::slot::{FromSpec, SlotInput, coulomb_cap, rotate_into_tangent_plane};
+use crate::physics::params::PairConstants;
+use crate::scene::TangentialSpec;
 use glam::DVec3;
 
 /// `mindlin(friction = μ, damping = x_γt)`, k_t = 8 G_eff (§14.4); force `−k_t a ξ − η_t v_t,rel`.
@@ -14,6 +16,21 @@ pub struct Mindlin {
     pub friction: f64,
     /// x_γt.
     pub damping_ratio: f64,
+}
+
+impl FromSpec<TangentialSpec> for Mindlin {
+    fn freeze(spec: &TangentialSpec, c: &PairConstants) -> Self {
+        // Irrefutable while the slot has one model; a second one makes the `else` reachable.
+        #[allow(irrefutable_let_patterns)]
+        let TangentialSpec::Mindlin { friction, damping } = *spec else {
+            unreachable!("the tangential dispatch hands each model its own spec")
+        };
+        Mindlin {
+            stiffness: 8.0 * c.effective_shear_modulus,
+            friction,
+            damping_ratio: damping,
+        }
+    }
 }
 
 impl TangentialModel for Mindlin {

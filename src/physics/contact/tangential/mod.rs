@@ -1,10 +1,15 @@
 //! Tangential slot: sliding friction with a history spring (docs/physics.md §4).
 
-pub mod mindlin;
+use super::slot::{SlotInput, slot_models};
+use crate::scene::TangentialSpec;
 
-pub use mindlin::Mindlin;
-
-use super::slot::SlotInput;
+// The slot's models, one line each: `TangentialSpec` variant => module::Type (`slot_models!`
+// in slot.rs generates `pub mod`, `TangentialVisitor` and `freeze`). No `none` line: the
+// frozen law handles a frictionless contact itself, as it also drops the twisting slot.
+slot_models! {
+    TangentialSpec => TangentialModel, visitor TangentialVisitor;
+    Mindlin => mindlin::Mindlin,
+}
 use glam::DVec3;
 
 /// A tangential model: force on the fine at the contact point, with its own history.

@@ -1,7 +1,9 @@
 //! Marshall twisting resistance (docs/physics.md §6, LAMMPS `twisting marshall`).
 
 use super::TwistingModel;
-use crate::physics::contact::slot::SlotInput;
+use crate::physics::contact::slot::{FromSpec, SlotInput};
+use crate::physics::params::PairConstants;
+use crate::scene::TwistingSpec;
 
 /// Twisting spring: Marshall-consistent `k_tw = 4 G_eff a³` (default, §14.4), or LAMMPS's
 /// `0.5 · 8G_eff · a²` (`lammps_stiffness`; explicitly unstable at the paper's step, §6), N m.
@@ -22,6 +24,20 @@ pub struct Marshall {
     pub shear_modulus: f64,
     /// LAMMPS's stiffness instead of Marshall's.
     pub lammps_stiffness: bool,
+}
+
+impl FromSpec<TwistingSpec> for Marshall {
+    fn freeze(spec: &TwistingSpec, c: &PairConstants) -> Self {
+        // Irrefutable while the slot has one model; a second one makes the `else` reachable.
+        #[allow(irrefutable_let_patterns)]
+        let TwistingSpec::Marshall { lammps_stiffness } = *spec else {
+            unreachable!("the twisting dispatch hands each model its own spec")
+        };
+        Marshall {
+            shear_modulus: c.effective_shear_modulus,
+            lammps_stiffness,
+        }
+    }
 }
 
 impl TwistingModel for Marshall {

@@ -1,10 +1,14 @@
 //! Twisting slot: resistance to spin about the contact normal (docs/physics.md §6).
 
-pub mod marshall;
+use super::slot::{SlotInput, slot_models};
+use crate::scene::TwistingSpec;
 
-pub use marshall::Marshall;
-
-use super::slot::SlotInput;
+// The slot's models, one line each: `TwistingSpec` variant => module::Type (`slot_models!`
+// in slot.rs generates `pub mod`, `TwistingVisitor`, `freeze` and `freeze_optional`).
+slot_models! {
+    TwistingSpec => TwistingModel, visitor TwistingVisitor, none NoTwisting;
+    Marshall => marshall::Marshall,
+}
 
 /// A twisting model: scalar torque τ_tw about n (applied as `τ_tw n`), with history.
 pub trait TwistingModel: Copy + std::fmt::Debug + Send + Sync + 'static {
