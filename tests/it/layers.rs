@@ -50,12 +50,30 @@ const ALLOWED: &[(&str, &[&str])] = &[
 
 /// Child-module cycles that exist today, each named with its reason; the test fails when one
 /// of them is gone too, so that the exception is removed with it.
-const KNOWN_CYCLES: &[(&str, &str, &str)] = &[(
-    "engine",
-    "adaptive ↔ integrator",
-    "`integrator::step` dispatches to `adaptive::advance`, which uses the integrator's \
-     `StepParams`/`StepEvents` (engine files under rework by another branch)",
-)];
+const KNOWN_CYCLES: &[(&str, &str, &str)] = &[
+    (
+        "engine",
+        "adaptive ↔ integrator",
+        "`integrator::step` dispatches to `adaptive::advance`, which uses the integrator's \
+         `StepParams`/`StepEvents` (engine files under rework by another branch)",
+    ),
+    (
+        "engine",
+        "hooks ↔ percolation",
+        "`hooks` names `percolation::FinalState`, `percolation` calls the `Hooks` trait",
+    ),
+    (
+        "engine::percolation",
+        "error ↔ simulate",
+        "`error` reads `simulate::Context`, `simulate` uses `error`",
+    ),
+    (
+        "report::plot",
+        "chart ↔ frame ↔ legend ↔ reference ↔ series",
+        "render_svg's parts use chart.rs's helpers (`plot_err`, `text_width`, `colour_of`); \
+         to do: move those helpers into a leaf module",
+    ),
+];
 
 /// One module of the crate: its path below the crate root and its source.
 struct Module {
@@ -63,14 +81,6 @@ struct Module {
     file: String,
     /// The source with comments, strings and char literals blanked (line breaks kept).
     code: String,
-}
-
-/// A reference from one module to another, with where it was found.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
-struct Edge {
-    from: String,
-    to: String,
-    at: String,
 }
 
 /// `src/a/b.rs` and `src/a/b/mod.rs` → `[a, b]`; `lib.rs` → `[]`; `main.rs` is another crate.
