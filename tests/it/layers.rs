@@ -67,12 +67,6 @@ const KNOWN_CYCLES: &[(&str, &str, &str)] = &[
         "error ↔ simulate",
         "`error` reads `simulate::Context`, `simulate` uses `error`",
     ),
-    (
-        "report::plot",
-        "chart ↔ frame ↔ legend ↔ reference ↔ series",
-        "render_svg's parts use chart.rs's helpers (`plot_err`, `text_width`, `colour_of`); \
-         to do: move those helpers into a leaf module",
-    ),
 ];
 
 /// One module of the crate: its path below the crate root and its source.

@@ -5,23 +5,12 @@
 
 use plotters::prelude::*;
 
-use super::colour::{FONT, MARKER_COLOUR, series_colour};
+use super::colour::{FONT, MARKER_COLOUR};
 use super::figure::{DEFAULT_SIZE, Figure};
 use super::frame::{Extent, Frame, Shown, legend_width};
+use super::shared::{colour_of, plot_err, widen};
 use super::{legend, reference, series};
 use crate::report::ReportError;
-
-pub(super) fn plot_err<E: std::fmt::Display>(title: &str) -> impl Fn(E) -> ReportError + '_ {
-    move |e| ReportError::Plot {
-        title: title.to_string(),
-        message: e.to_string(),
-    }
-}
-
-/// Pixel width of `text` at `size` px, estimated (the SVG viewer picks the real font).
-pub(super) fn text_width(text: &str, size: f64) -> u32 {
-    (text.chars().count() as f64 * size * 0.55).ceil() as u32
-}
 
 /// Draws `figure` as an SVG document.
 pub fn render_svg(figure: &Figure) -> Result<String, ReportError> {
@@ -114,11 +103,6 @@ fn check(figure: &Figure) -> Result<(), ReportError> {
     Ok(())
 }
 
-/// The colour of series `i` of `figure`: its own palette index unless it names one.
-pub(super) fn colour_of(figure: &Figure, i: usize) -> RGBColor {
-    series_colour(figure.series[i].colour.unwrap_or(i))
-}
-
 /// The finite range of all `colour_by` values, widened if constant; None without any.
 pub(super) fn colour_range(figure: &Figure) -> Option<(f64, f64)> {
     let values = figure
@@ -136,13 +120,4 @@ pub(super) fn colour_range(figure: &Figure) -> Option<(f64, f64)> {
         return any.then_some((0.0, 1.0));
     }
     Some(widen(lo, hi))
-}
-
-pub(super) fn widen(lo: f64, hi: f64) -> (f64, f64) {
-    if hi > lo {
-        (lo, hi)
-    } else {
-        let pad = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
-        (lo - pad, hi + pad)
-    }
 }

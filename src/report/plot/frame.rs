@@ -5,7 +5,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::axis::Axis;
-use super::chart::{plot_err, text_width};
+use super::shared::{plot_err, text_width};
 use super::colour::FONT;
 use super::figure::{Figure, MarkerAxis};
 use crate::report::ReportError;

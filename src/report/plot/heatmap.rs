@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::Axis;
-use super::chart::{plot_err, text_width, widen};
+use super::shared::{plot_err, text_width, widen};
 use super::colour::{FONT, MISSING_COLOUR, viridis};
 use super::figure::DEFAULT_SIZE;
 use super::legend::colour_bar;

@@ -6,7 +6,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::Axis;
-use super::chart::{colour_of, plot_err, text_width};
+use super::shared::{colour_of, plot_err, text_width};
 use super::colour::{FONT, viridis};
 use super::figure::{Figure, Style};
 use crate::report::ReportError;

@@ -10,7 +10,7 @@
 //! One file per part: [`figure`] (the data of a chart), [`axis`] (ranges and ticks),
 //! [`colour`] (palette, viridis), [`chart`] ([`render_svg`], which draws in layers:
 //! [`frame`] (extent, axes, layout, mesh), [`reference`] (reference lines and their
-//! labels), [`series`] (error bars, lines, points), [`legend`] (legend, colour bar)) and
+//! labels), [`series`] (error bars, lines, points), [`legend`] (legend, colour bar)), [`shared`] (helpers of every layer) and
 //! [`heatmap`] (maps).
 
 mod axis;
@@ -22,6 +22,7 @@ mod heatmap;
 mod legend;
 mod reference;
 mod series;
+mod shared;
 
 pub use chart::render_svg;
 pub use colour::{series_colour, viridis};

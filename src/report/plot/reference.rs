@@ -3,7 +3,7 @@
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::chart::{plot_err, text_width};
+use super::shared::{plot_err, text_width};
 use super::colour::{FONT, MARKER_COLOUR};
 use super::figure::{Figure, MarkerAxis};
 use super::frame::{Chart, Frame, Shown};

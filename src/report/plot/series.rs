@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 
-use super::chart::{colour_of, plot_err};
+use super::shared::{colour_of, plot_err};
 use super::colour::viridis;
 use super::figure::{Figure, Series, Style};
 use super::frame::{Chart, Shown};
