@@ -17,12 +17,17 @@ use std::path::Path;
 /// A percolation scene (glass, d_l = 4 mm, d_f = d_l/7) with the given contact block body,
 /// Young's modulus, count and `until`; the default adaptive integrator at dt = 0.1 t_c.
 fn scene(contact: &str, young: &str, count: u32, until_tg: f64) -> Scene {
+    scene_sized(contact, young, 7.0, count, until_tg)
+}
+
+/// [`scene`] with d_f = d_l / `size_ratio`.
+fn scene_sized(contact: &str, young: &str, size_ratio: f64, count: u32, until_tg: f64) -> Scene {
     let source = format!(
         r#"name = "hard-case"
 seed = 7
 material glass {{ density = 2500 kg/m^3  young = {young}  poisson = 0.17 }}
 particle large {{ material = glass  diameter = 4 mm }}
-particle fine  {{ material = glass  diameter = 4 mm / 7 }}
+particle fine  {{ material = glass  diameter = 4 mm / {size_ratio} }}
 contact fine large {{ {contact} }}
 bed {{ particle = large  box = [3, 3, 2] * d_l  solid_fraction = 0.3 }}
 percolation {{ fines = fine  count = {count}  release = d_f + d_l  until = {until_tg} t_g  dt = 0.1 t_c }}
@@ -310,6 +315,141 @@ fn a_fine_rests_in_a_pore_throat_for_a_million_steps() {
             "dz = {dz:e} m, δ_eq = {delta_eq:e} m"
         );
         assert!(e.worst_excess_mgdl().unwrap() < 1e-6);
+    }
+}
+
+/// Three touching spheres (centres an equilateral triangle of side d_l at z = d_l/2) tiled
+/// as a periodic triangular layer, 4 × 4 spheres in a 4 d_l × 2√3 d_l box, shifted so that
+/// the centroid of one "up" triangle lies under `above` (x, y): that throat is the one a
+/// fine released at `above` falls into. Returns the bed and the throat's circumradius.
+fn triangle_throat_under(scene: &Scene, above: DVec3) -> (Bed, f64) {
+    let d = scene.large.diameter;
+    let (n, m) = (4, 4);
+    let row = d * 3f64.sqrt() / 2.0;
+    let box_size = [n as f64 * d, m as f64 * row, 2.0 * d];
+    // Spheres (0, 0), (d, 0), (d/2, row) form an up triangle; its centroid (d/2, row/3).
+    let shift = DVec3::new(above.x - 0.5 * d, above.y - row / 3.0, 0.0);
+    let centres: Vec<DVec3> = (0..n)
+        .flat_map(|i| (0..m).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            let x = (i as f64 + 0.5 * (j % 2) as f64) * d + shift.x;
+            let y = j as f64 * row + shift.y;
+            DVec3::new(
+                x.rem_euclid(box_size[0]),
+                y.rem_euclid(box_size[1]),
+                0.5 * d,
+            )
+        })
+        .collect();
+    let bed = Bed {
+        diameters: vec![d; centres.len()],
+        centres,
+        box_size,
+    };
+    (bed, d / 3f64.sqrt())
+}
+
+/// A fine at rest in the throat of three touching spheres (issue #9 hard case): for both
+/// the adaptive default and the paper's synchronized scheme, and for Hertz and DMT Bo 8
+/// (frictionless, e_n = 0.5), one fine released exactly above the throat's centroid falls
+/// into it, must rest on all three spheres and stays there for 10⁶ steps (not retired).
+///
+/// d_f = d_l/6: three touching spheres leave a throat of radius (2/√3 − 1) R_l = d_l/12.9
+/// in their plane, which a d_l/7 fine passes through (the geometric filtration limit,
+/// d_l/d_f > 6.46); a d_l/6 fine cannot, so its rest is set by the contacts alone.
+///
+/// Analytic equilibrium (force balance along z, the horizontal components cancel by
+/// symmetry): 3 F_n(δ) cos θ = m_f g with D = R_l + R_f − δ, cos θ = √(D² − r_c²)/D
+/// (r_c = d_l/√3 the circumradius) and F_n = K δ^{3/2} (Hertz) or K δ^{3/2} − Bo m_f g
+/// (DMT, pull-off force F_c = Bo m_f g, docs/physics.md §2.2), K = (4/3) E* √r_eff;
+/// F_n cos θ is monotone in δ on [0, 10⁻³ d_l], solved by bisection to round-off. Bounds
+/// (as the four-sphere test): centre on the throat axis within 1e-9 d_l, height within
+/// 1e-6 δ_eq of the equilibrium (the damped rest converges geometrically; 10⁶ steps leave
+/// round-off only), energy never above release by more than 1e-6 m_f g d_l.
+#[test]
+fn a_fine_rests_on_three_spheres_in_a_triangular_throat() {
+    use percolate::scene::Integrator;
+    let cases = [
+        ("normal = hertz  damping = restitution(0.5)", 0.0),
+        ("normal = dmt(bond = 8)  damping = restitution(0.5)", 8.0),
+    ];
+    for (contact, bond) in cases {
+        for integrator in [Integrator::default(), Integrator::Synchronized] {
+            let mut s = scene_sized(contact, "10 MPa", 6.0, 1, 1.0);
+            set_until_steps(&mut s, 1e6);
+            let Experiment::Percolation {
+                integrator: i,
+                release,
+                ..
+            } = &mut s.experiment
+            else {
+                unreachable!()
+            };
+            *i = integrator;
+            let release = *release;
+            let d_l = s.scales.d_l;
+            // The release point of fine 0 depends only on the seed and the box, not on the
+            // bed's content: build the layer around it.
+            let probe = triangle_throat_under(&s, DVec3::ZERO).0;
+            let z_release = 0.5 * d_l + release;
+            let above = percolate::engine::percolation::release_position(
+                s.seed,
+                0,
+                [probe.box_size[0], probe.box_size[1]],
+                z_release,
+            );
+            let (bed, r_c) = triangle_throat_under(&s, above);
+            let settings = EngineSettings {
+                retire: false,
+                ..EngineSettings::default()
+            };
+            let scales = EnergyScales::of(&s);
+            let run = run_percolation(&s, &bed, &Energy(scales), &settings, &|_| {})
+                .unwrap_or_else(|e| panic!("{contact}, {integrator:?}: {e}"));
+            let c = PairConstants::new(&s.large, &s.fine);
+            let reach = c.fine_radius + c.large_radius;
+            let weight = c.fine_mass * s.scales.g;
+            let net = |delta: f64| {
+                let d = reach - delta;
+                let cos = (d * d - r_c * r_c).sqrt() / d;
+                3.0 * (c.hertz_stiffness * delta.powf(1.5) - bond * weight) * cos - weight
+            };
+            let (mut lo, mut hi) = (0.0, 1e-3 * d_l);
+            assert!(net(lo) < 0.0 && net(hi) > 0.0, "bracket");
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if net(mid) > 0.0 { hi = mid } else { lo = mid }
+            }
+            let delta_eq = 0.5 * (lo + hi);
+            let z_eq = 0.5 * d_l + ((reach - delta_eq).powi(2) - r_c * r_c).sqrt();
+            let f = &run.fines[0];
+            let e = &run.observers[0];
+            // Horizontal offset from the throat axis, wrapped into the periodic box.
+            let wrap = |u: f64, l: f64| (u + 0.5 * l).rem_euclid(l) - 0.5 * l;
+            let (dx, dy) = (
+                wrap(f.position.x - above.x, bed.box_size[0]) / d_l,
+                wrap(f.position.y - above.y, bed.box_size[1]) / d_l,
+            );
+            let dz = f.position.z - z_eq;
+            println!(
+                "{contact}, {integrator:?}: {:?}, {} contacts, {} collisions, axis offset ({dx:.2e}, {dy:.2e}) d_l, \
+                 δ_eq = {:.3e} d_f, dz/δ_eq = {:.2e}, excess {:?} m_f g d_l",
+                f.state,
+                f.contacts_at_end,
+                f.collisions,
+                delta_eq / s.scales.d_f,
+                dz / delta_eq,
+                e.worst_excess_mgdl()
+            );
+            assert_eq!((f.state, f.contacts_at_end), (FinalState::Trapped, 3));
+            assert!(dx.abs() < 1e-9 && dy.abs() < 1e-9, "off the throat axis");
+            assert!(
+                dz.abs() < 1e-6 * delta_eq,
+                "dz = {dz:e} m, δ_eq = {delta_eq:e} m"
+            );
+            let excess = e.worst_excess_mgdl().unwrap();
+            assert!(excess < 1e-6, "energy above release: {excess:e} m_f g d_l");
+        }
     }
 }
 
@@ -682,4 +822,353 @@ fn a_fine_sliding_on_two_spheres_at_once_closes_the_energy_account() {
     println!("two-sphere steps {multi}, worst |imbalance| {worst:.3e} m_f g d_l");
     assert!(multi > 0, "no fine touched two spheres at once");
     assert!(worst < 1e-2, "imbalance {worst:e} m_f g d_l");
+}
+
+// ---------------------------------------------------------------------------------------
+// Is the paper's scheme biased? (issue #9, README "Is the paper's scheme biased?")
+// ---------------------------------------------------------------------------------------
+
+/// Per-fine terms of the three ratio estimators of one run: d_l/λ = Σ n_i / Σ S_i (censored
+/// MLE, docs/physics.md §11.2: n_i = 1 for a fine trapped below z0, S_i its exposure),
+/// trapped share = mean t_i, k d_l = Σ c_i / Σ D_i (collisions below z0 over the descent
+/// below z0, §11.3) — computed as `measure::trap_depth::estimate` and
+/// `measure::collisions::collisions_per_dl` do, per fine, so that a paired SE can be formed.
+struct PerFine {
+    trapped_below: Vec<f64>,
+    exposure: Vec<f64>,
+    trapped: Vec<f64>,
+    collisions_below: Vec<f64>,
+    descent: Vec<f64>,
+    stats: percolate::engine::percolation::EngineStats,
+}
+
+fn per_fine(s: &Scene, bed: &Bed, integrator: percolate::scene::Integrator) -> PerFine {
+    use percolate::measure::recording::{Recording, run_percolation as recorded};
+    let mut s = s.clone();
+    if let Experiment::Percolation {
+        integrator: i, dt, ..
+    } = &mut s.experiment
+    {
+        *i = integrator;
+        *dt = percolate::bench::DEFAULT_DT_TC * s.scales.t_c;
+    }
+    let recording = Recording {
+        collisions: true,
+        ..Recording::default()
+    };
+    let run = recorded(&s, bed, &recording, &EngineSettings::default(), &|_| {})
+        .unwrap_or_else(|e| panic!("{integrator:?}: {e}"));
+    let d_l = s.scales.d_l;
+    let top = bed.top();
+    let z0 = s.z0_dl();
+    let bottom = (bed.bottom() - top) / d_l;
+    let length = z0 - bottom;
+    let n = run.fines.len();
+    let mut p = PerFine {
+        trapped_below: vec![0.0; n],
+        exposure: vec![0.0; n],
+        trapped: vec![0.0; n],
+        collisions_below: vec![0.0; n],
+        descent: vec![0.0; n],
+        stats: run.stats,
+    };
+    for (i, f) in run.fines.iter().enumerate() {
+        assert_eq!(f.fine as usize, i, "fines in order");
+        let z = (f.position.z - top) / d_l;
+        let depth = z0 - z;
+        match f.state {
+            FinalState::Trapped if depth > 0.0 => {
+                p.trapped_below[i] = 1.0;
+                p.exposure[i] = depth;
+            }
+            FinalState::Exited => p.exposure[i] = length,
+            FinalState::Free if depth > 0.0 => p.exposure[i] = depth.min(length),
+            _ => {}
+        }
+        p.trapped[i] = f64::from(u8::from(f.state == FinalState::Trapped));
+        p.descent[i] = (z0 - z.max(bottom)).max(0.0);
+    }
+    for c in &run.collisions {
+        if (c.z - top) / d_l < z0 {
+            p.collisions_below[c.fine as usize] += 1.0;
+        }
+    }
+    p
+}
+
+/// A ratio estimator R = Σa/Σb and its linearised per-fine influence u_i = (a_i − R b_i)/b̄
+/// (so R − R_true ≈ mean u, SE = √(Σu²)/N): the delta method, valid for N ≫ 1.
+fn ratio(a: &[f64], b: &[f64]) -> (f64, Vec<f64>) {
+    let (sa, sb): (f64, f64) = (a.iter().sum(), b.iter().sum());
+    let r = sa / sb;
+    let mean_b = sb / b.len() as f64;
+    (
+        r,
+        a.iter().zip(b).map(|(x, y)| (x - r * y) / mean_b).collect(),
+    )
+}
+
+/// One quantity of the comparison: values, their own SE, the unpaired SE of the difference
+/// √(SE₁² + SE₂²) and the paired SE √(Σ(u₁ − u₂)²)/N (same fines, same releases: the
+/// correlation between the runs is used, not assumed away).
+#[derive(Debug)]
+struct Compared {
+    name: &'static str,
+    paper: f64,
+    adaptive: f64,
+    se_paper: f64,
+    se_adaptive: f64,
+    se_unpaired: f64,
+    se_paired: f64,
+}
+
+fn compared(name: &'static str, a: (f64, Vec<f64>), b: (f64, Vec<f64>)) -> Compared {
+    let n = a.1.len() as f64;
+    let ss = |u: &[f64]| u.iter().map(|x| x * x).sum::<f64>().sqrt() / n;
+    let d: Vec<f64> = a.1.iter().zip(&b.1).map(|(x, y)| x - y).collect();
+    let (se_paper, se_adaptive) = (ss(&a.1), ss(&b.1));
+    Compared {
+        name,
+        paper: a.0,
+        adaptive: b.0,
+        se_paper,
+        se_adaptive,
+        se_unpaired: (se_paper * se_paper + se_adaptive * se_adaptive).sqrt(),
+        se_paired: ss(&d),
+    }
+}
+
+/// The paper's scheme (synchronized, Δt = 0.1 t_c) against the adaptive default on the
+/// first point of `file`: the same bed, the same release positions, the same estimators
+/// as `percolate bench --percolation FILE` (whose paper-point table gives the same values
+/// and the unpaired SE), plus the paired SE of each difference. A difference is a bias
+/// when it exceeds 2 paired SE.
+fn scheme_bias(file: &str) -> Vec<Compared> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let scenario = percolate::dsl::load_file(&path, &[]).unwrap_or_else(|d| panic!("{d:?}"));
+    let s = scenario.points.into_iter().next().unwrap();
+    let bed = percolate::bench::build_bed(&s).unwrap();
+    let paper = per_fine(&s, &bed, percolate::scene::Integrator::Synchronized);
+    let adaptive = per_fine(&s, &bed, percolate::scene::Integrator::default());
+    let all = |p: &PerFine| vec![1.0; p.trapped.len()];
+    let rows = vec![
+        compared(
+            "d_l/λ",
+            ratio(&paper.trapped_below, &paper.exposure),
+            ratio(&adaptive.trapped_below, &adaptive.exposure),
+        ),
+        compared(
+            "trapped share",
+            ratio(&paper.trapped, &all(&paper)),
+            ratio(&adaptive.trapped, &all(&adaptive)),
+        ),
+        compared(
+            "k d_l",
+            ratio(&paper.collisions_below, &paper.descent),
+            ratio(&adaptive.collisions_below, &adaptive.descent),
+        ),
+    ];
+    println!("{file}: {} fines", paper.trapped.len());
+    for (label, p) in [("paper", &paper), ("adaptive", &adaptive)] {
+        println!(
+            "  {label}: wall {:.1} s, integrated steps {:.3e}, trapped below z0 {}, max overlap {:.2e} d_f",
+            p.stats.wall_seconds,
+            p.stats.contact_steps as f64,
+            p.trapped_below.iter().sum::<f64>(),
+            p.stats.max_overlap / s.scales.d_f
+        );
+    }
+    for r in &rows {
+        let d = r.paper - r.adaptive;
+        println!(
+            "  {}: paper {:.4} ± {:.4}, adaptive {:.4} ± {:.4}, difference {:+.4} ± {:.4} unpaired ({:.2} SE), ± {:.4} paired ({:.2} SE)",
+            r.name,
+            r.paper,
+            r.se_paper,
+            r.adaptive,
+            r.se_adaptive,
+            d,
+            r.se_unpaired,
+            d.abs() / r.se_unpaired,
+            r.se_paired,
+            d.abs() / r.se_paired
+        );
+    }
+    rows
+}
+
+/// The measurement behind the README's "Is the paper's scheme biased?": the fig. 16 point
+/// e_n = 0.4, Bo = 8, μ = 0.05, then e_n = 0.4 at Bo 24 and e_n = 0.2 at Bo 8 (10⁴ fines
+/// each, paper-size bed; ≈ 20–40 CPU-s per scheme and point, so ignored):
+/// `cargo test --release --test it hard_cases::paper_scheme_bias -- --ignored --nocapture`.
+/// It asserts only what holds whatever the answer: finite values and SEs (an SE is 0 when
+/// every fine traps in both runs).
+#[test]
+#[ignore]
+fn paper_scheme_bias() {
+    for file in [
+        "scenarios/bench/bias-en0.4-bo8.scn",
+        "scenarios/bench/bias-en0.4-bo24.scn",
+        "scenarios/bench/bias-en0.2-bo8.scn",
+    ] {
+        for r in scheme_bias(file) {
+            assert!(r.paper.is_finite() && r.adaptive.is_finite(), "{r:?}");
+            assert!(
+                r.se_paired.is_finite() && r.se_unpaired.is_finite(),
+                "{r:?}"
+            );
+        }
+    }
+}
+
+/// The bias scenarios load, run one percolation point each, and come in pairs that
+/// differ only in the integrator (`percolate run scenarios/bench/` then compares like
+/// for like).
+#[test]
+fn bench_bias_scenarios_come_in_like_for_like_pairs() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/bench");
+    let mut pairs = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        if path.extension().is_none_or(|e| e != "scn") || stem.ends_with("-adaptive") {
+            continue;
+        }
+        let one = |p: &Path| {
+            let s = percolate::dsl::load_file(p, &[]).unwrap_or_else(|d| panic!("{d:?}"));
+            assert_eq!(s.points.len(), 1, "{}", p.display());
+            s.points.into_iter().next().unwrap()
+        };
+        let paper = one(&path);
+        let mut adaptive = one(&dir.join(format!("{stem}-adaptive.scn")));
+        let Experiment::Percolation { integrator, .. } = &mut adaptive.experiment else {
+            panic!("{stem}: not a percolation scenario")
+        };
+        assert_eq!(*integrator, percolate::scene::Integrator::default());
+        *integrator = percolate::scene::Integrator::Synchronized;
+        assert_eq!(
+            paper, adaptive,
+            "{stem}: the pair differs beyond the integrator"
+        );
+        pairs += 1;
+    }
+    assert!(pairs >= 3, "{pairs} pairs");
+}
+
+/// Every f64 value `percolate run` publishes in `out` (every column of every Parquet table)
+/// must be finite: a float column may hold a null where a number is undefined (README,
+/// "Tables"), never a NaN or an infinity; the report and the figures must print no NaN.
+/// Returns the number of float values checked.
+fn assert_published_finite(out: &Path) -> usize {
+    use percolate::tables::{ColumnData, read_parquet};
+    let mut checked = 0;
+    let mut tables = 0;
+    for entry in std::fs::read_dir(out).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("parquet") => {
+                tables += 1;
+                let table = read_parquet(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+                for column in table.columns() {
+                    let values: Vec<f64> = match &column.data {
+                        ColumnData::F64(v) => v.clone(),
+                        ColumnData::OptF64(v) => v.iter().flatten().copied().collect(),
+                        _ => continue,
+                    };
+                    if let Some((row, x)) = values.iter().enumerate().find(|(_, x)| !x.is_finite())
+                    {
+                        panic!("{name}: column `{}` holds {x} (value {row})", column.name);
+                    }
+                    checked += values.len();
+                }
+            }
+            Some("md" | "svg") => {
+                let text = std::fs::read_to_string(&path).unwrap();
+                assert!(!text.contains("NaN"), "{name} prints a NaN");
+            }
+            _ => {}
+        }
+    }
+    assert!(tables > 0, "no table published in {}", out.display());
+    checked
+}
+
+/// No NaN or infinity in any published table over the hard cases (issue #9), through the
+/// real pipeline (`percolate run`, every percolation measurement): no cohesion with
+/// elastic contacts (nothing traps: λ undefined), Bo 1000, e_n 0.01 and 0.05, E = 1 GPa
+/// and the study's softest 1 MPa; and the pair experiment on a grazing impact (offset
+/// 0.9999 of the contact distance), Bo 1000 and e_n 0.01 with the trajectory and outcome
+/// tables. A few seconds: small bed, 40 fines.
+#[test]
+fn no_nan_or_inf_in_any_published_table_over_the_hard_cases() {
+    let common = r#"material glass { density = 2500 kg/m^3  young = E  poisson = 0.17 }
+particle large { material = glass  diameter = 4 mm }
+particle fine  { material = glass  diameter = 4 mm / 7 }
+contact fine large {
+  normal     = dmt(bond = Bo)
+  damping    = restitution(e_n)
+  tangential = mindlin(friction = 0.1)
+  rolling    = sds(friction = 0.5)
+  twisting   = marshall
+}
+"#;
+    let percolation = format!(
+        r#"name = "hard-nan"
+seed = 3
+let Bo = 8
+let e_n = 0.8
+let E = 10 MPa
+{common}bed {{ particle = large  box = [4, 4, 4] * d_l  solid_fraction = 0.5 }}
+percolation {{ fines = fine  count = 40  release = d_f + d_l  until = 40 t_g  dt = 0.1 t_c }}
+sweep (Bo, e_n, E) = [(0, 1, 10 MPa), (1000, 0.8, 10 MPa), (8, 0.01, 10 MPa), (8, 0.8, 1 GPa), (8, 0.8, 1 MPa), (0, 0.05, 10 MPa)]
+measure trap_depth {{ below = -1 d_l  bins = 10 }}
+measure contact_fraction
+measure collisions
+measure horizontal_velocity {{ bins = 20 }}
+measure trapping_probability
+measure energy
+measure positions {{ at = [1, 10] * t_g }}
+"#
+    );
+    let pair = format!(
+        r#"name = "hard-nan-pair"
+seed = 3
+let Bo = 0
+let e_n = 1
+let E = 10 MPa
+let offset = 0.9999
+{common}pair {{ target = large  projectile = fine  drop = 0.25 d_f  offset = offset * (d_l + d_f) / 2  until = 5 t_g  dt = 0.1 t_c }}
+sweep (Bo, e_n, offset) = [(0, 1, 0.9999), (1000, 0.8, 0.5), (8, 0.01, 0.3), (8, 0.8, 0)]
+measure trajectory
+measure outcome
+"#
+    );
+    let dir = std::env::temp_dir().join(format!("percolate-hard-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, source) in [("percolation", percolation), ("pair", pair)] {
+        let file = dir.join(format!("{name}.scn"));
+        std::fs::write(&file, source).unwrap();
+        let out_dir = dir.join(format!("out-{name}"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_percolate"))
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--quiet",
+                "--threads",
+                "2",
+                "--out",
+            ])
+            .arg(&out_dir)
+            .arg("--cache")
+            .arg(dir.join("cache"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{name}: {stderr}");
+        let checked = assert_published_finite(&out_dir);
+        println!("{name}: {checked} float values, all finite");
+        assert!(checked > 1000, "{name}: only {checked} values");
+    }
+    std::fs::remove_dir_all(&dir).ok();
 }
