@@ -559,7 +559,7 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
                     per_point(&|p| format!(
                         "P_t = {}, prediction {} against measured d_l/λ = {} (v_cr = {} v_g).",
                         context::fmt_number(v(sum::P_T, p), 3),
-                        context::fmt_number(v(sum::COLLISION_PREDICTION, p), 3),
+                        prediction_text(v(sum::COLLISION_PREDICTION, p), v(sum::P_T, p)),
                         with_error(v(sum::INV_LAMBDA, p), v(sum::INV_LAMBDA_ERR, p)),
                         context::fmt_number(v(sum::V_CR_VG, p), 3)
                     ))
@@ -581,4 +581,17 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
         });
     }
     Ok(out)
+}
+
+/// The collisional prediction −k d_l ln(1 − P_t) in words where it is not a number: at
+/// P_t = 1 every collision is slower than v_cr and the logarithm diverges (λ → 0); with no
+/// collision counted below z0 (k = 0, every fine stuck above it) it is undefined.
+fn prediction_text(prediction: f64, p_t: f64) -> String {
+    if prediction.is_finite() {
+        context::fmt_number(prediction, 3)
+    } else if p_t >= 1.0 {
+        "unbounded (P_t = 1: every collision is slower than v_cr)".into()
+    } else {
+        "undefined (no collision counted below z0)".into()
+    }
 }
