@@ -846,6 +846,8 @@ fn slurm_script(
                 cache: &absolute(&common.cache_dir()),
                 sets: &common.set,
                 out: out.map(absolute).as_deref(),
+                scale: common.scale,
+                scale_bed: common.scale_bed,
             },
             &resources,
         )

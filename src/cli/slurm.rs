@@ -42,6 +42,11 @@ pub struct Job<'a> {
     pub sets: &'a [String],
     /// Output folder of the assembly job.
     pub out: Option<&'a Path>,
+    /// `--scale F` of the generating `plan`: the scaled counts are in the stage keys, so the
+    /// tasks and the assembly must all run at the same F, or the assembly finds no point.
+    pub scale: Option<f64>,
+    /// `--scale-bed` (with `scale`), for the same reason.
+    pub scale_bed: bool,
 }
 
 /// The submit script.
@@ -54,12 +59,21 @@ pub fn script(job: &Job, r: &Resources) -> String {
         cache,
         sets,
         out,
+        scale,
+        scale_bed,
     } = *job;
     let k = r.points_per_task.max(1);
     let tasks = points.div_ceil(k);
     let mut common = format!("--cache \"$CACHE\" --threads {}", r.cpus);
     for set in sets {
         common += &format!(" --set {}", quote(set));
+    }
+    if let Some(f) = scale {
+        // `{f}` prints the shortest text that reads back as the same f64: the same keys.
+        common += &format!(" --scale {f}");
+        if scale_bed {
+            common += " --scale-bed";
+        }
     }
     let partition = r
         .partition

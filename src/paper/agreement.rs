@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 
 use super::fit::{line, spearman};
+use super::supplementary::{Statement, note};
 use super::{Data, Run, fmt, numeric};
 
 /// One row. `agrees` None = the statement cannot be tested on this run.
@@ -69,6 +70,17 @@ fn elbow(c: &[(f64, f64, f64)]) -> f64 {
         .filter(|d| d.0.is_finite())
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map_or(f64::NAN, |d| d.1)
+}
+
+/// The supplementary figures' measured sensitivity of a statement, as a clause (empty
+/// without them).
+fn sensitivity(data: &Data, what: Statement, target: Option<f64>) -> String {
+    let text = note(data, what, target);
+    if text.is_empty() {
+        text
+    } else {
+        format!("; {text}")
+    }
 }
 
 fn yes_no(b: bool) -> &'static str {
@@ -224,14 +236,15 @@ fn row2(data: &Data) -> Row {
         criterion: "|λ − 5.3| ≤ 2 SE".into(),
         agrees: Some((lambda - 5.3).abs() <= 2.0 * se),
         why_not: format!(
-            "{} SE from 5.3; the study's LS fit on our histogram gives {} d_l, {}; unstated parameters (rolling stiffness and damping, §14.4) and the release are the other candidates",
+            "{} SE from 5.3; the study's LS fit on our histogram gives {} d_l, {}; unstated parameters (rolling stiffness and damping, §14.4) and the release are the other candidates{}",
             fmt((lambda - 5.3) / se),
             fmt(ls),
             if (ls - 5.3).abs() <= 2.0 * se {
                 "within 2 SE of 5.3: the fitting method accounts for the difference"
             } else {
                 "also outside 2 SE of 5.3: the fitting method does not account for it"
-            }
+            },
+            sensitivity(data, Statement::Lambda24, Some(5.3))
         ),
     }
 }
@@ -286,7 +299,7 @@ fn row3(data: &Data) -> Row {
         criterion: "no drop > 2 SE; R² ≥ 0.97; slope max/min ≤ 1.5; every 3λ > 5 d_l".into(),
         agrees: Some(mono && linear && similar && far),
         why_not: format!(
-            "monotone {}, linear {}, similar slopes {}, 3λ > 5 d_l {}: the slope grows with μ here{}",
+            "monotone {}, linear {}, similar slopes {}, 3λ > 5 d_l {}: the slope grows with μ here{}{}",
             yes_no(mono),
             yes_no(linear),
             yes_no(similar),
@@ -295,7 +308,8 @@ fn row3(data: &Data) -> Row {
                 ""
             } else {
                 "; at strong friction and cohesion λ < 5/3 d_l (fines stop in the top layer)"
-            }
+            },
+            sensitivity(data, Statement::Slope, None)
         ),
     }
 }

@@ -64,14 +64,14 @@ fn add_groups(
     }
 }
 
-struct Out<'a> {
+pub(super) struct Out<'a> {
     root: &'a Path,
-    md: &'a mut String,
+    pub(super) md: &'a mut String,
     files: Vec<String>,
 }
 
 impl Out<'_> {
-    fn figure(&mut self, file: &str, fig: &Figure) -> Result<(), String> {
+    pub(super) fn figure(&mut self, file: &str, fig: &Figure) -> Result<(), String> {
         crate::report::write_figure(fig, &self.root.join(file)).map_err(|e| e.to_string())?;
         self.files.push(file.to_string());
         let _ = writeln!(self.md, "![{}]({file})\n", fig.title);
@@ -90,7 +90,7 @@ impl Out<'_> {
         let _ = writeln!(self.md, "### Figure {n}. {caption}\n");
     }
 
-    fn text(&mut self, s: &str) {
+    pub(super) fn text(&mut self, s: &str) {
         let _ = writeln!(self.md, "{s}\n");
     }
 
@@ -145,6 +145,7 @@ pub fn write_all(data: &Data, root: &Path, md: &mut String) -> Result<Vec<String
             out.missing(n);
         }
     }
+    super::supplementary::write_all(data, &mut out)?;
     Ok(out.files)
 }
 

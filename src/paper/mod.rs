@@ -7,11 +7,14 @@
 //! docs/physics.md §15 ([`figures`]), the study's λ fit beside ours ([`fit`]), the agreement
 //! table of the study's statements ([`agreement`]), the run time and the versions.
 //! A scenario is recognised by its name: `figNN-…` is figure NN, `…-adaptive` its run with
-//! the adaptive integrator. A folder without such names gets an index of its scenarios.
+//! the adaptive integrator, `figSn-…` supplementary figure Sn ([`supplementary`]: the
+//! statements against a parameter the study does not give). A folder without such names
+//! gets an index of its scenarios.
 
 mod agreement;
 mod figures;
 pub mod fit;
+mod supplementary;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -41,6 +44,8 @@ pub struct FolderRun<'a> {
 pub(crate) struct Run<'a> {
     pub scenario: &'a Scenario,
     pub fig: Option<u32>,
+    /// `figSn-…`: supplementary figure n.
+    pub supplement: Option<u32>,
     pub adaptive: bool,
     pub dir: PathBuf,
     pub summary: Table,
@@ -100,13 +105,17 @@ pub(crate) fn numeric(table: &Table, name: &str) -> Option<Vec<f64>> {
     })
 }
 
-/// `fig05-…-adaptive` → (Some(5), true).
-fn figure_of(name: &str) -> (Option<u32>, bool) {
+/// `fig05-…-adaptive` → (Some(5), None, true); `figS2-…` → (None, Some(2), false).
+fn figure_of(name: &str) -> (Option<u32>, Option<u32>, bool) {
     let fig = name
         .strip_prefix("fig")
         .and_then(|r| r.get(..2))
         .and_then(|d| d.parse().ok());
-    (fig, name.ends_with("-adaptive"))
+    let supplement = name
+        .strip_prefix("figS")
+        .and_then(|r| r.split('-').next())
+        .and_then(|d| d.parse().ok());
+    (fig, supplement, name.ends_with("-adaptive"))
 }
 
 /// All published runs, by figure.
@@ -128,10 +137,11 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
     let mut runs = Vec::new();
     for (scenario, dir) in run.scenarios {
         let summary = read_parquet(&dir.join("summary.parquet")).map_err(|e| e.to_string())?;
-        let (fig, adaptive) = figure_of(&scenario.name);
+        let (fig, supplement, adaptive) = figure_of(&scenario.name);
         runs.push(Run {
             scenario,
             fig,
+            supplement,
             adaptive,
             dir: dir.clone(),
             summary,
@@ -144,14 +154,22 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
-    if data.runs.iter().all(|r| r.fig.is_none()) {
+    if data
+        .runs
+        .iter()
+        .all(|r| r.fig.is_none() && r.supplement.is_none())
+    {
         writeln!(md, "# {folder}\n\nScenarios of this folder run:\n").ok();
         for r in &data.runs {
             let rel = r.dir.strip_prefix(run.root).unwrap_or(&r.dir);
             writeln!(md, "- [{}]({}/report.md)", r.scenario.name, rel.display()).ok();
         }
     } else {
-        intro(&mut md, run);
+        intro(
+            &mut md,
+            run,
+            data.runs.iter().any(|r| r.supplement.is_some()),
+        );
         let figs = figures::write_all(&data, run.root, &mut md)?;
         lambda_fit_section(&data, &mut md);
         agreement::section(&data, &mut md);
@@ -162,7 +180,7 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
     Ok(path)
 }
 
-fn intro(md: &mut String, run: &FolderRun) {
+fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
     md.push_str(
         "# The study reproduced, figure by figure\n\n\
          Zhang, Zhang, Ottino, Umbanhowar & Lueptow, *Percolation of a cohesive fine particle \
@@ -176,8 +194,16 @@ fn intro(md: &mut String, run: &FolderRun) {
          Depths are in d_l, z = 0 at the bed top, z0 = −2 d_l; λ is the trapping distance \
          below z0 (censored maximum likelihood with the exits, docs/physics.md §11.2), SE = λ/√n \
          with n the fines trapped below z0. Every figure is numbered as docs/physics.md §15 \
-         and was drawn from the tables in the scenario folders beside this file.\n\n",
+         and was drawn from the tables in the scenario folders beside this file.",
     );
+    if supplements {
+        md.push_str(
+            " Supplementary figures S1–S4, after the 18, show how the headline statements move \
+             with the contact parameters the study does not give (rolling stiffness and \
+             damping, tangential damping, twisting stiffness).",
+        );
+    }
+    md.push_str("\n\n");
     if let Some(f) = run.scale {
         let _ = writeln!(
             md,
@@ -216,6 +242,7 @@ pub(crate) fn label(run: &Run, p: usize) -> String {
     if run.scenario.swept.iter().any(|s| s == "law") {
         parts.push(run.strs("law")[p].clone());
     }
+    parts.extend(supplementary::label_part(run, p));
     parts.join(", ")
 }
 
@@ -294,7 +321,11 @@ fn lambda_fit_section(data: &Data, md: &mut String) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} ± {} | {} | {} | {} |",
-                run.fig.map_or(String::from("—"), |f| f.to_string()),
+                match (run.fig, run.supplement) {
+                    (Some(f), _) => f.to_string(),
+                    (None, Some(s)) => format!("S{s}"),
+                    (None, None) => String::from("—"),
+                },
                 label(run, p),
                 run.scheme(),
                 n[p],
@@ -333,6 +364,7 @@ fn point_identity(run: &Run, p: usize) -> String {
         .iter()
         .map(|c| format!("{:e}", run.col(c)[p]))
         .chain(std::iter::once(run.strs("law")[p].clone()))
+        .chain(std::iter::once(supplementary::identity(run, p)))
         .collect::<Vec<_>>()
         .join(" ")
 }

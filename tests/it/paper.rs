@@ -1,9 +1,13 @@
 //! The study reproduced as a whole (issue #10): `percolate run scenarios/paper/` at a small
-//! `--scale`, through the real binary, must write every figure of docs/physics.md §15 and
-//! every row of the agreement table; `plan` of the folder must show the shared points as one
-//! key. The numbers at this scale are not the study's (100 fines per point): this checks
-//! that the whole set runs and the report is complete, not the physics.
+//! `--scale`, through the real binary, must write every figure of docs/physics.md §15, the
+//! supplementary figures and every row of the agreement table; `plan` of the folder must
+//! show the shared points as one key; editing one scenario and rerunning must compute only
+//! that scenario's new points and leave every other table byte for byte; and a scaled
+//! cluster run (`plan --slurm --scale`) must assemble. The numbers at this scale are not the
+//! study's (100 fines per point): this checks that the whole set runs and the report is
+//! complete, not the physics.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -30,11 +34,64 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
+/// Every regular file below `dir` (relative path → bytes).
+fn files(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(dir).unwrap().to_path_buf();
+                out.insert(rel, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// Stage lines of a run's standard error (`  STAGE [point K] ran|cached  S s  KEY`), counted
+/// per scenario (the lines follow the `NAME: … experiment, …` line of their scenario):
+/// name → (ran, cached).
+fn stage_lines(stderr: &str) -> BTreeMap<String, (usize, usize)> {
+    let mut counts: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    let mut current = String::new();
+    for line in stderr.lines() {
+        if !line.starts_with(' ') {
+            if let Some((name, rest)) = line.split_once(": ")
+                && rest.contains(" experiment, ")
+            {
+                current = name.to_string();
+            }
+            continue;
+        }
+        let words: Vec<&str> = line.split_whitespace().collect();
+        // … STATUS SECONDS s KEY
+        if words.len() >= 4 && words[words.len() - 2] == "s" {
+            let entry = counts.entry(current.clone()).or_default();
+            match words[words.len() - 4] {
+                "ran" => entry.0 += 1,
+                "cached" => entry.1 += 1,
+                other => panic!("stage line with status {other}: {line}"),
+            }
+        }
+    }
+    counts
+}
+
 #[test]
-fn paper_folder_runs_end_to_end_at_small_scale() {
+fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     let tmp = temp_dir("run");
     let (cache, out) = (tmp.join("cache"), tmp.join("paper"));
-    let folder = repo().join("scenarios/paper");
+    // A copy of the folder, so that one scenario can be edited below.
+    let folder = tmp.join("scenarios");
+    std::fs::create_dir_all(&folder).unwrap();
+    for entry in std::fs::read_dir(repo().join("scenarios/paper")).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, folder.join(path.file_name().unwrap())).unwrap();
+    }
     let args = [
         "run",
         folder.to_str().unwrap(),
@@ -75,6 +132,32 @@ fn paper_folder_runs_end_to_end_at_small_scale() {
             assert!(body.contains("<svg"), "{svg} is not an SVG");
         }
     }
+    // The supplementary figures S1–S4 after the 18, each with its SVG and a sentence that
+    // states how far the statements move in SE.
+    for n in 1..=4 {
+        let heading = format!("### Supplementary figure S{n}. ");
+        let pos = report[at..]
+            .find(&heading)
+            .unwrap_or_else(|| panic!("supplementary figure S{n} missing or out of order"));
+        at += pos + heading.len();
+        let section = &report[at..];
+        let end = section.find("### ").unwrap_or(section.len());
+        let section = &section[..end];
+        let svg = section
+            .split("](")
+            .nth(1)
+            .and_then(|s| s.split(')').next())
+            .unwrap_or_else(|| panic!("S{n} has no figure"));
+        assert!(
+            std::fs::read_to_string(out.join(svg))
+                .unwrap()
+                .contains("<svg")
+        );
+        assert!(
+            section.contains("Across ") && section.contains("largest change from the default"),
+            "S{n} has no sentence on the change:\n{section}"
+        );
+    }
 
     // The agreement table: 13 rows, each with a verdict computed from the tables.
     let table_at = report
@@ -91,6 +174,18 @@ fn paper_folder_runs_end_to_end_at_small_scale() {
         })
         .collect();
     assert_eq!(rows.len(), 13, "agreement rows:\n{}", rows.join("\n"));
+    // Rows 2 and 3 name the unstated parameters as candidates: where they disagree, the
+    // measured sensitivity of figures S1–S4 is given.
+    for r in [1, 2] {
+        if rows[r].contains("| **no** (") {
+            assert!(
+                rows[r].contains("measured sensitivity") && rows[r].contains("(figure S1)"),
+                "row {}: {}",
+                r + 1,
+                rows[r]
+            );
+        }
+    }
     for (i, row) in rows.iter().enumerate() {
         assert!(
             row.starts_with(&format!("| {} |", i + 1)),
@@ -158,6 +253,233 @@ fn paper_folder_runs_end_to_end_at_small_scale() {
             .filter(|l| l.starts_with("fig18-single-contact-map "))
             .all(|l| l.contains(" =fig")),
         "fig18 has a stage of its own"
+    );
+    // The supplementary figures' default points are the study figures' own entries.
+    assert!(
+        stdout
+            .lines()
+            .filter(|l| l.starts_with("figS1-rolling-stiffness ") && l.contains("percolation"))
+            .filter(|l| l.contains(" =fig05-") || l.contains(" =fig03-"))
+            .count()
+            == 4,
+        "figS1 does not share its four default points"
+    );
+
+    // Edit one figure: figure 5 gains Bo = 28 (4 new points, one per μ). The rerun computes
+    // exactly those points' stages (engine and the two measurements: 12) and takes
+    // everything else from the cache; every other figure's files are unchanged.
+    let before = files(&out);
+    let fig05 = folder.join("fig05-inverse-lambda-vs-bond.scn");
+    let scn = std::fs::read_to_string(&fig05).unwrap();
+    let edited = scn.replace(
+        "sweep Bo = [0, 2, 4, 6, 8, 12, 16, 20, 24]",
+        "sweep Bo = [0, 2, 4, 6, 8, 12, 16, 20, 24, 28]",
+    );
+    assert_ne!(edited, scn, "fig05's sweep line changed; update this test");
+    std::fs::write(&fig05, edited).unwrap();
+    let loud: Vec<&str> = args.iter().copied().filter(|a| *a != "--quiet").collect();
+    let rerun = percolate(&loud, &tmp);
+    assert!(rerun.status.success(), "{}", text(&rerun.stderr));
+    let counts = stage_lines(&text(&rerun.stderr));
+    let scenarios = std::fs::read_dir(&folder).unwrap().count();
+    assert_eq!(
+        counts.len(),
+        scenarios,
+        "stage lines per scenario: {counts:?}"
+    );
+    for (name, (ran, cached)) in &counts {
+        if name == "fig05-inverse-lambda-vs-bond" {
+            // 40 points × 3 stages + the bed.
+            assert_eq!((*ran, *cached), (12, 109), "{name}");
+        } else {
+            assert_eq!(*ran, 0, "{name} recomputed {ran} stage(s)");
+            assert!(*cached > 0, "{name}");
+        }
+    }
+    let after = files(&out);
+    let mut compared = 0;
+    for (path, bytes) in &before {
+        // The scenarios' own folders; the folder report beside them and the edited figure
+        // change.
+        let top = path
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
+        if path.components().count() < 2 || top == "fig05-inverse-lambda-vs-bond" {
+            continue;
+        }
+        // run.json records this run's hits; report.md its provenance (date, time).
+        if path.ends_with("run.json") || path.ends_with("report.md") {
+            continue;
+        }
+        assert!(
+            after.get(path) == Some(bytes),
+            "{} changed after editing fig05",
+            path.display()
+        );
+        compared += 1;
+    }
+    assert!(compared > 100, "only {compared} files compared");
+    let fig05_summary =
+        percolate::tables::read_parquet(&out.join("fig05-inverse-lambda-vs-bond/summary.parquet"))
+            .unwrap();
+    assert_eq!(fig05_summary.len(), 40);
+    let _ = std::fs::remove_dir_all(&tmp);
+}
+
+/// A tiny percolation sweep for the cluster test: 40 fines, a 6 × 6 × 8 d_l bed.
+const SMALL: &str = r#"
+name = "scaled-cluster"
+seed = 7
+let Bo = 8
+material glass { density = 2500 kg/m^3  young = 10 MPa  poisson = 0.17 }
+particle large { material = glass  diameter = 4 mm }
+particle fine  { material = glass  diameter = d_l / 7 }
+contact fine large {
+  normal     = dmt(bond = Bo)
+  damping    = restitution(0.8)
+  tangential = mindlin(friction = 0.1)
+  rolling    = sds(friction = 0.5)
+}
+bed { particle = large  box = [6, 6, 8] * d_l  solid_fraction = 0.6 }
+percolation { fines = fine  count = 40  release = d_f + d_l  until = 100 t_g  dt = 0.1 t_c }
+sweep Bo = [0, 8]
+measure trap_depth
+"#;
+
+/// `sbatch` for the test: runs each job at once, in order (every array task, then the
+/// assembly), with the task index and the log file the real one would give; prints a job id.
+const FAKE_SBATCH: &str = r#"#!/usr/bin/env bash
+array=; out=; wrap=
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --array=*) array=${1#--array=} ;;
+    --output=*) out=${1#--output=} ;;
+    --wrap) wrap=$2; shift ;;
+  esac
+  shift
+done
+if [ -n "$array" ]; then
+  for i in $(seq "${array%-*}" "${array#*-}"); do
+    log=${out//%a/$i}
+    SLURM_ARRAY_TASK_ID=$i bash -c "$wrap" > "$log" 2>&1; echo "exit $?" >> "$log"
+  done
+  echo 101
+else
+  bash -c "$wrap" > "$out" 2>&1; echo "exit $?" >> "$out"
+  echo 102
+fi
+"#;
+
+#[test]
+fn slurm_script_passes_the_scale_to_tasks_and_assembly() {
+    let tmp = temp_dir("slurm-scale");
+    std::fs::write(tmp.join("small.scn"), SMALL).unwrap();
+    let (cache, assembled) = (tmp.join("cache"), tmp.join("assembled"));
+    let plan = percolate(
+        &[
+            "plan",
+            "small.scn",
+            "--slurm",
+            "--scale",
+            "0.25",
+            "--scale-bed",
+            "--cache",
+            cache.to_str().unwrap(),
+            "--out",
+            assembled.to_str().unwrap(),
+        ],
+        &tmp,
+    );
+    assert!(plan.status.success(), "{}", text(&plan.stderr));
+    let script = text(&plan.stdout);
+    // Both job command lines carry the scale (the scaled counts are in the stage keys).
+    let wraps: Vec<&str> = script
+        .split("--wrap ")
+        .skip(1)
+        .map(|w| w.lines().next().unwrap())
+        .collect();
+    assert_eq!(wraps.len(), 2, "{script}");
+    assert!(wraps[0].contains("--point") && wraps[1].contains("--cached-only"));
+    for w in &wraps {
+        assert!(w.contains(" --scale 0.25 --scale-bed"), "{w}");
+    }
+    // Run it with the fake sbatch: the two tasks, then the assembly.
+    let bin = tmp.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::write(bin.join("sbatch"), FAKE_SBATCH).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(bin.join("sbatch"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::write(tmp.join("job.sh"), &script).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let job = Command::new("bash")
+        .arg("job.sh")
+        .current_dir(&tmp)
+        .env("PATH", path)
+        .env_remove("PERCOLATE_CACHE")
+        .output()
+        .unwrap();
+    assert!(job.status.success(), "{}", text(&job.stderr));
+    assert_eq!(text(&job.stdout).trim(), "101 102");
+    let logs = tmp.join("slurm-scaled-cluster");
+    for log in ["task-0.out", "task-1.out", "assemble.out"] {
+        let body = std::fs::read_to_string(logs.join(log)).unwrap();
+        assert!(body.trim_end().ends_with("exit 0"), "{log}:\n{body}");
+    }
+    // The assembly holds both points at the scaled count (40 × 0.25 = 10 fines) and equals
+    // a local run at the same scale, table for table.
+    let summary = percolate::tables::read_parquet(&assembled.join("summary.parquet")).unwrap();
+    assert_eq!(summary.len(), 2);
+    let col = |c: &str| summary.floats(c).unwrap_or_else(|| panic!("{c}"));
+    let (t, e, f) = (col("trapped"), col("exited"), col("free"));
+    for p in 0..2 {
+        assert_eq!(t[p] + e[p] + f[p], 10.0, "point {p}");
+    }
+    let cache_arg = cache.to_str().unwrap();
+    let local = percolate(
+        &[
+            "run",
+            "small.scn",
+            "--scale",
+            "0.25",
+            "--scale-bed",
+            "--quiet",
+            "--cache",
+            cache_arg,
+            "--out",
+            "local",
+        ],
+        &tmp,
+    );
+    assert!(local.status.success(), "{}", text(&local.stderr));
+    let diff = percolate(&["diff", assembled.to_str().unwrap(), "local"], &tmp);
+    assert!(diff.status.success(), "{}", text(&diff.stdout));
+    // Without the scale the assembly finds none of the scaled points: the pass-through is
+    // what makes a scaled cluster run assemble.
+    let unscaled = percolate(
+        &[
+            "run",
+            "small.scn",
+            "--cached-only",
+            "--quiet",
+            "--cache",
+            cache_arg,
+            "--out",
+            "unscaled",
+        ],
+        &tmp,
+    );
+    assert_eq!(
+        unscaled.status.code(),
+        Some(1),
+        "{}",
+        text(&unscaled.stderr)
     );
     let _ = std::fs::remove_dir_all(&tmp);
 }

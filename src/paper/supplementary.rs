@@ -1,0 +1,552 @@
+//! Supplementary figures S1–S4: the headline statements against the contact parameters the
+//! study does not give (issue #10: "where a statement depends on a parameter the study does
+//! not give, add a figure that shows how the statement changes with that parameter").
+//!
+//! Each `figSn-…` scenario sweeps one unstated parameter (docs/physics.md §4–§6, §14.4) at
+//! the points the statements rest on: d_l/λ against Bo at μ = 0.1 (Bo 0, 8, 24; figure 5,
+//! row 3) and λ at Bo 24, μ = 0.01 (figure 7, row 2). Its default variant is the set's own
+//! scene, so those points are figure 5's and figure 7's cache entries. The sentences and the
+//! notes in rows 2 and 3 say how far each statement moves across the parameter's range, in
+//! units of its SE.
+
+// Points are indexed across parallel summary columns; iterators over one of them would hide that.
+#![allow(clippy::needless_range_loop)]
+
+use std::fmt::Write as _;
+
+use super::figures::Out;
+use super::{Data, Run, fmt};
+use crate::report::plot::{ErrorBars, Figure, Series, Style};
+
+/// One supplementary figure: the swept `let` and how its values read.
+pub(crate) struct Supplement {
+    pub n: u32,
+    /// The swept `let` of its scenario (a summary column).
+    pub column: &'static str,
+    /// The parameter, as the text names it, and its symbol.
+    pub parameter: &'static str,
+    pub symbol: &'static str,
+    /// The column's text at the set's default (the shared points).
+    pub default: &'static str,
+    /// What the default is, for the legend.
+    pub default_is: &'static str,
+    pub caption: &'static str,
+}
+
+pub(crate) const ALL: [Supplement; 4] = [
+    Supplement {
+        n: 1,
+        column: "rolling",
+        parameter: "rolling stiffness k_r",
+        symbol: "k_r",
+        default: "sds(friction = 0.5)",
+        default_is: "k_r = k_t a (default)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) for three rolling springs: percolate's default k_r = k_t a (the \
+                  contact's Mindlin spring, 41–121 N/m for a fine resting at Bo 0–24) and the \
+                  constants 25 and 400 N/m (¼ and 4 × the 100 N/m of docs/physics.md §5), each \
+                  with a half-critical rolling dashpot (±1 SE). The study does not give k_r.",
+    },
+    Supplement {
+        n: 2,
+        column: "rolling",
+        parameter: "rolling damping γ_r",
+        symbol: "γ_r",
+        default: "sds(friction = 0.5)",
+        default_is: "γ_r half critical (default)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) for three rolling dashpots: none (γ_r = 0), percolate's default \
+                  (half of critical for the contact's k_r, 3.3·10⁻³ N s/m for a fine resting \
+                  at Bo 8) and a constant 6.6·10⁻³ N s/m (twice that) (±1 SE). The study does \
+                  not give γ_r.",
+    },
+    Supplement {
+        n: 3,
+        column: "tangential_damping",
+        parameter: "tangential damping x_γt",
+        symbol: "x_γt",
+        default: "0",
+        default_is: "x_γt = 0 (default)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) without (x_γt = 0, percolate's default and the study group's LAMMPS \
+                  deck) and with (x_γt = 1, the LAMMPS examples) tangential damping \
+                  η_t = x_γt η_n (docs/physics.md §4; ±1 SE). The study does not give x_γt.",
+    },
+    Supplement {
+        n: 4,
+        column: "twisting",
+        parameter: "twisting stiffness k_tw",
+        symbol: "k_tw",
+        default: "marshall",
+        default_is: "k_tw = 4 G_eff a³ (default)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) for the two twisting springs of docs/physics.md §6: Marshall's \
+                  k_tw = 4 G_eff a³ (percolate's default) and LAMMPS's 0.5·8 G_eff a², which is \
+                  unstable at dt = 0.1 t_c and so sits at its cap (±1 SE). The study does not \
+                  give k_tw.",
+    },
+];
+
+/// The run of supplementary figure `n`.
+fn run_of<'a>(data: &'a Data, n: u32) -> Option<&'a Run<'a>> {
+    data.runs.iter().find(|r| r.supplement == Some(n))
+}
+
+/// The swept parameter's value at point `p`, as text (a model's canonical text or a number).
+fn value_text(run: &Run, column: &str, p: usize) -> String {
+    let text = run.strs(column);
+    if !text[p].is_empty() {
+        return text[p].clone();
+    }
+    fmt(run.col(column)[p])
+}
+
+/// The part of a point's identity the supplementary sweeps add: empty at the set's default,
+/// so that a default point and the study figure's copy of it are one point.
+pub(crate) fn identity(run: &Run, p: usize) -> String {
+    let mut columns: Vec<&str> = ALL.iter().map(|s| s.column).collect();
+    columns.dedup();
+    columns
+        .into_iter()
+        .filter(|c| run.scenario.swept.iter().any(|s| s == c))
+        .map(|c| value_text(run, c, p))
+        .filter(|v| ALL.iter().all(|s| s.default != v.as_str()))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The swept supplementary parameter of point `p` for its label (`k_r = 25 N/m`), if any.
+pub(crate) fn label_part(run: &Run, p: usize) -> Option<String> {
+    let s = ALL
+        .iter()
+        .find(|s| Some(s.n) == run.supplement)
+        .or_else(|| {
+            ALL.iter()
+                .find(|s| run.scenario.swept.iter().any(|c| c == s.column))
+        })?;
+    run.scenario
+        .swept
+        .iter()
+        .any(|c| c == s.column)
+        .then(|| variant_name(s, &value_text(run, s.column, p)))
+}
+
+/// Readable names of the canonical texts' parameters: (key, symbol, SI unit).
+const NAMES: [(&str, &str, &str); 3] = [
+    ("stiffness", "k_r", " N/m"),
+    ("damping", "γ_r", " N s/m"),
+    (
+        "lammps_stiffness = true",
+        "LAMMPS's k_tw = 0.5·8 G_eff a²",
+        "",
+    ),
+];
+
+/// A readable name of a variant: `sds(friction = 0.5, stiffness = 25)` (the canonical text,
+/// SI values) → `k_r = 25 N/m`; the default → the supplement's `default_is`.
+fn variant_name(s: &Supplement, text: &str) -> String {
+    if text == s.default {
+        return s.default_is.to_string();
+    }
+    let Some(open) = text.find('(') else {
+        return format!("{} = {text}", s.symbol);
+    };
+    let inner = text[open + 1..].trim_end_matches(')');
+    let parts: Vec<String> = inner
+        .split(", ")
+        .filter(|a| !a.starts_with("friction"))
+        .map(|a| {
+            for (key, symbol, unit) in NAMES {
+                if a == key {
+                    return symbol.to_string();
+                }
+                if let Some(value) = a.strip_prefix(key).and_then(|r| r.strip_prefix(" = ")) {
+                    return format!("{symbol} = {value}{unit}");
+                }
+            }
+            a.to_string()
+        })
+        .collect();
+    if parts.is_empty() {
+        text.to_string()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// A value with its standard error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Value {
+    pub v: f64,
+    pub se: f64,
+}
+
+/// How far a statement's number moves across the variants: the range, and the largest
+/// change from the default variant in units of the combined SE √(SE² + SE_default²). The
+/// variants share the bed and the release draw, so their errors are correlated and this SE
+/// overstates that of the difference: the ratio is a conservative (small) one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Shift {
+    pub lo: f64,
+    pub hi: f64,
+    /// Largest |variant − default| and the same in combined SE.
+    pub change: f64,
+    pub change_se: f64,
+    /// The default's value and its SE.
+    pub default: f64,
+    pub se: f64,
+}
+
+/// [`Shift`] over `values` (index `default` is the default); None without a finite default
+/// and at least one other finite value.
+pub(crate) fn shift(values: &[Value], default: usize) -> Option<Shift> {
+    let d = *values.get(default)?;
+    if !(d.v.is_finite() && d.se.is_finite()) {
+        return None;
+    }
+    let finite: Vec<Value> = values
+        .iter()
+        .copied()
+        .filter(|x| x.v.is_finite() && x.se.is_finite())
+        .collect();
+    if finite.len() < 2 {
+        return None;
+    }
+    let lo = finite.iter().map(|x| x.v).fold(f64::INFINITY, f64::min);
+    let hi = finite.iter().map(|x| x.v).fold(f64::NEG_INFINITY, f64::max);
+    let (mut change, mut change_se) = (0.0f64, 0.0f64);
+    for x in &finite {
+        let delta = (x.v - d.v).abs();
+        let se = (x.se * x.se + d.se * d.se).sqrt();
+        if delta >= change {
+            change = delta;
+            change_se = if se > 0.0 { delta / se } else { f64::INFINITY };
+        }
+    }
+    Some(Shift {
+        lo,
+        hi,
+        change,
+        change_se,
+        default: d.v,
+        se: d.se,
+    })
+}
+
+/// The statements' numbers of one supplementary run, per variant (in the sweep's order).
+pub(crate) struct Sensitivity {
+    pub s: &'static Supplement,
+    pub variants: Vec<String>,
+    pub default: Option<usize>,
+    /// d_l/λ at Bo 0, 8, 24 (μ = 0.1).
+    pub inv: [Vec<Value>; 3],
+    /// Slope of d_l/λ between Bo 8 and 24 at μ = 0.1 (the linear part of figure 5).
+    pub slope: Vec<Value>,
+    /// λ (d_l) at Bo 24, μ = 0.01, SE λ/√n (row 2).
+    pub lambda: Vec<Value>,
+}
+
+const BO: [f64; 3] = [0.0, 8.0, 24.0];
+
+fn sensitivity(data: &Data, s: &'static Supplement) -> Option<Sensitivity> {
+    let run = run_of(data, s.n)?;
+    let n = run.summary.len();
+    let (bo, mu) = (run.col("Bo"), run.col("mu"));
+    let (inv, err, lam, below) = (
+        run.col("inv_lambda"),
+        run.col("inv_lambda_err"),
+        run.col("lambda_dl"),
+        run.col("trapped_below"),
+    );
+    let mut variants: Vec<String> = Vec::new();
+    for p in 0..n {
+        let v = value_text(run, s.column, p);
+        if !variants.contains(&v) {
+            variants.push(v);
+        }
+    }
+    let at = |variant: &str, b: f64, m: f64| {
+        (0..n).find(|&p| value_text(run, s.column, p) == variant && bo[p] == b && mu[p] == m)
+    };
+    let nan = Value {
+        v: f64::NAN,
+        se: f64::NAN,
+    };
+    let inv_at = |variant: &str, b: f64, m: f64| {
+        at(variant, b, m).map_or(nan, |p| Value {
+            v: inv[p],
+            se: err[p],
+        })
+    };
+    let per = |b: f64| {
+        variants
+            .iter()
+            .map(|v| inv_at(v, b, 0.1))
+            .collect::<Vec<_>>()
+    };
+    let inv3 = [per(BO[0]), per(BO[1]), per(BO[2])];
+    let slope = (0..variants.len())
+        .map(|i| {
+            let (a, b) = (inv3[1][i], inv3[2][i]);
+            Value {
+                v: (b.v - a.v) / (BO[2] - BO[1]),
+                se: (a.se * a.se + b.se * b.se).sqrt() / (BO[2] - BO[1]),
+            }
+        })
+        .collect();
+    let lambda = variants
+        .iter()
+        .map(|v| {
+            at(v, 24.0, 0.01).map_or(nan, |p| Value {
+                v: lam[p],
+                se: lam[p] / below[p].sqrt(),
+            })
+        })
+        .collect();
+    let default = variants.iter().position(|v| v == s.default);
+    Some(Sensitivity {
+        s,
+        variants,
+        default,
+        inv: inv3,
+        slope,
+        lambda,
+    })
+}
+
+/// Every supplementary run of the set, S1 first.
+pub(crate) fn sensitivities(data: &Data) -> Vec<Sensitivity> {
+    ALL.iter().filter_map(|s| sensitivity(data, s)).collect()
+}
+
+/// "spans 0.55–0.60 (default 0.57 ± 0.03; largest change from the default 0.03 = 1.0 SE)".
+fn shift_text(sh: &Shift, unit: &str) -> String {
+    format!(
+        "spans {}–{}{unit} (default {} ± {}{unit}; largest change from the default {}{unit} = {} SE)",
+        fmt(sh.lo),
+        fmt(sh.hi),
+        fmt(sh.default),
+        fmt(sh.se),
+        fmt(sh.change),
+        fmt(sh.change_se)
+    )
+}
+
+/// Which number of the statements a note is about.
+#[derive(Clone, Copy)]
+pub(crate) enum Statement {
+    /// λ at Bo 24, μ = 0.01 (row 2).
+    Lambda24,
+    /// Slope of d_l/λ between Bo 8 and 24 at μ = 0.1 (row 3).
+    Slope,
+}
+
+/// The note of an agreement row: how far its number moves over every supplementary
+/// parameter; `target` (the study's value) is said to lie inside or outside the union of
+/// the ranges widened by 2 SE. Empty when no supplementary run is in the set.
+pub(crate) fn note(data: &Data, what: Statement, target: Option<f64>) -> String {
+    let mut parts = Vec::new();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for sens in sensitivities(data) {
+        let Some(d) = sens.default else { continue };
+        let values = match what {
+            Statement::Lambda24 => &sens.lambda,
+            Statement::Slope => &sens.slope,
+        };
+        let Some(sh) = shift(values, d) else { continue };
+        lo = lo.min(sh.lo - 2.0 * sh.se);
+        hi = hi.max(sh.hi + 2.0 * sh.se);
+        parts.push(format!(
+            "{} (figure S{}): {}",
+            sens.s.parameter,
+            sens.s.n,
+            shift_text(
+                &sh,
+                if matches!(what, Statement::Lambda24) {
+                    " d_l"
+                } else {
+                    ""
+                }
+            )
+        ));
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    let what_text = match what {
+        Statement::Lambda24 => "λ at Bo 24, μ 0.01",
+        Statement::Slope => "the slope of d_l/λ between Bo 8 and 24 at μ 0.1",
+    };
+    let mut text = format!(
+        "measured sensitivity of {what_text} to the unstated parameters — {}",
+        parts.join("; ")
+    );
+    if let Some(t) = target {
+        let _ = write!(
+            text,
+            "; the study's {} is {} these ranges (± 2 SE)",
+            fmt(t),
+            if (lo..=hi).contains(&t) {
+                "inside"
+            } else {
+                "outside"
+            }
+        );
+    }
+    text
+}
+
+/// The supplementary figures, after the study's 18; returns whether any was drawn.
+pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let all = sensitivities(data);
+    if all.is_empty() {
+        return Ok(false);
+    }
+    out.text(
+        "## Supplementary figures\n\n\
+         The study does not give the rolling stiffness and damping, the tangential damping or \
+         the twisting stiffness (docs/physics.md §14.4 lists what percolate uses instead). \
+         Each supplementary figure sweeps one of them at the points the headline statements \
+         rest on, everything else as in the study's figures (same bed, seed and release; \
+         the default variant is the figures' own point), and says how far each statement's \
+         number moves, in units of its SE. The variants share the bed and the release \
+         points, so their errors are correlated and the SE of a difference is smaller than \
+         the combined SE used here: a change of less than 2 combined SE is not resolved.",
+    );
+    for sens in &all {
+        let s = sens.s;
+        let run = run_of(data, s.n).expect("sensitivity has its run");
+        let mut fig = Figure {
+            title: format!("d_l/λ against Bo: {}", s.parameter),
+            x_label: "Bo".into(),
+            y_label: "d_l / λ".into(),
+            ..Figure::default()
+        };
+        for (i, v) in sens.variants.iter().enumerate() {
+            let name = variant_name(s, v);
+            // Variants side by side at each Bo (0.3 apart), so that the error bars show.
+            let dodge = 0.3 * (i as f64 - (sens.variants.len() as f64 - 1.0) / 2.0);
+            let curve: Vec<(f64, Value)> = BO
+                .iter()
+                .zip(&sens.inv)
+                .map(|(b, vals)| (*b + dodge, vals[i]))
+                .filter(|(_, x)| x.v.is_finite())
+                .collect();
+            let mut line = Series::new(
+                format!("{name}, μ 0.1"),
+                curve.iter().map(|(b, x)| (*b, x.v)).collect(),
+                Style::LinePoints,
+            );
+            line.colour = Some(i);
+            fig.series.push(line);
+            fig.error_bars.push(ErrorBars {
+                series: fig.series.len() - 1,
+                errors: curve.iter().map(|(_, x)| x.se).collect(),
+            });
+            // The μ = 0.01 point: d_l/λ = 1/λ, SE (1/λ)/√n.
+            let l = sens.lambda[i];
+            if l.v.is_finite() {
+                let mut point = Series::new(
+                    format!("{name}, μ 0.01"),
+                    vec![(24.0 + dodge, 1.0 / l.v)],
+                    Style::Points,
+                );
+                point.colour = Some(i);
+                fig.series.push(point);
+                fig.error_bars.push(ErrorBars {
+                    series: fig.series.len() - 1,
+                    errors: vec![l.se / (l.v * l.v)],
+                });
+            }
+        }
+        let _ = writeln!(
+            out.md,
+            "### Supplementary figure S{}. {} Points of one Bo are drawn 0.3 apart.\n",
+            s.n, s.caption
+        );
+        out.figure(&format!("{}.svg", run.scenario.name), &fig)?;
+        let Some(d) = sens.default else {
+            out.text(&format!(
+                "The scenario has no default variant (`{}`), so no change can be stated.",
+                s.default
+            ));
+            continue;
+        };
+        let mut said = Vec::new();
+        let named: Vec<String> = sens.variants.iter().map(|v| variant_name(s, v)).collect();
+        if let Some(sh) = shift(&sens.inv[2], d) {
+            said.push(format!("d_l/λ at Bo 24, μ 0.1 {}", shift_text(&sh, "")));
+        }
+        if let Some(sh) = shift(&sens.slope, d) {
+            said.push(format!(
+                "the slope between Bo 8 and 24 (μ 0.1, figure 5's linear part) {}",
+                shift_text(&sh, "")
+            ));
+        }
+        if let Some(sh) = shift(&sens.lambda, d) {
+            said.push(format!(
+                "λ at Bo 24, μ 0.01 (the study: 5.3 d_l) {}",
+                shift_text(&sh, " d_l")
+            ));
+        }
+        if let Some(sh) = shift(&sens.inv[0], d) {
+            said.push(format!("d_l/λ at Bo 0, μ 0.1 {}", shift_text(&sh, "")));
+        }
+        out.text(&format!(
+            "Across {} ({}): {}. Rows 2 and 3 of the agreement table quote these numbers.",
+            s.parameter,
+            named.join("; "),
+            if said.is_empty() {
+                "no statement's number is defined on this run".to_string()
+            } else {
+                said.join("; ")
+            }
+        ));
+    }
+    Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(v: f64, se: f64) -> Value {
+        Value { v, se }
+    }
+
+    #[test]
+    fn shift_is_range_and_largest_change_from_the_default_in_combined_se() {
+        // Default 0.50 ± 0.03; the others 0.46 ± 0.04 (−0.04, 0.8 SE) and 0.62 ± 0.04
+        // (+0.12, 0.12/0.05 = 2.4 SE).
+        let sh = shift(&[v(0.46, 0.04), v(0.50, 0.03), v(0.62, 0.04)], 1).unwrap();
+        assert_eq!((sh.lo, sh.hi, sh.default, sh.se), (0.46, 0.62, 0.50, 0.03));
+        assert!((sh.change - 0.12).abs() < 1e-12);
+        assert!((sh.change_se - 2.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn shift_needs_a_default_and_another_value() {
+        assert_eq!(shift(&[v(f64::NAN, 0.1), v(0.5, 0.1)], 0), None);
+        assert_eq!(shift(&[v(0.5, 0.1), v(f64::NAN, f64::NAN)], 0), None);
+        assert_eq!(shift(&[v(0.5, 0.1)], 3), None);
+    }
+
+    #[test]
+    fn variant_names_drop_the_shared_friction() {
+        let s = &ALL[0];
+        assert_eq!(
+            variant_name(s, "sds(friction = 0.5, stiffness = 25)"),
+            "k_r = 25 N/m"
+        );
+        assert_eq!(
+            variant_name(&ALL[1], "sds(friction = 0.5, damping = 0.0066)"),
+            "γ_r = 0.0066 N s/m"
+        );
+        assert_eq!(variant_name(s, "sds(friction = 0.5)"), s.default_is);
+        assert_eq!(variant_name(&ALL[2], "1"), "x_γt = 1");
+        assert_eq!(
+            variant_name(&ALL[3], "marshall(lammps_stiffness = true)"),
+            "LAMMPS's k_tw = 0.5·8 G_eff a²"
+        );
+    }
+}
