@@ -128,17 +128,19 @@ pub fn section(data: &Data, md: &mut String) {
                 "not tested"
             }
         };
+        // A `|` inside a cell (|λ − 5.3|) would split it: GitHub Markdown reads `\|`.
+        let cell = |s: &str| s.replace('|', "\\|");
         let _ = writeln!(
             md,
             "| {} | {} | {} | {verdict} ({}) | {} |",
             i + 1,
-            r.states,
-            r.measured.replace('|', "/"),
-            r.criterion,
+            cell(r.states),
+            cell(&r.measured),
+            cell(&r.criterion),
             if r.agrees == Some(true) {
-                ""
+                String::new()
             } else {
-                &r.why_not
+                cell(&r.why_not)
             }
         );
     }

@@ -320,7 +320,7 @@ fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
     );
     out.figure("fig03-trapped-positions.svg", &fig)?;
     out.text(&format!(
-        "The lines are z0 and λ, 3λ below it (censored MLE): λ = {} d_l for {}; λ rests on few fines where fewer than 100 are trapped below z0 (see the λ table).",
+        "The horizontal lines in each panel mark z0 and the depths λ and 3λ below it (censored MLE): λ = {} d_l for {}, in that order; where fewer than 100 fines are trapped below z0, λ rests on few fines (n in the λ table).",
         (0..n)
             .map(|p| fmt(lambda[p]))
             .collect::<Vec<_>>()
@@ -563,12 +563,19 @@ fn fig07(data: &Data, out: &mut Out) -> Result<bool, String> {
         .flatten()
         .copied()
         .filter(|v| v.is_finite())
-        .fold(0.0, f64::max);
-    out.text(&format!(
-        "The largest d_l/λ on the map is {}; {hatched} of {} cells are hatched.",
-        fmt(max),
-        xs.len() * ys.len()
-    ));
+        .fold(f64::NAN, f64::max);
+    let cells = xs.len() * ys.len();
+    out.text(&if max.is_finite() {
+        format!(
+            "The largest d_l/λ on the map is {}; {hatched} of {cells} cells are hatched.",
+            fmt(max)
+        )
+    } else {
+        format!(
+            "Every one of the {cells} cells is hatched: no point has 100 fines trapped below \
+             z0 at this fine count, so the map shows no value (the λ table lists them all)."
+        )
+    });
     Ok(true)
 }
 

@@ -246,10 +246,14 @@ pub(crate) fn label(run: &Run, p: usize) -> String {
     parts.join(", ")
 }
 
-/// A number in 3 significant digits (— for NaN).
+/// A number in 3 significant digits with a typographic minus (— for NaN).
 pub(crate) fn fmt(x: f64) -> String {
     if x.is_finite() {
-        crate::tables::format_significant(x, 3)
+        let text = crate::tables::format_significant(x, 3);
+        match text.strip_prefix('-') {
+            Some(rest) => format!("−{rest}"),
+            None => text,
+        }
     } else {
         "—".to_string()
     }
@@ -378,11 +382,13 @@ fn stage_seconds(dir: &Path) -> (f64, usize, usize) {
         return (0.0, 0, 0);
     };
     let stages = json["stages"].as_array().cloned().unwrap_or_default();
+    // `+ 0.0`: an empty f64 sum is −0.0, printed "-0.0".
     let computed: f64 = stages
         .iter()
         .filter(|s| s["hit"] == false)
         .filter_map(|s| s["seconds"].as_f64())
-        .sum();
+        .sum::<f64>()
+        + 0.0;
     let hits = stages.iter().filter(|s| s["hit"] == true).count();
     (computed, hits, stages.len())
 }
