@@ -310,8 +310,13 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         if path.components().count() < 2 || top == "fig05-inverse-lambda-vs-bond" {
             continue;
         }
-        // run.json records this run's hits; report.md its provenance (date, time).
-        if path.ends_with("run.json") || path.ends_with("report.md") {
+        // run.json records this run's hits; report.md its provenance (date, time);
+        // summary.parquet's wall_s is the one column that is not reproducible (checked
+        // below with `percolate diff`, which sets it aside).
+        if path.ends_with("run.json")
+            || path.ends_with("report.md")
+            || path.ends_with("summary.parquet")
+        {
             continue;
         }
         assert!(
@@ -322,6 +327,23 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         compared += 1;
     }
     assert!(compared > 100, "only {compared} files compared");
+    // Every other figure's tables, summary included, equal the first run's (`wall_s` aside).
+    let saved = tmp.join("before");
+    for (path, bytes) in &before {
+        let to = saved.join(path);
+        std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+        std::fs::write(to, bytes).unwrap();
+    }
+    for entry in std::fs::read_dir(&folder).unwrap() {
+        let file = entry.unwrap().path();
+        let name = file.file_stem().unwrap().to_string_lossy().into_owned();
+        if name == "fig05-inverse-lambda-vs-bond" {
+            continue;
+        }
+        let (a, b) = (saved.join(&name), out.join(&name));
+        let diff = percolate(&["diff", a.to_str().unwrap(), b.to_str().unwrap()], &tmp);
+        assert!(diff.status.success(), "{name}: {}", text(&diff.stdout));
+    }
     let fig05_summary =
         percolate::tables::read_parquet(&out.join("fig05-inverse-lambda-vs-bond/summary.parquet"))
             .unwrap();
