@@ -90,10 +90,14 @@ struct Evaluation {
     conservative: DVec3,
     /// `Σ n ∫_{δ₀}^{δ₁} η_n dδ` over the contacts from the previous position (zero without).
     impulse: DVec3,
-    /// (η_n, n) per contact, to rebuild the dashpot at the end velocity.
-    dashpots: [(f64, DVec3); MAX_CONTACTS],
+    /// Contacts written to the caller's (η_n, n) scratch, to rebuild the dashpot at the end
+    /// velocity.
     len: usize,
 }
+
+/// (η_n, n) per active contact of the last evaluation; one buffer per [`advance`], so an
+/// evaluation does not clear 12 slots it does not use (profile: 3 % of the instructions).
+type Dashpots = [(f64, DVec3); MAX_CONTACTS];
 
 /// Force and torque at position `x` with velocities `v`, `w` for the active contacts
 /// (histories advanced by `h`); gravity included. With `from = Some(x₀)` also the exact
@@ -111,6 +115,7 @@ fn evaluate<L: ContactLaw>(
     contacts: &mut ActiveContacts<L::History>,
     cands: &Candidates,
     p: &StepParams,
+    dashpots: &mut Dashpots,
 ) -> Evaluation {
     let reach = p.fine_radius + p.sphere_radius;
     let floor = overlap_floor(law);
@@ -120,7 +125,6 @@ fn evaluate<L: ContactLaw>(
         dashpot: DVec3::ZERO,
         conservative: p.fine_mass * p.gravity,
         impulse: DVec3::ZERO,
-        dashpots: [(0.0, DVec3::ZERO); MAX_CONTACTS],
         len: 0,
     };
     for k in 0..contacts.len() {
@@ -154,7 +158,7 @@ fn evaluate<L: ContactLaw>(
             let overlap0 = reach - (x0 - centre).length();
             e.impulse += law.damping_impulse(overlap0, reach - r) * n;
         }
-        e.dashpots[e.len] = (eta, n);
+        dashpots[e.len] = (eta, n);
         e.len += 1;
     }
     e
@@ -275,15 +279,19 @@ struct State<H: Copy> {
 /// velocity Verlet's; the normal dashpot contributes its exact impulse along the overlap path
 /// (`n ∫ η_n dδ`): half a step of the dashpot at the start (inside the first kick), the rest
 /// of the exact impulse in the second kick, so the impulse over the sub-step is exact.
+/// Written into `out` (the reused trial buffer; only the live contact slots are copied).
 #[inline]
 fn substep<L: ContactLaw>(
     law: &L,
     s: &State<L::History>,
+    out: &mut State<L::History>,
     h: f64,
     cands: &Candidates,
     p: &StepParams,
-) -> State<L::History> {
-    let mut out = *s;
+    dashpots: &mut Dashpots,
+) {
+    out.fine = s.fine;
+    out.contacts.copy_live_from(&s.contacts);
     let c = 0.5 * h / p.fine_mass;
     let v_half = s.fine.velocity + c * s.fine.force;
     let w_half = s.fine.angular_velocity + 0.5 * h / p.fine_inertia * s.fine.torque;
@@ -298,11 +306,12 @@ fn substep<L: ContactLaw>(
         &mut out.contacts,
         cands,
         p,
+        dashpots,
     );
     let conservative = e.force - e.dashpot;
     let v1 = v_half + c * conservative + (e.impulse - 0.5 * h * s.fine.dashpot) / p.fine_mass;
     let mut dashpot = DVec3::ZERO;
-    for &(eta, n) in &e.dashpots[..e.len] {
+    for &(eta, n) in &dashpots[..e.len] {
         dashpot -= eta * v1.dot(n) * n;
     }
     out.fine.position = x1;
@@ -320,12 +329,17 @@ fn substep<L: ContactLaw>(
         p.fine_mass,
         p.fine_inertia,
     );
-    out
 }
 
 /// Re-evaluate the force at the current state after the contact set changed (no history
 /// increment, velocities as they are).
-fn refresh<L: ContactLaw>(law: &L, s: &mut State<L::History>, cands: &Candidates, p: &StepParams) {
+fn refresh<L: ContactLaw>(
+    law: &L,
+    s: &mut State<L::History>,
+    cands: &Candidates,
+    p: &StepParams,
+    dashpots: &mut Dashpots,
+) {
     let e = evaluate(
         law,
         None,
@@ -336,6 +350,7 @@ fn refresh<L: ContactLaw>(law: &L, s: &mut State<L::History>, cands: &Candidates
         &mut s.contacts,
         cands,
         p,
+        dashpots,
     );
     s.fine.force = e.force;
     s.fine.torque = e.torque;
@@ -402,6 +417,9 @@ pub fn advance<L: ContactLaw>(
     let reach = p.fine_radius + p.sphere_radius;
     let sep = -law.reach();
     let eps_event = EVENT_TOLERANCE_RF * p.fine_radius;
+    // |d|² above this ⇒ |d| > reach after rounding ⇒ δ < 0 (the 1e-12 covers the rounding of
+    // the square and of the root many times over).
+    let onset_guard = reach * reach * (1.0 + 1e-12);
     // Local position error per controlled sub-step (outside impacts), in d_f: 1e-3 ×
     // tolerance keeps a sliding or resting contact's energy error far below an impact's.
     let eps_x = 1e-4 * tolerance * 2.0 * p.fine_radius;
@@ -418,10 +436,14 @@ pub fn advance<L: ContactLaw>(
         events.below_caps = fine.below_caps && p.cap_margin.is_some() && !contacts.is_empty();
         return events;
     }
-    let mut s = State {
+    // The state and the trial sub-step's buffer; accepting a sub-step swaps the two.
+    let mut current = State {
         fine: *fine,
         contacts: *contacts,
     };
+    let mut spare = current;
+    let (mut s, mut trial) = (&mut current, &mut spare);
+    let mut dashpots: Dashpots = [(0.0, DVec3::ZERO); MAX_CONTACTS];
     let mut cands = Candidates::query(s.fine.position, &mut query);
     let valid = 0.5 * margin;
     let h_max = MAX_SUBSTEP_DT * p.dt;
@@ -484,8 +506,8 @@ pub fn advance<L: ContactLaw>(
                     events.first_sphere = cands.ids[k];
                 }
                 events.new_contacts += 1;
-                refresh(law, &mut s, &cands, p);
-                start_impact(law, &mut s, cands.centres[k], p, n_sub);
+                refresh(law, s, &cands, p, &mut dashpots);
+                start_impact(law, s, cands.centres[k], p, n_sub);
                 h = s.fine.substep;
             }
             continue;
@@ -502,12 +524,11 @@ pub fn advance<L: ContactLaw>(
         if margin.is_finite() {
             hs = hs.min(0.25 * valid / s.fine.velocity.length().max(f64::MIN_POSITIVE));
         }
-        let mut trial;
         let event: Option<(usize, bool)>;
         let mut iterations = 0;
         let mut err;
         loop {
-            trial = substep(law, &s, hs, &cands, p);
+            substep(law, s, trial, hs, &cands, p, &mut dashpots);
             events.substeps += 1;
             // Local error: the h³ ȧ/6 term of the position, ȧ ≈ (a₁ − a₀)/h.
             err = hs * hs * (trial.fine.force - s.fine.force).length() / (6.0 * p.fine_mass);
@@ -525,6 +546,11 @@ pub fn advance<L: ContactLaw>(
             for k in 0..cands.len {
                 let c = cands.centres[k];
                 let active = s.contacts.ids().contains(&cands.ids[k]);
+                // An onset needs the end inside (δ₁ > 0): a candidate whose end is outside by
+                // more than round-off is skipped before its square roots (same outcome).
+                if !active && (trial.fine.position - c).length_squared() > onset_guard {
+                    continue;
+                }
                 let (d0v, d1v) = (s.fine.position - c, trial.fine.position - c);
                 let (r0, r1) = (d0v.length(), d1v.length());
                 let (d0, d1) = (reach - r0, reach - r1);
@@ -576,7 +602,7 @@ pub fn advance<L: ContactLaw>(
         } else {
             h = s.fine.impact_step;
         }
-        s = trial;
+        std::mem::swap(&mut s, &mut trial);
         remaining -= hs;
         s.fine.impact_left -= hs;
         for &id in s.contacts.ids() {
@@ -596,7 +622,7 @@ pub fn advance<L: ContactLaw>(
                     }
                 }
                 s.contacts.retain_mask(keep);
-                refresh(law, &mut s, &cands, p);
+                refresh(law, s, &cands, p, &mut dashpots);
                 if s.contacts.is_empty() {
                     s.fine.impact_left = 0.0;
                     // Back on the exact parabola: free flight from the separation point
@@ -612,8 +638,8 @@ pub fn advance<L: ContactLaw>(
                     events.first_sphere = cands.ids[k];
                 }
                 events.new_contacts += 1;
-                refresh(law, &mut s, &cands, p);
-                start_impact(law, &mut s, cands.centres[k], p, n_sub);
+                refresh(law, s, &cands, p, &mut dashpots);
+                start_impact(law, s, cands.centres[k], p, n_sub);
                 h = s.fine.substep;
             }
             None => {}
@@ -645,7 +671,7 @@ pub fn advance<L: ContactLaw>(
     }
     s.fine.below_caps = events.below_caps;
     *fine = s.fine;
-    *contacts = s.contacts;
+    contacts.copy_live_from(&s.contacts);
     events.contacts_after = contacts.len();
     events
 }

@@ -151,6 +151,16 @@ impl<H: Copy + Default> ActiveContacts<H> {
         &mut self.history[k]
     }
 
+    /// Become a copy of `other`, copying only its live slots (the adaptive integrator's
+    /// trial state: a whole copy moves 12 histories per sub-step, issue #9).
+    #[inline]
+    pub(crate) fn copy_live_from(&mut self, other: &Self) {
+        let n = other.len;
+        self.ids[..n].copy_from_slice(&other.ids[..n]);
+        self.history[..n].copy_from_slice(&other.history[..n]);
+        self.len = n;
+    }
+
     /// Keep only the contacts whose bit is set in `kept` (order preserved).
     #[inline]
     pub(crate) fn retain_mask(&mut self, kept: u32) {
