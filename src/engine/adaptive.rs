@@ -281,7 +281,7 @@ struct State<H: Copy> {
 /// of the exact impulse in the second kick, so the impulse over the sub-step is exact.
 /// Written into `out` (the reused trial buffer; only the live contact slots are copied).
 #[inline]
-fn substep<L: ContactLaw>(
+fn substep<L: ContactLaw, const WORK: bool>(
     law: &L,
     s: &State<L::History>,
     out: &mut State<L::History>,
@@ -321,14 +321,16 @@ fn substep<L: ContactLaw>(
     out.fine.conservative_force = e.conservative;
     out.fine.angular_velocity = w_half + 0.5 * h / p.fine_inertia * e.torque;
     out.fine.torque = e.torque;
-    out.fine.add_nonconservative_work(
-        h,
-        s.fine.velocity,
-        s.fine.angular_velocity,
-        s.fine.conservative_force,
-        p.fine_mass,
-        p.fine_inertia,
-    );
+    if WORK {
+        out.fine.add_nonconservative_work(
+            h,
+            s.fine.velocity,
+            s.fine.angular_velocity,
+            s.fine.conservative_force,
+            p.fine_mass,
+            p.fine_inertia,
+        );
+    }
 }
 
 /// Re-evaluate the force at the current state after the contact set changed (no history
@@ -405,6 +407,21 @@ fn start_impact<L: ContactLaw>(
 /// sub-steps and may end up to one sub-step ahead of the grid (`fine.lead`), which the next
 /// steps consume. A step that starts a whole Δt or more ahead does nothing.
 pub fn advance<L: ContactLaw>(
+    law: &L,
+    fine: &mut FineState,
+    contacts: &mut ActiveContacts<L::History>,
+    query: impl FnMut(DVec3, &mut dyn FnMut(u32, DVec3)),
+    margin: f64,
+    params: &StepParams,
+    tolerance: f64,
+) -> StepEvents {
+    advance_with::<L, true>(law, fine, contacts, query, margin, params, tolerance)
+}
+
+/// [`advance`], with `WORK = false` leaving [`FineState::nonconservative_work`] untouched:
+/// the energy account's accumulator is compiled out of runs that do not `measure energy`
+/// (the trajectory is the same bit for bit; the accumulator is never fed back).
+pub fn advance_with<L: ContactLaw, const WORK: bool>(
     law: &L,
     fine: &mut FineState,
     contacts: &mut ActiveContacts<L::History>,
@@ -528,7 +545,7 @@ pub fn advance<L: ContactLaw>(
         let mut iterations = 0;
         let mut err;
         loop {
-            substep(law, s, trial, hs, &cands, p, &mut dashpots);
+            substep::<L, WORK>(law, s, trial, hs, &cands, p, &mut dashpots);
             events.substeps += 1;
             // Local error: the h³ ȧ/6 term of the position, ȧ ≈ (a₁ − a₀)/h.
             err = hs * hs * (trial.fine.force - s.fine.force).length() / (6.0 * p.fine_mass);

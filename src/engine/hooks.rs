@@ -81,6 +81,9 @@ pub struct ContactStart {
 
 /// Observer of one fine. Every method is a no-op by default.
 pub trait FineHooks: Send {
+    /// Whether the observer reads [`FineState::nonconservative_work`]; without it the
+    /// engine compiles the accumulator out (issue #9).
+    const NONCONSERVATIVE_WORK: bool = false;
     /// The next step at which the engine must stand on the step grid (a free-flight jump
     /// is cut there), if any after `n`.
     #[inline]
@@ -125,6 +128,7 @@ impl FineHooks for () {}
 
 /// An optional observer: `None` costs one predictable branch per hook.
 impl<H: FineHooks> FineHooks for Option<H> {
+    const NONCONSERVATIVE_WORK: bool = H::NONCONSERVATIVE_WORK;
     #[inline]
     fn next_stop(&self, n: u64) -> Option<u64> {
         self.as_ref().and_then(|h| h.next_stop(n))
@@ -176,6 +180,7 @@ impl<H: FineHooks> FineHooks for Option<H> {
 
 /// Two observers side by side (nest pairs for more); `next_stop` is the earlier of both.
 impl<A: FineHooks, B: FineHooks> FineHooks for (A, B) {
+    const NONCONSERVATIVE_WORK: bool = A::NONCONSERVATIVE_WORK || B::NONCONSERVATIVE_WORK;
     #[inline]
     fn next_stop(&self, n: u64) -> Option<u64> {
         match (self.0.next_stop(n), self.1.next_stop(n)) {

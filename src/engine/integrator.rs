@@ -101,9 +101,22 @@ pub fn step<L: ContactLaw>(
     spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
     params: &StepParams,
 ) -> StepEvents {
+    step_with::<L, true>(law, fine, contacts, spheres, params)
+}
+
+/// [`step`]; `WORK = false` compiles out the energy account's accumulator
+/// ([`FineState::nonconservative_work`] stays as it is; the trajectory is unchanged).
+#[inline]
+pub fn step_with<L: ContactLaw, const WORK: bool>(
+    law: &L,
+    fine: &mut FineState,
+    contacts: &mut ActiveContacts<L::History>,
+    spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
+    params: &StepParams,
+) -> StepEvents {
     if let Integrator::Adaptive { tolerance } = params.integrator {
         let mut spheres = spheres;
-        return super::adaptive::advance(
+        return super::adaptive::advance_with::<L, WORK>(
             law,
             fine,
             contacts,
@@ -125,14 +138,16 @@ pub fn step<L: ContactLaw>(
     let events = contact_forces(law, fine, contacts, spheres, params, params.dt);
     fine.velocity += half / params.fine_mass * fine.force;
     fine.angular_velocity += half / params.fine_inertia * fine.torque;
-    fine.add_nonconservative_work(
-        params.dt,
-        v0,
-        w0,
-        fc0,
-        params.fine_mass,
-        params.fine_inertia,
-    );
+    if WORK {
+        fine.add_nonconservative_work(
+            params.dt,
+            v0,
+            w0,
+            fc0,
+            params.fine_mass,
+            params.fine_inertia,
+        );
+    }
     events
 }
 

@@ -128,6 +128,7 @@ impl EnergyRecorder {
 }
 
 impl FineHooks for EnergyRecorder {
+    const NONCONSERVATIVE_WORK: bool = true;
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         // W_nc counts from here (a fine is released at rest, with nothing accumulated).
         self.release = self.scales.energy(frame, fine) - fine.nonconservative_work;

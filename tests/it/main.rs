@@ -5,6 +5,7 @@ mod engine_support;
 mod physics_support;
 
 mod accuracy;
+mod adaptive_speed;
 mod bed_generate;
 mod bed_grid;
 mod bed_load;

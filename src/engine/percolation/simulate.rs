@@ -9,7 +9,7 @@ use crate::engine::adaptive;
 use crate::engine::fine::{ActiveContacts, FineState, MAX_CONTACTS};
 use crate::engine::grid::BedGrid;
 use crate::engine::hooks::{ContactStart, FineHooks, Flight, Frame, Step};
-use crate::engine::integrator::{StepParams, initial_forces, step};
+use crate::engine::integrator::{StepParams, initial_forces, step_with};
 use crate::physics::contact::ContactLaw;
 use crate::scene::{Integrator, Scene};
 use glam::DVec3;
@@ -149,15 +149,30 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
         let v_before = fine.velocity;
         let events = if let Integrator::Adaptive { tolerance } = p.integrator {
             // Adaptive sub-steps (issue #9): candidates re-queried as the fine moves.
-            let events = adaptive::advance(
-                ctx.law,
-                &mut fine,
-                &mut contacts,
-                |at: DVec3, visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(at, &mut *visit),
-                grid.margin(),
-                p,
-                tolerance,
-            );
+            let query =
+                |at: DVec3, visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(at, &mut *visit);
+            // The energy account's accumulator only when an observer reads it.
+            let events = if H::NONCONSERVATIVE_WORK {
+                adaptive::advance_with::<L, true>(
+                    ctx.law,
+                    &mut fine,
+                    &mut contacts,
+                    query,
+                    grid.margin(),
+                    p,
+                    tolerance,
+                )
+            } else {
+                adaptive::advance_with::<L, false>(
+                    ctx.law,
+                    &mut fine,
+                    &mut contacts,
+                    query,
+                    grid.margin(),
+                    p,
+                    tolerance,
+                )
+            };
             if events.failed {
                 return Err(blow_up(
                     n + 1,
@@ -171,13 +186,13 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
             // as the step computes it (same operations, same bits).
             let predicted =
                 fine.position + dt * (fine.velocity + 0.5 * dt / p.fine_mass * fine.force);
-            let events = step(
-                ctx.law,
-                &mut fine,
-                &mut contacts,
-                |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(predicted, &mut *visit),
-                p,
-            );
+            let spheres =
+                |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(predicted, &mut *visit);
+            let events = if H::NONCONSERVATIVE_WORK {
+                step_with::<L, true>(ctx.law, &mut fine, &mut contacts, spheres, p)
+            } else {
+                step_with::<L, false>(ctx.law, &mut fine, &mut contacts, spheres, p)
+            };
             debug_assert_eq!(predicted, fine.position);
             events
         };
