@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use super::colour::{FONT, MARKER_COLOUR};
 use super::figure::{DEFAULT_SIZE, Figure};
 use super::frame::{Extent, Frame, Shown, legend_width};
-use super::shared::{colour_of, plot_err, widen};
+use super::shared::{plot_err, widen};
 use super::{legend, reference, series};
 use crate::report::ReportError;
 
