@@ -862,6 +862,13 @@ pub const MEASURES: &[Measure] = &[
         params: &[],
         doc: "worst energy imbalance and excess per fine",
     },
+    Measure {
+        name: "residence",
+        experiment: "percolation",
+        build: |_| scene::Measure::Residence,
+        params: &[],
+        doc: "time below z0 until trapped, exited or the end, per fine (§11.7)",
+    },
 ];
 
 pub fn measure(name: &str) -> Option<&'static Measure> {

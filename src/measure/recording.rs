@@ -6,6 +6,7 @@ use super::collisions::{CollisionEvent, CollisionRecorder};
 use super::energy::{EnergyRecorder, EnergyScales};
 use super::horizontal_velocity::{HorizontalSample, SampleRecorder};
 use super::positions::{SnapshotRecorder, SnapshotRow, snapshot_steps};
+use super::{ObservedFine, ObservedRequests};
 use crate::bed::Bed;
 use crate::engine::hooks::Hooks;
 use crate::engine::percolation::FineRecord;
@@ -29,12 +30,19 @@ pub struct Recording {
     /// unchanged.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub energy: bool,
+    /// What the observed measurements ([`super::Observed`]) record; left out of the key
+    /// when none is declared, so keys of runs without them are unchanged.
+    #[serde(skip_serializing_if = "ObservedRequests::is_empty")]
+    pub observed: ObservedRequests,
 }
 
 impl Recording {
     /// The records the scene's measurements read.
     pub fn of(scene: &Scene) -> Self {
-        let mut recording = Recording::default();
+        let mut recording = Recording {
+            observed: ObservedRequests::of(scene),
+            ..Recording::default()
+        };
         for measure in &scene.measures {
             match measure {
                 Measure::Collisions => recording.collisions = true,
@@ -63,12 +71,17 @@ pub struct Recorders {
     snapshots: Option<Arc<[(u64, f64)]>>,
     /// Energy account constants (when asked for).
     energy: Option<EnergyScales>,
+    /// The observed measurements' requests.
+    observed: ObservedRequests,
 }
 
 /// The per-fine recorders.
 pub type FineRecorders = (
-    (Option<CollisionRecorder>, Option<EnergyRecorder>),
-    (Option<SampleRecorder>, Option<SnapshotRecorder>),
+    (
+        (Option<CollisionRecorder>, Option<EnergyRecorder>),
+        (Option<SampleRecorder>, Option<SnapshotRecorder>),
+    ),
+    ObservedFine,
 );
 
 impl Recorders {
@@ -86,6 +99,7 @@ impl Recorders {
                 .then_some(settings.sample_interval_steps),
             snapshots: plan,
             energy: recording.energy.then(|| EnergyScales::of(scene)),
+            observed: recording.observed.clone(),
         }
     }
 }
@@ -95,15 +109,18 @@ impl Hooks for Recorders {
     fn fine(&self, index: u32) -> FineRecorders {
         (
             (
-                self.collisions.then(|| CollisionRecorder::new(index)),
-                self.energy.map(EnergyRecorder::new),
+                (
+                    self.collisions.then(|| CollisionRecorder::new(index)),
+                    self.energy.map(EnergyRecorder::new),
+                ),
+                (
+                    self.samples.map(|i| SampleRecorder::new(index, i)),
+                    self.snapshots
+                        .as_ref()
+                        .map(|plan| SnapshotRecorder::new(index, plan.clone())),
+                ),
             ),
-            (
-                self.samples.map(|i| SampleRecorder::new(index, i)),
-                self.snapshots
-                    .as_ref()
-                    .map(|plan| SnapshotRecorder::new(index, plan.clone())),
-            ),
+            self.observed.fine(index),
         )
     }
 }
@@ -122,6 +139,9 @@ pub struct PercolationRun {
     /// Worst |energy imbalance| over all fines, m_f g d_l ([`super::energy`]; `None` as
     /// above).
     pub energy_imbalance_max: Option<f64>,
+    /// The observed measurements' recorders, in fine order (their tables:
+    /// [`ObservedRequests::raw_tables`]).
+    pub observed: Vec<ObservedFine>,
     pub stats: EngineStats,
 }
 
@@ -133,7 +153,8 @@ pub fn merge(run: engine::EngineRun<FineRecorders>) -> PercolationRun {
         ..Default::default()
     };
     let mut snapshots: Vec<Vec<SnapshotRow>> = Vec::new();
-    for ((collisions, energy), (samples, positions)) in run.observers {
+    for (((collisions, energy), (samples, positions)), observed) in run.observers {
+        out.observed.push(observed);
         if let Some(c) = collisions {
             out.collisions.extend(c.events);
         }

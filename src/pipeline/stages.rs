@@ -263,7 +263,7 @@ pub fn percolation(
         &report,
     );
     progress.end_work();
-    let run = result.map_err(|e| e.to_string())?;
+    let mut run = result.map_err(|e| e.to_string())?;
     let (d_l, v_g, top) = (scene.scales.d_l, scene.scales.v_g, bed.top());
     let z_dl = |z: f64| (z - top) / d_l;
     let fines = &run.fines;
@@ -326,6 +326,12 @@ pub fn percolation(
         let table = measure::positions::positions_table(&run.snapshots, d_l, top, v_g, t_g);
         tables.push((RAW_POSITIONS.into(), table));
     }
+    let observed = std::mem::take(&mut run.observed);
+    tables.extend(
+        recording
+            .observed
+            .raw_tables(scene, top, &run.fines, observed),
+    );
     let stats = &run.stats;
     let number = Scalar::Number;
     Ok(MeasureOutput {
@@ -411,6 +417,9 @@ pub fn percolation_measure(
         return Ok(measure::trapping_probability::output(p_t, k_dl));
     }
     let (bed, run) = (inputs[0], inputs[1]);
+    if let Some(output) = measure::observed_measure(&input.measure, run) {
+        return output;
+    }
     let fines = table(run, schema::fines::TABLE)?;
     let z = f64s(fines, schema::fines::Z_DL)?;
     let state = fines

@@ -331,6 +331,9 @@ pub enum Measure {
     Positions { at: Vec<f64>, export: Vec<Export> },
     /// The per-fine energy account (issue #9): worst imbalance and excess, m_f g d_l.
     Energy,
+    /// Residence time below z0 per fine, until trapped, exited or `until` (docs/physics.md
+    /// §11.7).
+    Residence,
 }
 
 impl Measure {
@@ -348,6 +351,7 @@ impl Measure {
             Measure::TrappingProbability => "trapping_probability",
             Measure::Positions { .. } => "positions",
             Measure::Energy => "energy",
+            Measure::Residence => "residence",
         }
     }
 }

@@ -37,4 +37,5 @@ mod report_plot;
 mod report_reader;
 mod report_render;
 mod tables_parquet;
+mod worked_measurement;
 mod worked_model;

@@ -17,6 +17,24 @@ mod sweep;
 mod text;
 mod trap_depth;
 
+/// The sections of measurements added as one file each (README, "Adding a measurement"):
+/// one name per line; the file's `section` draws its figures and appends its text section.
+macro_rules! measurement_section_files {
+    ($($module:ident),* $(,)?) => {
+        $(mod $module;)*
+
+        /// Every listed section, in list order.
+        fn listed_sections(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
+            $($module::section(outputs, parts)?;)*
+            Ok(())
+        }
+    };
+}
+
+measurement_section_files! {
+    residence,
+}
+
 use serde_json::json;
 
 use super::context::{self, Parts};
@@ -86,6 +104,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     parts.results_table = Some(table);
     parts.results_notes = notes;
     parts.sections = measurement_sections(outputs)?;
+    listed_sections(outputs, &mut parts)?;
     parts.extra.insert(
         "percolation".into(),
         json!({
