@@ -16,7 +16,7 @@ use std::sync::Arc;
 
 /// What the engine must record for the declared measurements (part of its stage key: a
 /// scene without `measure collisions` records no events and pays nothing for them).
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Recording {
     /// Collision events (free → contact transitions), for `collisions` and
     /// `trapping_probability`.
@@ -28,12 +28,35 @@ pub struct Recording {
     /// The per-fine energy account ([`super::energy`]; opt-in: one neighbour query per
     /// integrated step). Left out of the key when off, so keys of runs without it are
     /// unchanged.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub energy: bool,
-    /// What the observed measurements ([`super::Observed`]) record; left out of the key
+    /// What the observed measurements ([`super::Observed`]) record; absent from the key
     /// when none is declared, so keys of runs without them are unchanged.
-    #[serde(skip_serializing_if = "ObservedRequests::is_empty")]
     pub observed: ObservedRequests,
+}
+
+/// The stage key's form of a [`Recording`]: the derived form of its first four fields
+/// (`energy` skipped when off, as `#[serde(skip_serializing_if)]` does), then `observed`
+/// only when some observed measurement is declared. No trace of it otherwise: the key
+/// serializer marks a skipped field, which would change every existing key.
+impl serde::Serialize for Recording {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let observed = !self.observed.is_empty();
+        let len = 3 + usize::from(self.energy) + usize::from(observed);
+        let mut s = serializer.serialize_struct("Recording", len)?;
+        s.serialize_field("collisions", &self.collisions)?;
+        s.serialize_field("horizontal_samples", &self.horizontal_samples)?;
+        s.serialize_field("snapshots", &self.snapshots)?;
+        if self.energy {
+            s.serialize_field("energy", &self.energy)?;
+        } else {
+            s.skip_field("energy")?;
+        }
+        if observed {
+            s.serialize_field("observed", &self.observed)?;
+        }
+        s.end()
+    }
 }
 
 impl Recording {

@@ -15,6 +15,7 @@ fn all_records() -> Recording {
         horizontal_samples: true,
         snapshots: vec![],
         energy: false,
+        observed: Default::default(),
     }
 }
 
