@@ -222,9 +222,15 @@ fn is_ident(ch: char) -> bool {
     ch.is_alphanumeric() || ch == '_'
 }
 
+/// A leaf path of a use tree and the local name it binds, if renamed.
+type UseLeaf = (Vec<String>, Option<String>);
+
+/// A referenced path, the line it is on, and its alias.
+type Reference = (Vec<String>, usize, Option<String>);
+
 /// Parses the use tree (or plain path) at `s[i..]`: `a::b::{c, d::{e as f}, *}` → the leaf
 /// paths `[a,b,c]`, `[a,b,d,e]`, `[a,b]`, with the local name each binds (`f` for `e as f`).
-fn use_tree(s: &[char], mut i: usize) -> (Vec<(Vec<String>, Option<String>)>, usize) {
+fn use_tree(s: &[char], mut i: usize) -> (Vec<UseLeaf>, usize) {
     let skip = |mut i: usize| {
         while i < s.len() && s[i].is_whitespace() {
             i += 1;
@@ -364,12 +370,11 @@ fn graph(modules: &[Module]) -> Graph {
     // Names a module binds with `use child::…::Name` (or `self::`/`crate::` to its own
     // child): a sibling's `super::Name` means that child.
     let mut reexports: BTreeMap<(Vec<String>, String), String> = BTreeMap::new();
-    let refs: Vec<Vec<(Vec<String>, usize, Option<String>)>> =
-        modules.iter().map(references).collect();
+    let refs: Vec<Vec<Reference>> = modules.iter().map(references).collect();
     for (m, rs) in modules.iter().zip(&refs) {
         for (p, _, alias) in rs {
             let n = m.path.len();
-            if p.len() > n + 1 && p[..n] == m.path[..] && known.contains(&p[..=n].to_vec()) {
+            if p.len() > n + 1 && p[..n] == m.path[..] && known.contains(&p[..=n]) {
                 let local = alias.clone().unwrap_or_else(|| p.last().cloned().unwrap());
                 reexports.insert((m.path.clone(), local), p[n].clone());
             }

@@ -5,9 +5,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::axis::Axis;
-use super::shared::{plot_err, text_width};
 use super::colour::FONT;
 use super::figure::{Figure, MarkerAxis};
+use super::shared::{plot_err, text_width};
 use crate::report::ReportError;
 
 /// The chart's coordinates: our own axes in x and y.

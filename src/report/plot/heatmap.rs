@@ -5,10 +5,10 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::Axis;
-use super::shared::{plot_err, text_width, widen};
 use super::colour::{FONT, MISSING_COLOUR, viridis};
 use super::figure::DEFAULT_SIZE;
 use super::legend::colour_bar;
+use super::shared::{plot_err, text_width, widen};
 use crate::report::ReportError;
 use crate::tables::format_significant;
 

@@ -6,9 +6,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::axis::Axis;
-use super::shared::{colour_of, plot_err, text_width};
 use super::colour::{FONT, viridis};
 use super::figure::{Figure, Style};
+use super::shared::{colour_of, plot_err, text_width};
 use crate::report::ReportError;
 
 /// One row per series: its line, dashes and/or point, and its label. A coloured series

@@ -3,10 +3,10 @@
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::shared::{plot_err, text_width};
 use super::colour::{FONT, MARKER_COLOUR};
 use super::figure::{Figure, MarkerAxis};
 use super::frame::{Chart, Frame, Shown};
+use super::shared::{plot_err, text_width};
 use crate::report::ReportError;
 
 /// The ground under a reference line's label: white, slightly see-through.

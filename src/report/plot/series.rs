@@ -3,10 +3,10 @@
 
 use plotters::prelude::*;
 
-use super::shared::{colour_of, plot_err};
 use super::colour::viridis;
 use super::figure::{Figure, Series, Style};
 use super::frame::{Chart, Shown};
+use super::shared::{colour_of, plot_err};
 use crate::report::ReportError;
 
 /// Colour levels along a `colour_by` value: neighbouring segments of one level merge into
