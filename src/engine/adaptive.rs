@@ -24,7 +24,7 @@
 //! order and controlled by the tolerance.
 
 use super::fine::{ActiveContacts, FineState, MAX_CONTACTS};
-use super::integrator::{StepEvents, StepParams};
+use super::step::{StepEvents, StepParams};
 use crate::physics::contact::{ContactLaw, Kinematics};
 use glam::DVec3;
 

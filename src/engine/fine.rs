@@ -175,3 +175,24 @@ impl<H: Copy + Default> ActiveContacts<H> {
         self.len = w;
     }
 }
+
+/// Final state of a fine (§14.5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FinalState {
+    /// At rest on the bed (retired at detection).
+    Trapped,
+    /// Centre below the bed bottom (retired at that moment).
+    Exited,
+    /// Still moving at `until`.
+    Free,
+}
+
+impl FinalState {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FinalState::Trapped => "trapped",
+            FinalState::Exited => "exited",
+            FinalState::Free => "free",
+        }
+    }
+}

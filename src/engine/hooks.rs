@@ -8,9 +8,9 @@
 //! makes one [`FineHooks`] per fine; the engine returns them in fine order and the caller
 //! merges them, which keeps records independent of the thread count.
 
+use super::fine::FinalState;
 use super::fine::FineState;
 use super::grid::BedGrid;
-use super::percolation::FinalState;
 use glam::DVec3;
 
 /// Makes the per-fine observer of each fine.

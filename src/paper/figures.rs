@@ -8,6 +8,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::out::Out;
 use super::{Data, Run, fmt, label, ls_lambda, numeric};
 use crate::report::plot::{self, ErrorBars, Figure, MapCurve, Marker, Series, Style};
 
@@ -61,44 +62,6 @@ fn add_groups(
                 errors: keep.iter().map(|p| p.2).collect(),
             });
         }
-    }
-}
-
-pub(super) struct Out<'a> {
-    root: &'a Path,
-    pub(super) md: &'a mut String,
-    files: Vec<String>,
-}
-
-impl Out<'_> {
-    pub(super) fn figure(&mut self, file: &str, fig: &Figure) -> Result<(), String> {
-        crate::report::write_figure(fig, &self.root.join(file)).map_err(|e| e.to_string())?;
-        self.files.push(file.to_string());
-        let _ = writeln!(self.md, "![{}]({file})\n", fig.title);
-        Ok(())
-    }
-
-    fn svg(&mut self, file: &str, title: &str, svg: String) -> Result<(), String> {
-        crate::tables::write_atomic(&self.root.join(file), svg.as_bytes())
-            .map_err(|e| e.to_string())?;
-        self.files.push(file.to_string());
-        let _ = writeln!(self.md, "![{title}]({file})\n");
-        Ok(())
-    }
-
-    fn heading(&mut self, n: u32, caption: &str) {
-        let _ = writeln!(self.md, "### Figure {n}. {caption}\n");
-    }
-
-    pub(super) fn text(&mut self, s: &str) {
-        let _ = writeln!(self.md, "{s}\n");
-    }
-
-    fn missing(&mut self, n: u32) {
-        let _ = writeln!(
-            self.md,
-            "### Figure {n}\n\nNot in this run (no `fig{n:02}-…` scenario).\n"
-        );
     }
 }
 

@@ -14,6 +14,7 @@
 mod agreement;
 mod figures;
 pub mod fit;
+mod out;
 mod supplementary;
 
 use std::collections::BTreeMap;

@@ -14,7 +14,7 @@
 
 use std::fmt::Write as _;
 
-use super::figures::Out;
+use super::out::Out;
 use super::{Data, Run, fmt};
 use crate::report::plot::{ErrorBars, Figure, Series, Style};
 

@@ -32,7 +32,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "bed", "dsl", "engine", "measure", "physics", "scene", "tables",
         ],
     ),
-    ("report", &["physics", "pipeline", "scene", "tables"]),
+    // A measurement's report section reads the table schema its measurement file declares
+    // (`measure::residence::schema`): one file per measurement (README, "Adding a measurement").
+    (
+        "report",
+        &["measure", "physics", "pipeline", "scene", "tables"],
+    ),
     ("paper", &["pipeline", "report", "scene", "tables"]),
     (
         "bench",
@@ -50,24 +55,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
 
 /// Child-module cycles that exist today, each named with its reason; the test fails when one
 /// of them is gone too, so that the exception is removed with it.
-const KNOWN_CYCLES: &[(&str, &str, &str)] = &[
-    (
-        "engine",
-        "adaptive ↔ integrator",
-        "`integrator::step` dispatches to `adaptive::advance`, which uses the integrator's \
-         `StepParams`/`StepEvents` (engine files under rework by another branch)",
-    ),
-    (
-        "engine",
-        "hooks ↔ percolation",
-        "`hooks` names `percolation::FinalState`, `percolation` calls the `Hooks` trait",
-    ),
-    (
-        "engine::percolation",
-        "error ↔ simulate",
-        "`error` reads `simulate::Context`, `simulate` uses `error`",
-    ),
-];
+const KNOWN_CYCLES: &[(&str, &str, &str)] = &[];
 
 /// One module of the crate: its path below the crate root and its source.
 struct Module {

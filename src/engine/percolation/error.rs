@@ -2,7 +2,7 @@
 //! sphere (before any step), a time step too large for the stiffness, or a material so soft
 //! that the physical overlap passes the blow-up bound.
 
-use super::simulate::Context;
+use super::context::Context;
 use super::{BLOW_UP_OVERLAP_DF, release_position};
 use crate::engine::fine::FineState;
 use crate::engine::grid::BedGrid;

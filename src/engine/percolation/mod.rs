@@ -20,11 +20,13 @@
 //! Files: [`simulate`] (one fine's loop), [`flight`] (free-flight jumps), [`release`]
 //! (release points), [`error`] (why a run stops, with the cause named).
 
+mod context;
 mod error;
 pub mod flight;
 pub mod release;
 mod simulate;
 
+pub use super::fine::FinalState;
 pub use error::EngineError;
 pub use release::release_position;
 
@@ -72,27 +74,6 @@ impl Default for EngineSettings {
             exact_free_flight: true,
             retire: true,
             sample_interval_steps: 100,
-        }
-    }
-}
-
-/// Final state of a fine (§14.5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum FinalState {
-    /// At rest on the bed (retired at detection).
-    Trapped,
-    /// Centre below the bed bottom (retired at that moment).
-    Exited,
-    /// Still moving at `until`.
-    Free,
-}
-
-impl FinalState {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FinalState::Trapped => "trapped",
-            FinalState::Exited => "exited",
-            FinalState::Free => "free",
         }
     }
 }
@@ -245,7 +226,7 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
         let margin = (GRID_MARGIN_DL * scales.d_l).max(2.0 * law.reach());
         let grid = BedGrid::new(self.bed, self.params.fine_radius, margin);
         let [lx, ly, _] = self.bed.box_size;
-        let ctx = simulate::Context {
+        let ctx = context::Context {
             law: &law,
             grid: &grid,
             params: self.params,

@@ -1,43 +1,23 @@
 //! One fine's run from release to retirement or `until` (docs/physics.md §14.5): exact
 //! free-flight jumps, integrated contact steps, rest detection, and the observer's hooks.
 
+use super::context::Context;
 use super::error::{self, EngineError};
 use super::flight::{first_step_below, free_flight_steps, parabola};
 use super::release::release_position;
-use super::{BLOW_UP_OVERLAP_DF, EngineSettings, EngineStats, FinalState, FineRecord};
+use super::{BLOW_UP_OVERLAP_DF, EngineStats, FinalState, FineRecord};
 use crate::engine::adaptive;
 use crate::engine::fine::{ActiveContacts, FineState, MAX_CONTACTS};
-use crate::engine::grid::BedGrid;
 use crate::engine::hooks::{ContactStart, FineHooks, Flight, Frame, Step};
-use crate::engine::integrator::{StepParams, initial_forces, step_with};
+use crate::engine::integrator::{initial_forces, step_with};
 use crate::physics::contact::ContactLaw;
 use crate::scene::{Integrator, Scene};
 use glam::DVec3;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 /// Contact steps between two looks at the abort flag (cheap; bounds the wasted work after
 /// another fine blew up).
 const ABORT_CHECK_STEPS: u64 = 4096;
-
-/// Read-only constants of the run, shared by all fines.
-pub(super) struct Context<'a, L: ContactLaw> {
-    pub law: &'a L,
-    pub grid: &'a BedGrid,
-    pub params: StepParams,
-    pub settings: &'a EngineSettings,
-    pub seed: u64,
-    pub box_xy: [f64; 2],
-    pub z_release: f64,
-    pub top: f64,
-    pub bottom: f64,
-    pub steps: u64,
-    pub until: f64,
-    pub window_steps: u64,
-    pub rest_radius: f64,
-    pub blow_up_overlap: f64,
-    /// Set when some fine failed: the others stop early instead of finishing a doomed run.
-    pub abort: AtomicBool,
-}
 
 /// Simulate fine `index` from release to retirement or `until`, observed by `hooks`.
 pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
