@@ -1,5 +1,7 @@
 //! Records the git commit the binary is built from, for the provenance of every report
-//! (`PERCOLATE_GIT_COMMIT`, empty outside a git checkout or without git).
+//! (`PERCOLATE_GIT_COMMIT`, empty outside a git checkout or without git). "-dirty" means the
+//! files the binary is built from differ from the commit; outputs such as the committed
+//! `reports/paper/` do not count, since every rerun rewrites them.
 
 use std::process::Command;
 
@@ -13,7 +15,18 @@ fn git(args: &[&str]) -> Option<String> {
 fn main() {
     let commit = git(&["rev-parse", "HEAD"]).unwrap_or_default();
     let dirty = !commit.is_empty()
-        && git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+        && git(&[
+            "status",
+            "--porcelain",
+            "--untracked-files=no",
+            "--",
+            "src",
+            "grammar",
+            "Cargo.toml",
+            "Cargo.lock",
+            "build.rs",
+        ])
+        .is_some_and(|s| !s.is_empty());
     let text = if dirty {
         format!("{commit}-dirty")
     } else {
