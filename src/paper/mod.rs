@@ -472,8 +472,9 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
     .join(", ");
     let _ = writeln!(
         md,
-        "\nStage code versions: {versions}, measurements v{}. percolate {}{}.\n",
+        "\nStage code versions: {versions}, measurements v{}, adaptive scheme r{}. percolate {}{}.\n",
         K::PercolationMeasure(crate::scene::Measure::Collisions).version(),
+        crate::pipeline::ADAPTIVE_REVISION,
         crate::report::provenance::version(),
         crate::report::provenance::git_commit().map_or(String::new(), |c| format!(", commit {c}"))
     );

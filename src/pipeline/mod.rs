@@ -21,7 +21,7 @@ pub use key::StageKey;
 pub use progress::Progress;
 pub use provenance::{Provenance, shell_quote};
 pub use runner::{Runner, StageError, StageRecord};
-pub use stage::{Plan, PlannedStage, StageKind, plan_scene};
+pub use stage::{ADAPTIVE_REVISION, Plan, PlannedStage, StageKind, plan_scene};
 pub use store::Store;
 
 use std::path::PathBuf;

@@ -1,11 +1,21 @@
 //! The stages a scene can need, with their code versions, and the plan of a scenario.
 //!
 //! Bump a stage's `version` whenever its algorithm or output format changes: the key changes
-//! and old cache entries are simply never read again.
+//! and old cache entries are simply never read again. A change of the adaptive integrator
+//! bumps [`adaptive::REVISION`] instead, which only the runs that use it hash.
 
 use std::collections::HashMap;
 
-use crate::scene::{Experiment, Measure, Scene};
+use crate::engine::adaptive;
+use crate::scene::{Experiment, Integrator, Measure, Scene};
+
+/// The adaptive scheme's revision ([`adaptive::REVISION`]), for the provenance lines of the
+/// layers above the pipeline.
+pub const ADAPTIVE_REVISION: u32 = adaptive::REVISION;
+
+/// Factor of [`adaptive::REVISION`] in [`StageKind::key_version`] (far above any stage
+/// version, so two (version, revision) pairs never share a key version).
+pub const SCHEME_REVISION_STRIDE: u32 = 1000;
 
 use super::input::{self, StageInput};
 use super::key::StageKey;
@@ -59,6 +69,25 @@ impl StageKind {
             StageKind::Pair => 6,
             StageKind::Percolation => 8,
             StageKind::PercolationMeasure(_) => 3,
+        }
+    }
+
+    /// The version hashed into the stage's key: [`Self::version`], plus
+    /// [`SCHEME_REVISION_STRIDE`] × [`adaptive::REVISION`] for a pair or percolation run
+    /// integrated with the adaptive scheme. A change of the adaptive scheme recomputes the runs
+    /// that use it and keeps the keys (and cached tables) of the paper's fixed-step schemes,
+    /// which it does not touch.
+    pub fn key_version(&self, input: &StageInput) -> u32 {
+        let integrator = match input {
+            StageInput::Pair(scene) => scene.experiment.integrator(),
+            StageInput::Percolation(p) => p.scene.experiment.integrator(),
+            _ => None,
+        };
+        match integrator {
+            Some(Integrator::Adaptive { .. }) => {
+                self.version() + SCHEME_REVISION_STRIDE * adaptive::REVISION
+            }
+            _ => self.version(),
         }
     }
 
@@ -135,7 +164,7 @@ impl Plan {
         inputs: Vec<usize>,
     ) -> usize {
         let keys: Vec<StageKey> = inputs.iter().map(|&i| self.stages[i].key).collect();
-        let key = StageKey::of(kind.name(), kind.version(), &input, &keys);
+        let key = StageKey::of(kind.name(), kind.key_version(&input), &input, &keys);
         let index = *self.index.entry(key).or_insert_with(|| {
             self.stages.push(PlannedStage {
                 kind,

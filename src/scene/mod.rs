@@ -247,7 +247,7 @@ pub enum Integrator {
 
 impl Integrator {
     /// Tolerance of the default adaptive scheme: the error of e_eff (and the relative
-    /// energy error) of one impact, ≲ 0.6 × tolerance over the tested grid.
+    /// energy error) of one impact, ≲ 0.6 × tolerance over the tested grid (worst case 0.59).
     pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 }
 
@@ -284,6 +284,16 @@ pub enum Experiment {
 }
 
 impl Experiment {
+    /// The integrator of a pair or percolation experiment (`None` for the 1-D collision).
+    pub fn integrator(&self) -> Option<Integrator> {
+        match self {
+            Experiment::Collision { .. } => None,
+            Experiment::Pair { integrator, .. } | Experiment::Percolation { integrator, .. } => {
+                Some(*integrator)
+            }
+        }
+    }
+
     pub fn keyword(&self) -> &'static str {
         match self {
             Experiment::Collision { .. } => "collision",

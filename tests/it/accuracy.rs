@@ -218,9 +218,10 @@ fn worst_per_bounce(e: &[f64]) -> f64 {
 }
 
 /// Target: an elastic Hertz bounce (drop of d_l/2, impact at v_g) conserves energy to 1e-5
-/// per bounce, and loses rather than gains. Measured at the default tolerance: −8.7e-7 per
-/// bounce (second order: −1.0e-7 at tolerance 1e-5). The paper's scheme at the same dt:
-/// 3.6e-3 rms per bounce (issue); it must exceed 1e-4 here, so the test can fail.
+/// per bounce, and loses rather than gains. Measured at the default tolerance: 9.6e-9 per
+/// bounce at worst (8.7e-7 before the impact step was graded near the contact end). The
+/// paper's scheme at the same dt: 2.2e-3 per bounce at worst (3.6e-3 rms, issue); it must
+/// exceed 1e-4 here, so the test can fail.
 #[test]
 fn elastic_bounce_energy_within_1e_5_per_bounce() {
     let s = pair_scene(1e7, NormalSpec::Hertz, 1.0);
@@ -237,16 +238,16 @@ fn elastic_bounce_energy_within_1e_5_per_bounce() {
     assert!(sync > 1e-4, "{sync}");
 }
 
-/// Target (NOT MET at the default tolerance, hence ignored): no secular drift over 100
-/// elastic bounces, |E₁₀₀ − E₀| < 1e-5 E₀. The per-bounce error above is systematic (the
-/// located end of the contact cuts the fixed impact step), so it adds up: −8.7e-5 after 100
-/// bounces at tolerance 1e-4, −1.0e-5 at 1e-5.
+/// Target: no secular drift over 100 elastic bounces, |E₁₀₀ − E₀| < 1e-5 E₀. Measured at the
+/// default tolerance: −9.6e-7. Before the impact step was graded near the contact end
+/// (`adaptive::graded_step`) the fixed step cut at the located end lost a systematic
+/// −8.7e-7 per bounce, −8.7e-5 after 100 bounces, and this test failed.
 #[test]
-#[ignore]
 fn elastic_bounce_no_secular_drift_over_100_bounces() {
     let s = pair_scene(1e7, NormalSpec::Hertz, 1.0);
     let e = elastic_energies(&s, ADAPTIVE);
     let drift = ((e[100] - e[0]) / e[0]).abs();
+    println!("drift over 100 bounces {:+.3e}", (e[100] - e[0]) / e[0]);
     assert!(drift < 1e-5, "{drift}");
 }
 

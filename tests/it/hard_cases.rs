@@ -7,11 +7,11 @@ use glam::DVec3;
 use percolate::bed::Bed;
 use percolate::dsl::load_source;
 use percolate::engine::fine::FineState;
-use percolate::engine::hooks::{FineHooks, Frame, Hooks, Step};
+use percolate::engine::hooks::{ContactStart, FineHooks, Frame, Hooks, Step};
 use percolate::engine::percolation::{EngineError, EngineSettings, FinalState, run_percolation};
 use percolate::measure::energy::{EnergyRecorder, EnergyScales};
 use percolate::physics::params::PairConstants;
-use percolate::scene::{Experiment, Scene};
+use percolate::scene::{Experiment, Integrator, Scene};
 use std::path::Path;
 
 /// A percolation scene (glass, d_l = 4 mm, d_f = d_l/7) with the given contact block body,
@@ -78,6 +78,12 @@ struct Watch {
     high: f64,
     /// The energy error at each contact end, J (for the drift test).
     at_separation: Vec<f64>,
+    /// Per contact phase ended: (change of E over the phase, largest kinetic energy at an
+    /// onset in it, whether two spheres were touched at once), J.
+    impacts: Vec<(f64, f64, bool)>,
+    /// E − E_release when the current contact phase began, its largest onset kinetic
+    /// energy, and whether it had a two-sphere step.
+    phase: (f64, f64, bool),
     touching: bool,
     multi_contact_steps: u64,
     /// Periodic cell of the last in-contact step, and crossings seen while in contact.
@@ -90,18 +96,28 @@ impl FineHooks for Watch {
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         self.release = self.scales.energy(frame, fine);
     }
+    fn on_contact_start(&mut self, _frame: &Frame, start: &ContactStart, _fine: &FineState) {
+        let kinetic = 0.5 * self.scales.mass * start.v_before.length_squared();
+        self.phase.1 = self.phase.1.max(kinetic);
+    }
     fn on_step(&mut self, frame: &Frame, step: &Step, fine: &FineState) {
         let e = self.scales.energy(frame, fine) - self.release;
         self.low = self.low.min(e);
         self.high = self.high.max(e);
+        if step.contacts >= 2 {
+            self.multi_contact_steps += 1;
+            self.phase.2 = true;
+        }
         if self.touching && !step.touching {
             self.at_separation.push(e);
+            self.impacts
+                .push((e - self.phase.0, self.phase.1, self.phase.2));
+        }
+        if !step.touching {
+            self.phase = (e, 0.0, false);
         }
         self.touching = step.touching;
         self.steps += 1;
-        if step.contacts >= 2 {
-            self.multi_contact_steps += 1;
-        }
         let wrapped = frame.grid.wrap(fine.position);
         let l = fine.position - wrapped;
         let cell = (
@@ -130,6 +146,8 @@ impl Hooks for WatchAll {
             low: 0.0,
             high: 0.0,
             at_separation: Vec::new(),
+            impacts: Vec::new(),
+            phase: (0.0, 0.0, false),
             touching: false,
             multi_contact_steps: 0,
             cell: None,
@@ -153,12 +171,17 @@ const FRICTIONLESS_ELASTIC: &str = "normal = hertz  damping = restitution(1)";
 /// e_n = 1, no friction: every force is conservative, so E(t) = E_release exactly and the
 /// account is two-sided. Fines bounce for 100 t_g in the pores of a lattice (pores on the
 /// periodic boundaries), cross the boundary while in contact and touch two spheres at once.
-/// Bounds: the adaptive integrator loses ≈ 8.7e-7 of the impact energy per bounce
-/// (README, accuracy.rs), ≈ 1e-6 m_f g d_l per impact; at contact ends (complete
-/// impacts) no fine may be above its release energy by more than that, over the ≲ 100
-/// contacts of a fine the drift stays below 1e-3 m_f g d_l, and inside a contact the
-/// sub-step error may transiently reach 1e-4 m_f g d_l (measured: 2.2e-5; it cancels by
-/// the contact's end).
+/// Bounds, from the adaptive integrator's contract (accuracy.rs): a single-sphere elastic
+/// bounce changes E by ≤ 1e-8 of the impact energy (measured 9.6e-9), so each
+/// single-sphere contact phase here stays within 2e-7 m_f g d_l (the scheme before the
+/// graded impact step lost up to 9.5e-7 per bounce and fails this). A phase touching two
+/// spheres at once changes the step in the middle of the other contact, an O(h²) error of
+/// either sign: measured up to 5e-6 m_f g d_l (gains up to 2e-6; the earlier scheme lost up
+/// to 5e-6), bounded by the tolerance's share of the phase's impact energy (the error
+/// the tolerance sets for one impact). At contact ends no fine may be above its release
+/// energy by more than that share; inside a contact the sub-step error may transiently
+/// reach 1e-4 m_f g d_l (measured: 4.7e-5; it cancels by the contact's end); over the
+/// ≲ 100 contacts of a fine E stays within 1e-4 m_f g d_l of E_release.
 #[test]
 fn elastic_frictionless_fines_conserve_energy_across_the_boundary_and_in_pores() {
     let s = scene(FRICTIONLESS_ELASTIC, "10 MPa", 12, 100.0);
@@ -185,13 +208,48 @@ fn elastic_frictionless_fines_conserve_energy_across_the_boundary_and_in_pores()
             w.boundary_crossings,
             w.multi_contact_steps
         );
+        let tolerance = Integrator::DEFAULT_TOLERANCE;
+        let largest_impact = w.impacts.iter().map(|i| i.1).fold(0.0, f64::max);
         let gain_at_ends = w
             .at_separation
             .iter()
             .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-        assert!(gain_at_ends / unit < 1e-6, "fine {} gained energy", f.fine);
+        assert!(
+            gain_at_ends < tolerance * largest_impact,
+            "fine {} gained energy: {:.3e} m g d_l",
+            f.fine,
+            gain_at_ends / unit
+        );
+        for &(change, impact, two_spheres) in &w.impacts {
+            if two_spheres {
+                assert!(
+                    change.abs() < tolerance * impact,
+                    "fine {}: a two-sphere contact changed E by {:.3e} of its impact energy",
+                    f.fine,
+                    change / impact
+                );
+            } else {
+                assert!(
+                    change.abs() / unit < 2e-7,
+                    "fine {}: a single-sphere bounce changed E by {:.3e} m g d_l",
+                    f.fine,
+                    change / unit
+                );
+            }
+        }
+        let worst_two = w
+            .impacts
+            .iter()
+            .filter(|i| i.2)
+            .map(|i| i.0 / unit)
+            .fold(0.0, |a: f64, b| if b.abs() > a.abs() { b } else { a });
+        println!(
+            "  largest onset kinetic energy {:.3e} m g d_l; worst two-sphere change {:.3e}",
+            largest_impact / unit,
+            worst_two
+        );
         assert!(w.high / unit < 1e-4, "fine {}: in-contact excess", f.fine);
-        assert!(w.low / unit > -1e-3, "fine {} drifted", f.fine);
+        assert!(w.low / unit > -1e-4, "fine {} drifted", f.fine);
         crossings += w.boundary_crossings;
         multi += w.multi_contact_steps;
         assert_ne!(
