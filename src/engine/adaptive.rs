@@ -13,6 +13,9 @@
 //! - **Step size** from the local position error of Verlet, `h² |a₁ − a₀| / 6` (the h³ ȧ/6
 //!   Taylor term), kept below `tolerance · d_f`; a resting contact has `a₁ ≈ a₀` and takes the
 //!   whole remaining Δt in one sub-step, an impact takes many.
+//! - **Impacts** take a fixed sub-step τ/n from their contact time ([`impact_substeps`]),
+//!   graded near the contact's ends ([`graded_step`], docs/physics.md §7.3 item 4) so that no
+//!   fixed step is cut where the force law is not smooth.
 //! - **Contact end** (δ down to the law's separation overlap: 0, or −δ_c for JKR) and the onset
 //!   of a further contact are located by cubic Hermite interpolation of δ over the sub-step
 //!   and the sub-step is redone up to the event, so the cohesive and elastic forces act for
