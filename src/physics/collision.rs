@@ -9,7 +9,6 @@
 //! JKR). Energy argument (DMT): the reversal happens where the net force pulls inward,
 //! x < β^{2/3}, so the energy there is below its value at δ = 0 and can only decrease.
 
-use crate::physics::contact::damping::restitution::restitution_damping_coefficient;
 use crate::physics::contact::normal::{AnyNormal, NormalModel};
 use crate::physics::params::PairConstants;
 use crate::scene::{DampingSpec, NormalSpec, Scene};
@@ -109,15 +108,8 @@ impl NormalCollision {
         damping: Option<&DampingSpec>,
         mass: f64,
     ) -> Self {
-        let damping = match damping {
-            Some(DampingSpec::Restitution { restitution }) => restitution_damping_coefficient(
-                *restitution,
-                c.effective_modulus,
-                c.effective_radius,
-                mass,
-            ),
-            None => 0.0,
-        };
+        // The declared law's own C with this mass (its file's `DescribeDamping`).
+        let damping = damping.map_or(0.0, |d| d.collision_coefficient(c, mass));
         NormalCollision {
             normal: AnyNormal::new(normal, c),
             stiffness: c.hertz_stiffness,
@@ -296,51 +288,54 @@ impl NormalCollision {
     }
 }
 
-/// The static normal law sampled at `overlaps` (no damping). Hertz and DMT: one `"loading"`
-/// branch over all overlaps (0 for δ ≤ 0). JKR: the `"loading"` branch for δ > 0 only (the
-/// force jumps to −(8/3)πσR at first touch) and the `"unloading"` branch of an existing
-/// contact for every δ > −δ_c, down to separation at the pull-off force −3πσR (§2.4).
+/// The static normal law sampled at `overlaps` (no damping). A law whose contact breaks at
+/// δ = 0 (Hertz, DMT): one `"loading"` branch over all overlaps (0 for δ ≤ 0). A law with
+/// hysteresis, whose existing contact persists below δ = 0 (JKR, down to −δ_c): the
+/// `"loading"` branch for δ > 0 only (the JKR force jumps to −(8/3)πσR at first touch) and
+/// the `"unloading"` branch of an existing contact for every δ it persists at, down to
+/// separation at the pull-off force (−3πσR for JKR, §2.4).
 pub fn force_curve(scene: &Scene, overlaps: &[f64]) -> Vec<ForceSample> {
     let c = PairConstants::new(&scene.large, &scene.fine);
     let normal = AnyNormal::new(&scene.contact.normal, &c);
     let mut out = Vec::with_capacity(overlaps.len() * 2);
-    match normal {
-        AnyNormal::Jkr(jkr) => {
-            for &d in overlaps.iter().filter(|&&d| d > 0.0) {
-                out.push(ForceSample {
-                    overlap: d,
-                    force: jkr.elastic_force(d),
-                    branch: "loading",
-                });
-            }
-            for &d in overlaps.iter().filter(|&&d| jkr.touching(d, true)) {
-                out.push(ForceSample {
-                    overlap: d,
-                    force: jkr.elastic_force(d),
-                    branch: "unloading",
-                });
-            }
-        }
-        _ => {
-            for &d in overlaps {
-                out.push(ForceSample {
-                    overlap: d,
-                    force: normal.elastic_force(d),
-                    branch: "loading",
-                });
-            }
-        }
+    let sample = |d: f64, branch| ForceSample {
+        overlap: d,
+        force: normal.elastic_force(d),
+        branch,
+    };
+    if normal.separation_overlap() < 0.0 {
+        out.extend(
+            overlaps
+                .iter()
+                .filter(|&&d| d > 0.0)
+                .map(|&d| sample(d, "loading")),
+        );
+        out.extend(
+            overlaps
+                .iter()
+                .filter(|&&d| normal.touching(d, true))
+                .map(|&d| sample(d, "unloading")),
+        );
+    } else {
+        out.extend(overlaps.iter().map(|&d| sample(d, "loading")));
     }
     out
 }
 
-/// Cost against error of the solver: Hertz (Bo = 0) with this scene's e_n and E (m_eff), where
-/// e_eff = e_n exactly for every v0 (§3.4); error = max over a few speeds, for several rtol.
+/// Relative tolerance of the reference solve of [`accuracy_table`] for a damping law whose
+/// Hertz restitution depends on the speed: 10× below the table's tightest row.
+const ACCURACY_REFERENCE_RTOL: f64 = 1e-13;
+
+/// Cost against error of the solver: Hertz (Bo = 0) with this scene's damping and E (m_eff),
+/// where e_eff = e_n exactly for every v0 with constant-restitution damping (§3.4; a law
+/// without a speed-independent e_n is compared with a solve at [`ACCURACY_REFERENCE_RTOL`]);
+/// error = max over a few speeds, for several rtol.
 pub fn accuracy_table(scene: &Scene) -> Vec<AccuracyRow> {
     let c = PairConstants::new(&scene.large, &scene.fine);
-    let e_n = match scene.contact.damping {
-        Some(DampingSpec::Restitution { restitution }) => restitution,
-        None => 1.0,
+    // Undamped Hertz rebounds elastically (e_eff = 1, §3.4).
+    let e_n = match &scene.contact.damping {
+        Some(d) => d.hertz_restitution(),
+        None => Some(1.0),
     };
     let base = NormalCollision::from_parts(
         &c,
@@ -352,16 +347,22 @@ pub fn accuracy_table(scene: &Scene) -> Vec<AccuracyRow> {
         .iter()
         .map(|f| f * scene.scales.v_g)
         .collect();
+    let reference: Vec<f64> = speeds
+        .iter()
+        .map(|&v| {
+            e_n.unwrap_or_else(|| base.with_tolerance(ACCURACY_REFERENCE_RTOL).solve(v).e_eff)
+        })
+        .collect();
     [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
         .iter()
         .map(|&rtol| {
             let solver = base.with_tolerance(rtol);
             let start = Instant::now();
             let (mut steps, mut err) = (0usize, 0.0f64);
-            for &v in &speeds {
+            for (&v, &e_ref) in speeds.iter().zip(&reference) {
                 let s = solver.solve(v);
                 steps += s.steps;
-                err = err.max((s.e_eff - e_n).abs());
+                err = err.max((s.e_eff - e_ref).abs());
             }
             let n = speeds.len() as f64;
             AccuracyRow {

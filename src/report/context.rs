@@ -492,18 +492,9 @@ pub fn fmt_number(x: f64, digits: usize) -> String {
     }
 }
 
-/// Human text of a scene's normal law.
+/// Human text of a scene's normal law: its model file's label, numbers to 4 digits.
 pub fn normal_label(normal: &crate::scene::NormalSpec) -> String {
-    use crate::scene::NormalSpec;
-    match normal {
-        NormalSpec::Hertz => "hertz".into(),
-        NormalSpec::Dmt { surface_energy } => {
-            format!("dmt, σ = {} J/m²", fmt_number(*surface_energy, 4))
-        }
-        NormalSpec::Jkr { surface_energy } => {
-            format!("jkr, σ = {} J/m²", fmt_number(*surface_energy, 4))
-        }
-    }
+    normal.label(&|x| fmt_number(x, 4))
 }
 
 #[cfg(test)]

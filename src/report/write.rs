@@ -199,10 +199,9 @@ fn parameters_table(scenario: &Scenario) -> String {
         row.push(fmt_number(scene.scales.d_l, 4));
         row.push(fmt_number(scene.scales.d_f, 4));
         row.push(normal_label(&scene.contact.normal));
+        // The damping law's label from its model file, numbers to 4 digits.
         row.push(match &scene.contact.damping {
-            Some(crate::scene::DampingSpec::Restitution { restitution }) => {
-                format!("restitution({})", fmt_number(*restitution, 4))
-            }
+            Some(damping) => damping.label(&|x| fmt_number(x, 4)),
             None => "none".into(),
         });
         text += &format!("| {} |\n", row.join(" | "));

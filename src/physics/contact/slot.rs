@@ -11,6 +11,10 @@ pub trait FromSpec<Spec>: Sized {
     fn freeze(spec: &Spec, c: &PairConstants) -> Self;
 }
 
+/// How a report prints a number in a model's label (`report::context::fmt_number(x, 4)`):
+/// the physics layer does not format numbers, the report hands its formatter in.
+pub type NumberFormat<'a> = &'a dyn Fn(f64) -> String;
+
 /// A slot's models, one line each: `Spec variant => module::Type`. A line declares the
 /// model's file (`pub mod`, `pub use`) and the match arm that freezes that variant into the
 /// concrete type through [`FromSpec`], so the engine gets a monomorphised law; a variant

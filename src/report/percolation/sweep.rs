@@ -61,7 +61,6 @@ pub(super) fn grid(
 /// The SI unit of swept variable `name` when it is recognisably one of the scene's
 /// dimensional values at every point (Young's modulus, a diameter, a surface energy).
 pub(super) fn si_unit(scenario: &Scenario, name: &str) -> Option<&'static str> {
-    use crate::scene::NormalSpec;
     let matches = |value: &dyn Fn(&crate::scene::Scene) -> f64| {
         scenario.points.iter().all(|scene| {
             context::variable(scenario, scene.point, name).is_some_and(|x| {
@@ -74,9 +73,11 @@ pub(super) fn si_unit(scenario: &Scenario, name: &str) -> Option<&'static str> {
         Some("Pa")
     } else if matches(&|s| s.fine.diameter) || matches(&|s| s.large.diameter) {
         Some("m")
-    } else if matches(&|s| match s.contact.normal {
-        NormalSpec::Dmt { surface_energy } | NormalSpec::Jkr { surface_energy } => surface_energy,
-        NormalSpec::Hertz => f64::NAN,
+    } else if matches(&|s| {
+        s.contact
+            .normal
+            .cohesion()
+            .map_or(f64::NAN, |c| c.surface_energy)
     }) {
         Some("J/m²")
     } else {
@@ -372,13 +373,16 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
 /// line per law, next to the curves against the swept Bo (which, with `bond_dmt`, is the
 /// DMT value for both).
 pub(super) fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
-    use crate::scene::NormalSpec;
+    use crate::physics::contact::normal::dmt::DMT_PULL_OFF_FACTOR;
     let scenario = outputs.scenario;
+    // Only where some law's pull-off is not the DMT one that `bond_dmt` sweeps (JKR).
     if scenario.points.len() < 2
-        || !scenario
-            .points
-            .iter()
-            .any(|s| matches!(s.contact.normal, NormalSpec::Jkr { .. }))
+        || !scenario.points.iter().any(|s| {
+            s.contact
+                .normal
+                .cohesion()
+                .is_some_and(|c| c.pull_off_factor != DMT_PULL_OFF_FACTOR)
+        })
     {
         return Ok(());
     }
@@ -396,15 +400,10 @@ pub(super) fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) -> Result
         let weight = scene.fine.density * std::f64::consts::PI / 6.0
             * scene.fine.diameter.powi(3)
             * scene.scales.g;
-        let (law, pull_off) = match scene.contact.normal {
-            NormalSpec::Dmt { surface_energy } => {
-                ("DMT", 4.0 * std::f64::consts::PI * surface_energy * r_eff)
-            }
-            NormalSpec::Jkr { surface_energy } => {
-                ("JKR", 3.0 * std::f64::consts::PI * surface_energy * r_eff)
-            }
-            NormalSpec::Hertz => ("Hertz", 0.0),
-        };
+        // The law's name and pull-off k π σ r_eff from its model file (0 without cohesion).
+        let normal = &scene.contact.normal;
+        let pull_off = normal.cohesion().map_or(0.0, |c| c.pull_off_force(r_eff));
+        let law = normal.name();
         let err = inv_err.as_ref().map_or(f64::NAN, |e| e[p]);
         match lines.iter_mut().find(|(l, _)| *l == law) {
             Some((_, pts)) => pts.push((pull_off / weight, inv[p], err)),

@@ -1,13 +1,78 @@
 //! Damping slot: the normal dashpot coefficient η_n(δ) (docs/physics.md §3).
+//!
+//! One file per law; each implements [`DampingModel`], `FromSpec` and [`DescribeDamping`]
+//! (its report label and what the 1-D two-body collision solve needs), read through
+//! `DampingSpec::label`, `DampingSpec::collision_coefficient` and
+//! `DampingSpec::hertz_restitution`, generated from the slot's list.
 
-use super::slot::slot_models;
+use super::slot::{NumberFormat, slot_models};
+use crate::physics::params::PairConstants;
 use crate::scene::DampingSpec;
 
-// The slot's models, one line each: `DampingSpec` variant => module::Type (`slot_models!`
-// in slot.rs generates `pub mod`, `DampingVisitor`, `freeze` and `freeze_optional`).
-slot_models! {
-    DampingSpec => DampingModel, visitor DampingVisitor, none NoDamping;
+/// The slot's models, one line each: `DampingSpec` variant => module::Type. Passes the list
+/// to [`slot_models!`](super::slot::slot_models) (`pub mod`, `DampingVisitor`, `freeze`,
+/// `freeze_optional`) and generates the `DampingSpec` methods that forward to each model's
+/// [`DescribeDamping`].
+macro_rules! damping_models {
+    ($($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
+        slot_models! {
+            DampingSpec => DampingModel, visitor DampingVisitor, none NoDamping;
+            $($variant => $module::$model),+
+        }
+
+        /// What the reports and the 1-D collision solve read of a declared damping law:
+        /// each model's [`DescribeDamping`].
+        impl DampingSpec {
+            /// The report text of the declared law, e.g. `restitution(0.8)`, its numbers
+            /// printed by `number`.
+            pub fn label(&self, number: NumberFormat) -> String {
+                match self {
+                    $(DampingSpec::$variant { .. } => {
+                        <$model as DescribeDamping>::label(self, number)
+                    })+
+                }
+            }
+            /// C of `η_n = C δ^{1/4}` for a body of mass `mass` (see
+            /// [`DescribeDamping::collision_coefficient`]), N s m^-5/4.
+            pub fn collision_coefficient(&self, c: &PairConstants, mass: f64) -> f64 {
+                match self {
+                    $(DampingSpec::$variant { .. } => {
+                        <$model as DescribeDamping>::collision_coefficient(self, c, mass)
+                    })+
+                }
+            }
+            /// e_eff of a Hertz impact when it is the same at every speed (see
+            /// [`DescribeDamping::hertz_restitution`]).
+            pub fn hertz_restitution(&self) -> Option<f64> {
+                match self {
+                    $(DampingSpec::$variant { .. } => {
+                        <$model as DescribeDamping>::hertz_restitution(self)
+                    })+
+                }
+            }
+        }
+    };
+}
+
+damping_models! {
     Restitution => restitution::Restitution,
+}
+
+/// What a damping law says about itself outside the contact law, from its declared spec:
+/// the reports' text and the dashpot of the 1-D two-body collision solve. One impl per
+/// model file, next to its `FromSpec`; `spec` is the model's own variant (the generated
+/// `DampingSpec` methods dispatch on it), so a variant without an impl does not compile.
+pub trait DescribeDamping {
+    /// Report text of the declared law (the parameter table), its numbers printed by `number`.
+    fn label(spec: &DampingSpec, number: NumberFormat) -> String;
+    /// C of `η_n = C δ^{1/4}` in the 1-D collision of a body of mass `mass` with a fixed
+    /// wall, the form the solve integrates (docs/physics.md §3, §12): the two-body collision
+    /// uses the reduced mass m_eff, a fine against a frozen sphere m_f (§14.2), N s m^-5/4.
+    fn collision_coefficient(spec: &DampingSpec, c: &PairConstants, mass: f64) -> f64;
+    /// Effective restitution of a Hertz impact when it is the same at every impact speed
+    /// (§3.4), the exact reference of the solver-accuracy table; `None` when it depends on
+    /// the speed (the table then compares with a tighter solve).
+    fn hertz_restitution(spec: &DampingSpec) -> Option<f64>;
 }
 
 /// A normal damping law: `F_damp = −η_n(δ) v_n`.

@@ -1,8 +1,8 @@
 //! Constant-restitution damping `η_n = C δ^{1/4}` (docs/physics.md §3.1, §14.3): built from the
 //! Hertz stiffness for every normal law, so cohesion does not change the dashpot.
 
-use super::DampingModel;
-use crate::physics::contact::slot::FromSpec;
+use super::{DampingModel, DescribeDamping};
+use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::physics::params::PairConstants;
 use crate::scene::DampingSpec;
 
@@ -37,22 +37,46 @@ pub struct Restitution {
     pub coefficient: f64,
 }
 
+/// e_n of this model's own spec (the damping dispatch hands each model its own variant).
+fn restitution(spec: &DampingSpec) -> f64 {
+    // Irrefutable while the slot has one model; a second one makes the `else` reachable.
+    #[allow(irrefutable_let_patterns)]
+    let DampingSpec::Restitution { restitution } = *spec else {
+        unreachable!("the damping dispatch hands each model its own spec")
+    };
+    restitution
+}
+
 impl FromSpec<DampingSpec> for Restitution {
     /// Against a frozen sphere C uses the fine's mass m_f (docs/physics.md §14.2).
     fn freeze(spec: &DampingSpec, c: &PairConstants) -> Self {
-        // Irrefutable while the slot has one model; a second one makes the `else` reachable.
-        #[allow(irrefutable_let_patterns)]
-        let DampingSpec::Restitution { restitution } = *spec else {
-            unreachable!("the damping dispatch hands each model its own spec")
-        };
         Restitution {
             coefficient: restitution_damping_coefficient(
-                restitution,
+                restitution(spec),
                 c.effective_modulus,
                 c.effective_radius,
                 c.fine_mass,
             ),
         }
+    }
+}
+
+impl DescribeDamping for Restitution {
+    fn label(spec: &DampingSpec, number: NumberFormat) -> String {
+        format!("restitution({})", number(restitution(spec)))
+    }
+    /// The same C as the 3-D law, with the collision's mass (m_eff two-body, §14.2).
+    fn collision_coefficient(spec: &DampingSpec, c: &PairConstants, mass: f64) -> f64 {
+        restitution_damping_coefficient(
+            restitution(spec),
+            c.effective_modulus,
+            c.effective_radius,
+            mass,
+        )
+    }
+    /// e_n itself: C is chosen so that a Hertz impact rebounds at e_n whatever its speed (§3.4).
+    fn hertz_restitution(spec: &DampingSpec) -> Option<f64> {
+        Some(restitution(spec))
     }
 }
 

@@ -1,16 +1,19 @@
 //! DMT: Hertz plus a constant pull-off inside the contact (docs/physics.md §2.2).
 
-use super::NormalModel;
-use crate::physics::contact::slot::FromSpec;
+use super::{Cohesion, DescribeNormal, NormalModel};
+use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::scene::NormalSpec;
 use super::hertz::{hertz_contact_radius, hertz_force, hertz_potential};
 use crate::physics::params::PairConstants;
 use std::f64::consts::PI;
 
+/// k of the DMT pull-off force `F_c = k π σ r_eff` (§2.2).
+pub const DMT_PULL_OFF_FACTOR: f64 = 4.0;
+
 /// DMT pull-off force `F_c = 4π σ r_eff` (§2.2), N.
 #[inline]
 pub fn dmt_pull_off_force(surface_energy: f64, effective_radius: f64) -> f64 {
-    4.0 * PI * surface_energy * effective_radius
+    DMT_PULL_OFF_FACTOR * PI * surface_energy * effective_radius
 }
 
 /// DMT elastic force `F_ne = K δ^{3/2} − F_c` for δ > 0, 0 for δ ≤ 0 (jump of F_c at δ = 0, §2.2).
@@ -55,12 +58,30 @@ impl Dmt {
     }
 }
 
+/// σ of this model's own spec (the normal dispatch hands each model its own variant).
+fn surface_energy(spec: &NormalSpec) -> f64 {
+    let NormalSpec::Dmt { surface_energy } = *spec else {
+        unreachable!("the normal dispatch hands each model its own spec")
+    };
+    surface_energy
+}
+
 impl FromSpec<NormalSpec> for Dmt {
     fn freeze(spec: &NormalSpec, c: &PairConstants) -> Self {
-        let NormalSpec::Dmt { surface_energy } = *spec else {
-            unreachable!("the normal dispatch hands each model its own spec")
-        };
-        Dmt::new(c, surface_energy)
+        Dmt::new(c, surface_energy(spec))
+    }
+}
+
+impl DescribeNormal for Dmt {
+    const NAME: &'static str = "DMT";
+    fn label(spec: &NormalSpec, number: NumberFormat) -> String {
+        format!("dmt, σ = {} J/m²", number(surface_energy(spec)))
+    }
+    fn cohesion(spec: &NormalSpec) -> Option<Cohesion> {
+        Some(Cohesion {
+            surface_energy: surface_energy(spec),
+            pull_off_factor: DMT_PULL_OFF_FACTOR,
+        })
     }
 }
 

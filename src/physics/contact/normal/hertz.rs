@@ -1,7 +1,7 @@
 //! Hertz: `F_ne = K δ^{3/2}` (docs/physics.md §2.1).
 
-use super::NormalModel;
-use crate::physics::contact::slot::FromSpec;
+use super::{Cohesion, DescribeNormal, NormalModel};
+use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::scene::NormalSpec;
 use crate::physics::params::PairConstants;
 
@@ -55,6 +55,16 @@ impl FromSpec<NormalSpec> for Hertz {
             unreachable!("the normal dispatch hands each model its own spec")
         };
         Hertz::new(c)
+    }
+}
+
+impl DescribeNormal for Hertz {
+    const NAME: &'static str = "Hertz";
+    fn label(_spec: &NormalSpec, _number: NumberFormat) -> String {
+        "hertz".into()
+    }
+    fn cohesion(_spec: &NormalSpec) -> Option<Cohesion> {
+        None
     }
 }
 

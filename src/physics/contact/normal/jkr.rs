@@ -1,7 +1,7 @@
 //! JKR in the LAMMPS convention (docs/physics.md §2.4), E ≡ E_eff, R ≡ r_eff.
 
-use super::NormalModel;
-use crate::physics::contact::slot::FromSpec;
+use super::{Cohesion, DescribeNormal, NormalModel};
+use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::scene::NormalSpec;
 use crate::physics::params::PairConstants;
 use std::f64::consts::PI;
@@ -69,10 +69,13 @@ pub fn jkr_potential(overlap: f64, r: f64, e: f64, sigma: f64) -> f64 {
     jkr_energy_of_radius(a, r, e, sigma) - jkr_energy_of_radius(a0, r, e, sigma)
 }
 
+/// k of the JKR pull-off force `F_c,JKR = k π σ R` (§2.4).
+pub const JKR_PULL_OFF_FACTOR: f64 = 3.0;
+
 /// JKR pull-off force `F_c,JKR = 3πσR` (§2.4), N.
 #[inline]
 pub fn jkr_pull_off_force(sigma: f64, r: f64) -> f64 {
-    3.0 * PI * sigma * r
+    JKR_PULL_OFF_FACTOR * PI * sigma * r
 }
 
 /// Separation overlap magnitude `δ_c = (3π²σ²R/(16E²))^{1/3}` (LAMMPS `pulloff_distance`, §2.4).
@@ -109,12 +112,30 @@ impl Jkr {
     }
 }
 
+/// σ of this model's own spec (the normal dispatch hands each model its own variant).
+fn surface_energy(spec: &NormalSpec) -> f64 {
+    let NormalSpec::Jkr { surface_energy } = *spec else {
+        unreachable!("the normal dispatch hands each model its own spec")
+    };
+    surface_energy
+}
+
 impl FromSpec<NormalSpec> for Jkr {
     fn freeze(spec: &NormalSpec, c: &PairConstants) -> Self {
-        let NormalSpec::Jkr { surface_energy } = *spec else {
-            unreachable!("the normal dispatch hands each model its own spec")
-        };
-        Jkr::new(c, surface_energy)
+        Jkr::new(c, surface_energy(spec))
+    }
+}
+
+impl DescribeNormal for Jkr {
+    const NAME: &'static str = "JKR";
+    fn label(spec: &NormalSpec, number: NumberFormat) -> String {
+        format!("jkr, σ = {} J/m²", number(surface_energy(spec)))
+    }
+    fn cohesion(spec: &NormalSpec) -> Option<Cohesion> {
+        Some(Cohesion {
+            surface_energy: surface_energy(spec),
+            pull_off_factor: JKR_PULL_OFF_FACTOR,
+        })
     }
 }
 

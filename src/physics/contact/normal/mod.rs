@@ -3,14 +3,18 @@
 //! One file per law; each implements [`NormalModel`] and [`FromSpec`]. The frozen law gets
 //! the concrete type through `freeze`; [`AnyNormal`] is the same choice as a value, for the
 //! code that evaluates the law outside the inner loop (collision solve, stability, energy).
+//! What the reports say about a declared law (its name, label and cohesion) is
+//! [`DescribeNormal`], implemented in the same file, and read through `NormalSpec::name`,
+//! `NormalSpec::label` and `NormalSpec::cohesion`, generated from the same list.
 
-use super::slot::{FromSpec, slot_models};
+use super::slot::{FromSpec, NumberFormat, slot_models};
 use crate::physics::params::PairConstants;
 use crate::scene::NormalSpec;
 
 /// The slot's models, one line each: `NormalSpec` variant => module::Type. Passes the list to
 /// [`slot_models!`](super::slot::slot_models) (`pub mod`, `NormalVisitor`, `freeze`) and
-/// builds [`AnyNormal`] from it, the runtime choice used outside the inner loop.
+/// builds [`AnyNormal`] from it, the runtime choice used outside the inner loop, and the
+/// `NormalSpec` methods that forward to each model's [`DescribeNormal`].
 macro_rules! normal_models {
     ($($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
         slot_models! {
@@ -30,6 +34,31 @@ macro_rules! normal_models {
                     $(NormalSpec::$variant { .. } => {
                         AnyNormal::$variant(FromSpec::freeze(spec, constants))
                     })+
+                }
+            }
+        }
+
+        /// What the reports say about a declared law: each model's [`DescribeNormal`].
+        impl NormalSpec {
+            /// The law's name in figure legends (`"Hertz"`, `"DMT"`, `"JKR"`).
+            pub fn name(&self) -> &'static str {
+                match self {
+                    $(NormalSpec::$variant { .. } => <$model as DescribeNormal>::NAME,)+
+                }
+            }
+            /// The report text of the declared law, e.g. `dmt, σ = 0.003 J/m²`, its numbers
+            /// printed by `number`.
+            pub fn label(&self, number: NumberFormat) -> String {
+                match self {
+                    $(NormalSpec::$variant { .. } => {
+                        <$model as DescribeNormal>::label(self, number)
+                    })+
+                }
+            }
+            /// The law's cohesion; `None` for a non-cohesive law.
+            pub fn cohesion(&self) -> Option<Cohesion> {
+                match self {
+                    $(NormalSpec::$variant { .. } => <$model as DescribeNormal>::cohesion(self),)+
                 }
             }
         }
@@ -78,6 +107,36 @@ normal_models! {
     Hertz => hertz::Hertz,
     Dmt => dmt::Dmt,
     Jkr => jkr::Jkr,
+}
+
+/// What a normal law says about itself outside the contact law, from its declared spec:
+/// the reports' text and the cohesion they plot. One impl per model file, next to its
+/// `FromSpec`; `spec` is the model's own variant (the generated `NormalSpec` methods
+/// dispatch on it), so a variant without an impl does not compile.
+pub trait DescribeNormal {
+    /// Name in figure legends and per-law lines (`"Hertz"`, `"DMT"`, `"JKR"`).
+    const NAME: &'static str;
+    /// Report text of the declared law (parameter tables, figure titles), its numbers
+    /// printed by `number`.
+    fn label(spec: &NormalSpec, number: NumberFormat) -> String;
+    /// The law's cohesion; `None` for a non-cohesive law.
+    fn cohesion(spec: &NormalSpec) -> Option<Cohesion>;
+}
+
+/// The cohesion of a normal law: surface energy and pull-off relation (docs/physics.md §2.2–§2.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cohesion {
+    /// σ, J/m².
+    pub surface_energy: f64,
+    /// k of the pull-off force `F_c = k π σ r_eff`: 4 for DMT (§2.2), 3 for JKR (§2.4).
+    pub pull_off_factor: f64,
+}
+
+impl Cohesion {
+    /// Pull-off force `F_c = k π σ r_eff`, N (the frozen law's `pull_off_force`).
+    pub fn pull_off_force(&self, effective_radius: f64) -> f64 {
+        self.pull_off_factor * std::f64::consts::PI * self.surface_energy * effective_radius
+    }
 }
 
 /// A normal elastic/cohesive law of the fine–large contact.
