@@ -1,13 +1,17 @@
 //! The worked example of "adding a contact model" (README): the constant-torque rolling
 //! resistance `rolling = constant(friction = μ_r)` (Ai et al. 2011, model A;
 //! docs/physics.md §5.1), reached only through its registry row, and the registry's own
-//! contracts (every row builds its own spec; defaults exist once).
+//! contracts (every row builds its own spec and describes itself; defaults exist once).
 
 use glam::DVec3;
-use percolate::dsl::{self, registry};
+use percolate::dsl;
+use percolate::dsl::registry::{self, Slot};
+use percolate::physics::collision::NormalCollision;
+use percolate::physics::contact::normal::{AnyNormal, NormalModel};
 use percolate::physics::contact::visit_contact_law;
 use percolate::physics::contact::{ContactLaw, ContactOutput, ContactVisitor, Kinematics};
 use percolate::physics::params::PairConstants;
+use percolate::report::context::{fmt_number, normal_label};
 use percolate::scene::{DEFAULT_Z0_DL, Measure, RollingSpec, Scene};
 use std::path::Path;
 
@@ -277,37 +281,44 @@ fn rolling_fine_decelerates_at_five_sevenths_of_model_a() {
     assert!(max_slip < 2e-2 * v0, "slip {max_slip} with v0 {v0}");
 }
 
+/// The scene of a pair with registry row `m` in its slot, its required parameters (and the
+/// first way to set the cohesion) given as 0.5; a Hertz normal law unless `m` is one, and a
+/// tangential model under a twisting one (which is frozen only with friction).
+fn row_scene(m: &registry::Model) -> Scene {
+    let args: Vec<String> = m
+        .params
+        .iter()
+        .filter(|k| k.required || m.one_of.first() == Some(&k.name))
+        .map(|k| format!("{} = 0.5", k.name))
+        .collect();
+    let value = if args.is_empty() {
+        m.name.to_string()
+    } else {
+        format!("{}({})", m.name, args.join(", "))
+    };
+    let slot = m.slot().keyword();
+    let mut contact = format!("{slot} = {value}");
+    if slot != "normal" {
+        contact.push_str("\n normal = hertz");
+    }
+    if slot == "twisting" {
+        contact.push_str("\n tangential = mindlin(friction = 0.1)");
+    }
+    scene_with(&contact)
+}
+
 /// Every contact model in the registry builds a spec of its own name (a row that built
 /// another model's spec, or fell back to Hertz, fails here).
 #[test]
 fn every_registered_model_builds_its_own_spec() {
     for m in registry::MODELS {
-        let args: Vec<String> = m
-            .params
-            .iter()
-            .filter(|k| k.required || m.one_of.first() == Some(&k.name))
-            .map(|k| format!("{} = 0.5", k.name))
-            .collect();
-        let value = if args.is_empty() {
-            m.name.to_string()
-        } else {
-            format!("{}({})", m.name, args.join(", "))
-        };
-        let slot = m.slot().keyword();
-        let mut contact = format!("{slot} = {value}");
-        if slot != "normal" {
-            contact.push_str("\n normal = hertz");
-        }
-        if slot == "twisting" {
-            contact.push_str("\n tangential = mindlin(friction = 0.1)");
-        }
-        let spec = scene_with(&contact).contact;
-        let built = match slot {
-            "normal" => serde_json::to_value(&spec.normal),
-            "damping" => serde_json::to_value(&spec.damping),
-            "tangential" => serde_json::to_value(&spec.tangential),
-            "rolling" => serde_json::to_value(&spec.rolling),
-            _ => serde_json::to_value(&spec.twisting),
+        let spec = row_scene(m).contact;
+        let built = match m.slot() {
+            Slot::Normal => serde_json::to_value(&spec.normal),
+            Slot::Damping => serde_json::to_value(&spec.damping),
+            Slot::Tangential => serde_json::to_value(&spec.tangential),
+            Slot::Rolling => serde_json::to_value(&spec.rolling),
+            Slot::Twisting => serde_json::to_value(&spec.twisting),
         }
         .unwrap();
         // Unit variants serialise as "Hertz", the others as {"Dmt": {…}}.
@@ -316,7 +327,129 @@ fn every_registered_model_builds_its_own_spec() {
             serde_json::Value::Object(o) => o.keys().next().unwrap().clone(),
             other => panic!("`{}` built {other}", m.name),
         };
-        assert_eq!(variant.to_lowercase(), m.name, "`{value}` built {built}");
+        assert_eq!(variant.to_lowercase(), m.name, "`{}` built {built}", m.name);
+    }
+}
+
+/// How the reports print a label's numbers (`report::context::fmt_number(x, 4)`).
+fn report_number(x: f64) -> String {
+    fmt_number(x, 4)
+}
+
+/// What a model says about itself outside the contact law lives in its own file
+/// (`DescribeNormal`, `DescribeDamping`), so a new row needs no edit of the reports or the
+/// collision solve. For every normal and damping row of the registry: its report label
+/// names the row; a normal law's cohesion is the frozen law's own pull-off, and gives back
+/// the Bond number the row was given; a damping law's collision C is the frozen 3-D law's
+/// dashpot at m = m_f, and its Hertz restitution is what the 1-D solve rebounds at.
+/// Tangential, rolling and twisting models have nothing to describe outside the law.
+#[test]
+fn every_registered_model_describes_itself() {
+    let mut names = Vec::new();
+    for m in registry::MODELS {
+        let scene = row_scene(m);
+        let c = PairConstants::new(&scene.large, &scene.fine);
+        match m.slot() {
+            Slot::Normal => {
+                let normal = &scene.contact.normal;
+                let label = normal.label(&report_number);
+                assert!(label.starts_with(m.name), "`{}` labelled `{label}`", m.name);
+                assert_eq!(
+                    normal_label(normal),
+                    label,
+                    "the report prints the model's label"
+                );
+                names.push(normal.name());
+                // Against the frozen law: pull-off k π σ r_eff, 0 without cohesion.
+                let frozen = AnyNormal::new(normal, &c).pull_off_force();
+                match normal.cohesion() {
+                    None => assert_eq!(frozen, 0.0, "`{}`: no cohesion, but a pull-off", m.name),
+                    Some(cohesion) => {
+                        // Same k π σ r_eff products: equal to round-off (a few ulp).
+                        let f = cohesion.pull_off_force(c.effective_radius);
+                        assert!(
+                            (f - frozen).abs() <= 1e-14 * frozen,
+                            "`{}`: {f} vs {frozen}",
+                            m.name
+                        );
+                        // `bond = 0.5` is the pull-off over the weight (§2.3, §2.4).
+                        let bond = f / (c.fine_mass * scene.scales.g);
+                        assert!((bond - 0.5).abs() < 1e-13, "`{}`: Bo = {bond}", m.name);
+                        assert!(
+                            label.contains(&report_number(cohesion.surface_energy)),
+                            "{label}"
+                        );
+                    }
+                }
+            }
+            Slot::Damping => {
+                let damping = scene.contact.damping.as_ref().unwrap();
+                let label = damping.label(&report_number);
+                assert!(label.starts_with(m.name), "`{}` labelled `{label}`", m.name);
+                // The 3-D law against a frozen sphere uses m_f (§14.2): its dashpot at two
+                // overlaps is C δ^{1/4} with the collision's C at m = m_f (same formula:
+                // equal to round-off).
+                let coefficient = damping.collision_coefficient(&c, c.fine_mass);
+                for overlap in [1e-7, 3e-6] {
+                    let mut k = kinematics(overlap, DVec3::Z, DVec3::ZERO, 1e-7);
+                    k.velocity = -0.01 * DVec3::Z;
+                    let eta = visit_contact_law(&scene, Once(k)).normal_damping;
+                    let expected = coefficient * overlap.powf(0.25);
+                    assert!(
+                        (eta - expected).abs() <= 1e-12 * expected,
+                        "`{}` at δ = {overlap:e}: η_n = {eta:e}, C δ^1/4 = {expected:e}",
+                        m.name
+                    );
+                }
+                // A Hertz impact (the row's scene is Hertz) rebounds at the stated e at
+                // every speed; the solver's default rtol 1e-10 gives |Δe| ~ 1e-9
+                // (`solver_accuracy`), 1e-6 leaves margin.
+                if let Some(e) = damping.hertz_restitution() {
+                    let collision = NormalCollision::from_scene(&scene);
+                    for v0 in [0.1, 1.0, 3.0].map(|f| f * scene.scales.v_g) {
+                        let e_eff = collision.solve(v0).e_eff;
+                        assert!(
+                            (e_eff - e).abs() < 1e-6,
+                            "`{}` at {v0}: {e_eff} vs {e}",
+                            m.name
+                        );
+                    }
+                }
+            }
+            Slot::Tangential | Slot::Rolling | Slot::Twisting => {}
+        }
+    }
+    // Each normal law has its own line in the per-law figures.
+    let mut distinct = names.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), names.len(), "{names:?}");
+}
+
+/// The report text of every law is today's, byte for byte (parameter tables, figure titles).
+#[test]
+fn model_labels_are_the_report_text() {
+    let labels = [
+        ("normal = hertz", "hertz", "none"),
+        (
+            "normal = dmt(surface_energy = 0.003 J/m^2)\n damping = restitution(0.8)",
+            "dmt, σ = 0.003 J/m²",
+            "restitution(0.8)",
+        ),
+        (
+            "normal = jkr(surface_energy = 1.23456e-5 J/m^2)\n damping = restitution(0.123456)",
+            "jkr, σ = 1.235e-5 J/m²",
+            "restitution(0.1235)",
+        ),
+    ];
+    for (contact, normal, damping) in labels {
+        let spec = scene_with(contact).contact;
+        assert_eq!(spec.normal.label(&report_number), normal);
+        let damping_label = spec
+            .damping
+            .as_ref()
+            .map_or("none".into(), |d| d.label(&report_number));
+        assert_eq!(damping_label, damping);
     }
 }
 
