@@ -526,5 +526,14 @@ fn largest_overlap_per_point_is_published_and_physical() {
     let bound = d / s.scales.d_f;
     println!("max overlap {:.4} d_f, bound {bound:.4} d_f", v[0]);
     assert!(v[0] > 1e-4 && v[0] < bound, "{v:?} {bound}");
+    // The report's caveat past the study's 1 % bound: with the (default) adaptive scheme the
+    // overlap is the law's own, so the hint must not blame dt or suggest `adaptive`.
+    let md = std::fs::read_to_string(dir.join("out").join("report.md")).unwrap();
+    if v[0] > 0.01 {
+        assert!(md.contains("resolves each impact"), "{md}");
+        assert!(!md.contains("or dt is coarse"), "{md}");
+    } else {
+        assert!(!md.contains("exceeds 1 % of d_f"), "{md}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

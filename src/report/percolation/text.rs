@@ -5,6 +5,7 @@ use super::collisions::{impact_speeds, v_cr_fixed_vg};
 use super::sweep::map_axes;
 #[allow(unused_imports)]
 use super::*;
+use crate::scene::Integrator;
 
 /// The swept values of point `p` ("Bo = 8, mu = 0.1"), or the scenario name.
 pub(super) fn case(labels: &[(String, usize)], p: usize) -> String {
@@ -251,18 +252,37 @@ pub(super) fn caveats(outputs: &RunOutputs) -> Vec<String> {
     }
     // Fine–sphere overlaps past 1 % of d_f, the study's own bound (docs/physics.md §8): a
     // soft material or a coarse step; the run accepted them (below the 10 % stop).
-    let deep: Vec<String> = (0..n)
-        .filter_map(|p| {
-            let o = summary_value(outputs, sum::MAX_OVERLAP_DF, p);
-            (o.is_finite() && o > OVERLAP_BOUND_DF)
-                .then(|| format!("{} ({} d_f)", case(&labels, p), context::fmt_number(o, 3)))
-        })
-        .collect();
-    if !deep.is_empty() {
+    // With the adaptive scheme every impact is resolved (onset located, τ/142 sub-steps), so
+    // the overlap is the contact law's own at that impact speed: only a stiffer material
+    // lowers it. With a fixed step it may also be the step's.
+    let (mut deep_fixed, mut deep_adaptive) = (Vec::new(), Vec::new());
+    for p in 0..n {
+        let o = summary_value(outputs, sum::MAX_OVERLAP_DF, p);
+        if o.is_finite() && o > OVERLAP_BOUND_DF {
+            let text = format!("{} ({} d_f)", case(&labels, p), context::fmt_number(o, 3));
+            let adaptive = outputs.scenario.points.get(p).is_some_and(|s| {
+                matches!(s.experiment.integrator(), Some(Integrator::Adaptive { .. }))
+            });
+            if adaptive {
+                deep_adaptive.push(text);
+            } else {
+                deep_fixed.push(text);
+            }
+        }
+    }
+    if !deep_fixed.is_empty() {
         out.push(format!(
             "The largest fine–sphere overlap exceeds 1 % of d_f (the study's bound for the small-overlap contact laws) at {}: \
              the material is soft for Hertz's small-contact theory or dt is coarse; compare with a stiffer `young` or `integrator = adaptive`.",
-            deep.join("; ")
+            deep_fixed.join("; ")
+        ));
+    }
+    if !deep_adaptive.is_empty() {
+        out.push(format!(
+            "The largest fine–sphere overlap exceeds 1 % of d_f (the study's bound for the small-overlap contact laws) at {}: \
+             the adaptive integrator resolves each impact, so this is the contact law's overlap at the fastest impacts, not a step error \
+             (a smaller dt does not change it); the material is soft for Hertz's small-contact theory: compare with a stiffer `young`.",
+            deep_adaptive.join("; ")
         ));
     }
     // The per-fine energy account (`measure energy`): energy the integrator created.
