@@ -372,7 +372,7 @@ fn refresh<L: ContactLaw>(
 /// Sub-steps per contact time scale inside an impact at `tolerance` (error of e_eff and of
 /// the energy of one impact): the damping error of the scheme is second order, ≈ A (h/τ)².
 /// Over the 144-case test grid (tests/it/accuracy.rs) A is 0.4–1.2 (1.7 before the impact
-/// step was graded near contact ends); A = 2 keeps a margin of 1.7 over the worst case, so
+/// step was graded near contact ends); A = 3 keeps a margin of 2.5 over the worst case, so
 /// h = τ √(tol/A).
 pub fn impact_substeps(tolerance: f64) -> f64 {
     (IMPACT_ERROR_COEFFICIENT / tolerance)
@@ -396,7 +396,7 @@ const GRADE_FLOOR: f64 = 1e-3;
 /// The sub-step `h` (at most the impact step `h_i`) near the ends of a contact:
 /// `min(h, h_i √(d_mid / (K |v| h_i)))`, floored at [`GRADE_FLOOR`] `h_i`, with K =
 /// [`GRADE_STEPS`] and `d_mid` the distance of the overlap from its separation value
-/// (δ − δ_sep of the contact closest to its end, [`end_distance`]) predicted at the sub-step's
+/// (δ − δ_sep of the contact closest to its end, [`contact_extremes`]) predicted at the sub-step's
 /// midpoint from its rate.
 ///
 /// Why: the Hertz force δ^{3/2} (and the JKR curve at pull-off) is not smooth where the
@@ -421,25 +421,27 @@ fn graded_step(hi: f64, (distance, rate): (f64, f64), h: f64) -> f64 {
     hg
 }
 
-/// (δ − δ_sep, its rate dδ/dt) of the active contact closest to its end (∞ without one).
-fn end_distance<L: ContactLaw>(
+/// Over the active contacts: (δ − δ_sep, dδ/dt) of the one closest to its end (∞ without
+/// one), for [`graded_step`], and the largest overlap (−∞ without one).
+fn contact_extremes<L: ContactLaw>(
     s: &State<L::History>,
     cands: &Candidates,
     reach: f64,
     sep: f64,
-) -> (f64, f64) {
+) -> ((f64, f64), f64) {
     let mut closest = (f64::INFINITY, 0.0);
+    let mut deepest = f64::NEG_INFINITY;
     for &id in s.contacts.ids() {
         if let Some(c) = cands.centre(id) {
             let d = s.fine.position - c;
             let r = d.length();
-            let from_end = reach - r - sep;
-            if from_end < closest.0 {
-                closest = (from_end, -s.fine.velocity.dot(d / r));
+            deepest = deepest.max(reach - r);
+            if reach - r - sep < closest.0 {
+                closest = (reach - r - sep, -s.fine.velocity.dot(d / r));
             }
         }
     }
-    closest
+    (closest, deepest)
 }
 
 /// Start the fixed-step phase of an impact with the contact just made with sphere `c`.
@@ -606,7 +608,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
             h.min(h_max)
         };
         if impact {
-            let end = *ending.get_or_insert_with(|| end_distance::<L>(s, &cands, reach, sep));
+            let end = *ending.get_or_insert_with(|| contact_extremes::<L>(s, &cands, reach, sep).0);
             hs = graded_step(s.fine.impact_step, end, hs);
         }
         if margin.is_finite() {
@@ -695,17 +697,8 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         s.fine.impact_left -= hs;
         // The largest overlap, and the contact closest to its end for the next sub-step's
         // grading (recomputed after an event changes the contact set).
-        let mut closest = (f64::INFINITY, 0.0);
-        for &id in s.contacts.ids() {
-            if let Some(c) = cands.centre(id) {
-                let d = s.fine.position - c;
-                let r = d.length();
-                events.max_overlap = events.max_overlap.max(reach - r);
-                if reach - r - sep < closest.0 {
-                    closest = (reach - r - sep, -s.fine.velocity.dot(d / r));
-                }
-            }
-        }
+        let (closest, deepest) = contact_extremes::<L>(s, &cands, reach, sep);
+        events.max_overlap = events.max_overlap.max(deepest);
         ending = if event.is_some() { None } else { Some(closest) };
         match event {
             Some((k, true)) => {

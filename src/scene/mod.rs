@@ -247,7 +247,7 @@ pub enum Integrator {
 
 impl Integrator {
     /// Tolerance of the default adaptive scheme: the error of e_eff (and the relative
-    /// energy error) of one impact, ≲ 0.6 × tolerance over the tested grid (worst case 0.59).
+    /// energy error) of one impact, ≲ 0.6 × tolerance over the tested grid (worst case 0.38).
     pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 }
 
