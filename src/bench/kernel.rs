@@ -7,6 +7,7 @@
 //! - [`elastic_energy_drift`]: relative change of `½ m v² + m g z` over repeated elastic
 //!   bounces (Hertz, no damping, no friction), which is exactly conserved by the physics.
 
+use crate::engine::calibrate;
 use crate::engine::fine::{ActiveContacts, FineState};
 use crate::engine::integrator::{StepParams, initial_forces, step};
 use crate::physics::collision::NormalCollision;
@@ -111,11 +112,21 @@ pub fn impact_error(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactErr
 }
 
 /// Constants of a kernel run against the single sphere at the origin.
-fn step_params(scene: &Scene, dt: f64, integrator: Integrator, g: f64) -> StepParams {
+/// The adaptive impact steps are measured for the law ([`calibrate::impact_steps`]), as in
+/// the pair and percolation engines.
+fn step_params<L: ContactLaw>(
+    law: &L,
+    scene: &Scene,
+    dt: f64,
+    integrator: Integrator,
+    g: f64,
+) -> StepParams {
+    let p = StepParams::for_scene(scene, dt, integrator);
     StepParams {
         gravity: DVec3::new(0.0, 0.0, -g),
         cap_margin: None,
-        ..StepParams::for_scene(scene, dt, integrator)
+        impact_steps: calibrate::impact_steps(law, scene, &p),
+        ..p
     }
 }
 
@@ -130,7 +141,7 @@ struct Impact<'a> {
 impl ContactVisitor for Impact<'_> {
     type Output = f64;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> f64 {
-        let p = step_params(self.scene, self.dt, self.integrator, 0.0);
+        let p = step_params(&law, self.scene, self.dt, self.integrator, 0.0);
         let reach = p.fine_radius + p.sphere_radius;
         let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
         // Constant velocity until touch: the fine reaches δ = 0 at (1 + phase) Δt.
@@ -194,7 +205,7 @@ impl ContactVisitor for Bounce<'_> {
     type Output = ContactRun;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
         let g = self.scene.scales.g;
-        let p = step_params(self.scene, self.dt, self.integrator, g);
+        let p = step_params(&law, self.scene, self.dt, self.integrator, g);
         let reach = p.fine_radius + p.sphere_radius;
         let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
         let drop = 0.5 * self.scene.scales.d_l;
@@ -347,7 +358,7 @@ impl ContactVisitor for HeadOn<'_> {
     type Output = ContactRun;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
         let g = self.scene.scales.g;
-        let p = step_params(self.scene, self.dt, self.integrator, g);
+        let p = step_params(&law, self.scene, self.dt, self.integrator, g);
         let reach = p.fine_radius + p.sphere_radius;
         let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
         // Falling freely, the fine reaches δ = 0 at speed v0 after T = (1 + phase) Δt.

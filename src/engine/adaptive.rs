@@ -27,15 +27,16 @@
 //! order and controlled by the tolerance.
 
 use super::fine::{ActiveContacts, FineState, MAX_CONTACTS};
-use super::step::{StepEvents, StepParams};
+use super::step::{ImpactSteps, StepEvents, StepParams};
 use crate::physics::contact::{ContactLaw, Kinematics};
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 /// Revision of the scheme's trajectories, hashed into the keys of the pair and percolation
 /// stages that use it (`pipeline::stage`): bump it whenever a change moves any adaptive
-/// trajectory. 1: the impact step graded near contact ends ([`graded_step`]); 0 (implicit):
-/// the scheme before it.
-pub const REVISION: u32 = 1;
+/// trajectory. 2: the symmetric (trapezoidal) dashpot drift and the impact step measured
+/// per law and impact speed ([`super::calibrate`]), ungraded for damped laws; 1: the
+/// impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme before it.
+pub const REVISION: u32 = 2;
 
 /// Candidate spheres kept from one neighbour query (a fine among spheres 7× its size sees a
 /// handful; more is reported as overflow).
@@ -49,6 +50,8 @@ const GROWTH: f64 = 4.0;
 /// An event is located when δ is within this many R_f of its target (the force error it
 /// leaves is F_c × 1e-10 R_f: 1e-8 of the impact energy at Bo = 1000, 0.3 v_g).
 const EVENT_TOLERANCE_RF: f64 = 1e-10;
+/// Newton iterations of the symmetric drift (from the explicit drift's O(h²) guess).
+const DRIFT_ITERATIONS: usize = 2;
 
 /// Neighbour spheres of one query: id, centre (periodic image in the fine's frame).
 struct Candidates {
@@ -286,10 +289,18 @@ struct State<H: Copy> {
 
 /// One kick–drift–kick sub-step of length h. The conservative and tangential forces are
 /// velocity Verlet's; the normal dashpot contributes its exact impulse along the overlap path
-/// (`n ∫ η_n dδ`): half a step of the dashpot at the start (inside the first kick), the rest
-/// of the exact impulse in the second kick, so the impulse over the sub-step is exact.
+/// (`I = Σ n ∫ η_n dδ`), all of it in the velocity over the sub-step, and half of the
+/// drift's own impulse in the drift: `x₁ = x₀ + h (v₀ + h/(2m) C₀) + h I(x₀→x₁)/(2m)`
+/// (implicit in x₁, two Newton iterations). In the Liénard momentum `p = m v − Σ n ∫ η_n dδ`
+/// the sub-step is kick(h/2) ∘ trapezoidal drift ∘ kick(h/2), a symmetric method: its e_eff
+/// error ≈ A (h/τ)² has an A 3–13× smaller than the explicit drift's (half a step of the
+/// dashpot at the start, revision ≤ 1), and the low-restitution contacts that outlast the
+/// impact phase no longer lose accuracy in the error-controlled steps (docs/physics.md §7.3
+/// item 5).
+///
 /// Written into `out` (the reused trial buffer; only the live contact slots are copied).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn substep<L: ContactLaw, const WORK: bool>(
     law: &L,
     s: &State<L::History>,
@@ -302,12 +313,57 @@ fn substep<L: ContactLaw, const WORK: bool>(
     out.fine = s.fine;
     out.contacts.copy_live_from(&s.contacts);
     let c = 0.5 * h / p.fine_mass;
-    let v_half = s.fine.velocity + c * s.fine.force;
+    let x0 = s.fine.position;
+    // Half a kick of every force but the normal dashpot.
+    let kick = s.fine.velocity + c * (s.fine.force - s.fine.dashpot);
+    let mut v_half = kick + c * s.fine.dashpot;
+    {
+        let reach = p.fine_radius + p.sphere_radius;
+        let mut centres = [(DVec3::ZERO, 0.0); MAX_CONTACTS];
+        let mut len = 0;
+        for &id in s.contacts.ids() {
+            if let Some(centre) = cands.centre(id) {
+                centres[len] = (centre, reach - (x0 - centre).length());
+                len += 1;
+            }
+        }
+        // Newton on R(v) = kick + I(x₀ + h v)/(2m) − v from the explicit drift (an O(h²)
+        // guess), Jacobian I + Σ (h η_n/2m) n nᵀ (the rotation of n, Φ/r, left out). Each
+        // iteration multiplies the guess's error by O(h) at least: after DRIFT_ITERATIONS
+        // the drift is the symmetric one to O(h⁵) locally, which leaves its h² error term,
+        // the one the impact step is sized by, unchanged.
+        let a = 0.5 * h / p.fine_mass;
+        for _ in 0..DRIFT_ITERATIONS {
+            let x1 = x0 + h * v_half;
+            let mut residual = kick - v_half;
+            if len == 1 {
+                // One contact: (I + b n nᵀ)⁻¹ r = r − b/(1 + b) (n·r) n.
+                let (centre, overlap0) = centres[0];
+                let d1 = x1 - centre;
+                let r1 = d1.length();
+                let n1 = d1 / r1;
+                residual += (a / h) * law.damping_impulse(overlap0, reach - r1) * n1;
+                let b = a * law.damping_coefficient(reach - r1);
+                v_half += residual - (b / (1.0 + b)) * residual.dot(n1) * n1;
+                continue;
+            }
+            let mut jacobian = DMat3::IDENTITY;
+            for &(centre, overlap0) in &centres[..len] {
+                let d1 = x1 - centre;
+                let r1 = d1.length();
+                let n1 = d1 / r1;
+                residual += (a / h) * law.damping_impulse(overlap0, reach - r1) * n1;
+                let b = a * law.damping_coefficient(reach - r1);
+                jacobian += DMat3::from_cols(n1 * n1.x, n1 * n1.y, n1 * n1.z) * b;
+            }
+            v_half += jacobian.inverse() * residual;
+        }
+    }
     let w_half = s.fine.angular_velocity + 0.5 * h / p.fine_inertia * s.fine.torque;
-    let x1 = s.fine.position + h * v_half;
+    let x1 = x0 + h * v_half;
     let e = evaluate(
         law,
-        Some(s.fine.position),
+        Some(x0),
         x1,
         v_half,
         w_half,
@@ -318,7 +374,7 @@ fn substep<L: ContactLaw, const WORK: bool>(
         dashpots,
     );
     let conservative = e.force - e.dashpot;
-    let v1 = v_half + c * conservative + (e.impulse - 0.5 * h * s.fine.dashpot) / p.fine_mass;
+    let v1 = kick + c * conservative + e.impulse / p.fine_mass;
     let mut dashpot = DVec3::ZERO;
     for &(eta, n) in &dashpots[..e.len] {
         dashpot -= eta * v1.dot(n) * n;
@@ -369,19 +425,11 @@ fn refresh<L: ContactLaw>(
     s.fine.conservative_force = e.conservative;
 }
 
-/// Sub-steps per contact time scale inside an impact at `tolerance` (error of e_eff and of
-/// the energy of one impact): the damping error of the scheme is second order, ≈ A (h/τ)².
-/// Over the 144-case test grid (tests/it/accuracy.rs) A is 0.4–1.2 (1.7 before the impact
-/// step was graded near contact ends); A = 3 keeps a margin of 2.5 over the worst case, so
-/// h = τ √(tol/A).
+/// Sub-steps per contact time of an impact at `tolerance` with the uniform rule
+/// ([`ImpactSteps::for_tolerance`]).
 pub fn impact_substeps(tolerance: f64) -> f64 {
-    (IMPACT_ERROR_COEFFICIENT / tolerance)
-        .sqrt()
-        .ceil()
-        .max(8.0)
+    ImpactSteps::for_tolerance(tolerance).uniform
 }
-/// A of [`impact_substeps`].
-const IMPACT_ERROR_COEFFICIENT: f64 = 3.0;
 /// Length of the fixed-step phase of an impact, in contact time scales: a rebound is over
 /// within one; after it the error control takes over (a captured or sliding fine).
 const IMPACT_SPAN: f64 = 1.5;
@@ -450,12 +498,11 @@ fn start_impact<L: ContactLaw>(
     s: &mut State<L::History>,
     c: DVec3,
     p: &StepParams,
-    n_sub: f64,
 ) {
     let n = (s.fine.position - c).normalize();
     let v_n = (-s.fine.velocity.dot(n)).max(0.0);
     let tau = law.contact_time(v_n, p.fine_mass);
-    let h = tau / n_sub;
+    let h = tau / p.impact_steps.at(v_n);
     s.fine.impact_step = if s.fine.impact_left > 0.0 {
         s.fine.impact_step.min(h)
     } else {
@@ -507,7 +554,6 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
     // Local position error per controlled sub-step (outside impacts), in d_f: 1e-3 ×
     // tolerance keeps a sliding or resting contact's energy error far below an impact's.
     let eps_x = 1e-4 * tolerance * 2.0 * p.fine_radius;
-    let n_sub = impact_substeps(tolerance);
     let mut events = StepEvents {
         contacts_before: contacts.len(),
         contacts_after: contacts.len(),
@@ -593,7 +639,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                 }
                 events.new_contacts += 1;
                 refresh(law, s, &cands, p, &mut dashpots);
-                start_impact(law, s, cands.centres[k], p, n_sub);
+                start_impact(law, s, cands.centres[k], p);
                 h = s.fine.substep;
             }
             continue;
@@ -607,7 +653,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         } else {
             h.min(h_max)
         };
-        if impact {
+        if impact && p.impact_steps.graded {
             let end = *ending.get_or_insert_with(|| contact_extremes::<L>(s, &cands, reach, sep).0);
             hs = graded_step(s.fine.impact_step, end, hs);
         }
@@ -727,7 +773,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                 }
                 events.new_contacts += 1;
                 refresh(law, s, &cands, p, &mut dashpots);
-                start_impact(law, s, cands.centres[k], p, n_sub);
+                start_impact(law, s, cands.centres[k], p);
                 h = s.fine.substep;
             }
             None => {}
@@ -815,3 +861,4 @@ mod tests {
         assert!((t - 0.5).abs() < 1e-12, "{t}");
     }
 }
+

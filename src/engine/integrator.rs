@@ -7,7 +7,7 @@ use crate::physics::contact::{ContactLaw, Kinematics};
 use crate::scene::Integrator;
 use glam::DVec3;
 
-pub use super::step::{StepEvents, StepParams};
+pub use super::step::{ImpactSteps, StepEvents, StepParams};
 
 /// Contact forces at the current state (first force evaluation before the first step,
 /// with the velocities taken as they are): fills `fine.force`/`fine.torque`.

@@ -15,6 +15,7 @@
 //!   percolation.
 
 pub mod adaptive;
+pub mod calibrate;
 pub mod fine;
 pub mod grid;
 pub mod hooks;

@@ -162,7 +162,8 @@ fn simulate<L: ContactLaw>(
     integrator: Integrator,
 ) -> PairResult {
     let c = PairConstants::new(&scene.large, &scene.fine);
-    let params = StepParams::for_scene(scene, dt, integrator);
+    let mut params = StepParams::for_scene(scene, dt, integrator);
+    params.impact_steps = super::calibrate::impact_steps(law, scene, &params);
     let reach = c.fine_radius + c.large_radius;
     let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
     let mut fine = FineState::at_rest(start);

@@ -26,6 +26,70 @@ pub struct StepParams {
     /// their caps by that relative margin (the at-rest test of §14.5); costs one more slot
     /// evaluation per contact, so ask only when needed.
     pub cap_margin: Option<f64>,
+    /// Sub-steps per contact time of an adaptive impact, by impact speed
+    /// ([`ImpactSteps`]; uniform until [`super::calibrate::impact_steps`] measures them for
+    /// the scene's law).
+    pub impact_steps: ImpactSteps,
+}
+
+/// A of [`ImpactSteps::for_tolerance`]: over the 144-case grid (tests/it/accuracy.rs) A is
+/// 0.04–1.2, near the sticking threshold up to ≈ 5 at 1.01 v_cr (examples/near_threshold).
+pub const UNIFORM_ERROR_COEFFICIENT: f64 = 3.0;
+
+/// Most speeds an [`ImpactSteps`] table holds.
+pub const IMPACT_NODES: usize = 16;
+
+/// Sub-steps per contact time of an adaptive impact as a function of the normal impact
+/// speed (issue #9): plain data, made once per run by [`super::calibrate::impact_steps`].
+/// Between two measured speeds the larger count of the two holds; below the first and above
+/// the last, the first's and the last's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactSteps {
+    /// (normal impact speed m/s, sub-steps per contact time), speeds increasing; the first
+    /// `len` are used. `len = 0`: `uniform` at every speed.
+    pub nodes: [(f64, f64); IMPACT_NODES],
+    pub len: usize,
+    pub uniform: f64,
+    /// Grade the step near the contact's ends (`adaptive::graded_step`): for the uniform
+    /// rule, whose undamped laws need it against the 100-bounce drift; a measured table
+    /// already holds the cut at the contact end in its A(v).
+    pub graded: bool,
+}
+
+impl ImpactSteps {
+    /// The same count at every speed.
+    pub fn uniform(steps: f64) -> Self {
+        ImpactSteps {
+            nodes: [(0.0, 0.0); IMPACT_NODES],
+            len: 0,
+            uniform: steps,
+            graded: true,
+        }
+    }
+
+    /// The uniform count at `tolerance` (error of e_eff of one impact): the scheme's error is
+    /// second order, ≈ A (h/τ)², and A = [`UNIFORM_ERROR_COEFFICIENT`] bounds every law and
+    /// speed of the test grid with a margin, so h = τ √(tol/A). Undamped laws keep it (their
+    /// 100-bounce energy drift needs it); damped laws get a measured table instead.
+    pub fn for_tolerance(tolerance: f64) -> Self {
+        Self::uniform(
+            (UNIFORM_ERROR_COEFFICIENT / tolerance)
+                .sqrt()
+                .ceil()
+                .max(8.0),
+        )
+    }
+
+    /// Sub-steps per contact time for an impact at normal speed `speed`.
+    #[inline]
+    pub fn at(&self, speed: f64) -> f64 {
+        let nodes = &self.nodes[..self.len];
+        match nodes.iter().position(|&(v, _)| v >= speed) {
+            None => nodes.last().map_or(self.uniform, |&(_, n)| n),
+            Some(0) => nodes[0].1,
+            Some(k) => nodes[k - 1].1.max(nodes[k].1),
+        }
+    }
 }
 
 impl StepParams {
@@ -42,6 +106,10 @@ impl StepParams {
             sphere_radius: c.large_radius,
             integrator,
             cap_margin: Some(super::rest::REST_CAP_MARGIN),
+            impact_steps: match integrator {
+                Integrator::Adaptive { tolerance } => ImpactSteps::for_tolerance(tolerance),
+                _ => ImpactSteps::uniform(0.0),
+            },
         }
     }
 }

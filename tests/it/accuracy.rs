@@ -144,7 +144,9 @@ struct Trace {
 impl ContactVisitor for Drop<'_> {
     type Output = Trace;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> Trace {
-        let p = StepParams::for_scene(self.scene, self.dt, self.integrator);
+        let mut p = StepParams::for_scene(self.scene, self.dt, self.integrator);
+        // The adaptive impact steps measured for the law, as the engines do.
+        p.impact_steps = percolate::engine::calibrate::impact_steps(&law, self.scene, &p);
         let reach = p.fine_radius + p.sphere_radius;
         let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
         let start = self.offset + DVec3::new(0.0, 0.0, reach + self.drop);

@@ -42,6 +42,7 @@ impl ContactVisitor for Drop {
         let g = self.scene.scales.g;
         let mut p = StepParams::for_scene(&self.scene, self.dt, self.integrator);
         p.cap_margin = None;
+        p.impact_steps = percolate::engine::calibrate::impact_steps(&law, &self.scene, &p);
         let reach = p.fine_radius + p.sphere_radius;
         let t = (1.0 + self.phase) * self.dt;
         let u = self.v0 - g * t;

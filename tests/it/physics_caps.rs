@@ -165,6 +165,7 @@ fn tangential_spring_follows_the_tangent_plane_while_sliding_around_the_sphere()
         sphere_radius: c.large_radius,
         integrator: Integrator::Synchronized,
         cap_margin: None,
+        impact_steps: percolate::engine::integrator::ImpactSteps::uniform(0.0),
     };
     let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
     let mut fine = FineState::at_rest(initial_position(&s, drop, offset).unwrap());

@@ -27,6 +27,7 @@ fn params(s: &Scene, dt: f64, gravity: bool) -> StepParams {
         sphere_radius: c.large_radius,
         integrator: Integrator::Synchronized,
         cap_margin: None,
+        impact_steps: percolate::engine::integrator::ImpactSteps::uniform(0.0),
     }
 }
 

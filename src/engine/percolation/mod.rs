@@ -32,6 +32,7 @@ pub use release::release_position;
 
 use super::grid::BedGrid;
 use super::hooks::Hooks;
+use super::calibrate;
 use super::integrator::StepParams;
 use super::rest::REST_RADIUS_DF;
 use crate::bed::Bed;
@@ -229,7 +230,10 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
         let ctx = context::Context {
             law: &law,
             grid: &grid,
-            params: self.params,
+            params: StepParams {
+                impact_steps: calibrate::impact_steps(&law, self.scene, &self.params),
+                ..self.params
+            },
             settings: self.settings,
             seed: self.scene.seed,
             box_xy: [lx, ly],

@@ -99,6 +99,11 @@ where
         self.damping.impulse(overlap0, overlap1)
     }
 
+    #[inline]
+    fn damping_coefficient(&self, overlap: f64) -> f64 {
+        self.damping.coefficient(overlap)
+    }
+
     /// `F = F_n n_half + F_t`, `τ = −(R_f − δ/2) n × F_t + r_eff n × F_r + τ_tw n`
     /// (§0, §5, §6; torques built with n_half, §7.2.6).
     #[inline]

@@ -70,6 +70,10 @@ pub trait ContactLaw: Send + Sync + Clone + std::fmt::Debug {
     /// Normal dashpot impulse `∫_{δ₀}^{δ₁} η_n dδ` while the overlap goes from δ₀ to δ₁, N s
     /// (see [`damping::DampingModel::impulse`]).
     fn damping_impulse(&self, overlap0: f64, overlap1: f64) -> f64;
+
+    /// Normal dashpot η_n at `overlap`, N s/m: the derivative of [`Self::damping_impulse`] in
+    /// δ₁ (the adaptive integrator's Newton iteration for its symmetric drift).
+    fn damping_coefficient(&self, overlap: f64) -> f64;
 }
 
 /// Receives the scene's contact law as a concrete type (the one generic dispatch point).

@@ -1,0 +1,160 @@
+//! The adaptive impact step measured for the scene's own contact law (issue #9).
+//!
+//! The adaptive scheme's e_eff error is second order, ≈ A (h/τ)², and A depends on the law
+//! and on the impact speed: 0.04–0.35 far above the sticking threshold, growing as
+//! ≈ 0.5/√(v/v_cr − 1) towards it, where e_eff ∝ √(v − v_cr) magnifies any error
+//! (examples/near_threshold). One A for every impact must cover the threshold's; measuring
+//! A(v) lets the many fast impacts take 2–4× fewer sub-steps at the same error. Before a
+//! run, head-on impacts of the scene's fine onto one sphere, with gravity, are integrated
+//! at the uniform step and at half its count, at speeds from 1.01 v_cr up (or over two
+//! decades about v_g without cohesion), against the 1-D normal-collision reference; each
+//! gives A(v), and the table ([`ImpactSteps`]) sets h(v) = τ √(tol / (3 A(v))), the margin
+//! of 3 the uniform rule keeps over the test grid's worst case.
+//!
+//! Undamped laws keep the uniform step: their e_eff error is tiny, but the 100-bounce energy
+//! drift target (1e-5) needs it.
+
+use super::adaptive;
+use super::fine::{ActiveContacts, FineState};
+use super::step::{IMPACT_NODES, ImpactSteps, StepParams};
+use crate::physics::collision::NormalCollision;
+use crate::physics::contact::ContactLaw;
+use crate::scene::{Integrator, Scene};
+use glam::DVec3;
+
+/// Margin of the measured table over its A(v) (the uniform rule's over the grid's worst).
+const MARGIN: f64 = 3.0;
+/// Calibration speeds over v_cr for a cohesive law: dense near the threshold, where A(v)
+/// changes fastest.
+const NEAR_THRESHOLD: [f64; 12] = [
+    1.01, 1.02, 1.05, 1.1, 1.2, 1.5, 2.0, 3.0, 5.0, 10.0, 30.0, 100.0,
+];
+/// Below this fraction of v_cr an impact takes the far nodes' count (it sticks; see
+/// [`impact_steps`]).
+const BELOW_THRESHOLD: f64 = 0.99;
+/// Calibration speeds over v_g for a law without a threshold.
+const ABOUT_V_G: [f64; 7] = [0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0];
+/// Fastest calibration speed, in v_g.
+const MAX_SPEED_VG: f64 = 10.0;
+/// Fewest sub-steps per contact time in the table.
+const MIN_STEPS: f64 = 8.0;
+/// Most, in uniform counts (the threshold's worst nodes need up to ≈ 1.3×).
+const MAX_UNIFORM: f64 = 4.0;
+/// A pilot impact still in contact after this many contact times has stuck.
+const STUCK_AFTER: f64 = 50.0;
+
+const _: () = assert!(NEAR_THRESHOLD.len() < IMPACT_NODES && ABOUT_V_G.len() <= IMPACT_NODES);
+
+/// The impact-step table of `params` for `law` (the scene's, frozen): measured for a damped
+/// law under the adaptive integrator, `params.impact_steps` as it is otherwise.
+pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) -> ImpactSteps {
+    let Integrator::Adaptive { tolerance } = params.integrator else {
+        return params.impact_steps;
+    };
+    let uniform = ImpactSteps::for_tolerance(tolerance);
+    if law.damping_impulse(0.0, 1e-3 * params.fine_radius) == 0.0 {
+        return uniform;
+    }
+    let g = scene.scales.g;
+    let reference =
+        NormalCollision::with_mass(scene, params.fine_mass).with_external_force(params.fine_mass * g);
+    let v_cr = reference.critical_velocity().v_cr;
+    // No faster than a fine falling through the bed ever hits a sphere (overlaps grow as
+    // v^{4/5}: a soft law at 100 v_cr could push the fine through the sphere's centre).
+    let fastest = MAX_SPEED_VG * scene.scales.v_g;
+    let mut speeds: Vec<f64> = if v_cr > 0.0 {
+        NEAR_THRESHOLD.iter().map(|f| f * v_cr).collect()
+    } else {
+        ABOUT_V_G.iter().map(|f| f * scene.scales.v_g).collect()
+    };
+    let first = speeds[0];
+    speeds.retain(|&v| v <= fastest.max(first));
+    let n_uniform = uniform.uniform;
+    let a: Vec<f64> = speeds
+        .iter()
+        .map(|&v| {
+            let e_reference = reference.solve(v).e_eff;
+            [n_uniform, (0.5 * n_uniform).ceil()]
+                .iter()
+                .map(|&n| {
+                    let e = pilot_impact(law, params, g, n, v);
+                    (e - e_reference).abs() * n * n
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let mut nodes: Vec<(f64, f64)> = Vec::with_capacity(IMPACT_NODES);
+    for (k, &v) in speeds.iter().enumerate() {
+        // A node takes the largest A of itself and its neighbours: an error that changes
+        // sign between two speeds must not leave one node with an accidental zero.
+        let lo = k.saturating_sub(1);
+        let hi = (k + 2).min(a.len());
+        let a_k = a[lo..hi].iter().copied().fold(0.0, f64::max);
+        let steps = (MARGIN * a_k / tolerance).sqrt().ceil();
+        nodes.push((v, steps.clamp(MIN_STEPS, MAX_UNIFORM * n_uniform)));
+    }
+    if v_cr > 0.0 {
+        // Below the threshold the fine sticks, and whether it does is decided by the
+        // energy it keeps, whose error is the far nodes' (≈ A_∞ (h/τ)² of the impact
+        // energy, against a margin 1 − (v/v_cr)²): no magnification as for e_eff ∝ √(v −
+        // v_cr) above it. Up to 0.99 v_cr the last node's count, then the threshold's.
+        let far = nodes.last().map_or(n_uniform, |&(_, n)| n);
+        nodes.insert(0, (BELOW_THRESHOLD * v_cr, far));
+    }
+    let mut table = ImpactSteps {
+        len: nodes.len(),
+        graded: false,
+        ..uniform
+    };
+    table.nodes[..nodes.len()].copy_from_slice(&nodes);
+    table
+}
+
+/// e_eff of one head-on impact at speed `v0` onto a sphere at the origin, gravity `g`
+/// pressing the fine in, the impact step `n` sub-steps per contact time at every speed:
+/// the speed at separation (δ = 0 on the way out, −δ_c for JKR, from the exact free-flight
+/// energy after it) over v0; 0 if the fine has stuck.
+fn pilot_impact<L: ContactLaw>(law: &L, params: &StepParams, g: f64, n: f64, v0: f64) -> f64 {
+    let p = StepParams {
+        gravity: DVec3::new(0.0, 0.0, -g),
+        cap_margin: None,
+        impact_steps: ImpactSteps {
+            graded: false,
+            ..ImpactSteps::uniform(n)
+        },
+        ..*params
+    };
+    let Integrator::Adaptive { tolerance } = p.integrator else {
+        unreachable!("calibrated only for the adaptive integrator")
+    };
+    let reach = p.fine_radius + p.sphere_radius;
+    let dt = p.dt;
+    // Falling freely, the fine reaches δ = 0 at speed v0 one Δt after the start.
+    let u0 = v0 - g * dt;
+    let z0 = reach + u0 * dt + 0.5 * g * dt * dt;
+    let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, z0));
+    fine.velocity = DVec3::new(0.0, 0.0, -u0);
+    fine.force = p.fine_mass * p.gravity;
+    fine.conservative_force = fine.force;
+    let mut contacts = ActiveContacts::<L::History>::new();
+    let steps = 4 + (STUCK_AFTER * law.contact_time(v0, p.fine_mass) / dt).ceil() as u64;
+    let mut touched = false;
+    for _ in 0..steps {
+        let events = adaptive::advance_with::<L, false>(
+            law,
+            &mut fine,
+            &mut contacts,
+            |_, visit| visit(0, DVec3::ZERO),
+            f64::INFINITY,
+            &p,
+            tolerance,
+        );
+        touched |= events.new_contacts > 0 || events.contacts_after > 0;
+        if touched && events.contacts_after == 0 {
+            let v = fine.velocity.z;
+            let lift = fine.position.z - (reach + law.reach());
+            return (v * v + 2.0 * g * lift).max(0.0).sqrt() / v0;
+        }
+    }
+    0.0
+}
