@@ -8,7 +8,11 @@ struct V<'a>(&'a Scene);
 impl ContactVisitor for V<'_> {
     type Output = ();
     fn visit<L: ContactLaw + 'static>(self, law: L) {
-        let p = StepParams::for_scene(self.0, 0.1 * self.0.scales.t_c, Integrator::Adaptive { tolerance: 1e-4 });
+        let p = StepParams::for_scene(
+            self.0,
+            0.1 * self.0.scales.t_c,
+            Integrator::Adaptive { tolerance: 1e-4 },
+        );
         let t = std::time::Instant::now();
         let table = impact_steps(&law, self.0, &p);
         let steps: Vec<f64> = table.nodes[..table.len].iter().map(|n| n.1).collect();
@@ -21,7 +25,12 @@ fn main() {
         let mut b = base.clone();
         b.large.young = young;
         b.fine.young = young;
-        for (bo, e_n, jkr) in [(100.0, 0.05, true), (100.0, 0.8, false), (8.0, 0.2, true), (0.0, 0.4, false)] {
+        for (bo, e_n, jkr) in [
+            (100.0, 0.05, true),
+            (100.0, 0.8, false),
+            (8.0, 0.2, true),
+            (0.0, 0.4, false),
+        ] {
             let mut s = case_scene(&b, bo, e_n);
             if jkr {
                 if let NormalSpec::Dmt { surface_energy } = s.contact.normal {

@@ -11,7 +11,14 @@ fn main() {
         let mut b = base.clone();
         b.large.young = young;
         b.fine.young = young;
-        for (bo, e_n, jkr) in [(8.0, 0.8, false), (8.0, 0.8, true), (8.0, 0.2, false), (100.0, 0.8, false), (100.0, 0.4, true), (0.0, 0.8, false)] {
+        for (bo, e_n, jkr) in [
+            (8.0, 0.8, false),
+            (8.0, 0.8, true),
+            (8.0, 0.2, false),
+            (100.0, 0.8, false),
+            (100.0, 0.4, true),
+            (0.0, 0.8, false),
+        ] {
             let mut s = case_scene(&b, bo, e_n);
             if jkr {
                 if let NormalSpec::Dmt { surface_energy } = s.contact.normal {
@@ -22,11 +29,24 @@ fn main() {
             s.scales.t_c = c.hertz_contact_time(c.fine_mass, s.scales.v_g);
             let reference = head_on_reference(&s);
             let v_cr = reference.critical_velocity().v_cr;
-            let mut line = format!("E {young:.0e} Bo {bo} e_n {e_n} jkr {jkr} v_cr/v_g {:.3}:", v_cr / s.scales.v_g);
+            let mut line = format!(
+                "E {young:.0e} Bo {bo} e_n {e_n} jkr {jkr} v_cr/v_g {:.3}:",
+                v_cr / s.scales.v_g
+            );
             for f in [1.01, 1.02, 1.05, 1.1, 1.3, 2.0, 5.0, 20.0] {
-                let v = if v_cr > 0.0 { f * v_cr } else { f * 0.1 * s.scales.v_g };
+                let v = if v_cr > 0.0 {
+                    f * v_cr
+                } else {
+                    f * 0.1 * s.scales.v_g
+                };
                 let e_ref = reference.solve(v).e_eff;
-                let e = head_on_restitution(&s, 0.1 * s.scales.t_c, Integrator::Adaptive { tolerance: tol }, v, 0.37);
+                let e = head_on_restitution(
+                    &s,
+                    0.1 * s.scales.t_c,
+                    Integrator::Adaptive { tolerance: tol },
+                    v,
+                    0.37,
+                );
                 line += &format!(" {f}:{:.2}", (e - e_ref).abs() * n * n);
             }
             println!("{line}");

@@ -493,12 +493,7 @@ fn contact_extremes<L: ContactLaw>(
 }
 
 /// Start the fixed-step phase of an impact with the contact just made with sphere `c`.
-fn start_impact<L: ContactLaw>(
-    law: &L,
-    s: &mut State<L::History>,
-    c: DVec3,
-    p: &StepParams,
-) {
+fn start_impact<L: ContactLaw>(law: &L, s: &mut State<L::History>, c: DVec3, p: &StepParams) {
     let n = (s.fine.position - c).normalize();
     let v_n = (-s.fine.velocity.dot(n)).max(0.0);
     let tau = law.contact_time(v_n, p.fine_mass);
@@ -861,4 +856,3 @@ mod tests {
         assert!((t - 0.5).abs() < 1e-12, "{t}");
     }
 }
-

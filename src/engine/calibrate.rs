@@ -56,8 +56,8 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
         return uniform;
     }
     let g = scene.scales.g;
-    let reference =
-        NormalCollision::with_mass(scene, params.fine_mass).with_external_force(params.fine_mass * g);
+    let reference = NormalCollision::with_mass(scene, params.fine_mass)
+        .with_external_force(params.fine_mass * g);
     let v_cr = reference.critical_velocity().v_cr;
     // No faster than a fine falling through the bed ever hits a sphere (overlaps grow as
     // v^{4/5}: a soft law at 100 v_cr could push the fine through the sphere's centre).

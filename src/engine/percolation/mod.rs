@@ -30,9 +30,9 @@ pub use super::fine::FinalState;
 pub use error::EngineError;
 pub use release::release_position;
 
+use super::calibrate;
 use super::grid::BedGrid;
 use super::hooks::Hooks;
-use super::calibrate;
 use super::integrator::StepParams;
 use super::rest::REST_RADIUS_DF;
 use crate::bed::Bed;
