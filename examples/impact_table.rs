@@ -32,10 +32,10 @@ fn main() {
             (0.0, 0.4, false),
         ] {
             let mut s = case_scene(&b, bo, e_n);
-            if jkr {
-                if let NormalSpec::Dmt { surface_energy } = s.contact.normal {
-                    s.contact.normal = NormalSpec::Jkr { surface_energy };
-                }
+            if let (true, NormalSpec::Dmt { surface_energy }) = (jkr, &s.contact.normal) {
+                s.contact.normal = NormalSpec::Jkr {
+                    surface_energy: *surface_energy,
+                };
             }
             let c = percolate::physics::params::PairConstants::new(&s.large, &s.fine);
             s.scales.t_c = c.hertz_contact_time(c.fine_mass, s.scales.v_g);

@@ -1,7 +1,10 @@
-//! Probe: A = |e_eff error| n² against v/v_cr for a few laws (one onset phase).
-use percolate::bench::kernel::{head_on_reference, head_on_restitution};
+//! Probe: A = |e_eff error| n² against v/v_cr for a few laws (one onset phase), at the
+//! uniform impact step n of the default tolerance (not the calibrated table, which is built
+//! from these A): `cargo run --release --example near_threshold`.
+use percolate::bench::kernel::{HeadOnProbe, head_on_reference};
 use percolate::bench::schemes::case_scene;
 use percolate::engine::adaptive::impact_substeps;
+use percolate::engine::integrator::ImpactSteps;
 use percolate::scene::{Integrator, NormalSpec};
 fn main() {
     let base = percolate::bench::default_scene();
@@ -20,10 +23,10 @@ fn main() {
             (0.0, 0.8, false),
         ] {
             let mut s = case_scene(&b, bo, e_n);
-            if jkr {
-                if let NormalSpec::Dmt { surface_energy } = s.contact.normal {
-                    s.contact.normal = NormalSpec::Jkr { surface_energy };
-                }
+            if let (true, NormalSpec::Dmt { surface_energy }) = (jkr, &s.contact.normal) {
+                s.contact.normal = NormalSpec::Jkr {
+                    surface_energy: *surface_energy,
+                };
             }
             let c = percolate::physics::params::PairConstants::new(&s.large, &s.fine);
             s.scales.t_c = c.hertz_contact_time(c.fine_mass, s.scales.v_g);
@@ -40,13 +43,13 @@ fn main() {
                     f * 0.1 * s.scales.v_g
                 };
                 let e_ref = reference.solve(v).e_eff;
-                let e = head_on_restitution(
-                    &s,
-                    0.1 * s.scales.t_c,
-                    Integrator::Adaptive { tolerance: tol },
-                    v,
-                    0.37,
-                );
+                let uniform = ImpactSteps {
+                    graded: false,
+                    ..ImpactSteps::uniform(n)
+                };
+                let integrator = Integrator::Adaptive { tolerance: tol };
+                let probe = HeadOnProbe::with_table(&s, 0.1 * s.scales.t_c, integrator, uniform);
+                let e = probe.run(v, 0.37).e_eff;
                 line += &format!(" {f}:{:.2}", (e - e_ref).abs() * n * n);
             }
             println!("{line}");

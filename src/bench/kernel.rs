@@ -9,7 +9,7 @@
 
 use crate::engine::calibrate;
 use crate::engine::fine::{ActiveContacts, FineState};
-use crate::engine::integrator::{StepParams, initial_forces, step};
+use crate::engine::integrator::{ImpactSteps, StepParams, initial_forces, step};
 use crate::physics::collision::NormalCollision;
 use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
 use crate::physics::params::PairConstants;
@@ -65,22 +65,16 @@ pub fn impact_restitution(
     v0: f64,
     phase: f64,
 ) -> f64 {
-    visit_contact_law(
-        scene,
-        Impact {
-            scene,
-            dt,
-            integrator,
-            v0,
-            phase,
-        },
-    )
+    HeadOnProbe::without_gravity(scene, dt, integrator)
+        .run(v0, phase)
+        .e_eff
 }
 
 /// [`impact_restitution`] over [`IMPACT_SPEEDS_VG`] × [`START_PHASES`] against the reference.
 pub fn impact_error(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactError {
     let c = PairConstants::new(&scene.large, &scene.fine);
     let reference = NormalCollision::with_mass(scene, c.fine_mass);
+    let probe = HeadOnProbe::without_gravity(scene, dt, integrator);
     let rows: Vec<ImpactRow> = IMPACT_SPEEDS_VG
         .iter()
         .map(|&v| {
@@ -88,7 +82,7 @@ pub fn impact_error(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactErr
             let e_reference = reference.solve(v0).e_eff;
             let e: Vec<f64> = START_PHASES
                 .iter()
-                .map(|&phase| impact_restitution(scene, dt, integrator, v0, phase))
+                .map(|&phase| probe.run(v0, phase).e_eff)
                 .collect();
             ImpactRow {
                 v0,
@@ -111,57 +105,136 @@ pub fn impact_error(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactErr
     }
 }
 
-/// Constants of a kernel run against the single sphere at the origin.
-/// The adaptive impact steps are measured for the law ([`calibrate::impact_steps`]), as in
-/// the pair and percolation engines.
-fn step_params<L: ContactLaw>(
-    law: &L,
+/// Constants of a kernel run against the single sphere at the origin, gravity `g`, with
+/// the adaptive impact steps `impact_steps` ([`calibrate::impact_steps`]).
+fn step_params(
     scene: &Scene,
     dt: f64,
     integrator: Integrator,
     g: f64,
+    impact_steps: ImpactSteps,
 ) -> StepParams {
-    let p = StepParams::for_scene(scene, dt, integrator);
     StepParams {
         gravity: DVec3::new(0.0, 0.0, -g),
         cap_margin: None,
-        impact_steps: calibrate::impact_steps(law, scene, &p),
-        ..p
+        impact_steps,
+        ..StepParams::for_scene(scene, dt, integrator)
     }
 }
 
-struct Impact<'a> {
+/// Head-on drops of one fine onto one fixed sphere at one Δt and integrator
+/// ([`calibrate::head_on_impact`]), with the adaptive impact steps measured once for the
+/// scene's law as the pair and percolation engines do ([`calibrate::impact_steps`]).
+pub struct HeadOnProbe<'a> {
     scene: &'a Scene,
     dt: f64,
     integrator: Integrator,
+    g: f64,
+    impact_steps: ImpactSteps,
+}
+
+impl<'a> HeadOnProbe<'a> {
+    /// Drops under the scene's gravity, pressing the fine into the contact.
+    pub fn new(scene: &'a Scene, dt: f64, integrator: Integrator) -> Self {
+        Self::with_gravity(scene, dt, integrator, scene.scales.g)
+    }
+
+    /// Drops at constant speed until touch and without gravity in contact.
+    pub fn without_gravity(scene: &'a Scene, dt: f64, integrator: Integrator) -> Self {
+        Self::with_gravity(scene, dt, integrator, 0.0)
+    }
+
+    fn with_gravity(scene: &'a Scene, dt: f64, integrator: Integrator, g: f64) -> Self {
+        HeadOnProbe {
+            scene,
+            dt,
+            integrator,
+            g,
+            impact_steps: impact_steps(scene, dt, integrator),
+        }
+    }
+
+    /// Drops under the scene's gravity with a table measured before
+    /// ([`impact_steps`]): the scheme benchmark times the drops without the calibration,
+    /// a once-per-run cost.
+    pub fn with_table(
+        scene: &'a Scene,
+        dt: f64,
+        integrator: Integrator,
+        impact_steps: ImpactSteps,
+    ) -> Self {
+        HeadOnProbe {
+            scene,
+            dt,
+            integrator,
+            g: scene.scales.g,
+            impact_steps,
+        }
+    }
+
+    /// One drop touching at `v0` (m/s) a fraction `phase` of a step after a step boundary;
+    /// e_eff 0 if the fine is still in contact after [`STUCK_AFTER_TC`].
+    pub fn run(&self, v0: f64, phase: f64) -> ContactRun {
+        visit_contact_law(
+            self.scene,
+            HeadOn {
+                params: step_params(
+                    self.scene,
+                    self.dt,
+                    self.integrator,
+                    self.g,
+                    self.impact_steps,
+                ),
+                max_time: STUCK_AFTER_TC * self.scene.scales.t_c,
+                v0,
+                phase,
+            },
+        )
+    }
+}
+
+/// The adaptive impact steps of the scene's law at `dt` ([`calibrate::impact_steps`];
+/// uniform for the other integrators).
+pub fn impact_steps(scene: &Scene, dt: f64, integrator: Integrator) -> ImpactSteps {
+    visit_contact_law(
+        scene,
+        Calibrate {
+            scene,
+            dt,
+            integrator,
+        },
+    )
+}
+
+struct Calibrate<'a> {
+    scene: &'a Scene,
+    dt: f64,
+    integrator: Integrator,
+}
+
+impl ContactVisitor for Calibrate<'_> {
+    type Output = ImpactSteps;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> ImpactSteps {
+        let params = StepParams::for_scene(self.scene, self.dt, self.integrator);
+        calibrate::impact_steps(&law, self.scene, &params)
+    }
+}
+
+struct HeadOn {
+    params: StepParams,
+    max_time: f64,
     v0: f64,
     phase: f64,
 }
 
-impl ContactVisitor for Impact<'_> {
-    type Output = f64;
-    fn visit<L: ContactLaw + 'static>(self, law: L) -> f64 {
-        let p = step_params(&law, self.scene, self.dt, self.integrator, 0.0);
-        let reach = p.fine_radius + p.sphere_radius;
-        let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
-        // Constant velocity until touch: the fine reaches δ = 0 at (1 + phase) Δt.
-        let z0 = reach + (1.0 + self.phase) * self.v0 * self.dt;
-        let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, z0));
-        fine.velocity = DVec3::new(0.0, 0.0, -self.v0);
-        let mut contacts = ActiveContacts::<L::History>::new();
-        initial_forces(&law, &mut fine, &mut contacts, target, &p);
-        let max_steps = 4 + (STUCK_AFTER_TC * self.scene.scales.t_c / self.dt).ceil() as u64;
-        let mut touched = false;
-        for _ in 0..max_steps {
-            let events = step(&law, &mut fine, &mut contacts, target, &p);
-            if events.contacts_after > 0 {
-                touched = true;
-            } else if touched {
-                // Free again: no force acts from here on, the speed is final.
-                return fine.velocity.z / self.v0;
-            }
+impl ContactVisitor for HeadOn {
+    type Output = ContactRun;
+    fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
+        let run = calibrate::head_on_impact(&law, &self.params, self.v0, self.phase, self.max_time);
+        ContactRun {
+            e_eff: run.e_eff,
+            force_evaluations: run.substeps,
         }
-        0.0
     }
 }
 
@@ -205,7 +278,9 @@ impl ContactVisitor for Bounce<'_> {
     type Output = ContactRun;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
         let g = self.scene.scales.g;
-        let p = step_params(&law, self.scene, self.dt, self.integrator, g);
+        let base = StepParams::for_scene(self.scene, self.dt, self.integrator);
+        let impact_steps = calibrate::impact_steps(&law, self.scene, &base);
+        let p = step_params(self.scene, self.dt, self.integrator, g, impact_steps);
         let reach = p.fine_radius + p.sphere_radius;
         let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
         let drop = 0.5 * self.scene.scales.d_l;
@@ -272,7 +347,7 @@ pub fn head_on_restitution(
     v0: f64,
     phase: f64,
 ) -> f64 {
-    head_on_run(scene, dt, integrator, v0, phase).e_eff
+    HeadOnProbe::new(scene, dt, integrator).run(v0, phase).e_eff
 }
 
 /// One head-on drop ([`head_on_restitution`]) with its cost.
@@ -283,26 +358,6 @@ pub struct ContactRun {
     /// Force evaluations (and free-flight segments) of the steps that saw the contact:
     /// one per step for the fixed-step schemes, the sub-steps for the adaptive one.
     pub force_evaluations: u64,
-}
-
-/// [`head_on_restitution`] and the force evaluations it took.
-pub fn head_on_run(
-    scene: &Scene,
-    dt: f64,
-    integrator: Integrator,
-    v0: f64,
-    phase: f64,
-) -> ContactRun {
-    visit_contact_law(
-        scene,
-        HeadOn {
-            scene,
-            dt,
-            integrator,
-            v0,
-            phase,
-        },
-    )
 }
 
 /// One head-on setting against its reference.
@@ -324,11 +379,9 @@ pub struct HeadOnRow {
 /// [`head_on_restitution`] over [`HEAD_ON_PHASES`] onset phases against [`head_on_reference`].
 pub fn head_on_error(scene: &Scene, dt: f64, integrator: Integrator, v0: f64) -> HeadOnRow {
     let e_reference = head_on_reference(scene).solve(v0).e_eff;
+    let probe = HeadOnProbe::new(scene, dt, integrator);
     let e: Vec<f64> = (0..HEAD_ON_PHASES)
-        .map(|k| {
-            let phase = k as f64 / HEAD_ON_PHASES as f64;
-            head_on_restitution(scene, dt, integrator, v0, phase)
-        })
+        .map(|k| probe.run(v0, k as f64 / HEAD_ON_PHASES as f64).e_eff)
         .collect();
     let e_mean = e.iter().sum::<f64>() / e.len() as f64;
     let max = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -343,57 +396,5 @@ pub fn head_on_error(scene: &Scene, dt: f64, integrator: Integrator, v0: f64) ->
             .map(|x| (x - e_reference).abs())
             .fold(0.0, f64::max),
         scatter: max - min,
-    }
-}
-
-struct HeadOn<'a> {
-    scene: &'a Scene,
-    dt: f64,
-    integrator: Integrator,
-    v0: f64,
-    phase: f64,
-}
-
-impl ContactVisitor for HeadOn<'_> {
-    type Output = ContactRun;
-    fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
-        let g = self.scene.scales.g;
-        let p = step_params(&law, self.scene, self.dt, self.integrator, g);
-        let reach = p.fine_radius + p.sphere_radius;
-        let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
-        // Falling freely, the fine reaches δ = 0 at speed v0 after T = (1 + phase) Δt.
-        let t_touch = (1.0 + self.phase) * self.dt;
-        let u0 = self.v0 - g * t_touch;
-        let z0 = reach + u0 * t_touch + 0.5 * g * t_touch * t_touch;
-        let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, z0));
-        fine.velocity = DVec3::new(0.0, 0.0, -u0);
-        let mut contacts = ActiveContacts::<L::History>::new();
-        initial_forces(&law, &mut fine, &mut contacts, target, &p);
-        let max_steps = 4 + (STUCK_AFTER_TC * self.scene.scales.t_c / self.dt).ceil() as u64;
-        let mut touched = false;
-        let mut force_evaluations = 0;
-        for _ in 0..max_steps {
-            let events = step(&law, &mut fine, &mut contacts, target, &p);
-            if events.contacts_after > 0 || events.new_contacts > 0 {
-                touched = true;
-            }
-            if touched {
-                force_evaluations += u64::from(events.substeps);
-            }
-            if touched && events.contacts_after == 0 {
-                // Free again: the speed at the separation overlap (0, or −δ_c for JKR)
-                // from the exact free-flight energy.
-                let v = fine.velocity.z;
-                let lift = fine.position.z - (reach + law.reach());
-                return ContactRun {
-                    e_eff: (v * v + 2.0 * g * lift).max(0.0).sqrt() / self.v0,
-                    force_evaluations,
-                };
-            }
-        }
-        ContactRun {
-            e_eff: 0.0,
-            force_evaluations,
-        }
     }
 }

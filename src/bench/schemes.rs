@@ -16,7 +16,8 @@
 //! adaptive sub-step one, a free-flight segment one) and wall time per contact, with each
 //! speed a ratio against synchronized Δt = 0.1 t_c measured in the same run.
 
-use super::kernel::{self, ContactRun, HEAD_ON_PHASES};
+use super::kernel::{self, ContactRun, HEAD_ON_PHASES, HeadOnProbe};
+use crate::engine::integrator::ImpactSteps;
 use crate::physics::params::PairConstants;
 use crate::scene::{ContactSpec, DampingSpec, Integrator, NormalSpec, Scene};
 use std::time::Instant;
@@ -279,12 +280,12 @@ impl SchemeBench {
 }
 
 /// Head-on drops at the [`HEAD_ON_PHASES`] onset phases: e_eff per phase and total cost.
-fn head_on_phases(s: &Scene, dt: f64, integrator: Integrator, v0: f64) -> (Vec<f64>, u64) {
+fn head_on_phases(probe: &HeadOnProbe, v0: f64) -> (Vec<f64>, u64) {
     let mut evaluations = 0;
     let e = (0..HEAD_ON_PHASES)
         .map(|k| {
             let phase = k as f64 / HEAD_ON_PHASES as f64;
-            let run = kernel::head_on_run(s, dt, integrator, v0, phase);
+            let run = probe.run(v0, phase);
             evaluations += run.force_evaluations;
             run.e_eff
         })
@@ -294,17 +295,11 @@ fn head_on_phases(s: &Scene, dt: f64, integrator: Integrator, v0: f64) -> (Vec<f
 
 /// Sticking threshold of head-on drops at one onset phase, by bisection between 0.5 and
 /// 2 v_cr (a fine sticks below it, rebounds above); the threshold and the drops' cost.
-fn threshold_at_phase(
-    s: &Scene,
-    dt: f64,
-    integrator: Integrator,
-    v_cr: f64,
-    phase: f64,
-) -> (f64, u64, u64) {
+fn threshold_at_phase(probe: &HeadOnProbe, v_cr: f64, phase: f64) -> (f64, u64, u64) {
     let mut evaluations = 0;
     let mut drops = 0;
     let mut rebounds = |v: f64| {
-        let run: ContactRun = kernel::head_on_run(s, dt, integrator, v, phase);
+        let run: ContactRun = probe.run(v, phase);
         evaluations += run.force_evaluations;
         drops += 1;
         run.e_eff > 0.0
@@ -328,8 +323,21 @@ fn threshold_at_phase(
     (0.5 * (lo + hi), evaluations, drops)
 }
 
-/// One evaluation of `case` at `setting` (without timing).
-fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case) -> CaseRow {
+/// The adaptive impact steps of `case`'s law at `setting` ([`kernel::impact_steps`]):
+/// measured once before the case is timed, as a run measures them once before its fines.
+fn case_table(base: &Scene, setting: &SchemeSetting, case: &Case) -> ImpactSteps {
+    let (bond, e_n) = match *case {
+        Case::HeadOn { bond, e_n, .. }
+        | Case::Scatter { bond, e_n, .. }
+        | Case::Threshold { bond, e_n } => (bond, e_n),
+        Case::ElasticDrift => return ImpactSteps::uniform(0.0),
+    };
+    let s = case_scene(base, bond, e_n);
+    kernel::impact_steps(&s, setting.dt_tc * base.scales.t_c, setting.integrator)
+}
+
+/// One evaluation of `case` at `setting` with its impact steps `table` (without timing).
+fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case, table: ImpactSteps) -> CaseRow {
     let dt = setting.dt_tc * base.scales.t_c;
     let integrator = setting.integrator;
     let v_g = base.scales.v_g;
@@ -350,7 +358,8 @@ fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case) -> CaseRow {
             let s = case_scene(base, bond, e_n);
             let v0 = v_vg * v_g;
             let reference = kernel::head_on_reference(&s).solve(v0).e_eff;
-            let (e, evaluations) = head_on_phases(&s, dt, integrator, v0);
+            let probe = HeadOnProbe::with_table(&s, dt, integrator, table);
+            let (e, evaluations) = head_on_phases(&probe, v0);
             let mean = e.iter().sum::<f64>() / e.len() as f64;
             let worst = e.iter().map(|x| (x - reference).abs()).fold(0.0, f64::max);
             let n = e.len() as u64;
@@ -365,10 +374,11 @@ fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case) -> CaseRow {
         Case::Threshold { bond, e_n } => {
             let s = case_scene(base, bond, e_n);
             let v_cr = kernel::head_on_reference(&s).critical_velocity().v_cr;
+            let probe = HeadOnProbe::with_table(&s, dt, integrator, table);
             let (mut sum, mut worst, mut evaluations, mut drops) = (0.0, 0.0f64, 0, 0);
             for k in 0..THRESHOLD_PHASES {
                 let phase = (k as f64 + 0.5) / THRESHOLD_PHASES as f64;
-                let (v, ev, d) = threshold_at_phase(&s, dt, integrator, v_cr, phase);
+                let (v, ev, d) = threshold_at_phase(&probe, v_cr, phase);
                 sum += v;
                 worst = worst.max((v / v_cr - 1.0).abs());
                 evaluations += ev;
@@ -412,8 +422,9 @@ pub fn measure_subset(
     let mut rows = Vec::new();
     for (i, setting) in settings.iter().enumerate() {
         for (j, case) in cases.iter().enumerate() {
+            let table = case_table(base, setting, case);
             let t0 = Instant::now();
-            let mut row = evaluate(base, setting, case);
+            let mut row = evaluate(base, setting, case, table);
             // The fastest of TIMING_BLOCKS blocks, each repeated to min_timed_s / blocks:
             // other work on a shared machine only ever slows a block down.
             let mut best = t0.elapsed().as_secs_f64();
@@ -424,7 +435,7 @@ pub fn measure_subset(
                 let mut n = 0u32;
                 while n == 0 || t0.elapsed().as_secs_f64() < min_timed_s / TIMING_BLOCKS as f64 {
                     // Same numbers each time (deterministic); only the clock is wanted.
-                    std::hint::black_box(evaluate(base, setting, case));
+                    std::hint::black_box(evaluate(base, setting, case, table));
                     n += 1;
                 }
                 best = best.min(t0.elapsed().as_secs_f64() / f64::from(n));

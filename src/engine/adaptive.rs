@@ -317,7 +317,7 @@ fn substep<L: ContactLaw, const WORK: bool>(
     // Half a kick of every force but the normal dashpot.
     let kick = s.fine.velocity + c * (s.fine.force - s.fine.dashpot);
     let mut v_half = kick + c * s.fine.dashpot;
-    {
+    if L::DAMPED {
         let reach = p.fine_radius + p.sphere_radius;
         let mut centres = [(DVec3::ZERO, 0.0); MAX_CONTACTS];
         let mut len = 0;

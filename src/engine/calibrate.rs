@@ -6,16 +6,16 @@
 //! (examples/near_threshold). One A for every impact must cover the threshold's; measuring
 //! A(v) lets the many fast impacts take 2–4× fewer sub-steps at the same error. Before a
 //! run, head-on impacts of the scene's fine onto one sphere, with gravity, are integrated
-//! at the uniform step and at half its count, at speeds from 1.01 v_cr up (or over two
-//! decades about v_g without cohesion), against the 1-D normal-collision reference; each
+//! at the uniform step and at half its count, at speeds from 1.01 v_cr up (from 0.01 to 10
+//! v_g without cohesion), against the 1-D normal-collision reference; each
 //! gives A(v), and the table ([`ImpactSteps`]) sets h(v) = τ √(tol / (3 A(v))), the margin
 //! of 3 the uniform rule keeps over the test grid's worst case.
 //!
 //! Undamped laws keep the uniform step: their e_eff error is tiny, but the 100-bounce energy
 //! drift target (1e-5) needs it.
 
-use super::adaptive;
 use super::fine::{ActiveContacts, FineState};
+use super::integrator::{initial_forces, step};
 use super::step::{IMPACT_NODES, ImpactSteps, StepParams};
 use crate::physics::collision::NormalCollision;
 use crate::physics::contact::ContactLaw;
@@ -32,8 +32,9 @@ const NEAR_THRESHOLD: [f64; 12] = [
 /// Below this fraction of v_cr an impact takes the far nodes' count (it sticks; see
 /// [`impact_steps`]).
 const BELOW_THRESHOLD: f64 = 0.99;
-/// Calibration speeds over v_g for a law without a threshold.
-const ABOUT_V_G: [f64; 7] = [0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0];
+/// Calibration speeds over v_g for a law without a threshold (none at the test grid's 0.3
+/// and 1 v_g, tests/it/accuracy.rs, so that the grid checks the table between its nodes).
+const ABOUT_V_G: [f64; 9] = [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 2.0, 5.0, 10.0];
 /// Fastest calibration speed, in v_g.
 const MAX_SPEED_VG: f64 = 10.0;
 /// Fewest sub-steps per contact time in the table.
@@ -52,7 +53,7 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
         return params.impact_steps;
     };
     let uniform = ImpactSteps::for_tolerance(tolerance);
-    if law.damping_impulse(0.0, 1e-3 * params.fine_radius) == 0.0 {
+    if !L::DAMPED {
         return uniform;
     }
     let g = scene.scales.g;
@@ -77,7 +78,17 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
             [n_uniform, (0.5 * n_uniform).ceil()]
                 .iter()
                 .map(|&n| {
-                    let e = pilot_impact(law, params, g, n, v);
+                    let p = StepParams {
+                        gravity: DVec3::new(0.0, 0.0, -g),
+                        cap_margin: None,
+                        impact_steps: ImpactSteps {
+                            graded: false,
+                            ..ImpactSteps::uniform(n)
+                        },
+                        ..*params
+                    };
+                    let max_time = STUCK_AFTER * law.contact_time(v, p.fine_mass);
+                    let e = head_on_impact(law, &p, v, 0.0, max_time).e_eff;
                     (e - e_reference).abs() * n * n
                 })
                 .fold(0.0, f64::max)
@@ -110,51 +121,60 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
     table
 }
 
-/// e_eff of one head-on impact at speed `v0` onto a sphere at the origin, gravity `g`
-/// pressing the fine in, the impact step `n` sub-steps per contact time at every speed:
-/// the speed at separation (δ = 0 on the way out, −δ_c for JKR, from the exact free-flight
-/// energy after it) over v0; 0 if the fine has stuck.
-fn pilot_impact<L: ContactLaw>(law: &L, params: &StepParams, g: f64, n: f64, v0: f64) -> f64 {
-    let p = StepParams {
-        gravity: DVec3::new(0.0, 0.0, -g),
-        cap_margin: None,
-        impact_steps: ImpactSteps {
-            graded: false,
-            ..ImpactSteps::uniform(n)
-        },
-        ..*params
-    };
-    let Integrator::Adaptive { tolerance } = p.integrator else {
-        unreachable!("calibrated only for the adaptive integrator")
-    };
+/// One head-on impact of [`head_on_impact`]: its e_eff and the sub-steps it took.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeadOnImpact {
+    /// Speed at separation over the impact speed; 0 if the fine has stuck.
+    pub e_eff: f64,
+    /// Force evaluations (and free-flight segments) of the steps that saw the contact: one
+    /// per step for the fixed-step schemes, the sub-steps for the adaptive one.
+    pub substeps: u64,
+}
+
+/// A fine dropped head-on onto a sphere at the origin under `p` (its gravity pressing the
+/// fine in), touching it at speed `v0` a fraction `phase` of a step Δt after a step
+/// boundary. e_eff is the speed at separation (δ = 0 on the way out, −δ_c for JKR, from the
+/// exact free-flight energy after the step that ended the contact) over v0, as in the 1-D
+/// reference; 0 if the fine is still in contact after `max_time`. The calibration's pilot
+/// and the benchmark kernel's head-on probe (`bench::kernel`).
+pub fn head_on_impact<L: ContactLaw>(
+    law: &L,
+    p: &StepParams,
+    v0: f64,
+    phase: f64,
+    max_time: f64,
+) -> HeadOnImpact {
+    let g = -p.gravity.z;
     let reach = p.fine_radius + p.sphere_radius;
-    let dt = p.dt;
-    // Falling freely, the fine reaches δ = 0 at speed v0 one Δt after the start.
-    let u0 = v0 - g * dt;
-    let z0 = reach + u0 * dt + 0.5 * g * dt * dt;
+    let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
+    // Falling freely, the fine reaches δ = 0 at speed v0 after T = (1 + phase) Δt.
+    let t_touch = (1.0 + phase) * p.dt;
+    let u0 = v0 - g * t_touch;
+    let z0 = reach + u0 * t_touch + 0.5 * g * t_touch * t_touch;
     let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, z0));
     fine.velocity = DVec3::new(0.0, 0.0, -u0);
-    fine.force = p.fine_mass * p.gravity;
-    fine.conservative_force = fine.force;
     let mut contacts = ActiveContacts::<L::History>::new();
-    let steps = 4 + (STUCK_AFTER * law.contact_time(v0, p.fine_mass) / dt).ceil() as u64;
+    initial_forces(law, &mut fine, &mut contacts, target, p);
+    let max_steps = 4 + (max_time / p.dt).ceil() as u64;
     let mut touched = false;
-    for _ in 0..steps {
-        let events = adaptive::advance_with::<L, false>(
-            law,
-            &mut fine,
-            &mut contacts,
-            |_, visit| visit(0, DVec3::ZERO),
-            f64::INFINITY,
-            &p,
-            tolerance,
-        );
-        touched |= events.new_contacts > 0 || events.contacts_after > 0;
+    let mut substeps = 0;
+    for _ in 0..max_steps {
+        let events = step(law, &mut fine, &mut contacts, target, p);
+        touched |= events.contacts_after > 0 || events.new_contacts > 0;
+        if touched {
+            substeps += u64::from(events.substeps);
+        }
         if touched && events.contacts_after == 0 {
             let v = fine.velocity.z;
             let lift = fine.position.z - (reach + law.reach());
-            return (v * v + 2.0 * g * lift).max(0.0).sqrt() / v0;
+            return HeadOnImpact {
+                e_eff: (v * v + 2.0 * g * lift).max(0.0).sqrt() / v0,
+                substeps,
+            };
         }
     }
-    0.0
+    HeadOnImpact {
+        e_eff: 0.0,
+        substeps,
+    }
 }

@@ -261,8 +261,8 @@ fn sticking_threshold_within_half_a_percent_of_v_cr() {
         let s = pair_scene(1e7, dmt(8.0), e_n);
         let v_cr = head_on_reference(&s).critical_velocity().v_cr;
         let dt = 0.1 * s.scales.t_c;
-        let rebounds =
-            |v: f64| percolate::bench::kernel::head_on_restitution(&s, dt, ADAPTIVE, v, 0.37) > 0.0;
+        let probe = percolate::bench::kernel::HeadOnProbe::new(&s, dt, ADAPTIVE);
+        let rebounds = |v: f64| probe.run(v, 0.37).e_eff > 0.0;
         let (mut lo, mut hi) = (0.5 * v_cr, 2.0 * v_cr);
         assert!(!rebounds(lo) && rebounds(hi), "bracket e_n {e_n}");
         while hi - lo > 1e-4 * v_cr {

@@ -6,8 +6,8 @@
 use glam::DVec3;
 use percolate::bench::report::{SCHEMES_CSV, SCHEMES_PARQUET, write_schemes};
 use percolate::bench::schemes::{
-    ADAPTIVE_TOLERANCES, BASELINE, Case, FIXED_DT_TC, SchemeBench, SchemeSetting, case_scene,
-    cases, measure_subset, scheme_settings,
+    ADAPTIVE_TOLERANCES, BASELINE, Case, CaseRow, FIXED_DT_TC, SchemeBench, SchemeSetting,
+    case_scene, cases, measure_subset, scheme_settings,
 };
 use percolate::bench::{default_scene, pareto::PARETO_FIGURE};
 use percolate::engine::fine::{ActiveContacts, FineState};
@@ -177,11 +177,19 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
             t.cases[c].key()
         );
     }
-    // The adaptive scheme at the default tolerance meets the 1e-4 target on the
-    // head-on cases, and its error falls with the tolerance on every case but the scatter
-    // (already at round-off) — the table really runs the tolerance it names.
+    // The adaptive scheme runs the tolerance it names: on the head-on cases its e_eff error
+    // is within the tolerance at each tolerance and smaller at the tightest than at the
+    // loosest, on the threshold and the drift it falls at every step, and on every case its
+    // cost per contact never falls as the
+    // tolerance tightens and is larger at the tightest. Neither need change at every step:
+    // where the law's error coefficient is small (Bo 0, e_n 0.2 and 0.8) the impact step's
+    // floor of 8 sub-steps per contact time already meets 1e-3, so 1e-2 and 1e-3 run the
+    // same steps (measured 19 and 19 evaluations per contact, error 5.4e-6 at both), and two
+    // error terms of opposite sign of similar size make the signed error cross zero between
+    // the finer tolerances (5.9e-7 at 1e-4, 1.7e-6 at 1e-5). The head-on cases meet the
+    // issue's 1e-4 at the default tolerance.
     for c in 0..t.cases.len() {
-        let adaptive: Vec<f64> = ADAPTIVE_TOLERANCES
+        let rows: Vec<&CaseRow> = ADAPTIVE_TOLERANCES
             .iter()
             .map(|&tol| {
                 let s = t
@@ -189,19 +197,39 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
                     .iter()
                     .position(|s| s.integrator == Integrator::Adaptive { tolerance: tol })
                     .unwrap();
-                t.row(s, c).error.abs()
+                t.row(s, c)
             })
             .collect();
+        let adaptive: Vec<f64> = rows.iter().map(|r| r.error.abs()).collect();
+        let cost: Vec<f64> = rows.iter().map(|r| r.evaluations_per_contact()).collect();
+        let key = t.cases[c].key();
+        println!("{key}: adaptive errors {adaptive:?}, evaluations per contact {cost:?}");
+        assert!(
+            cost.windows(2).all(|w| w[1] >= w[0]) && cost[3] > cost[0],
+            "{key}: {cost:?}"
+        );
         match t.cases[c] {
             Case::Scatter { .. } => assert!(adaptive.iter().all(|&e| e < 1e-12), "{adaptive:?}"),
-            _ => assert!(
+            // The tolerance is the e_eff error of one impact.
+            Case::HeadOn { .. } => {
+                assert!(
+                    adaptive
+                        .iter()
+                        .zip(ADAPTIVE_TOLERANCES)
+                        .all(|(&e, tol)| e <= tol),
+                    "{key}: {adaptive:?}"
+                );
+                assert!(adaptive[3] < adaptive[0], "{key}: {adaptive:?}");
+            }
+            // The threshold's and the drift's errors are not e_eff's: they fall with the
+            // tolerance at every step (nothing of opposite sign competes).
+            Case::Threshold { .. } | Case::ElasticDrift => assert!(
                 adaptive.windows(2).all(|w| w[1] < w[0]),
-                "{}: {adaptive:?}",
-                t.cases[c].key()
+                "{key}: {adaptive:?}"
             ),
         }
         if let Case::HeadOn { .. } = t.cases[c] {
-            assert!(adaptive[2] < 1e-4, "{}: {adaptive:?}", t.cases[c].key());
+            assert!(adaptive[2] < 1e-4, "{key}: {adaptive:?}");
         }
     }
 }

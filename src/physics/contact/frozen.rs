@@ -79,6 +79,7 @@ where
     W: TwistingModel,
 {
     type History = ContactHistory<T::History, R::History, W::History>;
+    const DAMPED: bool = D::DAMPED;
 
     #[inline]
     fn touching(&self, overlap: f64, existing: bool) -> bool {

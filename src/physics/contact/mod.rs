@@ -47,6 +47,9 @@ pub trait ContactLaw: Send + Sync + Clone + std::fmt::Debug {
     /// Per-contact history; `()` parts for absent sub-models cost nothing.
     type History: Copy + Default + Send + Sync + std::fmt::Debug + PartialEq;
 
+    /// Whether the normal dashpot is present (its [`damping::DampingModel::DAMPED`]).
+    const DAMPED: bool;
+
     /// Does a contact exist at this overlap? `existing` = it existed at the previous step
     /// (JKR persists down to δ = −δ_c; Hertz and DMT need δ > 0).
     fn touching(&self, overlap: f64, existing: bool) -> bool;

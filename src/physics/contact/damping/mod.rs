@@ -77,6 +77,9 @@ pub trait DescribeDamping {
 
 /// A normal damping law: `F_damp = −η_n(δ) v_n`.
 pub trait DampingModel: Copy + std::fmt::Debug + Send + Sync + 'static {
+    /// Whether the law dissipates at all ([`NoDamping`] does not): the adaptive integrator
+    /// skips its implicit dashpot drift and its impact-step calibration without one.
+    const DAMPED: bool = true;
     /// η_n at overlap δ, N s/m (0 for δ ≤ 0, including the JKR tensile branch).
     fn coefficient(&self, overlap: f64) -> f64;
     /// `∫_{δ₀}^{δ₁} η_n(δ) dδ`, N s: the normal impulse of the dashpot while the overlap goes
@@ -91,6 +94,7 @@ pub trait DampingModel: Copy + std::fmt::Debug + Send + Sync + 'static {
 pub struct NoDamping;
 
 impl DampingModel for NoDamping {
+    const DAMPED: bool = false;
     #[inline(always)]
     fn coefficient(&self, _overlap: f64) -> f64 {
         0.0
