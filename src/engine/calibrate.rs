@@ -53,7 +53,8 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
         return params.impact_steps;
     };
     let uniform = ImpactSteps::for_tolerance(tolerance);
-    if !L::DAMPED {
+    // Undamped: no dashpot in the law, or one that dissipates nothing (restitution 1).
+    if !L::DAMPED || law.damping_coefficient(1e-3 * params.fine_radius) == 0.0 {
         return uniform;
     }
     let g = scene.scales.g;
