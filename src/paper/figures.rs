@@ -403,7 +403,21 @@ fn scheme_pair(
         } else {
             (Style::LinePoints, " (synchronized)")
         };
+        let first = fig.series.len();
         add_groups(fig, &groups, group_name, style, suffix, 0);
+        // A group takes the colour its value has in the study's scheme, so that a dashed
+        // curve is read against the solid one of the same value (not the next colour).
+        if let Some((_, solid)) = all.first() {
+            let solid: &Groups = solid;
+            let mut extra = solid.len();
+            for (k, (v, _)) in groups.iter().enumerate() {
+                let colour = solid.iter().position(|(w, _)| w == v).unwrap_or_else(|| {
+                    extra += 1;
+                    extra - 1
+                });
+                fig.series[first + k].colour = Some(colour);
+            }
+        }
         all.push((adaptive, groups));
     }
     all
