@@ -252,9 +252,9 @@ pub(super) fn caveats(outputs: &RunOutputs) -> Vec<String> {
     }
     // Fine–sphere overlaps past 1 % of d_f, the study's own bound (docs/physics.md §8): a
     // soft material or a coarse step; the run accepted them (below the 10 % stop).
-    // With the adaptive scheme every impact is resolved (onset located, τ/174 sub-steps), so
-    // the overlap is the contact law's own at that impact speed: only a stiffer material
-    // lowers it. With a fixed step it may also be the step's.
+    // With the adaptive scheme every impact is resolved (onset located, its sub-step
+    // measured for the law and the impact speed), so the overlap is the contact law's own at
+    // that impact speed: only a stiffer material lowers it. With a fixed step it may also be the step's.
     let (mut deep_fixed, mut deep_adaptive) = (Vec::new(), Vec::new());
     for p in 0..n {
         let o = summary_value(outputs, sum::MAX_OVERLAP_DF, p);
