@@ -66,7 +66,7 @@ impl StageKind {
             StageKind::ForceCurve => 2,
             StageKind::SolverAccuracy => 3,
             StageKind::Bed => 2,
-            StageKind::Pair => 6,
+            StageKind::Pair => 7,
             StageKind::Percolation => 8,
             StageKind::PercolationMeasure(_) => 3,
         }

@@ -182,11 +182,10 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
             o::SLIDE_ANGLE_DEG,
             rows.iter().map(|r| r.2.slide_angle_deg).collect(),
         )
-        .f64(
+        // Null where the fine does not come to rest (README, "Tables": never a NaN).
+        .opt_f64(
             o::REST_ANGLE_DEG,
-            rows.iter()
-                .map(|r| r.2.rest_angle_deg.unwrap_or(f64::NAN))
-                .collect(),
+            rows.iter().map(|r| r.2.rest_angle_deg).collect(),
         );
     let mut output = MeasureOutput {
         tables: vec![(o::TABLE.into(), outcomes)],

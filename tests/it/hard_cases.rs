@@ -1115,7 +1115,7 @@ fn bench_bias_scenarios_come_in_like_for_like_pairs() {
 
 /// Every f64 value `percolate run` publishes in `out` (every column of every Parquet table)
 /// must be finite: a float column may hold a null where a number is undefined (README,
-/// "Tables"), never a NaN or an infinity; the figures must draw no NaN.
+/// "Tables"), never a NaN or an infinity; the figures and the report print neither.
 /// Returns the number of float values checked.
 fn assert_published_finite(out: &Path) -> usize {
     use percolate::tables::{ColumnData, read_parquet};
@@ -1141,12 +1141,15 @@ fn assert_published_finite(out: &Path) -> usize {
                     checked += values.len();
                 }
             }
-            // report.md is not scanned: it prints "prediction NaN" where P_t = 1 (the
-            // collision prediction −k d_l ln(1 − P_t) is infinite; a report bug outside
-            // this module, reported to the lead), while the tables hold a null there.
-            Some("svg") => {
+            // The report and the figures print no NaN and no bare `inf` (where P_t = 1 the
+            // report says the collisional prediction is unbounded, in words).
+            Some("svg" | "md") => {
                 let text = std::fs::read_to_string(&path).unwrap();
                 assert!(!text.contains("NaN"), "{name} prints a NaN");
+                let bare_inf = text
+                    .split(|c: char| !(c.is_alphanumeric() || c == '.'))
+                    .any(|w| w.eq_ignore_ascii_case("inf") || w.eq_ignore_ascii_case("infinity"));
+                assert!(!bare_inf, "{name} prints an infinity");
             }
             _ => {}
         }
@@ -1162,7 +1165,6 @@ fn assert_published_finite(out: &Path) -> usize {
 /// 0.9999 of the contact distance), Bo 1000 and e_n 0.01 with the trajectory and outcome
 /// tables. A few seconds: small bed, 40 fines.
 #[test]
-#[ignore = "edited after its last run (report.md no longer scanned); unverified before the deadline"]
 fn no_nan_or_inf_in_any_published_table_over_the_hard_cases() {
     let common = r#"material glass { density = 2500 kg/m^3  young = E  poisson = 0.17 }
 particle large { material = glass  diameter = 4 mm }
