@@ -1,19 +1,19 @@
 //! Probe: A = |e_eff error| n² against v/v_cr for a few laws (one onset phase), at the
 //! uniform impact step n of the default tolerance (not the calibrated table, which is built
 //! from these A): `cargo run --release --example near_threshold`.
+#[path = "common/laws.rs"]
+mod laws;
+
 use percolate::bench::kernel::{HeadOnProbe, head_on_reference};
-use percolate::bench::schemes::case_scene;
 use percolate::engine::adaptive::impact_substeps;
 use percolate::engine::integrator::ImpactSteps;
-use percolate::scene::{Integrator, NormalSpec};
+use percolate::scene::Integrator;
+
 fn main() {
     let base = percolate::bench::default_scene();
     let tol = 1e-4;
     let n = impact_substeps(tol);
     for young in [1e5, 1e7, 1e9] {
-        let mut b = base.clone();
-        b.large.young = young;
-        b.fine.young = young;
         for (bo, e_n, jkr) in [
             (8.0, 0.8, false),
             (8.0, 0.8, true),
@@ -22,14 +22,7 @@ fn main() {
             (100.0, 0.4, true),
             (0.0, 0.8, false),
         ] {
-            let mut s = case_scene(&b, bo, e_n);
-            if let (true, NormalSpec::Dmt { surface_energy }) = (jkr, &s.contact.normal) {
-                s.contact.normal = NormalSpec::Jkr {
-                    surface_energy: *surface_energy,
-                };
-            }
-            let c = percolate::physics::params::PairConstants::new(&s.large, &s.fine);
-            s.scales.t_c = c.hertz_contact_time(c.fine_mass, s.scales.v_g);
+            let s = laws::law(&base, young, bo, e_n, jkr);
             let reference = head_on_reference(&s);
             let v_cr = reference.critical_velocity().v_cr;
             let mut line = format!(

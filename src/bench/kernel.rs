@@ -146,11 +146,8 @@ impl<'a> HeadOnProbe<'a> {
 
     fn with_gravity(scene: &'a Scene, dt: f64, integrator: Integrator, g: f64) -> Self {
         HeadOnProbe {
-            scene,
-            dt,
-            integrator,
             g,
-            impact_steps: impact_steps(scene, dt, integrator),
+            ..Self::with_table(scene, dt, integrator, impact_steps(scene, dt, integrator))
         }
     }
 
@@ -278,9 +275,17 @@ impl ContactVisitor for Bounce<'_> {
     type Output = ContactRun;
     fn visit<L: ContactLaw + 'static>(self, law: L) -> ContactRun {
         let g = self.scene.scales.g;
-        let base = StepParams::for_scene(self.scene, self.dt, self.integrator);
-        let impact_steps = calibrate::impact_steps(&law, self.scene, &base);
-        let p = step_params(self.scene, self.dt, self.integrator, g, impact_steps);
+        let p = step_params(
+            self.scene,
+            self.dt,
+            self.integrator,
+            g,
+            ImpactSteps::uniform(0.0),
+        );
+        let p = StepParams {
+            impact_steps: calibrate::impact_steps(&law, self.scene, &p),
+            ..p
+        };
         let reach = p.fine_radius + p.sphere_radius;
         let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
         let drop = 0.5 * self.scene.scales.d_l;

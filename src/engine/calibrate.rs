@@ -13,6 +13,10 @@
 //!
 //! Undamped laws keep the uniform step: their e_eff error is tiny, but the 100-bounce energy
 //! drift target (1e-5) needs it.
+//!
+//! The table moves every adaptive trajectory, and it is made inside the pair and percolation
+//! stages, not cached on its own: a change of any constant here must bump
+//! [`super::adaptive::REVISION`], which those stages' keys hash.
 
 use super::fine::{ActiveContacts, FineState};
 use super::integrator::{initial_forces, step};

@@ -409,13 +409,9 @@ fn scheme_pair(
         // curve is read against the solid one of the same value (not the next colour).
         if let Some((_, solid)) = all.first() {
             let solid: &Groups = solid;
-            let mut extra = solid.len();
             for (k, (v, _)) in groups.iter().enumerate() {
-                let colour = solid.iter().position(|(w, _)| w == v).unwrap_or_else(|| {
-                    extra += 1;
-                    extra - 1
-                });
-                fig.series[first + k].colour = Some(colour);
+                let colour = solid.iter().position(|(w, _)| w == v);
+                fig.series[first + k].colour = Some(colour.unwrap_or(solid.len() + k));
             }
         }
         all.push((adaptive, groups));
