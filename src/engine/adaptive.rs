@@ -33,10 +33,12 @@ use glam::{DMat3, DVec3};
 
 /// Revision of the scheme's trajectories, hashed into the keys of the pair and percolation
 /// stages that use it (`pipeline::stage`): bump it whenever a change moves any adaptive
-/// trajectory. 2: the symmetric (trapezoidal) dashpot drift and the impact step measured
+/// trajectory. 3: one Newton iteration of the symmetric drift instead of two, and the
+/// dashpot impulse as a difference of cached potentials G(δ₁) − G(δ₀) (the same scheme to
+/// O(h³) and to round-off); 2: the symmetric (trapezoidal) dashpot drift and the impact step measured
 /// per law and impact speed ([`super::calibrate`]), ungraded for damped laws; 1: the
 /// impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme before it.
-pub const REVISION: u32 = 2;
+pub const REVISION: u32 = 3;
 
 /// Candidate spheres kept from one neighbour query (a fine among spheres 7× its size sees a
 /// handful; more is reported as overflow).
@@ -51,7 +53,7 @@ const GROWTH: f64 = 4.0;
 /// leaves is F_c × 1e-10 R_f: 1e-8 of the impact energy at Bo = 1000, 0.3 v_g).
 const EVENT_TOLERANCE_RF: f64 = 1e-10;
 /// Newton iterations of the symmetric drift (from the explicit drift's O(h²) guess).
-const DRIFT_ITERATIONS: usize = 2;
+const DRIFT_ITERATIONS: usize = 1;
 
 /// Neighbour spheres of one query: id, centre (periodic image in the fine's frame).
 struct Candidates {
@@ -64,24 +66,30 @@ struct Candidates {
 }
 
 impl Candidates {
-    fn query(at: DVec3, query: &mut impl FnMut(DVec3, &mut dyn FnMut(u32, DVec3))) -> Self {
-        let mut c = Candidates {
+    fn empty() -> Self {
+        Candidates {
             ids: [0; MAX_CANDIDATES],
             centres: [DVec3::ZERO; MAX_CANDIDATES],
             len: 0,
-            at,
+            at: DVec3::ZERO,
             overflow: false,
-        };
+        }
+    }
+    /// The spheres `query` lists at `at`, replacing the list (the buffer is reused: zeroing
+    /// it per step was a measurable share of the run).
+    fn refill(&mut self, at: DVec3, query: &mut impl FnMut(DVec3, &mut dyn FnMut(u32, DVec3))) {
+        self.len = 0;
+        self.at = at;
+        self.overflow = false;
         query(at, &mut |id, centre| {
-            if c.len == MAX_CANDIDATES {
-                c.overflow = true;
+            if self.len == MAX_CANDIDATES {
+                self.overflow = true;
             } else {
-                c.ids[c.len] = id;
-                c.centres[c.len] = centre;
-                c.len += 1;
+                self.ids[self.len] = id;
+                self.centres[self.len] = centre;
+                self.len += 1;
             }
         });
-        c
     }
     fn centre(&self, id: u32) -> Option<DVec3> {
         self.ids[..self.len]
@@ -100,7 +108,7 @@ struct Evaluation {
     dashpot: DVec3,
     /// Gravity + the normal law's conservative force (the energy account's split).
     conservative: DVec3,
-    /// `Σ n ∫_{δ₀}^{δ₁} η_n dδ` over the contacts from the previous position (zero without).
+    /// `Σ n (G(δ₁) − G(δ₀))` over the contacts from the previous state (zero without).
     impulse: DVec3,
     /// Contacts written to the caller's (η_n, n) scratch, to rebuild the dashpot at the end
     /// velocity.
@@ -111,20 +119,30 @@ struct Evaluation {
 /// evaluation does not clear 12 slots it does not use (profile: 3 % of the instructions).
 type Dashpots = [(f64, DVec3); MAX_CONTACTS];
 
+/// Per active contact (in slot order), at the state's position: the centre distance r and
+/// the dashpot potential G(δ) ([`ContactLaw::damping_potential`]). Written by every force
+/// evaluation, so the next sub-step's drift, dashpot impulse, event search and grading read
+/// them instead of recomputing a root each (a contact whose sphere is not among the
+/// candidates has r = ∞, G = 0).
+type Geometry = [(f64, f64); MAX_CONTACTS];
+
 /// Force and torque at position `x` with velocities `v`, `w` for the active contacts
-/// (histories advanced by `h`); gravity included. With `from = Some(x₀)` also the exact
-/// dashpot impulse of the overlap path from x₀ to x. A contact whose sphere is no longer
-/// among the candidates is left without force (cannot happen while the query is valid).
+/// (histories advanced by `h`); gravity included; each contact's r and G written to
+/// `geometry`. With `from = Some(geometry₀)` (the previous state's, same contact slots) also
+/// the exact dashpot impulse of the overlap path from there to x. A contact whose sphere is
+/// no longer among the candidates is left without force (cannot happen while the query is
+/// valid).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn evaluate<L: ContactLaw>(
     law: &L,
-    from: Option<DVec3>,
+    from: Option<&Geometry>,
     x: DVec3,
     v: DVec3,
     w: DVec3,
     h: f64,
     contacts: &mut ActiveContacts<L::History>,
+    geometry: &mut Geometry,
     cands: &Candidates,
     p: &StepParams,
     dashpots: &mut Dashpots,
@@ -141,6 +159,7 @@ fn evaluate<L: ContactLaw>(
     };
     for k in 0..contacts.len() {
         let Some(centre) = cands.centre(contacts.ids()[k]) else {
+            geometry[k] = (f64::INFINITY, 0.0);
             continue;
         };
         let separation = x - centre;
@@ -166,9 +185,10 @@ fn evaluate<L: ContactLaw>(
         if eta != 0.0 {
             e.dashpot -= eta * v.dot(n) * n;
         }
-        if let Some(x0) = from {
-            let overlap0 = reach - (x0 - centre).length();
-            e.impulse += law.damping_impulse(overlap0, reach - r) * n;
+        let potential = law.damping_potential(reach - r);
+        geometry[k] = (r, potential);
+        if let Some(g0) = from {
+            e.impulse += (potential - g0[k].1) * n;
         }
         dashpots[e.len] = (eta, n);
         e.len += 1;
@@ -285,13 +305,44 @@ fn hermite_crossing(d0: f64, d1: f64, r0: f64, r1: f64, target: f64) -> f64 {
 struct State<H: Copy> {
     fine: FineState,
     contacts: ActiveContacts<H>,
+    geometry: Geometry,
+}
+
+/// The adaptive step's working memory, kept by the caller across the steps of one fine:
+/// building the state, the trial buffer and the candidate list afresh in every step moved
+/// ≈ 4 kB per step (memmove and memset were ≈ 7 % of a percolation run).
+pub struct Scratch<H: Copy> {
+    states: [State<H>; 2],
+    cands: Candidates,
+    dashpots: Dashpots,
+}
+
+impl<H: Copy + Default> Scratch<H> {
+    pub fn new() -> Self {
+        let state = State {
+            fine: FineState::default(),
+            contacts: ActiveContacts::new(),
+            geometry: [(0.0, 0.0); MAX_CONTACTS],
+        };
+        Scratch {
+            states: [state, state],
+            cands: Candidates::empty(),
+            dashpots: [(0.0, DVec3::ZERO); MAX_CONTACTS],
+        }
+    }
+}
+
+impl<H: Copy + Default> Default for Scratch<H> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 /// One kick–drift–kick sub-step of length h. The conservative and tangential forces are
 /// velocity Verlet's; the normal dashpot contributes its exact impulse along the overlap path
 /// (`I = Σ n ∫ η_n dδ`), all of it in the velocity over the sub-step, and half of the
 /// drift's own impulse in the drift: `x₁ = x₀ + h (v₀ + h/(2m) C₀) + h I(x₀→x₁)/(2m)`
-/// (implicit in x₁, two Newton iterations). In the Liénard momentum `p = m v − Σ n ∫ η_n dδ`
+/// (implicit in x₁, one Newton iteration). In the Liénard momentum `p = m v − Σ n ∫ η_n dδ`
 /// the sub-step is kick(h/2) ∘ trapezoidal drift ∘ kick(h/2), a symmetric method: its e_eff
 /// error ≈ A (h/τ)² has an A 3–13× smaller than the explicit drift's (half a step of the
 /// dashpot at the start, revision ≤ 1), and the low-restitution contacts that outlast the
@@ -319,41 +370,42 @@ fn substep<L: ContactLaw, const WORK: bool>(
     let mut v_half = kick + c * s.fine.dashpot;
     if L::DAMPED {
         let reach = p.fine_radius + p.sphere_radius;
-        let mut centres = [(DVec3::ZERO, 0.0); MAX_CONTACTS];
-        let mut len = 0;
-        for &id in s.contacts.ids() {
-            if let Some(centre) = cands.centre(id) {
-                centres[len] = (centre, reach - (x0 - centre).length());
-                len += 1;
-            }
-        }
         // Newton on R(v) = kick + I(x₀ + h v)/(2m) − v from the explicit drift (an O(h²)
-        // guess), Jacobian I + Σ (h η_n/2m) n nᵀ (the rotation of n, Φ/r, left out). Each
-        // iteration multiplies the guess's error by O(h) at least: after DRIFT_ITERATIONS
-        // the drift is the symmetric one to O(h⁵) locally, which leaves its h² error term,
-        // the one the impact step is sized by, unchanged.
+        // guess), I = Σ n (G(δ₁) − G(δ₀)), Jacobian I + Σ (h η_n/2m) n nᵀ (the rotation of
+        // n, Φ/r, left out). Each iteration multiplies the guess's error by O(h): after
+        // DRIFT_ITERATIONS = 1 the drift is the symmetric one to O(h⁴) locally, an O(h³)
+        // term beside the h² error the impact step is sized by (a second iteration moved
+        // e_eff by < 1e-8 and cost 18 % of the run).
         let a = 0.5 * h / p.fine_mass;
+        let ids = s.contacts.ids();
         for _ in 0..DRIFT_ITERATIONS {
             let x1 = x0 + h * v_half;
             let mut residual = kick - v_half;
-            if len == 1 {
+            if let [id] = *ids {
                 // One contact: (I + b n nᵀ)⁻¹ r = r − b/(1 + b) (n·r) n.
-                let (centre, overlap0) = centres[0];
+                let Some(centre) = cands.centre(id) else {
+                    break;
+                };
                 let d1 = x1 - centre;
                 let r1 = d1.length();
                 let n1 = d1 / r1;
-                residual += (a / h) * law.damping_impulse(overlap0, reach - r1) * n1;
-                let b = a * law.damping_coefficient(reach - r1);
+                let (g1, eta1) = law.damping_potential_and_coefficient(reach - r1);
+                residual += (a / h) * (g1 - s.geometry[0].1) * n1;
+                let b = a * eta1;
                 v_half += residual - (b / (1.0 + b)) * residual.dot(n1) * n1;
                 continue;
             }
             let mut jacobian = DMat3::IDENTITY;
-            for &(centre, overlap0) in &centres[..len] {
+            for (k, &id) in ids.iter().enumerate() {
+                let Some(centre) = cands.centre(id) else {
+                    continue;
+                };
                 let d1 = x1 - centre;
                 let r1 = d1.length();
                 let n1 = d1 / r1;
-                residual += (a / h) * law.damping_impulse(overlap0, reach - r1) * n1;
-                let b = a * law.damping_coefficient(reach - r1);
+                let (g1, eta1) = law.damping_potential_and_coefficient(reach - r1);
+                residual += (a / h) * (g1 - s.geometry[k].1) * n1;
+                let b = a * eta1;
                 jacobian += DMat3::from_cols(n1 * n1.x, n1 * n1.y, n1 * n1.z) * b;
             }
             v_half += jacobian.inverse() * residual;
@@ -363,12 +415,13 @@ fn substep<L: ContactLaw, const WORK: bool>(
     let x1 = x0 + h * v_half;
     let e = evaluate(
         law,
-        Some(x0),
+        Some(&s.geometry),
         x1,
         v_half,
         w_half,
         h,
         &mut out.contacts,
+        &mut out.geometry,
         cands,
         p,
         dashpots,
@@ -415,6 +468,7 @@ fn refresh<L: ContactLaw>(
         s.fine.angular_velocity,
         0.0,
         &mut s.contacts,
+        &mut s.geometry,
         cands,
         p,
         dashpots,
@@ -479,17 +533,40 @@ fn contact_extremes<L: ContactLaw>(
 ) -> ((f64, f64), f64) {
     let mut closest = (f64::INFINITY, 0.0);
     let mut deepest = f64::NEG_INFINITY;
-    for &id in s.contacts.ids() {
-        if let Some(c) = cands.centre(id) {
-            let d = s.fine.position - c;
-            let r = d.length();
+    for (k, &id) in s.contacts.ids().iter().enumerate() {
+        let r = s.geometry[k].0;
+        if r.is_finite()
+            && let Some(c) = cands.centre(id)
+        {
             deepest = deepest.max(reach - r);
             if reach - r - sep < closest.0 {
-                closest = (reach - r - sep, -s.fine.velocity.dot(d / r));
+                closest = (
+                    reach - r - sep,
+                    -s.fine.velocity.dot((s.fine.position - c) / r),
+                );
             }
         }
     }
     (closest, deepest)
+}
+
+/// [`Geometry`] of the state's contacts at its position (the step's start, or a new
+/// candidate list), as a force evaluation would write it.
+fn measure_geometry<L: ContactLaw>(
+    law: &L,
+    s: &mut State<L::History>,
+    cands: &Candidates,
+    reach: f64,
+) {
+    for (k, &id) in s.contacts.ids().iter().enumerate() {
+        s.geometry[k] = match cands.centre(id) {
+            Some(c) => {
+                let r = (s.fine.position - c).length();
+                (r, law.damping_potential(reach - r))
+            }
+            None => (f64::INFINITY, 0.0),
+        };
+    }
 }
 
 /// Start the fixed-step phase of an impact with the contact just made with sphere `c`.
@@ -524,16 +601,29 @@ pub fn advance<L: ContactLaw>(
     params: &StepParams,
     tolerance: f64,
 ) -> StepEvents {
-    advance_with::<L, true>(law, fine, contacts, query, margin, params, tolerance)
+    let mut scratch = Scratch::new();
+    advance_with::<L, true>(
+        law,
+        fine,
+        contacts,
+        &mut scratch,
+        query,
+        margin,
+        params,
+        tolerance,
+    )
 }
 
 /// [`advance`], with `WORK = false` leaving [`FineState::nonconservative_work`] untouched:
 /// the energy account's accumulator is compiled out of runs that do not `measure energy`
-/// (the trajectory is the same bit for bit; the accumulator is never fed back).
+/// (the trajectory is the same bit for bit; the accumulator is never fed back). `scratch`:
+/// working memory, best kept across the steps of a fine (its contents carry nothing over).
+#[allow(clippy::too_many_arguments)]
 pub fn advance_with<L: ContactLaw, const WORK: bool>(
     law: &L,
     fine: &mut FineState,
     contacts: &mut ActiveContacts<L::History>,
+    scratch: &mut Scratch<L::History>,
     mut query: impl FnMut(DVec3, &mut dyn FnMut(u32, DVec3)),
     margin: f64,
     params: &StepParams,
@@ -562,14 +652,16 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         return events;
     }
     // The state and the trial sub-step's buffer; accepting a sub-step swaps the two.
-    let mut current = State {
-        fine: *fine,
-        contacts: *contacts,
-    };
-    let mut spare = current;
-    let (mut s, mut trial) = (&mut current, &mut spare);
-    let mut dashpots: Dashpots = [(0.0, DVec3::ZERO); MAX_CONTACTS];
-    let mut cands = Candidates::query(s.fine.position, &mut query);
+    let Scratch {
+        states: [current, spare],
+        cands,
+        dashpots,
+    } = scratch;
+    current.fine = *fine;
+    current.contacts.copy_live_from(contacts);
+    let (mut s, mut trial) = (current, spare);
+    cands.refill(s.fine.position, &mut query);
+    measure_geometry(law, s, cands, reach);
     let valid = 0.5 * margin;
     let h_max = MAX_SUBSTEP_DT * p.dt;
     // (δ − δ_sep, dδ/dt) of the contact closest to its end, for [`graded_step`].
@@ -585,7 +677,8 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
             break;
         }
         if (s.fine.position - cands.at).length() > valid {
-            cands = Candidates::query(s.fine.position, &mut query);
+            cands.refill(s.fine.position, &mut query);
+            measure_geometry(law, s, cands, reach);
         }
         events.overflow |= cands.overflow;
         if s.contacts.is_empty() {
@@ -633,7 +726,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                     events.first_sphere = cands.ids[k];
                 }
                 events.new_contacts += 1;
-                refresh(law, s, &cands, p, &mut dashpots);
+                refresh(law, s, cands, p, dashpots);
                 start_impact(law, s, cands.centres[k], p);
                 h = s.fine.substep;
             }
@@ -649,7 +742,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
             h.min(h_max)
         };
         if impact && p.impact_steps.graded {
-            let end = *ending.get_or_insert_with(|| contact_extremes::<L>(s, &cands, reach, sep).0);
+            let end = *ending.get_or_insert_with(|| contact_extremes::<L>(s, cands, reach, sep).0);
             hs = graded_step(s.fine.impact_step, end, hs);
         }
         if margin.is_finite() {
@@ -659,7 +752,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         let mut iterations = 0;
         let mut err;
         loop {
-            substep::<L, WORK>(law, s, trial, hs, &cands, p, &mut dashpots);
+            substep::<L, WORK>(law, s, trial, hs, cands, p, dashpots);
             events.substeps += 1;
             // Local error: the h³ ȧ/6 term of the position, ȧ ≈ (a₁ − a₀)/h.
             err = hs * hs * (trial.fine.force - s.fine.force).length() / (6.0 * p.fine_mass);
@@ -676,14 +769,19 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
             let mut located: Option<(usize, bool)> = None;
             for k in 0..cands.len {
                 let c = cands.centres[k];
-                let active = s.contacts.ids().contains(&cands.ids[k]);
+                let slot = s.contacts.position(cands.ids[k]);
+                let active = slot.is_some();
                 // An onset needs the end inside (δ₁ > 0): a candidate whose end is outside by
                 // more than round-off is skipped before its square roots (same outcome).
                 if !active && (trial.fine.position - c).length_squared() > onset_guard {
                     continue;
                 }
                 let (d0v, d1v) = (s.fine.position - c, trial.fine.position - c);
-                let (r0, r1) = (d0v.length(), d1v.length());
+                // An active contact's distances are the evaluations' (same contact slots).
+                let (r0, r1) = match slot {
+                    Some(j) => (s.geometry[j].0, trial.geometry[j].0),
+                    None => (d0v.length(), d1v.length()),
+                };
                 let (d0, d1) = (reach - r0, reach - r1);
                 let (crossed, inside_window, target) = if active {
                     (d1 <= sep, d1 >= sep - eps_event, sep - 0.5 * eps_event)
@@ -738,7 +836,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         s.fine.impact_left -= hs;
         // The largest overlap, and the contact closest to its end for the next sub-step's
         // grading (recomputed after an event changes the contact set).
-        let (closest, deepest) = contact_extremes::<L>(s, &cands, reach, sep);
+        let (closest, deepest) = contact_extremes::<L>(s, cands, reach, sep);
         events.max_overlap = events.max_overlap.max(deepest);
         ending = if event.is_some() { None } else { Some(closest) };
         match event {
@@ -751,7 +849,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                     }
                 }
                 s.contacts.retain_mask(keep);
-                refresh(law, s, &cands, p, &mut dashpots);
+                refresh(law, s, cands, p, dashpots);
                 if s.contacts.is_empty() {
                     s.fine.impact_left = 0.0;
                     // Back on the exact parabola: free flight from the separation point
@@ -767,7 +865,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                     events.first_sphere = cands.ids[k];
                 }
                 events.new_contacts += 1;
-                refresh(law, s, &cands, p, &mut dashpots);
+                refresh(law, s, cands, p, dashpots);
                 start_impact(law, s, cands.centres[k], p);
                 h = s.fine.substep;
             }

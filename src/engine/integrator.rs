@@ -53,10 +53,13 @@ pub fn step_with<L: ContactLaw, const WORK: bool>(
 ) -> StepEvents {
     if let Integrator::Adaptive { tolerance } = params.integrator {
         let mut spheres = spheres;
+        // A scratch per step: these callers (pair drops, probes) are not the hot path; the
+        // percolation engine keeps one per fine.
         return super::adaptive::advance_with::<L, WORK>(
             law,
             fine,
             contacts,
+            &mut super::adaptive::Scratch::new(),
             |_, visit| spheres(visit),
             f64::INFINITY,
             params,

@@ -179,15 +179,17 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
     }
     // The adaptive scheme runs the tolerance it names: on the head-on cases its e_eff error
     // is within the tolerance at each tolerance and smaller at the tightest than at the
-    // loosest, on the threshold and the drift it falls at every step, and on every case its
-    // cost per contact never falls as the
-    // tolerance tightens and is larger at the tightest. Neither need change at every step:
-    // where the law's error coefficient is small (Bo 0, e_n 0.2 and 0.8) the impact step's
-    // floor of 8 sub-steps per contact time already meets 1e-3, so 1e-2 and 1e-3 run the
-    // same steps (measured 19 and 19 evaluations per contact, error 5.4e-6 at both), and two
-    // error terms of opposite sign of similar size make the signed error cross zero between
-    // the finer tolerances (5.9e-7 at 1e-4, 1.7e-6 at 1e-5). The head-on cases meet the
-    // issue's 1e-4 at the default tolerance.
+    // loosest (unless the loosest already meets the tightest tolerance: the tolerance is a
+    // bound, not a prediction), on the threshold and the drift it falls at every step, and
+    // on every case its cost per contact never falls as the tolerance tightens and is larger
+    // at the tightest. Neither need change at every step: where the law's error
+    // coefficient is small (Bo 0, e_n 0.2) the impact step's floor of 8 sub-steps per
+    // contact time already meets 1e-3, so 1e-2 and 1e-3 run the same steps (measured 19 and
+    // 19 evaluations per contact, error 5.0e-7 at both, revision 3), and the calibrated
+    // steps of the finer tolerances aim at tol/3 (5.5e-7 at 1e-4, 1.7e-6 at 1e-5). At least
+    // one head-on case must show the fall, so a tolerance without effect still fails. The
+    // head-on cases meet the 1e-4 at the default tolerance.
+    let mut head_on_falls = 0;
     for c in 0..t.cases.len() {
         let rows: Vec<&CaseRow> = ADAPTIVE_TOLERANCES
             .iter()
@@ -219,7 +221,14 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
                         .all(|(&e, tol)| e <= tol),
                     "{key}: {adaptive:?}"
                 );
-                assert!(adaptive[3] < adaptive[0], "{key}: {adaptive:?}");
+                let tightest = ADAPTIVE_TOLERANCES[ADAPTIVE_TOLERANCES.len() - 1];
+                assert!(
+                    adaptive[3] < adaptive[0] || adaptive[0] <= tightest,
+                    "{key}: {adaptive:?}"
+                );
+                if adaptive[3] < adaptive[0] && adaptive[0] > tightest {
+                    head_on_falls += 1;
+                }
             }
             // The threshold's and the drift's errors are not e_eff's: they fall with the
             // tolerance at every step (nothing of opposite sign competes).
@@ -232,6 +241,10 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
             assert!(adaptive[2] < 1e-4, "{key}: {adaptive:?}");
         }
     }
+    assert!(
+        head_on_falls > 0,
+        "no head-on case's error falls with the tolerance"
+    );
 }
 
 /// `schemes.parquet` and `schemes.csv` hold one row per (setting, case), the baseline's

@@ -43,6 +43,8 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
     let start = release_position(ctx.seed, index, ctx.box_xy, ctx.z_release);
     let mut fine = FineState::at_rest(start);
     let mut contacts = ActiveContacts::<L::History>::new();
+    // The adaptive step's working memory, reused by every step of this fine.
+    let mut scratch = adaptive::Scratch::<L::History>::new();
     initial_forces(
         ctx.law,
         &mut fine,
@@ -137,6 +139,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
                     ctx.law,
                     &mut fine,
                     &mut contacts,
+                    &mut scratch,
                     query,
                     grid.margin(),
                     p,
@@ -147,6 +150,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
                     ctx.law,
                     &mut fine,
                     &mut contacts,
+                    &mut scratch,
                     query,
                     grid.margin(),
                     p,

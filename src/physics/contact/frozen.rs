@@ -96,8 +96,13 @@ where
     }
 
     #[inline]
-    fn damping_impulse(&self, overlap0: f64, overlap1: f64) -> f64 {
-        self.damping.impulse(overlap0, overlap1)
+    fn damping_potential(&self, overlap: f64) -> f64 {
+        self.damping.potential(overlap)
+    }
+
+    #[inline]
+    fn damping_potential_and_coefficient(&self, overlap: f64) -> (f64, f64) {
+        self.damping.potential_and_coefficient(overlap)
     }
 
     #[inline]

@@ -70,12 +70,16 @@ pub trait ContactLaw: Send + Sync + Clone + std::fmt::Debug {
     /// (see [`normal::NormalModel::contact_time`]), s.
     fn contact_time(&self, speed: f64, mass: f64) -> f64;
 
-    /// Normal dashpot impulse `∫_{δ₀}^{δ₁} η_n dδ` while the overlap goes from δ₀ to δ₁, N s
-    /// (see [`damping::DampingModel::impulse`]).
-    fn damping_impulse(&self, overlap0: f64, overlap1: f64) -> f64;
+    /// Normal dashpot potential `G(δ) = ∫_0^δ η_n`, N s: the impulse from δ₀ to δ₁ is
+    /// `G(δ₁) − G(δ₀)` (see [`damping::DampingModel::potential`]).
+    fn damping_potential(&self, overlap: f64) -> f64;
 
-    /// Normal dashpot η_n at `overlap`, N s/m: the derivative of [`Self::damping_impulse`] in
-    /// δ₁ (the adaptive integrator's Newton iteration for its symmetric drift).
+    /// `(G(δ), η_n(δ))` at one overlap (the adaptive integrator's Newton iteration for its
+    /// symmetric drift).
+    fn damping_potential_and_coefficient(&self, overlap: f64) -> (f64, f64);
+
+    /// Normal dashpot η_n at `overlap`, N s/m: the derivative of
+    /// [`Self::damping_potential`].
     fn damping_coefficient(&self, overlap: f64) -> f64;
 }
 

@@ -82,11 +82,17 @@ pub trait DampingModel: Copy + std::fmt::Debug + Send + Sync + 'static {
     const DAMPED: bool = true;
     /// η_n at overlap δ, N s/m (0 for δ ≤ 0, including the JKR tensile branch).
     fn coefficient(&self, overlap: f64) -> f64;
-    /// `∫_{δ₀}^{δ₁} η_n(δ) dδ`, N s: the normal impulse of the dashpot while the overlap goes
-    /// from δ₀ to δ₁ (`F_damp = −η_n v_n = η_n δ̇`), exact whatever the path in time. The
-    /// adaptive integrator uses it instead of a quadrature of η_n δ̇, which converges only
-    /// as h^{5/4} at δ = 0 where η_n ∝ δ^{1/4} is not smooth.
-    fn impulse(&self, overlap0: f64, overlap1: f64) -> f64;
+    /// `G(δ) = ∫_0^δ η_n(s) ds`, N s (0 for δ ≤ 0): the dashpot's normal impulse while the
+    /// overlap goes from δ₀ to δ₁ is `G(δ₁) − G(δ₀)` (`F_damp = −η_n v_n = η_n δ̇`), exact
+    /// whatever the path in time. The adaptive integrator uses it instead of a quadrature of
+    /// η_n δ̇, which converges only as h^{5/4} at δ = 0 where η_n ∝ δ^{1/4} is not smooth.
+    fn potential(&self, overlap: f64) -> f64;
+    /// `(G(δ), η_n(δ))` together (the adaptive drift's Newton step needs both at one
+    /// overlap; a law may share their common root).
+    #[inline]
+    fn potential_and_coefficient(&self, overlap: f64) -> (f64, f64) {
+        (self.potential(overlap), self.coefficient(overlap))
+    }
 }
 
 /// No normal damping (elastic); costs nothing.
@@ -100,7 +106,7 @@ impl DampingModel for NoDamping {
         0.0
     }
     #[inline(always)]
-    fn impulse(&self, _overlap0: f64, _overlap1: f64) -> f64 {
+    fn potential(&self, _overlap: f64) -> f64 {
         0.0
     }
 }

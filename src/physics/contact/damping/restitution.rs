@@ -85,14 +85,16 @@ impl DampingModel for Restitution {
     fn coefficient(&self, overlap: f64) -> f64 {
         restitution_damping(self.coefficient, overlap)
     }
-    /// `(4/5) C (δ₁^{5/4} − δ₀^{5/4})`, each overlap clamped at 0 (no dashpot for δ ≤ 0).
+    /// `G(δ) = (4/5) C δ^{5/4}` for δ > 0, else 0.
     #[inline]
-    fn impulse(&self, overlap0: f64, overlap1: f64) -> f64 {
-        let p = |d: f64| {
-            let d = d.max(0.0);
-            d * d.sqrt().sqrt()
-        };
-        0.8 * self.coefficient * (p(overlap1) - p(overlap0))
+    fn potential(&self, overlap: f64) -> f64 {
+        self.potential_and_coefficient(overlap).0
+    }
+    /// G and η from one fourth root: `G = (4/5) δ η`.
+    #[inline]
+    fn potential_and_coefficient(&self, overlap: f64) -> (f64, f64) {
+        let eta = restitution_damping(self.coefficient, overlap);
+        (0.8 * overlap * eta, eta)
     }
 }
 
@@ -111,10 +113,13 @@ mod tests {
             .map(|k| d.coefficient(a + (k as f64 + 0.5) * h) * h)
             .sum();
         assert!(
-            (d.impulse(a, b) - sum).abs() < 1e-9 * sum,
+            (d.potential(b) - d.potential(a) - sum).abs() < 1e-9 * sum,
             "{} {sum}",
-            d.impulse(a, b)
+            d.potential(b) - d.potential(a)
         );
-        assert_eq!(d.impulse(-1e-6, 0.0), 0.0);
+        assert_eq!(d.potential(-1e-6), 0.0);
+        assert_eq!(d.potential(0.0), 0.0);
+        let (g, eta) = d.potential_and_coefficient(b);
+        assert_eq!((g, eta), (d.potential(b), d.coefficient(b)));
     }
 }
