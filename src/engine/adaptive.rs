@@ -63,6 +63,8 @@ struct Candidates {
     /// Where the query was made; valid while the fine stays within `margin` of it.
     at: DVec3,
     overflow: bool,
+    /// Whether a query has filled the list (a new [`Scratch`] holds none).
+    filled: bool,
 }
 
 impl Candidates {
@@ -73,6 +75,7 @@ impl Candidates {
             len: 0,
             at: DVec3::ZERO,
             overflow: false,
+            filled: false,
         }
     }
     /// The spheres `query` lists at `at`, replacing the list (the buffer is reused: zeroing
@@ -81,6 +84,7 @@ impl Candidates {
         self.len = 0;
         self.at = at;
         self.overflow = false;
+        self.filled = true;
         query(at, &mut |id, centre| {
             if self.len == MAX_CANDIDATES {
                 self.overflow = true;
@@ -310,7 +314,8 @@ struct State<H: Copy> {
 
 /// The adaptive step's working memory, kept by the caller across the steps of one fine:
 /// building the state, the trial buffer and the candidate list afresh in every step moved
-/// ≈ 4 kB per step (memmove and memset were ≈ 7 % of a percolation run).
+/// ≈ 4 kB per step (memmove and memset were ≈ 7 % of a percolation run), and the candidate
+/// list is kept from step to step while the fine stays within half the margin of its query.
 pub struct Scratch<H: Copy> {
     states: [State<H>; 2],
     cands: Candidates,
@@ -660,9 +665,12 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
     current.fine = *fine;
     current.contacts.copy_live_from(contacts);
     let (mut s, mut trial) = (current, spare);
-    cands.refill(s.fine.position, &mut query);
-    measure_geometry(law, s, cands, reach);
     let valid = 0.5 * margin;
+    // The list of the previous step while it is valid (the fine moves ≪ margin in a step).
+    if !cands.filled || (s.fine.position - cands.at).length() > valid {
+        cands.refill(s.fine.position, &mut query);
+    }
+    measure_geometry(law, s, cands, reach);
     let h_max = MAX_SUBSTEP_DT * p.dt;
     // (δ − δ_sep, dδ/dt) of the contact closest to its end, for [`graded_step`].
     let mut ending: Option<(f64, f64)> = None;
