@@ -695,9 +695,18 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
             let (x, v, g) = (s.fine.position, s.fine.velocity, p.gravity);
             let mut span = remaining;
             if margin.is_finite() {
-                let room = (valid - (x - cands.at).length()).max(0.0);
+                // Time to travel `room` from x, |v| τ + ½ |g| τ² = room.
                 let speed = v.length();
-                let safe = 2.0 * room / (speed + (speed * speed + 2.0 * g.length() * room).sqrt());
+                let reach_in = |room: f64| {
+                    2.0 * room / (speed + (speed * speed + 2.0 * g.length() * room).sqrt())
+                };
+                let mut safe = reach_in((valid - (x - cands.at).length()).max(0.0));
+                // A list kept from an earlier step that would cut this flight: query afresh
+                // here, as a new step would, so that a flight is one segment per step.
+                if safe < span && cands.at != x {
+                    cands.refill(x, &mut query);
+                    safe = reach_in(valid);
+                }
                 if safe < span {
                     span = safe.max(1e-6 * remaining);
                 }
