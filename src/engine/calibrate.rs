@@ -57,8 +57,8 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
         return params.impact_steps;
     };
     let uniform = ImpactSteps::for_tolerance(tolerance);
-    // Undamped: no dashpot in the law, or one that dissipates nothing (restitution 1).
-    if !L::DAMPED || law.damping_coefficient(1e-3 * params.fine_radius) == 0.0 {
+    // Undamped: no dashpot in the law (restitution 1 is frozen as none, contact/frozen.rs).
+    if !L::DAMPED {
         return uniform;
     }
     let g = scene.scales.g;

@@ -200,7 +200,14 @@ impl<V: ContactVisitor> NormalVisitor for Chain<'_, (), (), V> {
     type Output = V::Output;
     fn visit<N: NormalModel>(self, n: N) -> V::Output {
         let (contact, c) = (self.contact, self.c);
-        damping::freeze_optional(contact.damping.as_ref(), c, self.then((n,)))
+        // A dashpot that dissipates nothing (restitution 1, e_eff = 1 at every speed) is
+        // frozen as no dashpot: the scene models only what it needs, and the adaptive
+        // integrator sees `DAMPED = false` (no implicit drift, no impact-step calibration).
+        let damping = contact
+            .damping
+            .as_ref()
+            .filter(|d| d.hertz_restitution() != Some(1.0));
+        damping::freeze_optional(damping, c, self.then((n,)))
     }
 }
 
