@@ -35,9 +35,10 @@ use glam::{DMat3, DVec3};
 /// stages that use it (`pipeline::stage`): bump it whenever a change moves any adaptive
 /// trajectory. 3: one Newton iteration of the symmetric drift instead of two, and the
 /// dashpot impulse as a difference of cached potentials G(δ₁) − G(δ₀) (the same scheme to
-/// O(h³) and to round-off); 2: the symmetric (trapezoidal) dashpot drift and the impact step measured
-/// per law and impact speed ([`super::calibrate`]), ungraded for damped laws; 1: the
-/// impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme before it.
+/// O(h³) and to round-off); 2: the symmetric (trapezoidal) dashpot drift and the impact
+/// step measured per law and impact speed ([`super::calibrate`]), ungraded for damped laws;
+/// 1: the impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme
+/// before it.
 pub const REVISION: u32 = 3;
 
 /// Candidate spheres kept from one neighbour query (a fine among spheres 7× its size sees a
@@ -705,6 +706,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                 // here, as a new step would, so that a flight is one segment per step.
                 if safe < span && cands.at != x {
                     cands.refill(x, &mut query);
+                    events.overflow |= cands.overflow;
                     safe = reach_in(valid);
                 }
                 if safe < span {
