@@ -172,7 +172,8 @@ const NAMED: &[Named] = &[
     },
     Named {
         dim: SURFACE_ENERGY,
-        what: "a surface energy",
+        // One dimension, kg s⁻²: σ in J/m², and a spring stiffness such as k_r in N/m.
+        what: "a surface energy or spring stiffness",
         unit: "J/m^2",
     },
     Named {

@@ -481,7 +481,7 @@ fn run(
     store.remove_dead_temporaries();
     let mut code = 0;
     let mut written: Vec<(&Scenario, PathBuf)> = Vec::new();
-    for (scenario, out_dir) in scenarios.iter().zip(folders) {
+    for (scenario, out_dir) in scenarios.iter().zip(folders.iter().cloned()) {
         progress.info(&format!(
             "{}: {} experiment, {} sweep point{}",
             scenario.name,
@@ -512,6 +512,14 @@ fn run(
                 continue;
             }
         };
+        // No point has results: nothing to publish (a report of no point would only fail
+        // on its missing columns); name the points and their tasks.
+        if !missing.is_empty() && missing.len() == scenario.points.len() {
+            progress.end_work();
+            report_missing(scenario, &missing, cluster);
+            code = 1;
+            continue;
+        }
         // Every warning reaches the report: the checker's (located) and the run's.
         provenance.warnings = scenario.warnings.clone();
         provenance.warnings.extend(warnings);
@@ -560,6 +568,15 @@ fn run(
             scale_bed: common.scale_bed,
             command: std::env::args().collect(),
         };
+        // Output folders of scenarios no longer in the folder are left alone (they may hold
+        // the user's files) but named, so that nobody mistakes them for this run's.
+        for stale in stale_outputs(root, &folders) {
+            eprintln!(
+                "warning: {} holds the outputs of an earlier run of a scenario that is not in \
+                 this run (not in its folder report); delete it if it is no longer needed",
+                stale.display()
+            );
+        }
         match crate::paper::write_report(&run) {
             Ok(path) => progress.info(&format!("folder report: {}", path.display())),
             Err(e) => {
@@ -572,6 +589,22 @@ fn run(
         }
     }
     code
+}
+
+/// Sub-folders of a folder run's `root` that hold a published run (`run.json`) but are not
+/// among this run's output `folders`.
+fn stale_outputs(root: &Path, folders: &[PathBuf]) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(root) else {
+        return Vec::new();
+    };
+    let mut stale: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_dir() && p.join("run.json").is_file())
+        .filter(|p| !folders.iter().any(|f| f == p))
+        .collect();
+    stale.sort();
+    stale
 }
 
 fn check(files: &[PathBuf], common: &Common) -> i32 {
@@ -789,8 +822,13 @@ fn run_points(scenario: &Scenario, common: &Common, points: &[String], threads: 
 /// `--cached-only` found points without results: name them with their task and its log.
 fn report_missing(scenario: &Scenario, missing: &[usize], cluster: &Cluster) {
     let k = cluster.points_per_task.max(1);
+    let published = if missing.len() == scenario.points.len() {
+        "nothing was published"
+    } else {
+        "the report holds the others"
+    };
     eprintln!(
-        "error: {}: {} of {} sweep point(s) have no results in the cache (their task failed or did not run); the report holds the others",
+        "error: {}: {} of {} sweep point(s) have no results in the cache (their task failed or did not run); {published}",
         scenario.path.display(),
         missing.len(),
         scenario.points.len()

@@ -355,7 +355,7 @@ pub const BLOCKS: &[Block] = &[
                 "from",
                 Kind::Text,
                 Range::ANY,
-                "CSV file of an existing packing",
+                "CSV or Parquet file of an existing packing",
             ),
         ],
     },
@@ -656,7 +656,7 @@ pub const MODELS: &[Model] = &[
                 "stiffness",
                 Kind::Quantity(SURFACE_ENERGY),
                 Range::POSITIVE,
-                "k_r in N/m; default k_t a",
+                "k_r in N/m (= J/m^2); default k_t a",
             ),
             optional(
                 "damping",

@@ -84,12 +84,6 @@ pub trait FineHooks: Send {
     /// Whether the observer reads [`FineState::nonconservative_work`]; without it the
     /// engine compiles the accumulator out (issue #9).
     const NONCONSERVATIVE_WORK: bool = false;
-    /// The next step at which the engine must stand on the step grid (a free-flight jump
-    /// is cut there), if any after `n`.
-    #[inline]
-    fn next_stop(&self, _n: u64) -> Option<u64> {
-        None
-    }
     /// At release (step 0), after the initial force evaluation.
     #[inline]
     fn on_release(&mut self, _frame: &Frame, _fine: &FineState) {}
@@ -129,10 +123,6 @@ impl FineHooks for () {}
 /// An optional observer: `None` costs one predictable branch per hook.
 impl<H: FineHooks> FineHooks for Option<H> {
     const NONCONSERVATIVE_WORK: bool = H::NONCONSERVATIVE_WORK;
-    #[inline]
-    fn next_stop(&self, n: u64) -> Option<u64> {
-        self.as_ref().and_then(|h| h.next_stop(n))
-    }
     #[inline]
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         if let Some(h) = self {
@@ -178,16 +168,9 @@ impl<H: FineHooks> FineHooks for Option<H> {
     }
 }
 
-/// Two observers side by side (nest pairs for more); `next_stop` is the earlier of both.
+/// Two observers side by side (nest pairs for more).
 impl<A: FineHooks, B: FineHooks> FineHooks for (A, B) {
     const NONCONSERVATIVE_WORK: bool = A::NONCONSERVATIVE_WORK || B::NONCONSERVATIVE_WORK;
-    #[inline]
-    fn next_stop(&self, n: u64) -> Option<u64> {
-        match (self.0.next_stop(n), self.1.next_stop(n)) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        }
-    }
     #[inline]
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         self.0.on_release(frame, fine);

@@ -133,15 +133,6 @@ macro_rules! observed_measurements {
 
         impl FineHooks for ObservedFine {
             #[inline]
-            #[allow(unused_mut)]
-            fn next_stop(&self, n: u64) -> Option<u64> {
-                let mut stop: Option<u64> = None;
-                $(if let Some(s) = self.$module.next_stop(n) {
-                    stop = Some(stop.map_or(s, |t| t.min(s)));
-                })*
-                stop
-            }
-            #[inline]
             fn on_release(&mut self, frame: &Frame, fine: &FineState) {
                 $(self.$module.on_release(frame, fine);)*
             }

@@ -4,6 +4,7 @@
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
 use crate::engine::percolation::FinalState;
+use crate::engine::percolation::flight::parabola;
 use crate::tables::{Table, schema};
 use glam::DVec3;
 use std::sync::Arc;
@@ -43,7 +44,9 @@ pub fn snapshot_steps(times: &[f64], dt: f64, until: f64) -> Vec<(u64, f64)> {
     plan
 }
 
-/// Records one fine's snapshots; the engine stops a free-flight jump at each snapshot step.
+/// Records one fine's snapshots. A snapshot inside a free-flight jump samples the jump's
+/// parabola: cutting the jump there instead would move the trajectory at round-off, which
+/// the bed's chaos amplifies into different statistics (an observer must not change the run).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SnapshotRecorder {
     pub fine: u32,
@@ -102,15 +105,27 @@ impl SnapshotRecorder {
 }
 
 impl FineHooks for SnapshotRecorder {
-    fn next_stop(&self, _n: u64) -> Option<u64> {
-        self.plan.get(self.next).map(|&(s, _)| s)
-    }
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         self.take_at(frame, 0, fine, "moving", 0);
     }
     fn on_flight(&mut self, frame: &Frame, f: &Flight, fine: &FineState) {
-        if !f.exits {
-            self.take_at(frame, f.from + f.k, fine, "moving", 0);
+        // The step that exits is the end's (`on_end`, "exited").
+        let last = if f.exits {
+            f.from + f.k - 1
+        } else {
+            f.from + f.k
+        };
+        while let Some(&(s, _)) = self.plan.get(self.next) {
+            if s > last {
+                break;
+            }
+            let tau = s.saturating_sub(f.from) as f64 * frame.dt;
+            let at = FineState {
+                position: parabola(f.x, f.v, frame.gravity, tau),
+                velocity: f.v + frame.gravity * tau,
+                ..*fine
+            };
+            self.take_at(frame, s, &at, "moving", 0);
         }
     }
     fn on_step(&mut self, frame: &Frame, step: &Step, fine: &FineState) {

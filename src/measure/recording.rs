@@ -34,8 +34,15 @@ pub struct Recording {
     pub observed: ObservedRequests,
 }
 
+/// How snapshots are taken, hashed with their times (so only runs that declare `positions`
+/// change key when it changes). 1: a snapshot inside a free-flight jump samples the jump's
+/// parabola; before, the engine cut the jump at the snapshot step, which moved the
+/// trajectory at round-off and so the run's statistics.
+const SNAPSHOT_SAMPLING: u32 = 1;
+
 /// The stage key's form of a [`Recording`]: the derived form of its first four fields
-/// (`energy` skipped when off, as `#[serde(skip_serializing_if)]` does), then `observed`
+/// (non-empty snapshot times paired with [`SNAPSHOT_SAMPLING`]; `energy` skipped when off,
+/// as `#[serde(skip_serializing_if)]` does), then `observed`
 /// only when some observed measurement is declared. No trace of it otherwise: the key
 /// serializer marks a skipped field, which would change every existing key.
 impl serde::Serialize for Recording {
@@ -46,7 +53,11 @@ impl serde::Serialize for Recording {
         let mut s = serializer.serialize_struct("Recording", len)?;
         s.serialize_field("collisions", &self.collisions)?;
         s.serialize_field("horizontal_samples", &self.horizontal_samples)?;
-        s.serialize_field("snapshots", &self.snapshots)?;
+        if self.snapshots.is_empty() {
+            s.serialize_field("snapshots", &self.snapshots)?;
+        } else {
+            s.serialize_field("snapshots", &(SNAPSHOT_SAMPLING, &self.snapshots))?;
+        }
         if self.energy {
             s.serialize_field("energy", &self.energy)?;
         } else {

@@ -23,9 +23,13 @@ pub fn restitution(scene: &Scene) -> MeasureOutput {
         .f64(rest::V0_VG, solutions.iter().map(|s| s.v0 / v_g).collect())
         .f64(rest::E_EFF, solutions.iter().map(|s| s.e_eff).collect())
         .bool(rest::STUCK, solutions.iter().map(|s| s.stuck).collect())
-        .f64(
+        // Null for a fine that sticks: its contact never ends (README, "Tables": no NaN).
+        .opt_f64(
             rest::CONTACT_TIME_S,
-            solutions.iter().map(|s| s.contact_time).collect(),
+            solutions
+                .iter()
+                .map(|s| Some(s.contact_time).filter(|t| t.is_finite()))
+                .collect(),
         )
         .f64(
             rest::MAX_OVERLAP_M,

@@ -286,7 +286,7 @@ fn row3(data: &Data) -> Row {
     Row {
         states,
         measured: format!(
-            "largest drop between neighbouring Bo {} SE; linear fits for Bo ≥ 6: slopes {} (± SE), smallest R² {}; slope max/min {}; smallest 3λ {} d_l ({} points)",
+            "largest drop between neighbouring Bo {} SE (negative: every step rises by at least that); linear fits for Bo ≥ 6: slopes {} (± SE), smallest R² {}; slope max/min {}; smallest 3λ {} d_l ({} points)",
             fmt(worst),
             slopes
                 .iter()
@@ -330,7 +330,8 @@ fn row4(data: &Data) -> Row {
         halves.push((bo, elbow(&c)));
         let at = |mu: f64| c.iter().find(|q| q.0 == mu).map(|q| q.1);
         if let (Some(a), Some(b)) = (at(0.3), at(0.5)) {
-            sat.push((bo, (b - a) / b));
+            // Relative to the value at μ = 0.3, where the growth starts.
+            sat.push((bo, (b - a) / a));
         }
     }
     let worst = drops.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -355,7 +356,7 @@ fn row4(data: &Data) -> Row {
     Row {
         states,
         measured: format!(
-            "largest drop with μ {} SE; kink μ (largest drop of the slope on the μ grid) by Bo: {} (Spearman ρ {}); growth from μ = 0.3 to 0.5: up to {} %; Bo = 24, μ > 0.1: smallest share trapped above z0 {} %; μ > 0.5 not in the grid",
+            "largest drop with μ {} SE (negative: every step rises by at least that); kink μ (largest drop of the slope on the μ grid) by Bo: {} (Spearman ρ {}); growth from μ = 0.3 to 0.5: up to {} %; Bo = 24, μ > 0.1: smallest share trapped above z0 {} %; μ > 0.5 not in the grid",
             fmt(worst),
             halves.iter().map(|h| format!("{}: {}", fmt(h.0), fmt(h.1))).collect::<Vec<_>>().join(", "),
             fmt(rho),

@@ -153,8 +153,10 @@ fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
     out.figure("fig01-force-overlap.svg", &fig)?;
     out.text(&format!(
         "DMT is Hertz shifted down by the constant pull-off 4πσ r_eff; JKR is attractive \
-         already at negative overlap and has a separate unloading branch; the most tensile \
-         force drawn is {} m_f g.",
+         already at negative overlap and has a separate unloading branch. The most tensile \
+         force on the sampled grid is {} m_f g; the laws' pull-off forces themselves (DMT's \
+         jump at δ = 0⁺ and JKR's separation at −δ_c fall between samples) are in the \
+         scenario's own report, and its figures draw them.",
         fmt(min_force)
     ));
     Ok(true)
@@ -192,20 +194,26 @@ fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
             "z / d_l",
         );
         fig.size = Some((1100, 500));
-        // At most 2000 fines per panel keep the file small; every k-th fine, the same ones
-        // in every panel.
+        // At most 2000 moving fines per panel keep the file small: every k-th, the same
+        // ones in every panel. Every trapped fine is drawn (they are few, and the point).
         let stride = (run.count(p) / 2000.0).ceil().max(1.0) as u64;
         let mut trapped_last = 0usize;
         for (st, colour) in [("moving", 0usize), ("trapped", 1)] {
+            let every = if st == "moving" { stride } else { 1 };
+            let name = if every > 1 {
+                format!("{st} (every {every}th fine)")
+            } else {
+                format!("{st} (all)")
+            };
             let pts: Vec<(f64, f64)> = (0..point.len())
                 .filter(|&k| point[k] as usize == p && state[k] == st)
-                .filter(|&k| (fine[k] as u64).is_multiple_of(stride))
+                .filter(|&k| (fine[k] as u64).is_multiple_of(every))
                 .map(|k| {
                     let i = times.iter().position(|&tt| tt == time[k]).unwrap_or(0);
                     (x[k] + 18.0 * i as f64, z[k])
                 })
                 .collect();
-            let mut s = Series::new(st, pts, Style::Points);
+            let mut s = Series::new(name, pts, Style::Points);
             s.colour = Some(colour);
             fig.series.push(s);
         }

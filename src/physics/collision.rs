@@ -322,6 +322,33 @@ pub fn force_curve(scene: &Scene, overlaps: &[f64]) -> Vec<ForceSample> {
     out
 }
 
+/// The points of the static law that a sampled curve misses, for drawing it: the force
+/// just inside first touch (δ = 0⁺: DMT's jump to −F_c, JKR's to −(8/3)πσR) on the loading
+/// branch and, for JKR, the separation at −δ_c on the unloading branch (−3πσR, §2.4); and
+/// the law's pull-off force, N (0 without cohesion).
+pub fn force_law_ends(scene: &Scene) -> (Vec<ForceSample>, f64) {
+    let c = PairConstants::new(&scene.large, &scene.fine);
+    let normal = AnyNormal::new(&scene.contact.normal, &c);
+    let pull_off = normal.pull_off_force();
+    let mut ends = Vec::new();
+    if pull_off > 0.0 {
+        ends.push(ForceSample {
+            overlap: 0.0,
+            force: normal.elastic_force(f64::MIN_POSITIVE),
+            branch: "loading",
+        });
+        let separation = normal.separation_overlap();
+        if separation < 0.0 {
+            ends.push(ForceSample {
+                overlap: separation,
+                force: normal.elastic_force(separation),
+                branch: "unloading",
+            });
+        }
+    }
+    (ends, pull_off)
+}
+
 /// Relative tolerance of the reference solve of [`accuracy_table`] for a damping law whose
 /// Hertz restitution depends on the speed: 10× below the table's tightest row.
 const ACCURACY_REFERENCE_RTOL: f64 = 1e-13;

@@ -261,19 +261,19 @@ fn summary_table(
             table = table.string(name, texts);
         }
     }
-    // The distinct bed each point runs on (a key into the bed tables).
+    // The distinct bed each point runs on (a key into the bed tables); null for a point
+    // without results (`--cached-only` with stages missing), which no bed table row serves.
     if layout.shared_index.iter().any(Option::is_some) {
-        let beds = layout
+        let beds: Vec<Option<u64>> = layout
             .per_point
             .iter()
-            .map(|served| {
-                served
-                    .iter()
-                    .find_map(|&i| layout.shared_index[i])
-                    .unwrap_or(u64::MAX)
-            })
+            .map(|served| served.iter().find_map(|&i| layout.shared_index[i]))
             .collect();
-        table = table.u64(BED_LABEL, beds);
+        table = if beds.iter().all(Option::is_some) {
+            table.u64(BED_LABEL, beds.into_iter().flatten().collect())
+        } else {
+            table.opt_u64(BED_LABEL, beds)
+        };
     }
     // One column per scalar result, in first-appearance order. Numbers are nullable (see
     // [`cell`]); texts absent at a point are "".

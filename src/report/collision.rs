@@ -146,7 +146,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     }
     if !pull_off.is_empty() {
         summary.push(format!(
-            "Largest tension of the static force law (the pull-off force in units of the fine's weight m_f g): {}.",
+            "Pull-off force of the static force law (its largest tension, docs/physics.md §2.2–2.4), in units of the fine's weight m_f g: {}.",
             pull_off.join("; ")
         ));
     }
@@ -213,7 +213,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
                     if pull_off.is_empty() {
                         String::new()
                     } else {
-                        format!("Largest tension: {}.", pull_off.join("; "))
+                        format!("Pull-off force: {}.", pull_off.join("; "))
                     }
                 ),
             ),
@@ -309,17 +309,19 @@ fn force_curve_figures(
         .fold(0.0f64, f64::min);
     let zoom_start = (3.0 * tension_start).min(-0.1 * zoom_limit.max(0.0));
     let labels = context::point_labels(scenario);
+    // The law's own pull-off and branch ends (§2.2–2.4), which a sampled grid misses: a
+    // jump at δ = 0 falls between two samples, −δ_c rarely is one.
+    let weight = |point: usize| {
+        let scene = &scenario.points[point];
+        scene.fine.mass() * scene.scales.g
+    };
+    let ends = |point: usize| crate::physics::collision::force_law_ends(&scenario.points[point]);
     for (label, point) in &labels {
-        let (_, f_load) = branch_columns(table, *point, fc::LOADING)?;
-        let (_, f_unload) = branch_columns(table, *point, fc::UNLOADING)?;
-        let max_tension = f_load
-            .iter()
-            .chain(&f_unload)
-            .fold(0.0f64, |m, f| m.max(-f));
+        let (_, force) = ends(*point);
         pull_off.push(format!(
             "{}: {} m_f g",
             legend(*point, label),
-            context::fmt_number(max_tension, 3)
+            context::fmt_number(force / weight(*point), 3)
         ));
     }
     for (stem, title, start, limit) in [
@@ -345,11 +347,25 @@ fn force_curve_figures(
         for (k, (label, point)) in labels.iter().enumerate() {
             for branch in [fc::LOADING, fc::UNLOADING] {
                 let (x, y) = branch_columns(table, *point, branch)?;
-                let points: Vec<(f64, f64)> = x
-                    .into_iter()
-                    .zip(y)
-                    .filter(|(o, _)| *o >= start && *o <= limit)
-                    .collect();
+                // The sampled range of either branch (JKR's loading branch starts above 0).
+                let (lo, hi) = overlaps
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &o| {
+                        (a.min(o), b.max(o))
+                    });
+                let mut points: Vec<(f64, f64)> = x.into_iter().zip(y).collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                // The exact ends inside the sampled range: DMT's jump drawn vertical at
+                // δ = 0 (after the sample there, F = 0), JKR's branches ending where they do.
+                let d_f = scenario.points[*point].scales.d_f;
+                for end in ends(*point).0.iter().filter(|e| e.branch == branch) {
+                    let at = end.overlap / d_f;
+                    if at >= lo && at <= hi {
+                        let k = points.partition_point(|(o, _)| *o <= at);
+                        points.insert(k, (at, end.force / weight(*point)));
+                    }
+                }
+                points.retain(|(o, _)| *o >= start && *o <= limit);
                 if points.is_empty() {
                     continue;
                 }

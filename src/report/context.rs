@@ -330,6 +330,7 @@ pub fn numbers(table: &Table, name: &str) -> Option<Vec<f64>> {
         ColumnData::F64(v) => v.clone(),
         ColumnData::OptF64(v) => v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
         ColumnData::U64(v) => v.iter().map(|&x| x as f64).collect(),
+        ColumnData::OptU64(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| x as f64)).collect(),
         ColumnData::I64(v) => v.iter().map(|&x| x as f64).collect(),
         ColumnData::Bool(v) => v.iter().map(|&x| if x { 1.0 } else { 0.0 }).collect(),
         ColumnData::Str(_) => return None,

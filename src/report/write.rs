@@ -118,7 +118,7 @@ pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>
             "path": scenario.path.display().to_string(),
             "source": scenario.source,
             "hash": blake3::hash(scenario.source.as_bytes()).to_hex().to_string(),
-            "seed": scenario.seed,
+            "seed": seed_text(scenario),
             "experiment": scenario.points[0].experiment.keyword(),
             "points": scenario.points.len(),
         },
@@ -223,5 +223,20 @@ fn parameters_section(scenario: &Scenario) -> Section {
             fmt_number(s.v_g, 4),
             fmt_number(s.t_c, 4)
         ),
+    }
+}
+
+/// The seed as the report states it: the one of every point, or the points' own when a
+/// swept variable sets it (`seed = s`, `sweep s = [2, 1]`).
+fn seed_text(scenario: &Scenario) -> String {
+    let seeds: Vec<u64> = scenario.points.iter().map(|p| p.seed).collect();
+    if seeds.iter().all(|&s| s == seeds[0]) {
+        seeds[0].to_string()
+    } else {
+        let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+        format!(
+            "per point {} (swept; see the parameters table)",
+            list.join(", ")
+        )
     }
 }

@@ -36,7 +36,8 @@ pub struct Scenario {
 pub struct Scene {
     /// Index of this point in [`Scenario::points`].
     pub point: usize,
-    /// `seed` of the scenario (the same for every point; per-fine streams derive from it).
+    /// `seed` of this point (per-fine streams derive from it): the scenario's, or a swept
+    /// variable's when `seed = name`.
     pub seed: u64,
     /// Value of every `let` variable at this point, in declaration order.
     pub variables: Vec<Variable>,

@@ -71,6 +71,7 @@ pub fn markdown(table: &Table, max_rows: usize, digits: usize) -> String {
                 }
                 ColumnData::I64(v) => v[row].to_string(),
                 ColumnData::U64(v) => v[row].to_string(),
+                ColumnData::OptU64(v) => v[row].map_or("—".to_string(), |x| x.to_string()),
                 ColumnData::Bool(v) => v[row].to_string(),
                 ColumnData::Str(v) => escape(&v[row]),
             };

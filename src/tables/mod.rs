@@ -76,6 +76,9 @@ pub enum ColumnData {
     I64(Vec<i64>),
     /// UInt64, not null (indices and counts).
     U64(Vec<u64>),
+    /// UInt64 with nulls (an index that a row may lack, e.g. the bed of a point without
+    /// results).
+    OptU64(Vec<Option<u64>>),
     /// Boolean, not null.
     Bool(Vec<bool>),
     /// Utf8, not null (model values as canonical text, outcomes, states).
@@ -90,6 +93,7 @@ impl ColumnData {
             ColumnData::OptF64(v) => v.len(),
             ColumnData::I64(v) => v.len(),
             ColumnData::U64(v) => v.len(),
+            ColumnData::OptU64(v) => v.len(),
             ColumnData::Bool(v) => v.len(),
             ColumnData::Str(v) => v.len(),
         }
@@ -105,15 +109,15 @@ impl ColumnData {
         match self {
             ColumnData::F64(_) | ColumnData::OptF64(_) => DataType::Float64,
             ColumnData::I64(_) => DataType::Int64,
-            ColumnData::U64(_) => DataType::UInt64,
+            ColumnData::U64(_) | ColumnData::OptU64(_) => DataType::UInt64,
             ColumnData::Bool(_) => DataType::Boolean,
             ColumnData::Str(_) => DataType::Utf8,
         }
     }
 
-    /// Whether the Arrow field is nullable (only `OptF64`).
+    /// Whether the Arrow field is nullable (`OptF64`, `OptU64`).
     pub fn nullable(&self) -> bool {
-        matches!(self, ColumnData::OptF64(_))
+        matches!(self, ColumnData::OptF64(_) | ColumnData::OptU64(_))
     }
 
     fn same_kind(&self, other: &ColumnData) -> bool {
@@ -126,6 +130,7 @@ impl ColumnData {
             ColumnData::OptF64(_) => ColumnData::OptF64(Vec::new()),
             ColumnData::I64(_) => ColumnData::I64(Vec::new()),
             ColumnData::U64(_) => ColumnData::U64(Vec::new()),
+            ColumnData::OptU64(_) => ColumnData::OptU64(Vec::new()),
             ColumnData::Bool(_) => ColumnData::Bool(Vec::new()),
             ColumnData::Str(_) => ColumnData::Str(Vec::new()),
         }
@@ -137,6 +142,7 @@ impl ColumnData {
             (ColumnData::OptF64(a), ColumnData::OptF64(b)) => a.extend_from_slice(b),
             (ColumnData::I64(a), ColumnData::I64(b)) => a.extend_from_slice(b),
             (ColumnData::U64(a), ColumnData::U64(b)) => a.extend_from_slice(b),
+            (ColumnData::OptU64(a), ColumnData::OptU64(b)) => a.extend_from_slice(b),
             (ColumnData::Bool(a), ColumnData::Bool(b)) => a.extend_from_slice(b),
             (ColumnData::Str(a), ColumnData::Str(b)) => a.extend_from_slice(b),
             _ => unreachable!("kinds are checked by the caller"),
@@ -149,6 +155,7 @@ impl ColumnData {
             ColumnData::OptF64(v) => Arc::new(Float64Array::from(v.clone())),
             ColumnData::I64(v) => Arc::new(Int64Array::from(v.clone())),
             ColumnData::U64(v) => Arc::new(UInt64Array::from(v.clone())),
+            ColumnData::OptU64(v) => Arc::new(UInt64Array::from(v.clone())),
             ColumnData::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
             ColumnData::Str(v) => Arc::new(StringArray::from_iter_values(v)),
         }
@@ -223,6 +230,10 @@ impl Table {
     builder!(
         /// Adds a UInt64 column (indices such as `point`, `fine`; counts).
         u64, push_u64, column_u64, u64, U64
+    );
+    builder!(
+        /// Adds a nullable UInt64 column (`None` is written as null).
+        opt_u64, push_opt_u64, column_opt_u64, Option<u64>, OptU64
     );
     builder!(
         /// Adds a Boolean column.
@@ -362,6 +373,12 @@ impl Table {
                         ColumnData::F64(a.values().to_vec())
                     }
                 }
+                DataType::UInt64 if field.is_nullable() => ColumnData::OptU64(
+                    any.downcast_ref::<UInt64Array>()
+                        .ok_or_else(unsupported)?
+                        .iter()
+                        .collect(),
+                ),
                 _ if array.null_count() > 0 => return Err(unsupported()),
                 DataType::Int64 => ColumnData::I64(
                     any.downcast_ref::<Int64Array>()
@@ -428,6 +445,7 @@ impl Table {
                 ColumnData::OptF64(v) => ColumnData::OptF64(pick(v, keep)),
                 ColumnData::I64(v) => ColumnData::I64(pick(v, keep)),
                 ColumnData::U64(v) => ColumnData::U64(pick(v, keep)),
+                ColumnData::OptU64(v) => ColumnData::OptU64(pick(v, keep)),
                 ColumnData::Bool(v) => ColumnData::Bool(pick(v, keep)),
                 ColumnData::Str(v) => ColumnData::Str(pick(v, keep)),
             };

@@ -628,3 +628,60 @@ fn shared_and_reordered_points_keep_their_labels() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Observing a run does not change it: each measurement that records something during the
+/// percolation run (snapshots, v_hor samples, residence times, the energy account, trapping
+/// events), added to a scenario, leaves every table of the scenario without it the same,
+/// bit for bit (the summary's new columns and `wall_s` aside). Snapshots used to cut the
+/// free-flight jumps at their steps, which moved trajectories at round-off and changed the
+/// trapped share.
+#[test]
+fn declaring_an_observing_measurement_does_not_change_the_run() {
+    let observed = [
+        "measure horizontal_velocity { bins = 12 }",
+        "measure trapping_probability",
+        "measure positions { at = [1, 5] * t_g }",
+        "measure residence",
+        "measure energy",
+    ];
+    let mut base = PERCOLATION.to_string();
+    for line in &observed[..3] {
+        base = base.replace(&format!("{line}\n"), "");
+    }
+    // Snapshots inside free flights need fines that fly: many, over a long run.
+    let base = base
+        .replace("count = 24", "count = 60")
+        .replace("until = 30 t_g", "until = 40 t_g");
+    let dir = temp_dir("observers");
+    let plain = run(&base, &dir.join("cache-plain"), &dir.join("out"));
+    assert!(!plain.contains_key("<run failed>"), "{plain:?}");
+    let mut failures = Vec::new();
+    for line in observed {
+        let source = format!("{base}{line}\n");
+        let with = run(
+            &source,
+            &dir.join(format!("cache-{line}")),
+            &dir.join("out"),
+        );
+        let mut same: BTreeMap<String, Table> = BTreeMap::new();
+        for (file, table) in &with {
+            if let Some(p) = plain.get(file) {
+                // Only the columns of the plain run (a measurement may add summary columns).
+                let mut t = Table::new();
+                for name in p.column_names() {
+                    let column = table.columns().iter().find(|c| c.name == name);
+                    match column {
+                        Some(c) => t.push_column(&c.name, c.data.clone()).unwrap(),
+                        None => failures.push(format!("{line}: {file} lost column {name}")),
+                    }
+                }
+                same.insert(file.clone(), t);
+            }
+        }
+        for d in differences(&same, &plain) {
+            failures.push(format!("{line}: {d}"));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

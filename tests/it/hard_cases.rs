@@ -1163,7 +1163,8 @@ fn assert_published_finite(out: &Path) -> usize {
 /// elastic contacts (nothing traps: λ undefined), Bo 1000, e_n 0.01 and 0.05, E = 1 GPa
 /// and the study's softest 1 MPa; and the pair experiment on a grazing impact (offset
 /// 0.9999 of the contact distance), Bo 1000 and e_n 0.01 with the trajectory and outcome
-/// tables. A few seconds: small bed, 40 fines.
+/// tables; the 1-D collision with fines that stick (no contact time: null, not NaN). A few
+/// seconds: small bed, 40 fines.
 #[test]
 fn no_nan_or_inf_in_any_published_table_over_the_hard_cases() {
     let common = r#"material glass { density = 2500 kg/m^3  young = E  poisson = 0.17 }
@@ -1208,9 +1209,27 @@ measure trajectory
 measure outcome
 "#
     );
+    // The 1-D collision with speeds below v_cr (the fine sticks: no contact time) and far
+    // above, for DMT and JKR at Bo 1000 and e_n 0.01.
+    let collision = format!(
+        r#"name = "hard-nan-collision"
+let Bo = 8
+let e_n = 0.2
+let E = 10 MPa
+{common}collision {{ target = large  projectile = fine  speeds = logspace(0.001, 10, 12) * v_g }}
+sweep (Bo, e_n, E) = [(8, 0.2, 10 MPa), (1000, 0.01, 1 MPa), (0, 1, 1 GPa)]
+measure restitution
+measure critical_velocity
+measure force_curve {{ overlap = linspace(-0.002, 0.01, 25) * d_f }}
+"#
+    );
     let dir = std::env::temp_dir().join(format!("percolate-hard-nan-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for (name, source) in [("percolation", percolation), ("pair", pair)] {
+    for (name, source) in [
+        ("percolation", percolation),
+        ("pair", pair),
+        ("collision", collision),
+    ] {
         let file = dir.join(format!("{name}.scn"));
         std::fs::write(&file, source).unwrap();
         let out_dir = dir.join(format!("out-{name}"));
@@ -1232,7 +1251,9 @@ measure outcome
         assert!(out.status.success(), "{name}: {stderr}");
         let checked = assert_published_finite(&out_dir);
         println!("{name}: {checked} float values, all finite");
-        assert!(checked > 1000, "{name}: only {checked} values");
+        // The 1-D collision's tables are small (3 points × 12 speeds, 25 overlaps).
+        let least = if name == "collision" { 300 } else { 1000 };
+        assert!(checked > least, "{name}: only {checked} values");
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -92,9 +92,6 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
             let mut k =
                 free_flight_steps(grid.clearance(fine.position), fine.velocity.length(), g, dt);
             k = k.min(ctx.steps - n);
-            if let Some(s) = hooks.next_stop(n) {
-                k = k.min(s.saturating_sub(n).max(1));
-            }
             if k >= 1 {
                 let (x, v) = (fine.position, fine.velocity);
                 let mut end = parabola(x, v, gravity, k as f64 * dt);

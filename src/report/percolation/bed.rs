@@ -30,6 +30,29 @@ pub(super) fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Result<(),
     let bed = Some(first_bed(context::required_table(outputs, b::TABLE)?));
     let box_dl = box_size_dl(scenario);
     let mut lines = Vec::new();
+    // Points on different beds (a swept seed, box or solid fraction): say which one this is.
+    if let Some(beds) = summary_column(outputs, schema::BED) {
+        let mut distinct: Vec<u64> = beds
+            .iter()
+            .filter(|b| b.is_finite())
+            .map(|&b| b as u64)
+            .collect();
+        distinct.sort_unstable();
+        distinct.dedup();
+        if distinct.len() > 1 {
+            let on_first: Vec<String> = (0..beds.len())
+                .filter(|&p| beds[p] == 0.0)
+                .map(|p| p.to_string())
+                .collect();
+            lines.push(format!(
+                "- the run has {} distinct beds (the summary's `bed` column gives each point's; \
+                 the bed tables hold them all); below: bed 0, the bed of point{} {}",
+                distinct.len(),
+                if on_first.len() == 1 { "" } else { "s" },
+                on_first.join(", ")
+            ));
+        }
+    }
     if let Some(bed) = &bed {
         let (x, y, z, d) = (
             context::column(bed, b::TABLE, b::X_M)?,
@@ -135,6 +158,7 @@ pub(super) fn bed_section(outputs: &RunOutputs, parts: &mut Parts) -> Result<(),
             continue; // counted from the table above
         }
         if let Some(v) = summary_column(outputs, name) {
+            // Point 0's value: the bed shown (bed 0 is the first point's).
             lines.push(format!("- {text}: {}{unit}", f(v[0])));
         }
     }
