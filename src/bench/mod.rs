@@ -536,23 +536,16 @@ pub fn run_with(file: Option<&Path>, out_dir: &Path, quiet: bool, options: Optio
         eprintln!("error: {e}");
         1
     };
+    // The folder is published as a unit once everything is measured (as `run` does): refuse
+    // a folder it cannot replace before any work, and leave nothing half-written.
+    if let Err(e) = crate::pipeline::publish::Target::resolve(out_dir).and_then(|t| t.check()) {
+        eprintln!("error: {e}");
+        return 2;
+    }
     // The kernel table first: seconds, and it needs no bed.
     let schemes = schemes::measure(&scene, &progress);
-    let mut paths = match report::write_schemes(&schemes, out_dir) {
-        Ok(p) => p,
-        Err(e) => return fail(e),
-    };
-    let mut text = String::new();
-    if options.schemes_only {
-        text.push_str(&format!(
-            "# {name} — the schemes on the hard cases
-
-Scene: {source} (its particles; the \
-             contact of each case). Whole bench: {:.1} s.
-",
-            start.elapsed().as_secs_f64()
-        ));
-    } else {
+    let mut ladder: Option<(BenchResult, Option<paper_point::PaperPoint>)> = None;
+    if !options.schemes_only {
         let bed_start = Instant::now();
         let bed = match build_bed(&scene) {
             Ok(b) => b,
@@ -568,34 +561,54 @@ Scene: {source} (its particles; the \
             Ok(r) => r,
             Err(e) => return fail(e),
         };
-        result.name = name;
-        result.source = source;
-        match report::write(&result, out_dir, start.elapsed().as_secs_f64()) {
-            Ok(p) => paths.extend(p),
-            Err(e) => return fail(e),
-        }
-        if options.percolation {
-            let point = match paper_point::compare(&scene, &bed, &progress) {
-                Ok(p) => p,
+        result.name = name.clone();
+        result.source = source.clone();
+        let point = if options.percolation {
+            match paper_point::compare(&scene, &bed, &progress) {
+                Ok(p) => Some(p),
                 Err(e) => return fail(e),
-            };
-            let fines = point.runs[0].trap.fines;
-            text.push_str(&paper_point::markdown(&point, fines));
+            }
+        } else {
+            None
+        };
+        ladder = Some((result, point));
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let written = crate::pipeline::publish::publish(out_dir, |staging| {
+        let mut paths = report::write_schemes(&schemes, staging)?;
+        let mut text = String::new();
+        match &ladder {
+            None => text.push_str(&format!(
+                "# {name} — the schemes on the hard cases
+
+Scene: {source} (its particles; the \
+                 contact of each case). Whole bench: {seconds:.1} s.
+"
+            )),
+            Some((result, point)) => {
+                paths.extend(report::write(result, staging, seconds)?);
+                // report::write has written the ladder's report; the sections below follow.
+                let report = staging.join("report.md");
+                text = std::fs::read_to_string(&report)
+                    .map_err(|e| format!("{}: {e}", report.display()))?;
+                if let Some(point) = point {
+                    text.push_str(&paper_point::markdown(point, point.runs[0].trap.fines));
+                }
+            }
         }
-        // report::write has written the ladder's report; the sections below follow it.
-        match std::fs::read_to_string(out_dir.join("report.md")) {
-            Ok(ladder) => text.insert_str(0, &ladder),
-            Err(e) => return fail(format!("{}: {e}", out_dir.join("report.md").display())),
+        text.push_str(&report::schemes_markdown(&schemes));
+        let report = staging.join("report.md");
+        crate::report::write_atomic(&report, text.as_bytes())
+            .map_err(|e| format!("{}: {e}", report.display()))?;
+        if !paths.contains(&report) {
+            paths.push(report);
         }
-    }
-    text.push_str(&report::schemes_markdown(&schemes));
-    let report = out_dir.join("report.md");
-    if let Err(e) = crate::report::write_atomic(&report, text.as_bytes()) {
-        return fail(format!("{}: {e}", report.display()));
-    }
-    if !paths.contains(&report) {
-        paths.push(report);
-    }
+        Ok(paths)
+    });
+    let paths = match written {
+        Ok(p) => p,
+        Err(e) => return fail(e),
+    };
     for p in paths {
         println!("{}", p.display());
     }

@@ -13,6 +13,7 @@ mod outputs;
 
 use crate::dsl;
 use crate::pipeline::estimate::Estimate;
+use crate::pipeline::publish::Target;
 use crate::pipeline::{self, PlannedStage, Progress, Store};
 use crate::report;
 use crate::scene::Scenario;
@@ -90,18 +91,22 @@ enum Command {
         /// Slurm partition (default: the cluster's default).
         #[arg(long, requires = "slurm")]
         partition: Option<String>,
-        /// Time limit per task (Slurm syntax; default: from the stage estimates).
-        #[arg(long, requires = "slurm")]
+        /// Time limit per task (Slurm syntax: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or
+        /// D-HH:MM:SS; default: from the stage estimates).
+        #[arg(long, requires = "slurm", value_parser = slurm::parse_time)]
         time: Option<String>,
-        /// Memory per task (Slurm syntax; default: from the stage estimates).
-        #[arg(long, requires = "slurm")]
+        /// Memory per task (Slurm syntax: a whole number with K, M, G or T; default: from the
+        /// stage estimates).
+        #[arg(long, requires = "slurm", value_parser = slurm::parse_memory)]
         mem: Option<String>,
-        /// CPUs (threads) per task.
-        #[arg(long, default_value_t = 1, requires = "slurm")]
-        cpus: usize,
-        /// Sweep points per array task.
-        #[arg(long, default_value_t = 1, requires = "slurm")]
-        points_per_task: usize,
+        /// CPUs (threads) per task, 1 to 1024.
+        #[arg(long, default_value_t = 1, requires = "slurm",
+              value_parser = clap::value_parser!(u16).range(1..=1024))]
+        cpus: u16,
+        /// Sweep points per array task (at least 1).
+        #[arg(long, default_value_t = 1, requires = "slurm",
+              value_parser = clap::value_parser!(u32).range(1..))]
+        points_per_task: u32,
         /// Output folder of the assembly job (default: reports/<name>/ in its working folder).
         #[arg(long, requires = "slurm")]
         out: Option<PathBuf>,
@@ -215,8 +220,8 @@ pub fn main() -> i32 {
                     time: time.unwrap_or_default(),
                     mem: mem.unwrap_or_default(),
                     assemble_mem: String::new(),
-                    cpus,
-                    points_per_task,
+                    cpus: usize::from(cpus),
+                    points_per_task: points_per_task as usize,
                 };
                 match &file {
                     Some(file) => slurm_script(file, &common, resources, out.as_deref()),
@@ -477,6 +482,23 @@ fn run(
     if let Err(e) = store.check_root() {
         eprintln!("error: {e}");
         return 2;
+    }
+    // An output folder is replaced as a whole when published: a cache inside it would be
+    // lost with it (and the folder, holding it, refused as not percolate's).
+    if let Ok(cache) = Target::resolve(&common.cache_dir()) {
+        for folder in &folders {
+            if let Ok(out) = Target::resolve(folder)
+                && cache.dir.starts_with(&out.dir)
+            {
+                eprintln!(
+                    "error: the cache {} is inside the output folder {}, which a run replaces \
+                     as a whole; put the cache beside it (e.g. --cache cache)",
+                    common.cache_dir().display(),
+                    folder.display()
+                );
+                return 2;
+            }
+        }
     }
     store.remove_dead_temporaries();
     let mut code = 0;

@@ -228,3 +228,39 @@ mod tests {
         assert_eq!(mem_limit(1e8), "456M");
     }
 }
+
+/// `--time`: a Slurm time limit (MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS), checked
+/// here so that a typo fails at `plan`, not when `sbatch` reads the script.
+pub fn parse_time(text: &str) -> Result<String, String> {
+    let digits = |p: &str| !p.is_empty() && p.len() <= 4 && p.bytes().all(|b| b.is_ascii_digit());
+    let (days, clock) = match text.split_once('-') {
+        Some((d, rest)) => (Some(d), rest),
+        None => (None, text),
+    };
+    let parts: Vec<&str> = clock.split(':').collect();
+    let ok = days.is_none_or(digits)
+        && parts.iter().all(|p| digits(p))
+        && (1..=3).contains(&parts.len());
+    if ok {
+        Ok(text.to_string())
+    } else {
+        Err(format!(
+            "`{text}` is not a Slurm time limit: use MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or \
+             D-HH:MM:SS (e.g. `--time 2:00:00`)"
+        ))
+    }
+}
+
+/// `--mem`: a Slurm memory size, a whole number with an optional unit K, M, G or T.
+pub fn parse_memory(text: &str) -> Result<String, String> {
+    let number = text.trim_end_matches(['K', 'M', 'G', 'T', 'k', 'm', 'g', 't']);
+    let unit = text.len() - number.len();
+    if !number.is_empty() && unit <= 1 && number.bytes().all(|b| b.is_ascii_digit()) {
+        Ok(text.to_string())
+    } else {
+        Err(format!(
+            "`{text}` is not a Slurm memory size: use a whole number with K, M, G or T (e.g. \
+             `--mem 4G`)"
+        ))
+    }
+}

@@ -36,6 +36,13 @@ pub fn parse_file(source: &str) -> Result<File, ParseError> {
     let mut pairs =
         ScenarioParser::parse(Rule::file, source).map_err(|e| convert_error(e, source))?;
     let file = pairs.next().expect("file rule");
+    if let Some(unknown) = file
+        .clone()
+        .into_inner()
+        .find(|p| p.as_rule() == Rule::unknown_item)
+    {
+        return Err(unknown_item(unknown));
+    }
     let items: Vec<Item> = file
         .into_inner()
         .filter(|p| p.as_rule() != Rule::EOI)
@@ -57,6 +64,39 @@ pub fn parse_file(source: &str) -> Result<File, ParseError> {
             }
             Err(err)
         }
+    }
+}
+
+/// The words that start an item other than a setting.
+const ITEM_KEYWORDS: [&str; 10] = [
+    "let",
+    "sweep",
+    "measure",
+    "material",
+    "particle",
+    "contact",
+    "bed",
+    "collision",
+    "pair",
+    "percolation",
+];
+
+/// `beds {…}`: a word before a body that is no keyword, named with the closest keyword.
+fn unknown_item(p: Pair<Rule>) -> ParseError {
+    let word = p.into_inner().next().expect("a name");
+    let name = word.as_str();
+    let closest = ITEM_KEYWORDS
+        .iter()
+        .min_by_key(|k| crate::diag::edit_distance(name, k))
+        .filter(|k| crate::diag::edit_distance(name, k) <= 2)
+        .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
+    ParseError {
+        span: span(&word),
+        message: format!(
+            "unknown block `{name}`: a `{{…}}` follows a block keyword ({}), or a key takes \
+             `key = value`{closest}",
+            ITEM_KEYWORDS[3..].join(", ")
+        ),
     }
 }
 
@@ -225,6 +265,9 @@ fn inner(p: Pair<Rule>) -> impl Iterator<Item = Pair<Rule>> {
         !matches!(
             q.as_rule(),
             Rule::equals
+                | Rule::kw_let
+                | Rule::kw_sweep
+                | Rule::kw_measure
                 | Rule::comma
                 | Rule::close_paren
                 | Rule::close_bracket
@@ -447,9 +490,9 @@ fn expr(p: Pair<Rule>) -> Expr {
 fn describe(rule: &Rule) -> Option<&'static str> {
     Some(match rule {
         Rule::EOI => "end of file",
-        Rule::let_def => "`let`",
-        Rule::sweep => "`sweep`",
-        Rule::measure => "`measure`",
+        Rule::let_def | Rule::kw_let => "`let`",
+        Rule::sweep | Rule::kw_sweep => "`sweep`",
+        Rule::measure | Rule::kw_measure => "`measure`",
         Rule::block | Rule::block_kind => "a block",
         Rule::setting => "`key = value`",
         Rule::name | Rule::callee => "a name",

@@ -92,6 +92,99 @@ pub(super) fn pair_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
     }
 }
 
+/// Time and place settings a run would otherwise take at their word and answer nonsense
+/// for: a step longer than the run, a pair run that ends before the fine reaches the target,
+/// fines released inside the top bed sphere, snapshots after the run.
+pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
+    let path = c.prog.files[0].clone();
+    let span_of = |key: &str| {
+        c.experiment
+            .as_ref()
+            .and_then(|(_, b)| b.get(key).map(|s| s.value.span.clone()))
+            .unwrap_or(0..0)
+    };
+    let (dt, until) = match scene.experiment {
+        Experiment::Pair { dt, until, .. } | Experiment::Percolation { dt, until, .. } => {
+            (dt, until)
+        }
+        Experiment::Collision { .. } => return,
+    };
+    if dt > until {
+        d.error(
+            &path,
+            span_of("dt"),
+            format!(
+                "dt = {dt:.4e} s is longer than `until` = {until:.4e} s: the run would be a \
+                 single step past its end; use dt ≤ until (e.g. `dt = 0.1 t_c`)"
+            ),
+        );
+    }
+    match scene.experiment {
+        Experiment::Pair { drop, .. } => {
+            // Released at rest `drop` above touching: contact after a free fall of √(2 drop/g).
+            let g = scene.scales.g;
+            let fall = if g > 0.0 {
+                (2.0 * drop / g).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            if until <= fall {
+                d.error(
+                    &path,
+                    span_of("until"),
+                    format!(
+                        "the fine reaches the target only after {fall:.4e} s (a fall of \
+                         `drop` = {drop:.4e} m from rest), and `until` = {until:.4e} s ends the \
+                         run before: there would be no contact to classify; use until > \
+                         {fall:.3e} s (e.g. `until = 4 t_g`)"
+                    ),
+                );
+            }
+        }
+        Experiment::Percolation { release, .. } => {
+            let reach = scene.large.radius() + scene.fine.radius();
+            if release < reach {
+                d.error(
+                    &path,
+                    span_of("release"),
+                    format!(
+                        "`release` = {release:.4e} m above the highest bed centre puts fines \
+                         inside the top bed sphere; use release ≥ R_l + R_f = {reach:.4e} m \
+                         (e.g. `release = d_f + d_l`)"
+                    ),
+                );
+            }
+            for measure in &scene.measures {
+                let Measure::Positions { at, .. } = measure else {
+                    continue;
+                };
+                let span = c
+                    .measures
+                    .iter()
+                    .find(|(name, _)| name.name == "positions")
+                    .and_then(|(_, body)| body.iter().find(|s| s.key.name == "at"))
+                    .map_or(0..0, |s| s.value.span.clone());
+                // A little above `until` is its last step (until/dt rounded up).
+                if let Some(&late) = at.iter().find(|&&t| t > until + dt) {
+                    let t_g = scene.scales.t_g;
+                    d.error(
+                        &path,
+                        span,
+                        format!(
+                            "a snapshot at {:.4} t_g is after `until` = {:.4} t_g: it would \
+                             only repeat the final state under a later time; snapshots must \
+                             be within the run (the one at `until` is the final state)",
+                            late / t_g,
+                            until / t_g
+                        ),
+                    );
+                }
+            }
+        }
+        Experiment::Collision { .. } => {}
+    }
+}
+
 /// The neighbour grid of the percolation engine (`crate::engine::grid::BedGrid::new`) needs
 /// `Lx, Ly > 2 (R_max + R_f + margin) + one cell`, so that no two periodic images of a sphere
 /// reach one cell; margin and cell width are computed as the engine computes them.

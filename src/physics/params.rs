@@ -60,5 +60,10 @@ impl PairConstants {
     }
 }
 
+/// Largest overlap Hertz's small-contact theory covers here, in d_f: at 10 % the contact
+/// radius a = √(r_eff δ) is half of r_eff (Johnson, Contact Mechanics, §4.2: a ≪ R). The
+/// percolation engine stops a run past it; the collision report flags it.
+pub const MAX_HERTZ_OVERLAP_DF: f64 = 0.10;
+
 /// `2 (5/4)^{2/5} ∫₀¹ dx/√(1−x^{5/2})` = `(4/5)(5/4)^{2/5} B(2/5, 1/2)` = 3.2181… (docs/physics.md §8).
 pub const HERTZ_TIME_CONSTANT: f64 = 3.218_065_459_719_043_5;

@@ -51,6 +51,31 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
                 figure,
             );
         }
+        // Overlaps past Hertz's small-contact range: the numbers are the model's, not a
+        // contact's (the percolation engine stops there).
+        let limit = crate::physics::params::MAX_HERTZ_OVERLAP_DF;
+        let mut deepest: Option<(f64, usize, f64)> = None;
+        for (_, point) in &labels {
+            let (v0, overlap) =
+                columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::MAX_OVERLAP_M)?;
+            let d_f = scenario.points[*point].scales.d_f;
+            for (v, o) in v0.into_iter().zip(overlap) {
+                if o / d_f > deepest.map_or(limit, |d| d.0) {
+                    deepest = Some((o / d_f, *point, v));
+                }
+            }
+        }
+        if let Some((overlap, point, v0)) = deepest {
+            parts.caveats.push(format!(
+                "The deepest overlap of these collisions is {} d_f (at {}, v0 = {} v_g), past \
+                 {limit} d_f, where Hertz's small-contact theory no longer holds and the \
+                 percolation engine stops a run: e_eff at such speeds is the model's \
+                 extrapolation, not a physical contact's.",
+                f(overlap),
+                labels[point].0,
+                f(v0)
+            ));
+        }
     }
 
     let v_cr = if declared(&|m| matches!(m, Measure::CriticalVelocity)) {

@@ -153,3 +153,35 @@ measure restitution
     assert!(!dir.join("out").join("bench.parquet").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `bench --out` publishes its folder as a unit, as `run` does: a folder percolate did not
+/// write is refused before any work (the user's file untouched, nothing added), and a
+/// second bench into its own folder replaces it whole.
+#[test]
+fn bench_refuses_a_user_folder_and_replaces_its_own() {
+    let dir = temp_dir("bench-out");
+    let scn = dir.join("tiny.scn");
+    std::fs::write(&scn, SCENE).unwrap();
+    let user = dir.join("notes");
+    std::fs::create_dir_all(&user).unwrap();
+    std::fs::write(user.join("report.md"), "MY NOTES").unwrap();
+    let options = bench::Options {
+        schemes_only: true,
+        percolation: false,
+    };
+    assert_eq!(bench::run_with(Some(&scn), &user, true, options), 2);
+    assert_eq!(
+        std::fs::read_to_string(user.join("report.md")).unwrap(),
+        "MY NOTES"
+    );
+    assert_eq!(
+        std::fs::read_dir(&user).unwrap().count(),
+        1,
+        "nothing added"
+    );
+    let own = dir.join("out");
+    assert_eq!(bench::run_with(Some(&scn), &own, true, options), 0);
+    assert!(own.join("schemes.parquet").exists() && own.join("report.md").exists());
+    assert_eq!(bench::run_with(Some(&scn), &own, true, options), 0, "rerun");
+    let _ = std::fs::remove_dir_all(&dir);
+}

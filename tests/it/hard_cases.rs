@@ -635,7 +635,8 @@ fn a_physical_overlap_past_five_percent_runs_and_is_reported() {
 
 /// A fine released inside a sphere (release plane 0.2 d_l above the highest centre, below
 /// R_l + R_f = 0.57 d_l): a clear error before any step, naming the fine, the sphere and
-/// the smallest valid release; through the CLI, exit code 1.
+/// the smallest valid release; through the CLI a check error at `release` (file, line,
+/// column, the smallest valid value), exit code 2, before any work.
 #[test]
 fn a_fine_released_overlapping_a_sphere_is_a_clear_error() {
     let mut s = scene(
@@ -682,8 +683,16 @@ measure trap_depth { below = -2 d_l  bins = 10 }
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     println!("{stderr}");
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("released inside bed sphere"), "{stderr}");
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("inside.scn:8:52: error: `release`")
+            && stderr.contains("release ≥ R_l + R_f"),
+        "{stderr}"
+    );
+    assert!(
+        !dir.join("out").exists() && !dir.join("cache").exists(),
+        "no work"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

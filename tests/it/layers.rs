@@ -39,10 +39,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
         &["measure", "physics", "pipeline", "scene", "tables"],
     ),
     ("paper", &["pipeline", "report", "scene", "tables"]),
+    // The benchmark publishes its output folder as a unit, as a run does
+    // (`pipeline::publish`).
     (
         "bench",
         &[
-            "bed", "dsl", "engine", "measure", "physics", "report", "scene", "tables",
+            "bed", "dsl", "engine", "measure", "physics", "pipeline", "report", "scene", "tables",
         ],
     ),
     (

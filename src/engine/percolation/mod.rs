@@ -49,7 +49,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 /// contact radius a = √(r_eff δ) is half of r_eff, where Hertz's small-contact theory no
 /// longer holds (Johnson, Contact Mechanics, §4.2: a ≪ R), so the run stops there; the
 /// cause (a too-soft material, or a step that gained energy) is diagnosed in `error.rs`.
-pub const BLOW_UP_OVERLAP_DF: f64 = 0.10;
+pub const BLOW_UP_OVERLAP_DF: f64 = crate::physics::params::MAX_HERTZ_OVERLAP_DF;
 
 /// Reach margin of the neighbour grid beyond contact, in d_l (the free-flight distance a
 /// fine is guaranteed anywhere in the voids; larger margins lengthen candidate lists).
