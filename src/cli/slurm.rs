@@ -201,34 +201,6 @@ pub fn mem_limit(bytes_per_task: f64) -> String {
     format!("{mb}M")
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn point_lists() {
-        let p = |v: &[&str]| parse_points(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>(), 10);
-        assert_eq!(p(&["3"]), Ok(vec![3]));
-        assert_eq!(p(&["2-4", "9", "3"]), Ok(vec![2, 3, 4, 9]));
-        assert_eq!(p(&["0,5-6"]), Ok(vec![0, 5, 6]));
-        assert!(p(&["10"]).unwrap_err().contains("0 to 9"));
-        assert!(p(&["4-2"]).is_err());
-        assert!(p(&["x"]).is_err());
-    }
-
-    #[test]
-    fn quoting_survives_quotes() {
-        assert_eq!(quote("a'b"), r"'a'\''b'");
-    }
-
-    #[test]
-    fn limits() {
-        assert_eq!(time_limit(0.0), "00:10:00");
-        assert_eq!(time_limit(900.0), "01:10:00");
-        assert_eq!(mem_limit(1e8), "456M");
-    }
-}
-
 /// `--time`: a Slurm time limit (MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS), checked
 /// here so that a typo fails at `plan`, not when `sbatch` reads the script.
 pub fn parse_time(text: &str) -> Result<String, String> {
@@ -262,5 +234,49 @@ pub fn parse_memory(text: &str) -> Result<String, String> {
             "`{text}` is not a Slurm memory size: use a whole number with K, M, G or T (e.g. \
              `--mem 4G`)"
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn point_lists() {
+        let p = |v: &[&str]| parse_points(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>(), 10);
+        assert_eq!(p(&["3"]), Ok(vec![3]));
+        assert_eq!(p(&["2-4", "9", "3"]), Ok(vec![2, 3, 4, 9]));
+        assert_eq!(p(&["0,5-6"]), Ok(vec![0, 5, 6]));
+        assert!(p(&["10"]).unwrap_err().contains("0 to 9"));
+        assert!(p(&["4-2"]).is_err());
+        assert!(p(&["x"]).is_err());
+    }
+
+    #[test]
+    fn quoting_survives_quotes() {
+        assert_eq!(quote("a'b"), r"'a'\''b'");
+    }
+
+    #[test]
+    fn limits() {
+        assert_eq!(time_limit(0.0), "00:10:00");
+        assert_eq!(time_limit(900.0), "01:10:00");
+        assert_eq!(mem_limit(1e8), "456M");
+    }
+
+    #[test]
+    fn slurm_time_and_memory_are_checked() {
+        for ok in ["30", "30:00", "2:00:00", "1-12", "1-12:30", "1-12:30:00"] {
+            assert_eq!(super::parse_time(ok).as_deref(), Ok(ok));
+        }
+        for bad in ["abc", "", "1:2:3:4", "-5", "1-", "2h"] {
+            assert!(super::parse_time(bad).is_err(), "{bad}");
+        }
+        for ok in ["4000", "4G", "512M", "1T"] {
+            assert_eq!(super::parse_memory(ok).as_deref(), Ok(ok));
+        }
+        for bad in ["4Q", "G", "4GB", "-1G", "1.5G"] {
+            assert!(super::parse_memory(bad).is_err(), "{bad}");
+        }
     }
 }
