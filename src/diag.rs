@@ -225,6 +225,7 @@ impl Diagnostics {
                 let end = d.span.end.clamp(start, line_end);
                 let pad = source[line_start..start].chars().count();
                 let width = source[start..end].chars().count().max(1);
+                let (text, pad, width) = snippet_window(text, pad, width);
                 out.push_str(&format!("{gutter} |\n{number} | {text}\n"));
                 out.push_str(&format!(
                     "{gutter} | {}{}\n",
@@ -256,6 +257,33 @@ impl fmt::Display for Diagnostics {
 impl std::error::Error for Diagnostics {}
 
 /// Levenshtein distance, for "did you mean".
+/// Longest source line shown whole under a diagnostic, in characters.
+const SNIPPET_CHARS: usize = 160;
+
+/// The part of a long source line around its caret (`…` marks the cuts): a 3 MB line
+/// would otherwise be printed whole under its error. Returns the text, the caret's column
+/// in it and its width (at most [`SNIPPET_CHARS`] / 2).
+fn snippet_window(text: &str, pad: usize, width: usize) -> (String, usize, usize) {
+    let chars = text.chars().count();
+    if chars <= SNIPPET_CHARS {
+        return (text.to_string(), pad, width);
+    }
+    let width = width.min(SNIPPET_CHARS / 2);
+    let context = (SNIPPET_CHARS - width) / 2;
+    let from = pad.saturating_sub(context);
+    let to = (pad + width + context).min(chars);
+    let mut shown: String = text.chars().skip(from).take(to - from).collect();
+    let mut caret = pad - from;
+    if from > 0 {
+        shown.insert(0, '…');
+        caret += 1;
+    }
+    if to < chars {
+        shown.push('…');
+    }
+    (shown, caret, width)
+}
+
 pub fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();
@@ -289,6 +317,20 @@ pub fn did_you_mean<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_line_is_cut_around_its_caret() {
+        let line = format!("{}bad{}", "a".repeat(5000), "b".repeat(5000));
+        let (text, pad, width) = snippet_window(&line, 5000, 3);
+        assert!(text.chars().count() <= SNIPPET_CHARS + 2, "{}", text.len());
+        assert_eq!(
+            text.chars().skip(pad).take(width).collect::<String>(),
+            "bad"
+        );
+        assert!(text.starts_with('…') && text.ends_with('…'));
+        let (short, p, w) = snippet_window("x = 1", 4, 1);
+        assert_eq!((short.as_str(), p, w), ("x = 1", 4, 1));
+    }
 
     #[test]
     fn renders_caret_under_span() {

@@ -22,6 +22,15 @@ fn tables(dir: &Path) -> Result<BTreeMap<String, Table>, String> {
             out.insert(name.into_owned(), table);
         }
     }
+    // A folder without any table is no output folder (a typo, or the wrong one): an error,
+    // not a difference.
+    if out.is_empty() {
+        return Err(format!(
+            "{}: no Parquet table here; `percolate diff` compares two output folders of \
+             `percolate run`",
+            dir.display()
+        ));
+    }
     Ok(out)
 }
 

@@ -327,10 +327,19 @@ fn expand(files: &[PathBuf]) -> Result<(Vec<PathBuf>, Option<PathBuf>), i32> {
             eprintln!("error: {}: {e}", f.display());
             2
         })?;
-        let mut found: Vec<PathBuf> = entries
+        let scenarios: Vec<PathBuf> = entries
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == "scn"))
+            .filter(|p| p.extension().is_some_and(|x| x == "scn"))
             .collect();
+        // A `.scn` that cannot be read as a file (a dangling link, a folder) is named, not
+        // silently left out of the run.
+        for p in scenarios.iter().filter(|p| !p.is_file()) {
+            eprintln!(
+                "warning: {}: not a readable file (a dangling link or a folder?); left out",
+                p.display()
+            );
+        }
+        let mut found: Vec<PathBuf> = scenarios.into_iter().filter(|p| p.is_file()).collect();
         if found.is_empty() {
             eprintln!("error: {}: the folder holds no .scn file", f.display());
             return Err(2);
@@ -353,6 +362,18 @@ fn apply_scale(scenario: &mut Scenario, common: &Common) -> Result<(), i32> {
     if !(f > 0.0 && f <= 1.0) {
         eprintln!("error: --scale {f} is out of range: use 0 < F ≤ 1");
         return Err(2);
+    }
+    if scenario
+        .points
+        .iter()
+        .all(|p| !matches!(p.experiment, crate::scene::Experiment::Percolation { .. }))
+    {
+        eprintln!(
+            "warning: {}: --scale changes only percolation runs (their fine counts); this \
+             scenario runs `{}` and is run as written",
+            scenario.path.display(),
+            scenario.points[0].experiment.keyword()
+        );
     }
     for scene in &mut scenario.points {
         if let crate::scene::Experiment::Percolation { count, .. } = &mut scene.experiment {
@@ -461,12 +482,6 @@ fn run(
             Path::new("reports").join(name)
         })
     });
-    if let Some(root) = &root
-        && let Err(e) = std::fs::create_dir_all(root)
-    {
-        eprintln!("error: {}: {e}", root.display());
-        return 2;
-    }
     let out_of = match (&root, scenarios.len()) {
         (Some(root), 1) => Some(root.join(&scenarios[0].name)),
         (Some(root), _) => Some(root.clone()),
@@ -499,6 +514,13 @@ fn run(
                 return 2;
             }
         }
+    }
+    // The folder run's root, once every check has passed (a refused run creates nothing).
+    if let Some(root) = &root
+        && let Err(e) = std::fs::create_dir_all(root)
+    {
+        eprintln!("error: {}: {e}", root.display());
+        return 2;
     }
     store.remove_dead_temporaries();
     let mut code = 0;

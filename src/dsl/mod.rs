@@ -47,13 +47,49 @@ pub fn load_file(path: &Path, overrides: &[String]) -> Result<Scenario, Diagnost
         );
         return Err(d);
     }
-    match std::fs::read_to_string(path) {
+    // Read at most one byte past the limit: a device or a file growing while read
+    // (`/dev/zero`) is refused after 4 MiB instead of filling memory.
+    let mut bytes = Vec::new();
+    let read = std::fs::File::open(path).and_then(|f| {
+        use std::io::Read;
+        f.take(parse::MAX_SOURCE_BYTES as u64 + 1)
+            .read_to_end(&mut bytes)
+    });
+    let error = |span: std::ops::Range<usize>, source: &str, message: String| {
+        let mut d = Diagnostics::new();
+        d.add_source(path, source);
+        d.error(path, span, message);
+        Err(d)
+    };
+    if let Err(e) = read {
+        return error(0..0, "", format!("cannot read scenario: {e}"));
+    }
+    if bytes.len() > parse::MAX_SOURCE_BYTES {
+        return error(
+            0..0,
+            "",
+            format!(
+                "the scenario is more than the limit of {} MiB; generate long lists with \
+                 `linspace`/`logspace` instead of writing them out",
+                parse::MAX_SOURCE_BYTES >> 20
+            ),
+        );
+    }
+    match String::from_utf8(bytes) {
         Ok(source) => load_source(path, &source, overrides),
         Err(e) => {
-            let mut d = Diagnostics::new();
-            d.add_source(path, "");
-            d.error(path, 0..0, format!("cannot read scenario: {e}"));
-            Err(d)
+            // Located at the first byte that is not UTF-8 (the valid text before it is shown).
+            let at = e.utf8_error().valid_up_to();
+            let valid = String::from_utf8_lossy(&e.as_bytes()[..at]).into_owned();
+            let byte = e.as_bytes()[at];
+            error(
+                at..at,
+                &valid,
+                format!(
+                    "byte 0x{byte:02x} is not UTF-8: save the scenario as UTF-8 (a Latin-1 \
+                     `é` or `µ` is the usual cause)"
+                ),
+            )
         }
     }
 }

@@ -171,6 +171,47 @@ fn a_sum_of_ten_thousand_terms_is_a_located_error_not_a_stack_overflow() {
     assert!(o.contains("nested more than 64 levels"), "{o}");
 }
 
+/// A stream without end (`/dev/zero`) is refused after the size limit instead of being read
+/// into memory; a byte that is not UTF-8 is located at its line and column; an error on a
+/// line of megabytes shows a window around its caret, not the whole line.
+#[test]
+fn endless_streams_bad_bytes_and_long_lines_get_bounded_located_errors() {
+    let dir = scratch("bytes");
+    let o = percolate(&dir, &["check", "/dev/zero"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("more than the limit of 4 MiB"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(
+        dir.join("latin.scn"),
+        b"name = \"x\"\n# caf\xe9\nseed = 1\n",
+    )
+    .unwrap();
+    let o = percolate(&dir, &["check", "latin.scn"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("latin.scn:2:6: error: byte 0xe9 is not UTF-8"),
+        "{}",
+        stderr(&o)
+    );
+    let long = format!("name = \"x\"\nlet a = {} ?\n", "1 + ".repeat(200_000));
+    std::fs::write(dir.join("long.scn"), long).unwrap();
+    let o = percolate(&dir, &["check", "long.scn"], &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).starts_with("long.scn:2:800010: error"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).len() < 2000,
+        "{} bytes of error",
+        stderr(&o).len()
+    );
+}
+
 #[test]
 fn a_file_larger_than_the_limit_is_refused_before_it_is_read() {
     let dir = scratch("big");
