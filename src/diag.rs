@@ -256,7 +256,6 @@ impl fmt::Display for Diagnostics {
 
 impl std::error::Error for Diagnostics {}
 
-/// Levenshtein distance, for "did you mean".
 /// Longest source line shown whole under a diagnostic, in characters.
 const SNIPPET_CHARS: usize = 160;
 
@@ -284,6 +283,7 @@ fn snippet_window(text: &str, pad: usize, width: usize) -> (String, usize, usize
     (shown, caret, width)
 }
 
+/// Levenshtein distance, for "did you mean".
 pub fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut row: Vec<usize> = (0..=b.len()).collect();

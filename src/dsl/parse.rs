@@ -67,35 +67,23 @@ pub fn parse_file(source: &str) -> Result<File, ParseError> {
     }
 }
 
-/// The words that start an item other than a setting.
-const ITEM_KEYWORDS: [&str; 10] = [
-    "let",
-    "sweep",
-    "measure",
-    "material",
-    "particle",
-    "contact",
-    "bed",
-    "collision",
-    "pair",
-    "percolation",
-];
-
-/// `beds {…}`: a word before a body that is no keyword, named with the closest keyword.
+/// `beds {…}`: a word before a body that is no keyword, named with the closest keyword
+/// (`let`, `sweep`, `measure` or a block of the registry).
 fn unknown_item(p: Pair<Rule>) -> ParseError {
     let word = p.into_inner().next().expect("a name");
     let name = word.as_str();
-    let closest = ITEM_KEYWORDS
-        .iter()
-        .min_by_key(|k| crate::diag::edit_distance(name, k))
-        .filter(|k| crate::diag::edit_distance(name, k) <= 2)
-        .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
+    let blocks: Vec<&str> = super::registry::BLOCKS.iter().map(|b| b.keyword).collect();
+    let keywords = ["let", "sweep", "measure"]
+        .into_iter()
+        .chain(blocks.iter().copied());
+    let hint =
+        crate::diag::did_you_mean(name, keywords).map_or(String::new(), |h| format!("; {h}"));
     ParseError {
         span: span(&word),
         message: format!(
             "unknown block `{name}`: a `{{…}}` follows a block keyword ({}), or a key takes \
-             `key = value`{closest}",
-            ITEM_KEYWORDS[3..].join(", ")
+             `key = value`{hint}",
+            blocks.join(", ")
         ),
     }
 }

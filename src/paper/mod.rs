@@ -94,17 +94,9 @@ impl Run<'_> {
     }
 }
 
-/// A numeric column of any stored kind as f64 (null → NaN).
+/// A numeric column of any stored kind as f64 (null → NaN; the report's reading).
 pub(crate) fn numeric(table: &Table, name: &str) -> Option<Vec<f64>> {
-    Some(match &table.column(name)?.data {
-        ColumnData::F64(v) => v.clone(),
-        ColumnData::OptF64(v) => v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
-        ColumnData::U64(v) => v.iter().map(|&x| x as f64).collect(),
-        ColumnData::OptU64(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| x as f64)).collect(),
-        ColumnData::I64(v) => v.iter().map(|&x| x as f64).collect(),
-        ColumnData::Bool(v) => v.iter().map(|&x| f64::from(u8::from(x))).collect(),
-        ColumnData::Str(_) => return None,
-    })
+    crate::report::context::numbers(table, name)
 }
 
 /// `fig05-…-adaptive` → (Some(5), None, true); `figS2-…` → (None, Some(2), false).

@@ -61,7 +61,8 @@ impl StageKind {
     /// Code version: bump when the stage's algorithm or output changes.
     pub fn version(&self) -> u32 {
         match self {
-            StageKind::Restitution => 2,
+            // 3: `contact_time_s` null (not NaN) for a fine that sticks.
+            StageKind::Restitution => 3,
             StageKind::CriticalVelocity => 2,
             StageKind::ForceCurve => 2,
             StageKind::SolverAccuracy => 3,

@@ -341,6 +341,13 @@ fn force_curve_figures(
         scene.fine.mass() * scene.scales.g
     };
     let ends = |point: usize| crate::physics::collision::force_law_ends(&scenario.points[point]);
+    // The sampled range of either branch (JKR's loading branch starts above 0): exact ends
+    // are drawn only inside it.
+    let (lo, hi) = overlaps
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &o| {
+            (a.min(o), b.max(o))
+        });
     for (label, point) in &labels {
         let (_, force) = ends(*point);
         pull_off.push(format!(
@@ -372,12 +379,6 @@ fn force_curve_figures(
         for (k, (label, point)) in labels.iter().enumerate() {
             for branch in [fc::LOADING, fc::UNLOADING] {
                 let (x, y) = branch_columns(table, *point, branch)?;
-                // The sampled range of either branch (JKR's loading branch starts above 0).
-                let (lo, hi) = overlaps
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &o| {
-                        (a.min(o), b.max(o))
-                    });
                 let mut points: Vec<(f64, f64)> = x.into_iter().zip(y).collect();
                 points.sort_by(|a, b| a.0.total_cmp(&b.0));
                 // The exact ends inside the sampled range: DMT's jump drawn vertical at
