@@ -32,20 +32,28 @@ pub enum CacheCommand {
 
 #[derive(Args, Debug)]
 pub struct Place {
-    /// Cache folder (default: $PERCOLATE_CACHE or ./cache).
-    #[arg(long)]
+    /// Cache folder (default: $PERCOLATE_CACHE, or ./cache when it is unset or empty).
+    #[arg(long, value_parser = parse_cache_flag)]
     cache: Option<PathBuf>,
 }
 
 impl Place {
     fn store(&self) -> Store {
-        Store::new(
-            self.cache
-                .clone()
-                .or_else(|| std::env::var_os("PERCOLATE_CACHE").map(PathBuf::from))
-                .unwrap_or_else(|| PathBuf::from("cache")),
-        )
+        Store::located(self.cache.as_deref())
     }
+}
+
+/// The value of `--cache`: a folder; an empty one is refused (it would put the cache's
+/// shards in the working directory).
+pub fn parse_cache_flag(text: &str) -> Result<PathBuf, String> {
+    if text.is_empty() {
+        return Err(
+            "the cache folder is empty; give a folder, or leave out --cache for \
+                    $PERCOLATE_CACHE or ./cache"
+                .into(),
+        );
+    }
+    Ok(PathBuf::from(text))
 }
 
 /// Run a `cache` subcommand; returns the exit code.
@@ -95,11 +103,11 @@ fn ls(store: &Store) -> i32 {
     let live: Vec<String> = temporaries
         .iter()
         .filter(|t| t.alive)
-        .map(|t| t.pid.to_string())
+        .map(|t| t.writer.clone())
         .collect();
     if !live.is_empty() {
         println!(
-            "being written: {} entr{} (PID {})",
+            "being written: {} entr{} ({})",
             live.len(),
             if live.len() == 1 { "y" } else { "ies" },
             live.join(", ")

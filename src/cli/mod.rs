@@ -142,8 +142,8 @@ struct Common {
     /// Override a `let` variable: NAME=VALUE (an expression, checked like the file).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
-    /// Cache folder (default: $PERCOLATE_CACHE or ./cache).
-    #[arg(long)]
+    /// Cache folder (default: $PERCOLATE_CACHE, or ./cache when it is unset or empty).
+    #[arg(long, value_parser = cache::parse_cache_flag)]
     cache: Option<PathBuf>,
     /// No progress or stage lines; warnings and errors only.
     #[arg(long, short)]
@@ -160,10 +160,7 @@ struct Common {
 
 impl Common {
     fn cache_dir(&self) -> PathBuf {
-        self.cache
-            .clone()
-            .or_else(|| std::env::var_os("PERCOLATE_CACHE").map(PathBuf::from))
-            .unwrap_or_else(|| PathBuf::from("cache"))
+        Store::located(self.cache.as_deref()).root().to_path_buf()
     }
 }
 
@@ -839,12 +836,42 @@ fn run_points(scenario: &Scenario, common: &Common, points: &[String], threads: 
     };
     let progress = Progress::new(common.quiet);
     let store = Store::new(common.cache_dir());
+    // The cache is this command's only product: a cache it cannot write fails it, first.
+    if let Err(e) = store.check_writable() {
+        eprintln!("error: {e}");
+        return 2;
+    }
+    store.remove_dead_temporaries();
     let selection = pipeline::Selection {
         points: Some(points.clone()),
         cached_only: false,
     };
     match pipeline::run_selected(scenario, &selection, &store, &progress) {
         Ok(run) => {
+            // What counts is what the cache holds now, whatever went wrong in between.
+            let unstored: Vec<String> = run
+                .records
+                .iter()
+                .filter(|r| !store.holds(&r.key))
+                .map(|r| match r.point {
+                    Some(p) => format!("{} (point {p})", r.stage),
+                    None => r.stage.clone(),
+                })
+                .collect();
+            if !unstored.is_empty() {
+                progress.end_work();
+                eprintln!(
+                    "error: {}: point(s) {:?} computed but not stored in the cache {}: {} of \
+                     {} stage(s) missing ({}); see the warnings above for the cause",
+                    scenario.path.display(),
+                    points,
+                    store.root().display(),
+                    unstored.len(),
+                    run.records.len(),
+                    unstored.join(", ")
+                );
+                return 1;
+            }
             let ran = run.records.iter().filter(|r| !r.hit).count();
             progress.info(&format!(
                 "{}: point(s) {:?} in the cache ({} stage(s) ran, {} cached, {threads} thread(s))",

@@ -14,7 +14,10 @@
 //! Files in `DIR` that no run wrote (they are not in its `.percolate-outputs.json`) are
 //! carried into the new folder as hard links (copies across file systems), so notes kept
 //! next to a report survive a rerun. An existing folder that percolate did not write (not
-//! empty and without that list) is refused rather than replaced.
+//! empty and without that list) is refused rather than replaced, and so is a folder holding
+//! what a replacement must not touch: a mount point (another file system) or a symbolic
+//! link that leads out of it. The old folder is deleted without crossing into another file
+//! system, so even a mount made after the check keeps its contents.
 //!
 //! Because `DIR` is replaced, not rewritten, a program that holds it open keeps the old
 //! one: a shell whose working directory is `DIR` sits in a deleted folder until it runs
@@ -93,8 +96,9 @@ impl Target {
         self.sibling(".lock")
     }
 
-    /// Can a run publish here? Checked before any work: the path is not a file, and an
-    /// existing non-empty folder is one that percolate wrote.
+    /// Can a run publish here? Checked before any work: the path is not a file; an existing
+    /// non-empty folder is one that percolate wrote and holds no mount point and no symbolic
+    /// link out of it; and the folder it goes in can be written.
     pub fn check(&self) -> Result<(), String> {
         let shown = self.dir.display();
         match fs::symlink_metadata(&self.dir) {
@@ -114,13 +118,20 @@ impl Target {
                          choose a new or empty folder with --out"
                     ));
                 }
+                if let Some(why) = untouchable_inside(&self.dir) {
+                    return Err(format!(
+                        "{shown} cannot be republished: {why}; a run replaces its output \
+                         folder as a whole and would leave it behind or empty it, so move it \
+                         out of the folder, or choose another --out"
+                    ));
+                }
             }
         }
-        // The nearest existing ancestor must be a folder.
+        // The nearest existing ancestor must be a folder, and writable.
         let mut ancestor = self.parent.as_path();
         loop {
             match fs::metadata(ancestor) {
-                Ok(m) if m.is_dir() => return Ok(()),
+                Ok(m) if m.is_dir() => return probe_writable(ancestor, &self.name, &shown),
                 Ok(_) => {
                     return Err(format!(
                         "{shown}: {} is a file, not a folder",
@@ -133,6 +144,118 @@ impl Target {
                 },
             }
         }
+    }
+}
+
+/// The first thing inside `dir` that replacing it must not touch: a mount point (a folder on
+/// another file system) or a symbolic link that resolves outside `dir`. Links are not
+/// followed; a dangling link is carried over as it is.
+fn untouchable_inside(dir: &Path) -> Option<String> {
+    #[cfg(unix)]
+    use std::os::unix::fs::MetadataExt;
+    #[cfg(unix)]
+    let device = fs::symlink_metadata(dir).ok()?.dev();
+    let root = dir.canonicalize().ok()?;
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(folder) = pending.pop() {
+        let Ok(entries) = fs::read_dir(&folder) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let Ok(meta) = fs::symlink_metadata(&path) else {
+                continue;
+            };
+            if meta.file_type().is_symlink() {
+                if let Ok(target) = path.canonicalize()
+                    && !target.starts_with(&root)
+                {
+                    return Some(format!(
+                        "{} is a symbolic link to {}, outside it",
+                        path.display(),
+                        target.display()
+                    ));
+                }
+            } else if meta.is_dir() {
+                #[cfg(unix)]
+                if meta.dev() != device {
+                    return Some(format!(
+                        "{} is a mount point (another file system)",
+                        path.display()
+                    ));
+                }
+                pending.push(path);
+            }
+        }
+    }
+    None
+}
+
+/// Can the folder that receives the outputs (or the nearest existing ancestor, where its
+/// parents will be created) be written? A probe folder is created there and removed.
+fn probe_writable(
+    folder: &Path,
+    name: &std::ffi::OsStr,
+    shown: &std::path::Display,
+) -> Result<(), String> {
+    let mut probe_name = OsString::from(".");
+    probe_name.push(name);
+    probe_name.push(format!(".probe-{}", std::process::id()));
+    let probe = folder.join(probe_name);
+    match fs::create_dir(&probe) {
+        Ok(()) => {
+            let _ = fs::remove_dir(&probe);
+            Ok(())
+        }
+        Err(e) if e.kind() == io::ErrorKind::AlreadyExists => Ok(()),
+        Err(e) => Err(format!(
+            "{shown} cannot be written: {} refuses new files ({e}); choose another --out",
+            folder.display()
+        )),
+    }
+}
+
+/// Delete a folder tree without following symbolic links or entering another file system:
+/// a mount point inside is left (with its contents) and reported as an error.
+fn remove_tree(path: &Path) -> io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let device = fs::symlink_metadata(path)?.dev();
+        let mut blocked = None;
+        remove_on_device(path, device, &mut blocked)?;
+        match blocked {
+            None => Ok(()),
+            Some(mount) => Err(io::Error::other(format!(
+                "{} is on another file system; left in place",
+                mount.display()
+            ))),
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        fs::remove_dir_all(path)
+    }
+}
+
+#[cfg(unix)]
+fn remove_on_device(path: &Path, device: u64, blocked: &mut Option<PathBuf>) -> io::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let meta = fs::symlink_metadata(path)?;
+    if !meta.is_dir() {
+        return fs::remove_file(path);
+    }
+    if meta.dev() != device {
+        *blocked = Some(path.to_path_buf());
+        return Ok(());
+    }
+    for entry in fs::read_dir(path)? {
+        remove_on_device(&entry?.path(), device, blocked)?;
+    }
+    match fs::remove_dir(path) {
+        // Not empty: it holds a mount point, already reported.
+        Err(_) if blocked.is_some() => Ok(()),
+        other => other,
     }
 }
 
@@ -245,7 +368,7 @@ fn remove_dead_staging(target: &Target) {
         // `.NAME.new-PID` exactly (not the staging folder of a folder `NAME.new-x`).
         let pid = name.strip_prefix(&new).or_else(|| name.strip_prefix(&old));
         if pid.is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit())) {
-            let _ = fs::remove_dir_all(entry.path());
+            let _ = remove_tree(&entry.path());
         }
     }
 }
@@ -347,7 +470,12 @@ fn swap_in(target: &Target, staging: &Path) -> Result<(), String> {
     };
     // The new folder is in place; a failure to delete the old one only leaves it for the
     // next run into this folder to delete.
-    let _ = fs::remove_dir_all(&old);
+    if let Err(e) = remove_tree(&old) {
+        eprintln!(
+            "warning: deleting the previous outputs {}: {e}",
+            old.display()
+        );
+    }
     Ok(())
 }
 
@@ -380,8 +508,15 @@ fn exchange(_a: &Path, _b: &Path) -> io::Result<()> {
     Err(io::Error::from(io::ErrorKind::Unsupported))
 }
 
-/// Write one file into a staging folder (through the test fault hook).
+/// Write one file into a staging folder (through the test fault hook). A path that climbs
+/// out (`..`) is refused: whatever its origin, an output stays in its folder.
 pub fn write_staged(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    if path.components().any(|c| matches!(c, Component::ParentDir)) {
+        return Err(format!(
+            "{}: an output file name may not climb out of its folder",
+            path.display()
+        ));
+    }
     fault::before_write(path)
         .and_then(|_| crate::tables::write_atomic(path, bytes))
         .map_err(|e| format!("{}: {e}", path.display()))
