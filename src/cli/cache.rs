@@ -215,35 +215,17 @@ fn parse_duration(text: &str) -> Result<Duration, String> {
     Duration::try_from_secs_f64(value * seconds).map_err(|e| format!("`{text}`: {e}"))
 }
 
-/// `500MB`, `2GB`, `1GiB`, `123` (bytes).
+/// `500MB`, `2GB`, `1GiB`, `123` (bytes): the size parser `PERCOLATE_MEMORY_LIMIT` uses.
 fn parse_size(text: &str) -> Result<u64, String> {
-    let text = text.trim();
-    let split = text
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(text.len());
-    let (number, unit) = text.split_at(split);
-    let value: f64 = number
-        .parse()
-        .map_err(|_| format!("`{text}`: expected a number then a unit, e.g. 500MB or 2GB"))?;
-    let factor: f64 = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1.0,
-        "k" | "kb" => 1e3,
-        "m" | "mb" => 1e6,
-        "g" | "gb" => 1e9,
-        "t" | "tb" => 1e12,
-        "kib" => 1024.0,
-        "mib" => 1024.0 * 1024.0,
-        "gib" => 1024.0 * 1024.0 * 1024.0,
-        "tib" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
-        other => {
-            return Err(format!(
-                "unknown unit `{other}` in `{text}`; use B, kB, MB, GB, TB or KiB, MiB, GiB, TiB"
-            ));
-        }
-    };
-    let bytes = value * factor;
-    if !bytes.is_finite() || bytes > u64::MAX as f64 {
-        return Err(format!("`{text}` is too large"));
+    let bytes = crate::pipeline::estimate::parse_size(text).ok_or_else(|| {
+        format!(
+            "`{}` is not a size; write bytes or a number with kB, MB, GB, TB (powers of 1000) \
+             or KiB, MiB, GiB, TiB (powers of 1024), e.g. 500MB or 2GiB",
+            text.trim()
+        )
+    })?;
+    if bytes > u64::MAX as f64 {
+        return Err(format!("`{}` is too large", text.trim()));
     }
     Ok(bytes.round() as u64)
 }

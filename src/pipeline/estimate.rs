@@ -303,7 +303,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
 }
 
 /// The memory a run may use, bytes, and where the number comes from: the environment
-/// variable `PERCOLATE_MEMORY_LIMIT` (bytes, or with a suffix K, M, G, T: powers of 1024),
+/// variable `PERCOLATE_MEMORY_LIMIT` (see [`parse_size`]: `8GB` = 8·10^9, `8GiB` = 8·2^30),
 /// else `MemAvailable` (else `MemTotal`) of `/proc/meminfo`. `None` if neither is known.
 pub fn memory_limit() -> Result<Option<(f64, String)>, String> {
     if let Some(v) = std::env::var_os("PERCOLATE_MEMORY_LIMIT") {
@@ -312,7 +312,7 @@ pub fn memory_limit() -> Result<Option<(f64, String)>, String> {
             .map(|b| Some((b, "PERCOLATE_MEMORY_LIMIT".to_string())))
             .ok_or_else(|| {
                 format!(
-                    "PERCOLATE_MEMORY_LIMIT = `{text}` is not a size; write bytes or a number with K, M, G or T, e.g. `8G`"
+                    "PERCOLATE_MEMORY_LIMIT = `{text}` is not a size; write bytes or a number with kB, MB, GB, TB (powers of 1000) or KiB, MiB, GiB, TiB (powers of 1024), e.g. `8GB`"
                 )
             });
     }
@@ -333,7 +333,9 @@ fn meminfo(info: &str, field: &str) -> Option<f64> {
     })
 }
 
-/// `123`, `64K`, `1.5G`, `2TiB` … → bytes (powers of 1024).
+/// `123`, `64kB`, `1.5G`, `2TiB` … → bytes: the one size parser (`PERCOLATE_MEMORY_LIMIT`,
+/// `cache gc --max-size`). SI like [`human_bytes`]: k/M/G/T (with or without `B`) are powers
+/// of 1000, KiB/MiB/GiB/TiB powers of 1024; case is ignored.
 pub fn parse_size(text: &str) -> Option<f64> {
     let t = text.trim();
     let split = t
@@ -341,17 +343,22 @@ pub fn parse_size(text: &str) -> Option<f64> {
         .unwrap_or(t.len());
     let (number, unit) = t.split_at(split);
     let x: f64 = number.parse().ok()?;
-    let unit = unit.trim().to_ascii_uppercase();
-    let unit = unit.trim_end_matches("IB").trim_end_matches('B');
-    let factor = match unit {
-        "" => 1.0,
-        "K" => 1024.0,
-        "M" => 1024.0 * 1024.0,
-        "G" => 1024.0 * 1024.0 * 1024.0,
-        "T" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
+    let unit = unit.trim().to_ascii_lowercase();
+    let (prefix, binary) = match unit.strip_suffix("ib") {
+        Some(p) if !p.is_empty() => (p, true),
+        _ => (unit.strip_suffix('b').unwrap_or(&unit), false),
+    };
+    let power = match prefix {
+        "" if !binary => 0,
+        "k" => 1,
+        "m" => 2,
+        "g" => 3,
+        "t" => 4,
         _ => return None,
     };
-    (x.is_finite() && x >= 0.0).then_some(x * factor)
+    let base: f64 = if binary { 1024.0 } else { 1000.0 };
+    let bytes = x * base.powi(power);
+    (bytes.is_finite() && bytes >= 0.0).then_some(bytes)
 }
 
 /// `1.5 GB`, `312 kB`: bytes for people (powers of 1000).
@@ -402,7 +409,7 @@ impl Estimate {
             })
             .collect();
         Err(format!(
-            "the run needs about {} of memory, more than the {} available ({source}); largest stages: {}; reduce what drives them (`count`, `bins`, the number of `positions` snapshots, the bed box or the sweep points), or set PERCOLATE_MEMORY_LIMIT (e.g. `PERCOLATE_MEMORY_LIMIT=64G`) if more memory is in fact available",
+            "the run needs about {} of memory, more than the {} available ({source}); largest stages: {}; reduce what drives them (`count`, `bins`, the number of `positions` snapshots, the bed box or the sweep points), or set PERCOLATE_MEMORY_LIMIT (e.g. `PERCOLATE_MEMORY_LIMIT=64GB`) if more memory is in fact available",
             human_bytes(self.peak_bytes),
             human_bytes(limit),
             named.join("; ")
@@ -450,9 +457,13 @@ mod tests {
     #[test]
     fn sizes_parse_in_powers_of_1024() {
         assert_eq!(parse_size("123"), Some(123.0));
-        assert_eq!(parse_size("64K"), Some(65536.0));
+        assert_eq!(parse_size("64K"), Some(64e3));
+        assert_eq!(parse_size("64KiB"), Some(65536.0));
         assert_eq!(parse_size("2 GiB"), Some(2.0 * 1024.0 * 1024.0 * 1024.0));
-        assert_eq!(parse_size("1.5g"), Some(1.5 * 1024.0 * 1024.0 * 1024.0));
+        assert_eq!(parse_size("2GB"), Some(2e9));
+        assert_eq!(parse_size("1.5g"), Some(1.5e9));
+        assert_eq!(parse_size("5 parsecs"), None);
+        assert_eq!(parse_size("3 ib"), None);
         assert_eq!(parse_size("lots"), None);
         assert_eq!(parse_size("-1"), None);
     }

@@ -791,4 +791,56 @@ mod tests {
         assert!(ours.exists() && unknown.exists());
         let _ = fs::remove_dir_all(&root);
     }
+
+    #[test]
+    fn a_manifest_is_validated_before_any_name_becomes_a_path() {
+        let store = Store::new(temp_root("names"));
+        let key = StageKey::of("test", 1, "names", &[]);
+        let mut a = Artifacts::default();
+        a.insert("x.bin", vec![1, 2, 3]);
+        store.put("test", &key, &a).unwrap();
+        let manifest = store.entry_dir(&key).join(MANIFEST);
+        let good = fs::read_to_string(&manifest).unwrap();
+        let hash = blake3::hash(&[1, 2, 3]).to_hex().to_string();
+        let crafted = [
+            good.replace("\"x.bin\"", "\"../x.bin\""),
+            good.replace("\"x.bin\"", "\"/etc/x.bin\""),
+            good.replace("\"x.bin\"", "\"..\""),
+            good.replace("\"x.bin\"", "\"a\\\\b\""),
+            good.replace("\"x.bin\"", "\"x\\u0000.bin\""),
+            good.replace("\"x.bin\"", "\"x\\n.bin\""),
+            good.replace("\"x.bin\"", "\"\""),
+            good.replace("\"x.bin\"", &format!("\"{}\"", "x".repeat(300))),
+            good.replace(&hash, "zz"),
+            good.replace("\"compute_seconds\"", "\"extra\": 1, \"compute_seconds\""),
+            format!(
+                "{{\"stage\":\"test\",\"key\":\"{}\",\"compute_seconds\":0,\"files\":{{{}}}}}",
+                key.hex(),
+                (0..=MANIFEST_MAX_FILES)
+                    .map(|i| format!("\"f{i}\":\"{hash}\""))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
+            " ".repeat(MANIFEST_MAX_BYTES as usize + 1),
+        ];
+        for text in crafted {
+            assert_ne!(text, good);
+            fs::write(&manifest, &text).unwrap();
+            assert!(
+                matches!(store.get(&key), Lookup::Corrupt(_)),
+                "accepted {}",
+                &text[..text.len().min(200)]
+            );
+            // The next write repairs it.
+            store.put("test", &key, &a).unwrap();
+            assert!(matches!(store.get(&key), Lookup::Hit(_)));
+        }
+        // A stage cannot write such a name either.
+        let mut bad = Artifacts::default();
+        bad.insert("../x.bin", vec![1]);
+        let other = StageKey::of("test", 1, "bad", &[]);
+        assert!(store.put("test", &other, &bad).is_err());
+        assert!(store.temporaries().is_empty());
+        let _ = fs::remove_dir_all(store.root());
+    }
 }

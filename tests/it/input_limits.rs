@@ -305,7 +305,7 @@ fn sizes_that_cannot_fit_are_refused_with_the_estimate_before_any_work() {
             vec!["plan", &file],
             vec!["run", &file],
         ] {
-            let o = percolate(&dir, &args, &[("PERCOLATE_MEMORY_LIMIT", "16G")]);
+            let o = percolate(&dir, &args, &[("PERCOLATE_MEMORY_LIMIT", "16GiB")]);
             let e = stderr(&o);
             assert_eq!(o.status.code(), Some(2), "{name} {args:?}: {e}");
             assert!(

@@ -14,6 +14,7 @@ mod bench_accuracy;
 mod bench_kernel;
 mod bench_run;
 mod cache_differential;
+mod cache_untrusted;
 mod cli;
 mod cluster;
 mod determinism;
