@@ -455,7 +455,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sizes_parse_in_powers_of_1024() {
+    fn sizes_parse_si_and_binary() {
         assert_eq!(parse_size("123"), Some(123.0));
         assert_eq!(parse_size("64K"), Some(64e3));
         assert_eq!(parse_size("64KiB"), Some(65536.0));
