@@ -717,6 +717,13 @@ fn cache_ls_and_gc() {
     let dead_tmp = shard.join(format!(".tmp-{}-{dead_pid}-0", keys[0]));
     std::fs::create_dir(&live_tmp).unwrap();
     std::fs::create_dir(&dead_tmp).unwrap();
+    // A killed writer leaves its lock file, unlocked, naming this host.
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap();
+    std::fs::write(
+        format!("{}.lock", dead_tmp.display()),
+        format!("{} {dead_pid}\n", host.trim()),
+    )
+    .unwrap();
 
     // --older-than 3d: the entries aged 4 and 5 days go.
     let gc = percolate(
