@@ -32,20 +32,28 @@ pub enum CacheCommand {
 
 #[derive(Args, Debug)]
 pub struct Place {
-    /// Cache folder (default: $PERCOLATE_CACHE or ./cache).
-    #[arg(long)]
+    /// Cache folder (default: $PERCOLATE_CACHE, or ./cache when it is unset or empty).
+    #[arg(long, value_parser = parse_cache_flag)]
     cache: Option<PathBuf>,
 }
 
 impl Place {
     fn store(&self) -> Store {
-        Store::new(
-            self.cache
-                .clone()
-                .or_else(|| std::env::var_os("PERCOLATE_CACHE").map(PathBuf::from))
-                .unwrap_or_else(|| PathBuf::from("cache")),
-        )
+        Store::located(self.cache.as_deref())
     }
+}
+
+/// The value of `--cache`: a folder; an empty one is refused (it would put the cache's
+/// shards in the working directory).
+pub fn parse_cache_flag(text: &str) -> Result<PathBuf, String> {
+    if text.is_empty() {
+        return Err(
+            "the cache folder is empty; give a folder, or leave out --cache for \
+                    $PERCOLATE_CACHE or ./cache"
+                .into(),
+        );
+    }
+    Ok(PathBuf::from(text))
 }
 
 /// Run a `cache` subcommand; returns the exit code.
@@ -95,11 +103,11 @@ fn ls(store: &Store) -> i32 {
     let live: Vec<String> = temporaries
         .iter()
         .filter(|t| t.alive)
-        .map(|t| t.pid.to_string())
+        .map(|t| t.writer.clone())
         .collect();
     if !live.is_empty() {
         println!(
-            "being written: {} entr{} (PID {})",
+            "being written: {} entr{} ({})",
             live.len(),
             if live.len() == 1 { "y" } else { "ies" },
             live.join(", ")
@@ -207,35 +215,17 @@ fn parse_duration(text: &str) -> Result<Duration, String> {
     Duration::try_from_secs_f64(value * seconds).map_err(|e| format!("`{text}`: {e}"))
 }
 
-/// `500MB`, `2GB`, `1GiB`, `123` (bytes).
+/// `500MB`, `2GB`, `1GiB`, `123` (bytes): the size parser `PERCOLATE_MEMORY_LIMIT` uses.
 fn parse_size(text: &str) -> Result<u64, String> {
-    let text = text.trim();
-    let split = text
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(text.len());
-    let (number, unit) = text.split_at(split);
-    let value: f64 = number
-        .parse()
-        .map_err(|_| format!("`{text}`: expected a number then a unit, e.g. 500MB or 2GB"))?;
-    let factor: f64 = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1.0,
-        "k" | "kb" => 1e3,
-        "m" | "mb" => 1e6,
-        "g" | "gb" => 1e9,
-        "t" | "tb" => 1e12,
-        "kib" => 1024.0,
-        "mib" => 1024.0 * 1024.0,
-        "gib" => 1024.0 * 1024.0 * 1024.0,
-        "tib" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
-        other => {
-            return Err(format!(
-                "unknown unit `{other}` in `{text}`; use B, kB, MB, GB, TB or KiB, MiB, GiB, TiB"
-            ));
-        }
-    };
-    let bytes = value * factor;
-    if !bytes.is_finite() || bytes > u64::MAX as f64 {
-        return Err(format!("`{text}` is too large"));
+    let bytes = crate::pipeline::estimate::parse_size(text).ok_or_else(|| {
+        format!(
+            "`{}` is not a size; write bytes or a number with kB, MB, GB, TB (powers of 1000) \
+             or KiB, MiB, GiB, TiB (powers of 1024), e.g. 500MB or 2GiB",
+            text.trim()
+        )
+    })?;
+    if bytes > u64::MAX as f64 {
+        return Err(format!("`{}` is too large", text.trim()));
     }
     Ok(bytes.round() as u64)
 }
