@@ -76,13 +76,41 @@ pub struct Diagnostics {
     pub dropped_errors: bool,
 }
 
-/// 1-based line and column (in characters) of byte offset `at`.
+/// 1-based line and column (in characters) of byte offset `at`. A line ends at LF, CRLF
+/// or a bare CR (old Mac files), so a CR-only file is located line by line too.
 pub fn line_column(source: &str, at: usize) -> (usize, usize) {
-    let at = at.min(source.len());
+    let at = floor_char_boundary(source, at);
     let before = &source[..at];
-    let line = before.matches('\n').count() + 1;
-    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let bare_cr = before
+        .match_indices('\r')
+        .filter(|&(i, _)| source.as_bytes().get(i + 1) != Some(&b'\n'))
+        .count();
+    let line = before.matches('\n').count() + bare_cr + 1;
+    let (line_start, _) = line_bounds(source, at);
     (line, source[line_start..at].chars().count() + 1)
+}
+
+/// Byte range of the line holding offset `at`, without its line end (LF, CRLF or CR).
+pub fn line_bounds(source: &str, at: usize) -> (usize, usize) {
+    let at = floor_char_boundary(source, at);
+    // A CR directly before an LF is one line end with it: the line starts after the LF.
+    let bytes = source.as_bytes();
+    let start = source[..at]
+        .match_indices(['\n', '\r'])
+        .rfind(|&(i, m)| !(m == "\r" && bytes.get(i + 1) == Some(&b'\n')))
+        .map_or(0, |(i, _)| i + 1);
+    let end = source[at..]
+        .find(['\n', '\r'])
+        .map_or(source.len(), |i| at + i);
+    (start, end)
+}
+
+fn floor_char_boundary(source: &str, at: usize) -> usize {
+    let mut at = at.min(source.len());
+    while !source.is_char_boundary(at) {
+        at -= 1;
+    }
+    at
 }
 
 impl Diagnostics {
@@ -215,11 +243,8 @@ impl Diagnostics {
             ));
             if let Some(source) = self.source(&d.file) {
                 let start = d.span.start.min(source.len());
-                let line_start = source[..start].rfind('\n').map_or(0, |i| i + 1);
-                let line_end = source[start..]
-                    .find('\n')
-                    .map_or(source.len(), |i| start + i);
-                let text = source[line_start..line_end].trim_end_matches('\r');
+                let (line_start, line_end) = line_bounds(source, start);
+                let text = &source[line_start..line_end];
                 let number = d.line.to_string();
                 let gutter = " ".repeat(number.len());
                 let end = d.span.end.clamp(start, line_end);

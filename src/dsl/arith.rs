@@ -76,6 +76,33 @@ impl Evaluator<'_> {
 /// Arithmetic on quantities: `+ -` need equal dimensions, `^` a plain-number exponent
 /// (a whole one unless the base is a plain number).
 fn arith(op: BinOp, a: Quantity, b: Quantity) -> Result<Quantity, String> {
+    let q = arith_unchecked(op, a, b)?;
+    // Every value of the language is finite: an overflow or a division by zero is an error
+    // here, at the expression that made it, not later at a key computed from it.
+    if q.value.is_finite() {
+        Ok(q)
+    } else {
+        let what = match op {
+            BinOp::Div if b.value == 0.0 => "a division by zero",
+            _ if q.value.is_nan() => "not a number",
+            _ => "beyond the range of 64-bit floats (|x| < 1.8e308)",
+        };
+        Err(format!(
+            "this {} of {} and {} is {what}",
+            match op {
+                BinOp::Add => "sum",
+                BinOp::Sub => "difference",
+                BinOp::Mul => "product",
+                BinOp::Div => "quotient",
+                BinOp::Pow => "power",
+            },
+            super::registry::number_text(a.value),
+            super::registry::number_text(b.value)
+        ))
+    }
+}
+
+fn arith_unchecked(op: BinOp, a: Quantity, b: Quantity) -> Result<Quantity, String> {
     Ok(match op {
         BinOp::Add | BinOp::Sub => {
             if a.dim != b.dim {

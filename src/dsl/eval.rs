@@ -57,6 +57,13 @@ pub struct Evaluator<'a> {
     elements: usize,
     /// Nesting of [`Evaluator::eval`] calls now (through `let`s, scales and expressions).
     depth: usize,
+    /// Deepest nesting reached so far inside the node being computed.
+    deepest: usize,
+    /// Nesting a computed node needed below itself: a memoised node met again counts it,
+    /// so that a chain of `let`s hits [`MAX_EVAL_DEPTH`] at the same length whatever the
+    /// order it is declared in (evaluated in declaration order, a forward chain would
+    /// otherwise be read one memoised link at a time and never reach the limit).
+    heights: HashMap<Node, usize>,
     /// Evaluated lists of sweeps that depend on no swept variable, shared by every point
     /// (`None` for the others): a point reads its element without re-evaluating the list.
     shared: &'a [Option<Vec<Value>>],
@@ -94,6 +101,8 @@ impl<'a> Evaluator<'a> {
             swept_reads: 0,
             elements: 0,
             depth: 0,
+            deepest: 0,
+            heights: HashMap::new(),
             shared: &[],
             diags,
         }
@@ -237,6 +246,8 @@ impl<'a> Evaluator<'a> {
         }
     }
 
+    /// Checks `x` against `key`'s range. The one place a user's number meets its physical
+    /// range: the message names the key, the value in SI and the valid range.
     pub fn expect_range(
         &mut self,
         key: &registry::Key,
@@ -247,13 +258,20 @@ impl<'a> Evaluator<'a> {
         if key.range.contains(x) {
             Some(x)
         } else {
+            let unit = key.unit();
+            let found = registry::number_text(x);
+            let found = if unit.is_empty() {
+                found
+            } else {
+                format!("{found} {unit}")
+            };
             self.error(
                 file,
                 span,
                 format!(
-                    "`{}` must satisfy {}, found {x}",
+                    "`{}` must satisfy {}, found {found}",
                     key.name,
-                    key.range.describe(key.name)
+                    key.range_text()
                 ),
             );
             None
@@ -262,7 +280,14 @@ impl<'a> Evaluator<'a> {
 
     fn node(&mut self, node: Node, use_span: Span, use_file: FileId) -> Option<Value> {
         if let Some(v) = self.memo.get(&node) {
-            return v.clone();
+            let v = v.clone();
+            let reach = self.depth + self.heights.get(&node).copied().unwrap_or(0);
+            if reach > MAX_EVAL_DEPTH {
+                self.too_deep(use_file, use_span);
+                return None;
+            }
+            self.deepest = self.deepest.max(reach);
+            return v;
         }
         if let Some(pos) = self.stack.iter().position(|(n, _)| *n == node) {
             let mut chain: Vec<String> = self.stack[pos..].iter().map(|(_, l)| l.clone()).collect();
@@ -277,7 +302,11 @@ impl<'a> Evaluator<'a> {
             n => n.label(),
         };
         self.stack.push((node.clone(), label));
+        let outer = std::mem::replace(&mut self.deepest, self.depth);
         let v = self.compute(&node);
+        self.heights
+            .insert(node.clone(), self.deepest.saturating_sub(self.depth));
+        self.deepest = self.deepest.max(outer);
         self.stack.pop();
         // A cycle may have stored `None` for this node meanwhile; keep the first verdict.
         self.memo.entry(node).or_insert(v).clone()
@@ -401,19 +430,24 @@ impl<'a> Evaluator<'a> {
     /// Evaluates an expression of source `file`.
     pub fn eval(&mut self, e: &Expr, file: FileId) -> Option<Value> {
         if self.depth >= MAX_EVAL_DEPTH {
-            self.error(
-                file,
-                e.span.clone(),
-                format!(
-                    "evaluation nested more than {MAX_EVAL_DEPTH} levels deep (expressions and the `let`s they use); split the chain"
-                ),
-            );
+            self.too_deep(file, e.span.clone());
             return None;
         }
         self.depth += 1;
+        self.deepest = self.deepest.max(self.depth);
         let v = self.eval_inner(e, file);
         self.depth -= 1;
         v
+    }
+
+    fn too_deep(&mut self, file: FileId, span: Span) {
+        self.error(
+            file,
+            span,
+            format!(
+                "evaluation nested more than {MAX_EVAL_DEPTH} levels deep (expressions and the `let`s they use); split the chain"
+            ),
+        );
     }
 
     /// Charges `n` list elements to this point's budget; an error (once) when it runs out.
@@ -437,6 +471,15 @@ impl<'a> Evaluator<'a> {
 
     fn eval_inner(&mut self, e: &Expr, file: FileId) -> Option<Value> {
         match &e.kind {
+            ExprKind::Number(x) if !x.is_finite() => {
+                self.error(
+                    file,
+                    e.span.clone(),
+                    "this number is beyond the range of 64-bit floats (|x| < 1.8e308); \
+                     write it in a unit that keeps it small (`10 GPa`, not `1e400 mPa`)",
+                );
+                None
+            }
             ExprKind::Number(x) => Some(Value::Quantity(Quantity::number(*x))),
             ExprKind::Str(s) => Some(Value::Text(s.clone())),
             ExprKind::Name(n) => self.name(n, e.span.clone(), file),

@@ -16,6 +16,7 @@ pub mod points;
 pub mod program;
 mod reader;
 pub mod registry;
+mod reserved;
 pub mod structure;
 pub mod sweep;
 pub mod syntax;

@@ -112,14 +112,14 @@ fn check_nesting(source: &str) -> Result<(), ParseError> {
     while i < bytes.len() {
         match bytes[i] {
             b'#' => {
-                while i < bytes.len() && bytes[i] != b'\n' {
+                while i < bytes.len() && bytes[i] != b'\n' && bytes[i] != b'\r' {
                     i += 1;
                 }
                 continue;
             }
             b'"' => {
                 i += 1;
-                while i < bytes.len() && bytes[i] != b'"' && bytes[i] != b'\n' {
+                while i < bytes.len() && !matches!(bytes[i], b'"' | b'\n' | b'\r') {
                     i += 1;
                 }
             }
@@ -513,7 +513,7 @@ fn open_brace_before(source: &str, at: usize) -> Option<String> {
     let (mut in_string, mut in_comment) = (false, false);
     for (i, c) in source[..at.min(source.len())].char_indices() {
         match c {
-            '\n' => in_comment = false,
+            '\n' | '\r' => in_comment = false,
             _ if in_comment => {}
             '"' => in_string = !in_string,
             _ if in_string => {}
@@ -526,11 +526,11 @@ fn open_brace_before(source: &str, at: usize) -> Option<String> {
         }
     }
     let brace = *open.last()?;
-    let line_of = |b: usize| source[..b].matches('\n').count() + 1;
+    let line_of = |b: usize| crate::diag::line_column(source, b).0;
     if line_of(brace) == line_of(at.min(source.len())) {
         return None;
     }
-    let line_start = source[..brace].rfind('\n').map_or(0, |n| n + 1);
+    let (line_start, _) = crate::diag::line_bounds(source, brace);
     let head = source[line_start..brace].trim();
     Some(format!(
         "the `{{` of `{head}` at line {} is never closed before it",
@@ -555,7 +555,7 @@ fn convert_error(e: pest::error::Error<Rule>, source: &str) -> ParseError {
     };
     let found = match token.as_str() {
         "" => "the end of the file".to_string(),
-        "\n" => "the end of the line".to_string(),
+        "\n" | "\r" => "the end of the line".to_string(),
         t => format!("`{t}`"),
     };
     let width = token.len().max(1);

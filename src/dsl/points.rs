@@ -15,7 +15,6 @@ use super::value::{ModelValue, Value};
 use crate::diag::Diagnostics;
 use crate::physics::params::PairConstants;
 use crate::scene::*;
-use crate::units::DIMENSIONLESS;
 use std::path::PathBuf;
 
 /// Most `let` values over all sweep points (points × lets): each point stores every `let`.
@@ -409,43 +408,31 @@ fn experiment(ev: &mut Evaluator, kind: &str, b: &BlockDef) -> Option<Experiment
     }
 }
 
-/// `integrator = adaptive | adaptive(tolerance = x) | synchronized | standard` (issue #9).
+/// `integrator = adaptive | adaptive(tolerance = x) | synchronized | standard`; the
+/// tolerance is checked against its registry row like every other number.
 fn integrator_of(ev: &mut Evaluator, r: &Reader) -> Option<Integrator> {
     if let Some(s) = r.setting("integrator")
         && let ExprKind::Call { callee, args } = &s.value.kind
         && callee.name == "adaptive"
     {
+        let key = &registry::TOLERANCE;
         let mut tolerance = Integrator::DEFAULT_TOLERANCE;
         for a in args {
             let value = match &a.name {
-                Some(n) if n.name == "tolerance" => ev.eval(&a.value, 0)?,
+                Some(n) if n.name == key.name => ev.eval(&a.value, 0)?,
                 _ => {
                     ev.error(
                         0,
                         a.value.span.clone(),
-                        "`adaptive` takes one argument, `tolerance = …` (a number in (0, 0.01])",
-                    );
-                    return None;
-                }
-            };
-            match value {
-                Value::Quantity(q)
-                    if q.dim == DIMENSIONLESS && q.value > 0.0 && q.value <= 1e-2 =>
-                {
-                    tolerance = q.value;
-                }
-                other => {
-                    ev.error(
-                        0,
-                        a.value.span.clone(),
                         format!(
-                            "`tolerance` of `adaptive` must be a number in (0, 0.01], found {}",
-                            other.describe()
+                            "`adaptive` takes one argument, `tolerance = …` ({})",
+                            key.range_text()
                         ),
                     );
                     return None;
                 }
-            }
+            };
+            tolerance = ev.expect_scalar(key, &value, a.value.span.clone(), 0)?;
         }
         return Some(Integrator::Adaptive { tolerance });
     }

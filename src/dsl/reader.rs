@@ -159,7 +159,7 @@ impl Reader<'_> {
             let hint = if key == "seed" {
                 "write the seed as a plain integer literal (`seed = 12345678901234567890`): it is read exactly, up to 2^64 − 1".to_string()
             } else {
-                format!("`{key}` is {}", spec.range.describe(key))
+                format!("`{key}` is {}", spec.range_text())
             };
             ev.error_with(
                 0,

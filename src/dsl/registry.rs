@@ -89,19 +89,27 @@ pub struct Range {
 }
 
 impl Range {
+    /// For keys that are no number (texts, names, models, words).
     pub const ANY: Range = Range { lo: None, hi: None };
-    pub const POSITIVE: Range = Range {
-        lo: Some((0.0, false)),
-        hi: None,
-    };
-    pub const NON_NEGATIVE: Range = Range {
-        lo: Some((0.0, true)),
-        hi: None,
-    };
-    pub const AT_LEAST_ONE: Range = Range {
-        lo: Some((1.0, true)),
-        hi: None,
-    };
+
+    /// `lo ≤ x ≤ hi`.
+    pub const fn closed(lo: f64, hi: f64) -> Range {
+        Range {
+            lo: Some((lo, true)),
+            hi: Some((hi, true)),
+        }
+    }
+    /// `lo < x ≤ hi`.
+    pub const fn above(lo: f64, hi: f64) -> Range {
+        Range {
+            lo: Some((lo, false)),
+            hi: Some((hi, true)),
+        }
+    }
+    /// Whether both ends are finite numbers (what every numeric key must have).
+    pub fn is_bounded(&self) -> bool {
+        matches!((self.lo, self.hi), (Some((l, _)), Some((h, _))) if l.is_finite() && h.is_finite() && l <= h)
+    }
 
     pub fn contains(&self, x: f64) -> bool {
         let lo_ok = self
@@ -113,15 +121,38 @@ impl Range {
         lo_ok && hi_ok && x.is_finite()
     }
 
-    /// `0 < e ≤ 1`, `friction ≥ 0` (bounds in SI).
-    pub fn describe(&self, symbol: &str) -> String {
+    /// `0 < e ≤ 1`, `1e-9 m ≤ diameter ≤ 10 m`: bounds in SI, each followed by `unit`
+    /// (empty for plain numbers).
+    pub fn describe(&self, symbol: &str, unit: &str) -> String {
         let op = |inc: bool| if inc { "≤" } else { "<" };
+        let at = |x: f64| {
+            if unit.is_empty() {
+                number_text(x)
+            } else {
+                format!("{} {unit}", number_text(x))
+            }
+        };
         match (self.lo, self.hi) {
-            (Some((l, li)), Some((h, hi))) => format!("{l} {} {symbol} {} {h}", op(li), op(hi)),
-            (Some((l, li)), None) => format!("{symbol} {} {l}", if li { "≥" } else { ">" }),
-            (None, Some((h, hi))) => format!("{symbol} {} {h}", op(hi)),
+            (Some((l, li)), Some((h, hi))) => {
+                format!("{} {} {symbol} {} {}", at(l), op(li), op(hi), at(h))
+            }
+            (Some((l, li)), None) => format!("{symbol} {} {}", if li { "≥" } else { ">" }, at(l)),
+            (None, Some((h, hi))) => format!("{symbol} {} {}", op(hi), at(h)),
             (None, None) => format!("{symbol} finite"),
         }
+    }
+}
+
+/// A number for messages: whole numbers below 10^11 in full (`4294967295`), very large or
+/// small ones in exponent form (`1e300`, `1e-9`), others as written (`0.17`).
+pub fn number_text(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (x.fract() == 0.0 && a < 1e11) {
+        format!("{x}")
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 
@@ -135,6 +166,29 @@ pub struct Key {
     pub default: Option<&'static str>,
     pub range: Range,
     pub doc: &'static str,
+}
+
+impl Key {
+    /// The SI unit of the key's numbers (empty for plain numbers and non-numeric keys).
+    pub fn unit(&self) -> String {
+        match self.kind {
+            Kind::Quantity(d) | Kind::Quantities(d) | Kind::Vector3(d) if !d.is_dimensionless() => {
+                d.si_unit()
+            }
+            _ => String::new(),
+        }
+    }
+    /// Whether the key holds numbers, which must then have a bounded [`Range`].
+    pub fn is_numeric(&self) -> bool {
+        matches!(
+            self.kind,
+            Kind::Quantity(_) | Kind::Quantities(_) | Kind::Vector3(_) | Kind::Integer
+        )
+    }
+    /// `1e-9 m ≤ diameter ≤ 10 m`.
+    pub fn range_text(&self) -> String {
+        self.range.describe(self.name, &self.unit())
+    }
 }
 
 const fn key(name: &'static str, kind: Kind, range: Range, doc: &'static str) -> Key {
@@ -195,15 +249,10 @@ impl Block {
 const DT: Key = key(
     "dt",
     Kind::Quantity(TIME),
-    Range::POSITIVE,
+    TIME_STEP,
     "time step, e.g. `0.1 t_c`",
 );
-const UNTIL: Key = key(
-    "until",
-    Kind::Quantity(TIME),
-    Range::POSITIVE,
-    "simulated time",
-);
+const UNTIL: Key = key("until", Kind::Quantity(TIME), DURATION, "simulated time");
 const INTEGRATOR: Key = with_default(
     "integrator",
     Kind::Choice(&["adaptive", "synchronized", "standard"]),
@@ -213,6 +262,65 @@ const INTEGRATOR: Key = with_default(
      error per impact ≈ tolerance), or the paper's fixed-step velocity Verlet, \
      `synchronized` (§7.2) or `standard` (§7.1)",
 );
+// The physical range of every number a user writes, in SI. Each numeric key's row names
+// one of these, so that a value outside what the engines model (or outside what f64 can
+// carry through the derived scales: t_c, dt, step counts) is refused at that key, never
+// later at a key computed from it. Bounds are generous: they exclude nonsense, not physics.
+
+/// Time steps and durations (`dt`, `until`, snapshot times): up to ~4 months simulated.
+const TIME_STEP: Range = Range::above(0.0, 1e7);
+const DURATION: Range = Range::above(0.0, 1e7);
+const SNAPSHOT_TIME: Range = Range::closed(0.0, 1e7);
+/// Seeds are `u64`.
+const SEED: Range = Range::closed(0.0, u64::MAX as f64);
+/// From microgravity (10⁻⁶ m/s²) to a centrifuge's 10⁵ g.
+const GRAVITY: Range = Range::closed(1e-6, 1e6);
+/// From aerogels (~0.1 kg/m³) to past the densest metals (osmium, 22 590 kg/m³).
+const DENSITY_RANGE: Range = Range::closed(0.1, 1e5);
+/// From soft gels (~1 kPa) to past diamond (~1.2 TPa).
+const YOUNG: Range = Range::closed(1e3, 1e13);
+/// From nanoparticles (1 nm) to boulders (10 m).
+const DIAMETER: Range = Range::closed(1e-9, 10.0);
+/// Bed box sides, up to 1 km (the bed checks bound them against the bed diameter).
+const BOX: Range = Range::above(0.0, 1e3);
+/// Impact speeds, up to 10 km/s (beyond, impacts are no longer elastic–plastic contacts).
+const SPEED: Range = Range::above(0.0, 1e4);
+/// Heights and offsets of the experiments, up to 10 km.
+const DROP: Range = Range::closed(0.0, 1e4);
+const OFFSET: Range = Range::closed(-1e4, 1e4);
+const RELEASE: Range = Range::closed(-1e4, 1e4);
+const HEIGHT: Range = Range::closed(-1e4, 1e4);
+/// Sampled overlaps of a force curve, up to 10 m either way.
+const OVERLAP: Range = Range::closed(-10.0, 10.0);
+/// Bond numbers F_c/W: fine powders reach 10⁶–10⁸; 10¹² leaves room.
+const BOND_NUMBER: Range = Range::closed(0.0, 1e12);
+/// Surface energies of solids are 10⁻³–10 J/m².
+const SURFACE_ENERGY_RANGE: Range = Range::closed(0.0, 1e3);
+/// Friction coefficients (sliding, rolling) are below ~2 for real surfaces.
+const FRICTION: Range = Range::closed(0.0, 100.0);
+/// Multiplier of the critical tangential damping.
+const DAMPING_MULTIPLIER: Range = Range::closed(0.0, 1e3);
+/// k_r, N/m, and γ_r, N s/m, of the rolling spring–dashpot.
+const ROLLING_STIFFNESS: Range = Range::above(0.0, 1e12);
+const ROLLING_DAMPING: Range = Range::closed(0.0, 1e6);
+/// The adaptive integrator's error per impact. Below 10⁻⁸ the step's position error bound
+/// (10⁻⁴ × tolerance × d_f, `crate::engine::adaptive`) reaches the rounding of f64
+/// positions (≈ 10⁻¹⁶ of the box, 10⁻¹⁴ d_f), so the control cannot be met, and an impact
+/// takes √(3/tol) > 17 000 sub-steps; above 10⁻² the e_eff of an impact is off by more
+/// than a percent, which no measurement of this tool tolerates.
+const TOLERANCE_RANGE: Range = Range::closed(1e-8, 1e-2);
+
+/// The parameter of `integrator = adaptive(tolerance = …)`.
+pub const TOLERANCE: Key = with_default(
+    "tolerance",
+    Kind::Quantity(DIMENSIONLESS),
+    "1e-4",
+    TOLERANCE_RANGE,
+    "error of e_eff of one impact (sub-steps per impact ∝ √(1/tolerance))",
+);
+/// Parameters of the integrators (only `adaptive` has one).
+pub const INTEGRATOR_PARAMS: &[Key] = &[TOLERANCE];
+
 /// What the generator reaches (`crate::bed::growth::MAX_SOLID_FRACTION`): random close
 /// packing is ≈ 0.64, and the walls of a finite box lower it.
 const SOLID_FRACTION: Range = Range {
@@ -233,18 +341,12 @@ pub const TOP_LEVEL: &[Key] = &[
         Range::ANY,
         "scenario name; reports go to reports/<name>/",
     ),
-    with_default(
-        "seed",
-        Kind::Integer,
-        "0",
-        Range::NON_NEGATIVE,
-        "random seed",
-    ),
+    with_default("seed", Kind::Integer, "0", SEED, "random seed"),
     with_default(
         "gravity",
         Kind::Quantity(ACCELERATION),
         "9.8 m/s^2",
-        Range::POSITIVE,
+        GRAVITY,
         "magnitude of gravity along −z; the scale `g`",
     ),
 ];
@@ -256,18 +358,8 @@ pub const BLOCKS: &[Block] = &[
         experiment: false,
         doc: "a material: `material NAME { … }`",
         keys: &[
-            key(
-                "density",
-                Kind::Quantity(DENSITY),
-                Range::POSITIVE,
-                "density",
-            ),
-            key(
-                "young",
-                Kind::Quantity(PRESSURE),
-                Range::POSITIVE,
-                "Young's modulus",
-            ),
+            key("density", Kind::Quantity(DENSITY), DENSITY_RANGE, "density"),
+            key("young", Kind::Quantity(PRESSURE), YOUNG, "Young's modulus"),
             key(
                 "poisson",
                 Kind::Quantity(DIMENSIONLESS),
@@ -286,12 +378,7 @@ pub const BLOCKS: &[Block] = &[
         doc: "a particle species: `particle NAME { … }`",
         keys: &[
             key("material", Kind::Material, Range::ANY, "its material block"),
-            key(
-                "diameter",
-                Kind::Quantity(LENGTH),
-                Range::POSITIVE,
-                "diameter",
-            ),
+            key("diameter", Kind::Quantity(LENGTH), DIAMETER, "diameter"),
         ],
     },
     Block {
@@ -339,12 +426,7 @@ pub const BLOCKS: &[Block] = &[
         doc: "the static bed: generated (`particle box solid_fraction`) or read (`from box`)",
         keys: &[
             optional("particle", Kind::Particle, Range::ANY, "the bed's particle"),
-            key(
-                "box",
-                Kind::Vector3(LENGTH),
-                Range::POSITIVE,
-                "box size [Lx, Ly, Lz]",
-            ),
+            key("box", Kind::Vector3(LENGTH), BOX, "box size [Lx, Ly, Lz]"),
             optional(
                 "solid_fraction",
                 Kind::Quantity(DIMENSIONLESS),
@@ -372,12 +454,7 @@ pub const BLOCKS: &[Block] = &[
                 Range::ANY,
                 "the fine particle",
             ),
-            key(
-                "speeds",
-                Kind::Quantities(VELOCITY),
-                Range::POSITIVE,
-                "impact speeds",
-            ),
+            key("speeds", Kind::Quantities(VELOCITY), SPEED, "impact speeds"),
         ],
     },
     Block {
@@ -401,13 +478,13 @@ pub const BLOCKS: &[Block] = &[
             key(
                 "drop",
                 Kind::Quantity(LENGTH),
-                Range::NON_NEGATIVE,
+                DROP,
                 "fall height above first contact",
             ),
             key(
                 "offset",
                 Kind::Quantity(LENGTH),
-                Range::ANY,
+                OFFSET,
                 "horizontal offset from the target's axis",
             ),
             UNTIL,
@@ -426,7 +503,7 @@ pub const BLOCKS: &[Block] = &[
             key(
                 "release",
                 Kind::Quantity(LENGTH),
-                Range::ANY,
+                RELEASE,
                 "release height above the highest bed centre",
             ),
             UNTIL,
@@ -511,22 +588,12 @@ impl Model {
     }
 }
 
-const BOND: Key = optional(
-    "bond",
-    Kind::Quantity(DIMENSIONLESS),
-    Range::NON_NEGATIVE,
-    "",
-);
-const BOND_DMT: Key = optional(
-    "bond_dmt",
-    Kind::Quantity(DIMENSIONLESS),
-    Range::NON_NEGATIVE,
-    "",
-);
+const BOND: Key = optional("bond", Kind::Quantity(DIMENSIONLESS), BOND_NUMBER, "");
+const BOND_DMT: Key = optional("bond_dmt", Kind::Quantity(DIMENSIONLESS), BOND_NUMBER, "");
 const SURFACE_ENERGY_KEY: Key = optional(
     "surface_energy",
     Kind::Quantity(SURFACE_ENERGY),
-    Range::NON_NEGATIVE,
+    SURFACE_ENERGY_RANGE,
     "σ",
 );
 const COHESION: &[&str] = &["bond", "surface_energy", "bond_dmt"];
@@ -623,14 +690,14 @@ pub const MODELS: &[Model] = &[
             key(
                 "friction",
                 Kind::Quantity(DIMENSIONLESS),
-                Range::NON_NEGATIVE,
+                FRICTION,
                 "sliding friction μ",
             ),
             with_default(
                 "damping",
                 Kind::Quantity(DIMENSIONLESS),
                 "0",
-                Range::NON_NEGATIVE,
+                DAMPING_MULTIPLIER,
                 "tangential damping multiplier x_γt",
             ),
         ],
@@ -649,19 +716,19 @@ pub const MODELS: &[Model] = &[
             key(
                 "friction",
                 Kind::Quantity(DIMENSIONLESS),
-                Range::NON_NEGATIVE,
+                FRICTION,
                 "rolling friction μ_r",
             ),
             optional(
                 "stiffness",
                 Kind::Quantity(SURFACE_ENERGY),
-                Range::POSITIVE,
+                ROLLING_STIFFNESS,
                 "k_r in N/m (= J/m^2); default k_t a",
             ),
             optional(
                 "damping",
                 Kind::Quantity(DAMPING_COEFFICIENT),
-                Range::NON_NEGATIVE,
+                ROLLING_DAMPING,
                 "γ_r in N s/m; default half of critical",
             ),
         ],
@@ -677,7 +744,7 @@ pub const MODELS: &[Model] = &[
         params: &[key(
             "friction",
             Kind::Quantity(DIMENSIONLESS),
-            Range::NON_NEGATIVE,
+            FRICTION,
             "rolling friction μ_r",
         )],
         one_of: &[],
@@ -724,7 +791,9 @@ impl Measure {
     }
 }
 
-const BINS: Range = Range::AT_LEAST_ONE;
+/// Histogram bins: more than a million bins would be emptier than any sampled PDF and
+/// write tens of megabytes per table.
+const BINS: Range = Range::closed(1.0, 1e6);
 
 /// Particle files written beside the Parquet tables: `vtk` (ParaView: one `.vtp` per frame
 /// and a `.pvd` collection, the bed as its own `.vtp`), `xyz` (OVITO, ASE: extended XYZ).
@@ -761,7 +830,7 @@ pub const MEASURES: &[Measure] = &[
             "overlap",
             Kind::Quantities(LENGTH),
             "linspace(-0.002, 0.01, 241) * d_f",
-            Range::ANY,
+            OVERLAP,
             "overlaps to sample",
         )],
         doc: "static normal force against overlap",
@@ -794,7 +863,7 @@ pub const MEASURES: &[Measure] = &[
                 "below",
                 Kind::Quantity(LENGTH),
                 concat!(default_z0_dl_literal!(), " d_l"),
-                Range::ANY,
+                HEIGHT,
                 "z0",
             ),
             with_default("bins", Kind::Integer, "40", BINS, "histogram bins"),
@@ -848,7 +917,7 @@ pub const MEASURES: &[Measure] = &[
             key(
                 "at",
                 Kind::Quantities(TIME),
-                Range::NON_NEGATIVE,
+                SNAPSHOT_TIME,
                 "snapshot times",
             ),
             EXPORT,
@@ -910,7 +979,7 @@ fn describe_key(out: &mut String, k: &Key) {
     let range = if k.range == Range::ANY {
         String::new()
     } else {
-        format!(", {}", k.range.describe(k.name))
+        format!(", {}", k.range_text())
     };
     out.push_str(&format!(
         "    {:<16} {} ({need}{range})",
@@ -935,6 +1004,10 @@ pub fn describe() -> String {
         for k in b.keys {
             describe_key(&mut out, k);
         }
+    }
+    out.push_str("\nIntegrator `adaptive(…)`:\n");
+    for k in INTEGRATOR_PARAMS {
+        describe_key(&mut out, k);
     }
     out.push_str("\nContact models:\n");
     for m in MODELS {
@@ -967,4 +1040,71 @@ pub fn describe() -> String {
         out.push_str(&format!("    {s:<16} {d}\n"));
     }
     out
+}
+
+/// Every key of the language: top-level settings, block keys, model, measurement and
+/// integrator parameters.
+pub fn all_keys() -> impl Iterator<Item = (String, &'static Key)> {
+    let top = TOP_LEVEL.iter().map(|k| ("top level".to_string(), k));
+    let blocks = BLOCKS.iter().flat_map(|b| {
+        b.keys
+            .iter()
+            .map(move |k| (format!("block `{}`", b.keyword), k))
+    });
+    let models = MODELS.iter().flat_map(|m| {
+        m.params
+            .iter()
+            .map(move |k| (format!("model `{}`", m.name), k))
+    });
+    let measures = MEASURES.iter().flat_map(|m| {
+        m.params
+            .iter()
+            .map(move |k| (format!("measure `{}`", m.name), k))
+    });
+    let integrator = INTEGRATOR_PARAMS
+        .iter()
+        .map(|k| ("integrator `adaptive`".to_string(), k));
+    top.chain(blocks)
+        .chain(models)
+        .chain(measures)
+        .chain(integrator)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A numeric parameter added without a physical range fails here.
+    #[test]
+    fn every_numeric_key_has_a_bounded_range() {
+        let unbounded: Vec<String> = all_keys()
+            .filter(|(_, k)| k.is_numeric() && !k.range.is_bounded())
+            .map(|(at, k)| format!("`{}` of {at}", k.name))
+            .collect();
+        assert!(unbounded.is_empty(), "no bounded range: {unbounded:?}");
+        // And its default, if any, lies in it.
+        for (at, k) in all_keys() {
+            if let (true, Some(text)) = (k.is_numeric(), k.default) {
+                if let Ok(x) = text.parse::<f64>() {
+                    assert!(k.range.contains(x), "default of `{}` of {at}", k.name);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_tolerance_row_holds_the_default_tolerance() {
+        let x: f64 = TOLERANCE.default.unwrap().parse().unwrap();
+        assert_eq!(x, crate::scene::Integrator::DEFAULT_TOLERANCE);
+        assert!(TOLERANCE.range.contains(x));
+    }
+
+    #[test]
+    fn ranges_are_described_in_si() {
+        let d = BLOCKS[1].key("diameter").unwrap();
+        assert_eq!(d.range_text(), "1e-9 m ≤ diameter ≤ 10 m");
+        assert_eq!(number_text(4294967295.0), "4294967295");
+        assert_eq!(number_text(1e300), "1e300");
+        assert_eq!(number_text(0.17), "0.17");
+    }
 }

@@ -81,9 +81,14 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
                 let reserved = registry::SCALES.iter().any(|(s, _)| *s == name.name)
                     || crate::units::unit(&name.name).is_some()
                     || registry::model(&name.name).is_some()
+                    || registry::FUNCTIONS.iter().any(|(f, _)| *f == name.name)
                     || RESERVED.contains(&name.name.as_str());
                 if reserved {
-                    d.error(path, name.span.clone(), format!("`{}` is a built-in name (scale, unit or model) and cannot be redefined", name.name));
+                    d.error(path, name.span.clone(), format!("`{}` is a built-in name (scale, unit, function or model) and cannot be redefined", name.name));
+                    continue;
+                }
+                if let Some(message) = super::reserved::output_column_conflict(&name.name) {
+                    d.error(path, name.span.clone(), message);
                     continue;
                 }
                 c.prog.lets.push(LetDef {
