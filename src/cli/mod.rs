@@ -156,6 +156,10 @@ struct Common {
     /// at least 4 d_l, z at least 8 d_l), so that the bed and the fines shrink together.
     #[arg(long, requires = "scale")]
     scale_bed: bool,
+    /// Go ahead past the work and output bounds (steps per fine, fine steps, adaptive
+    /// sub-steps, table bytes) that otherwise refuse a scenario before any work.
+    #[arg(long)]
+    allow_large: bool,
 }
 
 impl Common {
@@ -292,23 +296,41 @@ fn check_threads(threads: Option<usize>) -> Result<(), String> {
 }
 
 /// The plan and the memory and work estimate of a checked scenario, refused (exit 2) if it
-/// cannot fit in the memory available (`PERCOLATE_MEMORY_LIMIT` or /proc/meminfo).
-fn fits(scenario: &Scenario) -> Result<(Vec<PlannedStage>, Estimate), i32> {
+/// cannot fit in the memory available (`PERCOLATE_MEMORY_LIMIT` or /proc/meminfo) or is past
+/// the work and output bounds without `--allow-large`.
+fn fits(scenario: &Scenario, allow_large: bool) -> Result<(Vec<PlannedStage>, Estimate), i32> {
     let plan = pipeline::plan(scenario);
     let estimate = pipeline::estimate::estimate(scenario, &plan);
+
     match pipeline::estimate::memory_limit() {
         Err(e) => {
             eprintln!("error: {e}");
             Err(2)
         }
         Ok(Some((limit, source))) => match estimate.check_fits(limit, &source) {
-            Ok(()) => Ok((plan, estimate)),
+            Ok(()) => within_bounds(scenario, plan, estimate, allow_large),
             Err(e) => {
                 eprintln!("error: {}: {e}", scenario.path.display());
                 Err(2)
             }
         },
-        Ok(None) => Ok((plan, estimate)),
+        Ok(None) => within_bounds(scenario, plan, estimate, allow_large),
+    }
+}
+
+/// The work and output bounds of [`Estimate::check_bounds`], unless `--allow-large`.
+fn within_bounds(
+    scenario: &Scenario,
+    plan: Vec<PlannedStage>,
+    estimate: Estimate,
+    allow_large: bool,
+) -> Result<(Vec<PlannedStage>, Estimate), i32> {
+    match estimate.check_bounds() {
+        Err(e) if !allow_large => {
+            eprintln!("error: {}: {e}", scenario.path.display());
+            Err(2)
+        }
+        _ => Ok((plan, estimate)),
     }
 }
 
@@ -436,7 +458,7 @@ fn load_all_fitting(
     let mut out = Vec::with_capacity(scenarios.len());
     let mut code = 0;
     for s in scenarios {
-        match fits(&s) {
+        match fits(&s, common.allow_large) {
             Ok((plan, estimate)) => out.push((s, plan, estimate)),
             Err(c) => code = c,
         }
@@ -791,7 +813,7 @@ fn plan(file: Option<&Path>, common: &Common) -> i32 {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let (stages, estimate) = match fits(&scenario) {
+    let (stages, estimate) = match fits(&scenario, common.allow_large) {
         Ok(f) => f,
         Err(code) => return code,
     };
@@ -902,7 +924,7 @@ fn slurm_script(
     };
     let absolute = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     // Refused like `run` if it cannot fit, before a script is written.
-    let (plan, estimate) = match fits(&scenario) {
+    let (plan, estimate) = match fits(&scenario, common.allow_large) {
         Ok(f) => f,
         Err(code) => return code,
     };

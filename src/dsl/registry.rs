@@ -1084,10 +1084,10 @@ mod tests {
         assert!(unbounded.is_empty(), "no bounded range: {unbounded:?}");
         // And its default, if any, lies in it.
         for (at, k) in all_keys() {
-            if let (true, Some(text)) = (k.is_numeric(), k.default) {
-                if let Ok(x) = text.parse::<f64>() {
-                    assert!(k.range.contains(x), "default of `{}` of {at}", k.name);
-                }
+            if let (true, Some(text)) = (k.is_numeric(), k.default)
+                && let Ok(x) = text.parse::<f64>()
+            {
+                assert!(k.range.contains(x), "default of `{}` of {at}", k.name);
             }
         }
     }

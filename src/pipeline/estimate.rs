@@ -14,7 +14,7 @@
 //! retirement of fines skip most of the percolation steps).
 
 use crate::bed::checks::generated_count;
-use crate::scene::{BedSpec, Experiment, Measure, Scenario, Scene};
+use crate::scene::{BedSpec, Experiment, Integrator, Measure, Scenario, Scene};
 
 use super::stage::{PlannedStage, StageKind};
 
@@ -84,7 +84,29 @@ pub struct StageEstimate {
     pub work_unit: &'static str,
     /// The inputs that size it, e.g. `count = 1000 fines × 1 snapshot`.
     pub drivers: String,
+    /// Time steps of one fine or geometry, until/dt (0 for stages without steps).
+    pub steps_each: f64,
+    /// Upper bound of the adaptive integrator's impact sub-steps, all fines (0 for the
+    /// fixed-step schemes): every fine in an impact for all of `until`, at √(3/tolerance)
+    /// sub-steps per contact time (`crate::engine::step::ImpactSteps::for_tolerance`).
+    pub substeps: f64,
 }
+
+/// Bounds past which `check`, `plan` and `run` refuse a scenario unless `--allow-large`
+/// is given: each is days of work or gigabytes of files, far past every reference
+/// scenario (the largest: 6.5e11 fine steps, 1.1e13 sub-steps, tens of MB of tables),
+/// and what a mistyped unit or exponent (`dt = 1e-12 t_c`) produces.
+///
+/// Steps of one fine (or one pair geometry): 10^10 is 10^9 contact times at 0.1 t_c.
+pub const MAX_STEPS_EACH: f64 = 1e10;
+/// Fine steps of a run: 10^14 at ≈ 6 ns each is about a week of one core.
+pub const MAX_FINE_STEPS: f64 = 1e14;
+/// Adaptive impact sub-steps of a run (an upper bound, see [`StageEstimate::substeps`]).
+pub const MAX_SUBSTEPS: f64 = 1e15;
+/// Bytes of the tables a run publishes.
+pub const MAX_OUTPUT_BYTES: f64 = 4e9;
+/// The command-line flag that lifts these bounds.
+pub const ALLOW_LARGE_FLAG: &str = "--allow-large";
 
 /// The estimate of a scenario's whole run.
 #[derive(Clone, Debug, PartialEq)]
@@ -157,6 +179,8 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
         work: 1.0,
         work_unit: "steps",
         drivers: String::new(),
+        steps_each: 0.0,
+        substeps: 0.0,
     };
     match kind {
         StageKind::Bed => {
@@ -180,7 +204,11 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
         }
         StageKind::Percolation => {
             let Experiment::Percolation {
-                count, until, dt, ..
+                count,
+                until,
+                dt,
+                integrator,
+                ..
             } = scene.experiment
             else {
                 return e;
@@ -212,6 +240,8 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             let steps = (until / dt).ceil();
             e.work = fines * steps;
             e.work_unit = "fine steps";
+            e.steps_each = steps;
+            e.substeps = fines * impact_substeps(scene, until, integrator);
             e.drivers = format!(
                 "count = {count} fines{}, ≤ {steps} steps each",
                 if snapshots > 0.0 {
@@ -251,8 +281,16 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             e.drivers = drivers;
         }
         StageKind::Pair => {
-            if let Experiment::Pair { until, dt, .. } = scene.experiment {
+            if let Experiment::Pair {
+                until,
+                dt,
+                integrator,
+                ..
+            } = scene.experiment
+            {
                 let steps = (until / dt).ceil();
+                e.steps_each = steps;
+                e.substeps = 2.0 * impact_substeps(scene, until, integrator);
                 let rows = if scene
                     .measures
                     .iter()
@@ -300,6 +338,19 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
         }
     }
     e
+}
+
+/// Upper bound of one fine's adaptive impact sub-steps over `until`: √(3/tolerance) per
+/// contact time scale; 0 for the fixed-step schemes (their steps are the work).
+fn impact_substeps(scene: &Scene, until: f64, integrator: Integrator) -> f64 {
+    match integrator {
+        Integrator::Adaptive { tolerance } => {
+            let tau = crate::engine::stability::contact_time_scale(scene);
+            let per_contact = crate::engine::step::ImpactSteps::for_tolerance(tolerance).uniform;
+            (until / tau).ceil() * per_contact
+        }
+        _ => 0.0,
+    }
 }
 
 /// The memory a run may use, bytes, and where the number comes from: the environment
@@ -407,6 +458,66 @@ impl Estimate {
             human_bytes(limit),
             named.join("; ")
         ))
+    }
+
+    /// Refuses a run past [`MAX_STEPS_EACH`], [`MAX_FINE_STEPS`], [`MAX_SUBSTEPS`] or
+    /// [`MAX_OUTPUT_BYTES`], with the estimate, the stage and inputs that drive it, and the
+    /// flag that runs it anyway.
+    pub fn check_bounds(&self) -> Result<(), String> {
+        let go_ahead = format!("pass {ALLOW_LARGE_FLAG} to run it anyway");
+        let at = |s: &StageEstimate| format!("`{}` of point {}: {}", s.stage, s.point, s.drivers);
+        let worst = |f: fn(&StageEstimate) -> f64| {
+            self.stages
+                .iter()
+                .max_by(|a, b| f(a).total_cmp(&f(b)))
+                .filter(|s| f(s) > 0.0)
+        };
+        if let Some(s) = worst(|s| s.steps_each).filter(|s| s.steps_each > MAX_STEPS_EACH) {
+            return Err(format!(
+                "`until`/`dt` is {} time steps, more than the bound of {} ({}); a `dt` this small is usually a mistyped exponent or unit: use a larger `dt` (e.g. `dt = 0.1 t_c`) or a shorter `until`, or {go_ahead}",
+                human_count(s.steps_each),
+                human_count(MAX_STEPS_EACH),
+                at(s)
+            ));
+        }
+        let fine_steps: f64 = self
+            .stages
+            .iter()
+            .filter(|s| s.work_unit == "fine steps")
+            .map(|s| s.work)
+            .sum();
+        if fine_steps > MAX_FINE_STEPS {
+            let s = worst(|s| s.work * f64::from(s.work_unit == "fine steps")).unwrap();
+            return Err(format!(
+                "the run is about {} fine steps (≈ {:.0} core-hours at 6 ns each), more than the bound of {}; largest: {}; reduce `count`, `until`, the sweep points or raise `dt`, or {go_ahead}",
+                human_count(fine_steps),
+                fine_steps * 6e-9 / 3600.0,
+                human_count(MAX_FINE_STEPS),
+                at(s)
+            ));
+        }
+        let substeps: f64 = self.stages.iter().map(|s| s.substeps).sum();
+        if substeps > MAX_SUBSTEPS {
+            let s = worst(|s| s.substeps).unwrap();
+            return Err(format!(
+                "the adaptive integrator may take up to {} impact sub-steps, more than the bound of {}; largest: {}; the tolerance sets √(3/tolerance) sub-steps per contact: loosen `adaptive(tolerance = …)` (default 1e-4), reduce `count` or `until`, or {go_ahead}",
+                human_count(substeps),
+                human_count(MAX_SUBSTEPS),
+                at(s)
+            ));
+        }
+        let output: f64 = self.stages.iter().map(|s| s.output_bytes).sum();
+        if output > MAX_OUTPUT_BYTES {
+            let s = worst(|s| s.output_bytes).unwrap();
+            return Err(format!(
+                "the run would write about {} of tables, more than the bound of {}; largest: {} ({}); reduce what drives it (`bins`, `positions` snapshots, `count`, trajectory length), or {go_ahead}",
+                human_bytes(output),
+                human_bytes(MAX_OUTPUT_BYTES),
+                at(s),
+                human_bytes(s.output_bytes)
+            ));
+        }
+        Ok(())
     }
 
     /// The table `check` and `plan` print: per stage kind (summed over points), memory and work.

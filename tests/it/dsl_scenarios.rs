@@ -379,7 +379,7 @@ fn overrides_are_checked_like_the_file() {
         .unwrap_err()
         .render();
     assert!(
-        err.contains("`friction` must satisfy friction ≥ 0, found -1"),
+        err.contains("`friction` must satisfy 0 ≤ friction ≤ 100, found -1"),
         "{err}"
     );
     let err = dsl::load_file(path, &["mu=(1".into()])

@@ -286,11 +286,6 @@ fn sizes_that_cannot_fit_are_refused_with_the_estimate_before_any_work() {
             "count = 1000000000 fines",
         ),
         (
-            "bins",
-            quickstart_with("bins = 40", "bins = 1e11"),
-            "bins = 100000000000",
-        ),
-        (
             "snapshots",
             format!("{QUICKSTART}\nmeasure positions {{ at = linspace(0 s, 500 t_g, 100000) }}\n"),
             "× 100000 snapshots",

@@ -22,6 +22,7 @@ mod dsl_scenarios;
 mod engine_percolation;
 mod engine_quickstart;
 mod hard_cases;
+mod input_boundary;
 mod input_limits;
 mod layers;
 mod outputs_concurrency;

@@ -125,7 +125,7 @@ fn constant_rolling_is_built_from_its_registry_row() {
         .unwrap_err()
         .render();
     assert!(
-        err.contains("`friction` must satisfy friction ≥ 0, found -1"),
+        err.contains("`friction` must satisfy 0 ≤ friction ≤ 100, found -1"),
         "{err}"
     );
 }
