@@ -21,6 +21,7 @@ mod dsl_broken;
 mod dsl_scenarios;
 mod engine_percolation;
 mod engine_quickstart;
+mod fuzz;
 mod hard_cases;
 mod input_limits;
 mod layers;
