@@ -404,19 +404,18 @@ impl Harness {
         if is_check && o.max_rss_bytes > CHECK_MEMORY {
             self.finding(case, ran, "check-memory", "check peak RSS over 2 GB".into());
         }
-        if let Some(c) = e.chars().chain(o.stdout.chars()).find(|&c| raw_control(c)) {
-            let line = e
-                .lines()
-                .chain(o.stdout.lines())
-                .find(|l| l.contains(c))
-                .unwrap_or("");
-            let kind = line.split(": ").nth(1).unwrap_or("");
-            self.finding(
-                case,
-                ran,
-                "raw-control",
-                format!("U+{:04X} echoed raw ({})", c as u32, normalise(kind)),
-            );
+        let echoed = e.lines().chain(o.stdout.lines()).find_map(|l| {
+            let l = l.strip_suffix('\r').unwrap_or(l);
+            l.chars().find(|&c| raw_control(c)).map(|c| (c, l))
+        });
+        if let Some((c, line)) = echoed {
+            let place = if snippet_line(line) || line.starts_with(' ') {
+                "in a snippet"
+            } else {
+                "in a message"
+            };
+            let what = format!("U+{:04X} echoed raw {place}", c as u32);
+            self.finding(case, ran, "raw-control", what);
         }
         if !ran.outside.is_empty() {
             let first = ran.outside[0].clone();
@@ -479,7 +478,15 @@ impl Harness {
     /// A mutated reference scenario through `check`, then (accepted) through a small `run`.
     fn scenario_case(&mut self, rng: &mut mutate::Rng, mut case: Case) {
         self.counts.scenarios += 1;
-        let a = rng.random_range(0..self.corpus.len());
+        // Mostly the valid reference scenarios; the broken fixtures now and then.
+        let valid: Vec<usize> = (0..self.corpus.len())
+            .filter(|&i| !self.corpus[i].name.contains("broken"))
+            .collect();
+        let a = if rng.random_bool(0.8) {
+            valid[rng.random_range(0..valid.len())]
+        } else {
+            rng.random_range(0..self.corpus.len())
+        };
         let b = rng.random_range(0..self.corpus.len());
         let mutator = mutate::Mutator { words: &self.words };
         let (bytes, edits) = mutator.mutate(rng, &self.corpus[a].text, &self.corpus[b].text);
@@ -631,20 +638,21 @@ impl Harness {
         }
         let lines: Vec<&str> = text.split('\n').collect();
         let own = lines.get(line - 1).copied().unwrap_or("");
-        // A `let`/`sweep` may be blamed where its name is used.
-        let defined = own
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .windows(2)
-            .find(|w| w[0] == "let" || w[0] == "sweep")
-            .map(|w| w[1].to_string());
-        if let Some(name) = defined
-            && lines_blamed.iter().any(|&l| {
-                lines
-                    .get(l - 1)
-                    .is_some_and(|t| mutate::tokens(t).iter().any(|k| k.text == name))
-            })
-        {
+        // A `let`/`sweep` may be blamed where one of its names is used.
+        let head = own.split('=').next().unwrap_or("");
+        let defined: Vec<String> = match head.split_whitespace().next() {
+            Some("let" | "sweep") => mutate::tokens(head)
+                .into_iter()
+                .filter(|t| t.kind == mutate::Kind::Name && t.text != "let" && t.text != "sweep")
+                .map(|t| t.text)
+                .collect(),
+            _ => Vec::new(),
+        };
+        if lines_blamed.iter().any(|&l| {
+            lines
+                .get(l - 1)
+                .is_some_and(|t| mutate::tokens(t).iter().any(|k| defined.contains(&k.text)))
+        }) {
             return;
         }
         let key = own.split('=').next().unwrap_or("").trim().to_string();
@@ -857,12 +865,35 @@ fn raw_control(c: char) -> bool {
 /// A message without the input's particulars (numbers, quoted text, hashes, long runs of
 /// one character), so that one root cause gives one signature.
 fn normalise(s: &str) -> String {
+    // Hashes and long hex names first: a shard or entry name is not part of the cause.
+    let mut words = String::new();
+    let mut word = String::new();
+    let flush = |word: &mut String, words: &mut String| {
+        if word.len() >= 8 && word.chars().all(|c| c.is_ascii_hexdigit()) {
+            words.push('…');
+        } else {
+            words.push_str(word);
+        }
+        word.clear();
+    };
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() {
+            word.push(c);
+        } else {
+            flush(&mut word, &mut words);
+            words.push(c);
+        }
+    }
+    flush(&mut word, &mut words);
+    // Then digits, controls, and long quoted names (kept to their first 24 characters).
     let mut out = String::new();
     let mut in_tick = false;
+    let mut tick_len = 0;
     let mut last = '\0';
-    for c in s.chars() {
+    for c in words.chars() {
         if c == '`' {
             in_tick = !in_tick;
+            tick_len = 0;
             out.push('`');
             last = c;
             continue;
@@ -874,12 +905,14 @@ fn normalise(s: &str) -> String {
         } else {
             c
         };
-        if in_tick && out.ends_with("`…") {
-            continue;
-        }
-        if in_tick && out.chars().rev().take_while(|&x| x != '`').count() >= 24 {
-            out.push('…');
-            continue;
+        if in_tick {
+            tick_len += 1;
+            if tick_len == 25 {
+                out.push('…');
+            }
+            if tick_len > 24 {
+                continue;
+            }
         }
         if c == '#' && last == '#' {
             continue;
