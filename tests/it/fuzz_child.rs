@@ -1,5 +1,5 @@
 //! One `percolate` child run the way a user runs it, observed from outside: exit code or
-//! signal, its own peak memory (`wait4`), a wall-time cap, and the files it leaves behind.
+//! signal (`wait4`), its own peak memory, a wall-time cap, and the files it leaves behind.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -20,7 +20,9 @@ pub struct Outcome {
     pub signal: Option<i32>,
     /// Killed by the harness at its wall-time cap.
     pub timed_out: bool,
-    /// Peak resident memory of this child alone (`ru_maxrss` from `wait4`).
+    /// Peak resident memory of the child's own program: `VmHWM` of /proc/PID/status,
+    /// sampled every 1–10 ms. (`ru_maxrss` from `wait4` would also count the harness's own
+    /// pages, which the child holds between fork and exec.)
     pub max_rss_bytes: u64,
     pub stdout: String,
     pub stderr: String,
@@ -94,7 +96,16 @@ pub fn run(inv: &Invocation) -> Outcome {
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
     let mut timed_out = false;
     let mut polls = 0u32;
+    let status_file = format!("/proc/{pid}/status");
+    let mut peak_kb = 0u64;
     loop {
+        if let Some(kb) = std::fs::read_to_string(&status_file).ok().and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        }) {
+            peak_kb = peak_kb.max(kb);
+        }
         // SAFETY: pid is our own child, the pointers are to live locals.
         let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
         if r == pid {
@@ -129,7 +140,7 @@ pub fn run(inv: &Invocation) -> Outcome {
         code,
         signal,
         timed_out,
-        max_rss_bytes: usage.ru_maxrss.max(0) as u64 * 1024,
+        max_rss_bytes: peak_kb * 1024,
         stdout: read(&out_path),
         stderr: read(&err_path),
         wall,

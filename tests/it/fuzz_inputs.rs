@@ -294,13 +294,18 @@ fn entries(cache: &Path) -> (Vec<PathBuf>, Vec<PathBuf>, Vec<PathBuf>) {
         v.sort();
         v
     };
+    let is_dir = |p: &Path| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_dir());
     for shard in sorted(cache) {
-        if !shard.is_dir() {
+        if !is_dir(&shard) {
             continue;
         }
         for entry in sorted(&shard) {
-            if entry.is_dir() {
-                files.extend(sorted(&entry).into_iter().filter(|p| p.is_file()));
+            if is_dir(&entry) {
+                files.extend(
+                    sorted(&entry)
+                        .into_iter()
+                        .filter(|p| std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file())),
+                );
                 entries.push(entry);
             }
         }
@@ -313,7 +318,8 @@ fn pick<'a>(rng: &mut Rng, v: &'a [PathBuf]) -> Option<&'a PathBuf> {
     (!v.is_empty()).then(|| &v[rng.random_range(0..v.len())])
 }
 
-/// Damages a filled cache once; returns what was done.
+/// Damages a filled cache once; returns what was done. Best effort: an earlier damage
+/// (a shard gone or a link) may leave nothing to damage.
 pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
     let (shards, entries, files) = entries(cache);
     let rel = |p: &Path| p.strip_prefix(cache).unwrap_or(p).display().to_string();
@@ -325,18 +331,16 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
             };
             let len = std::fs::metadata(f).map(|m| m.len()).unwrap_or(0);
             let cut = rng.random_range(0..=len);
-            let file = std::fs::OpenOptions::new()
-                .write(true)
-                .open(f)
-                .expect("open");
-            file.set_len(cut).expect("truncate");
+            if let Ok(file) = std::fs::OpenOptions::new().write(true).open(f) {
+                let _ = file.set_len(cut);
+            }
             format!("{} truncated to {cut} bytes", rel(f))
         }
         1 => {
             let Some(f) = pick(rng, &files) else {
                 return "nothing".into();
             };
-            std::fs::remove_file(f).expect("remove");
+            std::fs::remove_file(f).ok();
             format!("{} deleted", rel(f))
         }
         2 => {
@@ -345,7 +349,7 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
             };
             let len = rng.random_range(0..4096);
             let junk: Vec<u8> = (0..len).map(|_| rng.random()).collect();
-            std::fs::write(f, junk).expect("write");
+            std::fs::write(f, junk).ok();
             format!("{} replaced by {len} random bytes", rel(f))
         }
         3 => {
@@ -357,7 +361,7 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
                 let i = rng.random_range(0..bytes.len());
                 bytes[i] ^= 1 << rng.random_range(0..8);
             }
-            std::fs::write(f, bytes).expect("write");
+            std::fs::write(f, bytes).ok();
             format!("one bit flipped in {}", rel(f))
         }
         4..=7 => {
@@ -397,7 +401,7 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
                         "{\"stage\": 1, \"key\": [], \"files\": {\"a\": 1}}",
                         "\u{feff}{}",
                     ][rng.random_range(0..8)];
-                    std::fs::write(&manifest, text).expect("write");
+                    std::fs::write(&manifest, text).ok();
                     return format!("{} = {text:?}", rel(&manifest));
                 }
                 5 if !names.is_empty() => {
@@ -433,7 +437,7 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
                     format!("manifest of {} has {field} = {value}", rel(e))
                 }
             };
-            std::fs::write(&manifest, serde_json::to_vec_pretty(&json).unwrap()).expect("write");
+            std::fs::write(&manifest, serde_json::to_vec_pretty(&json).unwrap()).ok();
             what
         }
         8 => {
@@ -447,37 +451,37 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
             let Some(s) = pick(rng, &shards) else {
                 return "nothing".into();
             };
-            std::fs::remove_dir_all(s).expect("rm shard");
-            std::fs::write(s, b"not a shard").expect("write");
+            std::fs::remove_dir_all(s).ok();
+            std::fs::write(s, b"not a shard").ok();
             format!("shard {} replaced by a file", rel(s))
         }
         10 => {
             let Some(e) = pick(rng, &entries) else {
                 return "nothing".into();
             };
-            std::fs::remove_dir_all(e).expect("rm entry");
-            std::fs::write(e, b"not an entry").expect("write");
+            std::fs::remove_dir_all(e).ok();
+            std::fs::write(e, b"not an entry").ok();
             format!("entry {} replaced by a file", rel(e))
         }
         11 => {
             let Some(e) = pick(rng, &entries) else {
                 return "nothing".into();
             };
-            std::fs::remove_dir_all(e).expect("rm entry");
+            std::fs::remove_dir_all(e).ok();
             let name = e.file_name().unwrap();
-            std::os::unix::fs::symlink(name, e).expect("symlink");
+            std::os::unix::fs::symlink(name, e).ok();
             format!("entry {} is a symlink to itself", rel(e))
         }
         12 => {
             let Some(f) = pick(rng, &files) else {
                 return "nothing".into();
             };
-            std::fs::remove_file(f).expect("remove");
+            std::fs::remove_file(f).ok();
             if rng.random_bool(0.5) {
-                std::os::unix::fs::symlink("/dev/zero", f).expect("symlink");
+                std::os::unix::fs::symlink("/dev/zero", f).ok();
                 format!("{} is a symlink to /dev/zero", rel(f))
             } else {
-                std::fs::create_dir_all(f.join("inner")).expect("mkdir");
+                std::fs::create_dir_all(f.join("inner")).ok();
                 format!("{} is a folder", rel(f))
             }
         }
@@ -485,23 +489,33 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
             let Some(s) = pick(rng, &shards) else {
                 return "nothing".into();
             };
-            std::fs::remove_dir_all(s).expect("rm shard");
-            std::os::unix::fs::symlink(".", s).expect("symlink");
+            std::fs::remove_dir_all(s).ok();
+            std::os::unix::fs::symlink(".", s).ok();
             format!("shard {} is a symlink to the cache itself", rel(s))
         }
     }
 }
 
-/// Copies a folder tree (files and folders only).
+/// Copies a folder tree: files and folders, links as links (they may loop).
 pub fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("read_dir").flatten() {
+    let _ = std::fs::create_dir_all(to);
+    let Ok(entries) = std::fs::read_dir(from) else {
+        return;
+    };
+    for entry in entries.flatten() {
         let src = entry.path();
         let dst = to.join(entry.file_name());
-        if src.is_dir() {
+        let Ok(meta) = std::fs::symlink_metadata(&src) else {
+            continue;
+        };
+        if meta.file_type().is_symlink() {
+            if let Ok(target) = std::fs::read_link(&src) {
+                let _ = std::os::unix::fs::symlink(target, &dst);
+            }
+        } else if meta.is_dir() {
             copy_tree(&src, &dst);
         } else {
-            std::fs::copy(&src, &dst).expect("copy");
+            let _ = std::fs::copy(&src, &dst);
         }
     }
 }
