@@ -47,14 +47,14 @@ impl Diagnostic {
     pub fn one_line(&self) -> String {
         let mut out = format!(
             "{}:{}:{}: {}: {}",
-            self.file.display(),
+            escape_controls(&self.file.display().to_string()),
             self.line,
             self.column,
             self.severity.label(),
-            self.message
+            escape_controls(&self.message)
         );
         for h in &self.hints {
-            out.push_str(&format!(" (help: {h})"));
+            out.push_str(&format!(" (help: {})", escape_controls(h)));
         }
         out
     }
@@ -207,11 +207,11 @@ impl Diagnostics {
         for d in &self.items {
             out.push_str(&format!(
                 "{}:{}:{}: {}: {}\n",
-                d.file.display(),
+                escape_controls(&d.file.display().to_string()),
                 d.line,
                 d.column,
                 d.severity.label(),
-                d.message
+                escape_controls(&d.message)
             ));
             if let Some(source) = self.source(&d.file) {
                 let start = d.span.start.min(source.len());
@@ -219,13 +219,21 @@ impl Diagnostics {
                 let line_end = source[start..]
                     .find('\n')
                     .map_or(source.len(), |i| start + i);
-                let text = source[line_start..line_end].trim_end_matches('\r');
                 let number = d.line.to_string();
                 let gutter = " ".repeat(number.len());
                 let end = d.span.end.clamp(start, line_end);
-                let pad = source[line_start..start].chars().count();
-                let width = source[start..end].chars().count().max(1);
-                let (text, pad, width) = snippet_window(text, pad, width);
+                // Shown escaped, the caret measured on the escaped text so it stays under
+                // its span; a CR before the newline is the line end, not text.
+                let shown_end =
+                    line_start + source[line_start..line_end].trim_end_matches('\r').len();
+                let (start, end) = (start.min(shown_end), end.min(shown_end));
+                let before = escape_controls(&source[line_start..start]);
+                let spanned = escape_controls(&source[start..end.max(start)]);
+                let after = escape_controls(&source[end.max(start)..shown_end]);
+                let text = format!("{before}{spanned}{after}");
+                let pad = before.chars().count();
+                let width = spanned.chars().count().max(1);
+                let (text, pad, width) = snippet_window(&text, pad, width);
                 out.push_str(&format!("{gutter} |\n{number} | {text}\n"));
                 out.push_str(&format!(
                     "{gutter} | {}{}\n",
@@ -234,7 +242,7 @@ impl Diagnostics {
                 ));
             }
             for h in &d.hints {
-                out.push_str(&format!("  = help: {h}\n"));
+                out.push_str(&format!("  = help: {}\n", escape_controls(h)));
             }
         }
         if self.dropped > 0 {
@@ -255,6 +263,24 @@ impl fmt::Display for Diagnostics {
 }
 
 impl std::error::Error for Diagnostics {}
+
+/// `text` for a terminal: every control character (C0, DEL, C1) shown as its Rust escape
+/// (`\n`, `\t`, `\u{1b}`), so that a file name or a scenario line cannot move the cursor,
+/// recolour the terminal or forge a line of output. Text without one is borrowed unchanged.
+pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if c.is_control() {
+            out.extend(c.escape_debug());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
 
 /// Longest source line shown whole under a diagnostic, in characters.
 const SNIPPET_CHARS: usize = 160;

@@ -917,24 +917,30 @@ fn slurm_script(
         resources.assemble_mem = resources.mem.clone();
     }
     let binary = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("percolate"));
-    print!(
-        "{}",
-        slurm::script(
-            &slurm::Job {
-                binary: &binary,
-                scenario: &absolute(file),
-                name: &scenario.name,
-                points: scenario.points.len(),
-                cache: &absolute(&common.cache_dir()),
-                sets: &common.set,
-                out: out.map(absolute).as_deref(),
-                scale: common.scale,
-                scale_bed: common.scale_bed,
-            },
-            &resources,
-        )
+    let script = slurm::script(
+        &slurm::Job {
+            binary: &binary,
+            scenario: &absolute(file),
+            name: &scenario.name,
+            points: scenario.points.len(),
+            cache: &absolute(&common.cache_dir()),
+            sets: &common.set,
+            out: out.map(absolute).as_deref(),
+            scale: common.scale,
+            scale_bed: common.scale_bed,
+        },
+        &resources,
     );
-    0
+    match script {
+        Ok(text) => {
+            print!("{text}");
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
 }
 
 /// Estimated seconds and peak bytes of one array task of `k` points, the largest over the

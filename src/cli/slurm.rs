@@ -10,6 +10,8 @@
 
 use std::path::Path;
 
+use crate::pipeline::shell_quote;
+
 /// What the script asks Slurm for, per array task.
 #[derive(Clone, Debug)]
 pub struct Resources {
@@ -24,9 +26,32 @@ pub struct Resources {
     pub points_per_task: usize,
 }
 
-/// POSIX shell single-quoting.
-pub fn quote(text: &str) -> String {
-    format!("'{}'", text.replace('\'', r"'\''"))
+/// `text` as one shell word for the script, or why it cannot be one. Every value that
+/// reaches the script goes through here, comments included: a control character (a
+/// newline ends a `#` comment and starts a command; CR, ESC and the rest confuse
+/// terminals, editors and Slurm's `--wrap`) is refused rather than quoted, naming `what`.
+pub fn word(what: &str, text: &str) -> Result<String, String> {
+    match text.chars().find(|c| c.is_control()) {
+        Some(c) => Err(format!(
+            "{what} {} contains the control character {}; a Slurm script cannot carry it \
+             safely (rename the file or change the value)",
+            crate::diag::escape_controls(text),
+            c.escape_unicode()
+        )),
+        None => Ok(shell_quote(text)),
+    }
+}
+
+/// A path as a script word: [`word`] of its text, refused when it is not UTF-8 (the
+/// script would name another file).
+fn path_word(what: &str, path: &Path) -> Result<String, String> {
+    match path.to_str() {
+        Some(text) => word(what, text),
+        None => Err(format!(
+            "{what} {} is not valid UTF-8; a Slurm script cannot name it exactly",
+            crate::diag::escape_controls(&path.to_string_lossy())
+        )),
+    }
 }
 
 /// What the jobs run. `binary`, `scenario` and `cache` should be absolute paths on the
@@ -49,8 +74,8 @@ pub struct Job<'a> {
     pub scale_bed: bool,
 }
 
-/// The submit script.
-pub fn script(job: &Job, r: &Resources) -> String {
+/// The submit script, or the value that cannot go into it.
+pub fn script(job: &Job, r: &Resources) -> Result<String, String> {
     let Job {
         binary,
         scenario,
@@ -66,7 +91,7 @@ pub fn script(job: &Job, r: &Resources) -> String {
     let tasks = points.div_ceil(k);
     let mut common = format!("--cache \"$CACHE\" --threads {}", r.cpus);
     for set in sets {
-        common += &format!(" --set {}", quote(set));
+        common += &format!(" --set {}", word("--set value", set)?);
     }
     if let Some(f) = scale {
         // `{f}` prints the shortest text that reads back as the same f64: the same keys.
@@ -75,14 +100,14 @@ pub fn script(job: &Job, r: &Resources) -> String {
             common += " --scale-bed";
         }
     }
-    let partition = r
-        .partition
-        .as_ref()
-        .map(|p| format!(" --partition={}", quote(p)))
-        .unwrap_or_default();
-    let out_arg = out
-        .map(|o| format!(" --out {}", quote(&o.display().to_string())))
-        .unwrap_or_default();
+    let partition = match &r.partition {
+        Some(p) => format!(" --partition={}", word("--partition", p)?),
+        None => String::new(),
+    };
+    let out_arg = match out {
+        Some(o) => format!(" --out {}", path_word("--out folder", o)?),
+        None => String::new(),
+    };
     // The jobs' command lines, each passed to `--wrap` as one single-quoted word (the
     // overrides inside are quoted again, so any value survives both shells).
     let task = format!(
@@ -95,17 +120,19 @@ pub fn script(job: &Job, r: &Resources) -> String {
         "exec \"$PERCOLATE\" run \"$SCENARIO\" {common}{out_arg} --cached-only \
          --points-per-task {k} --task-logs \"$LOGS/task-%a.out\""
     );
-    format!(
+    let scenario = path_word("scenario path", scenario)?;
+    let name_word = word("scenario name", name)?;
+    Ok(format!(
         r#"#!/usr/bin/env bash
 # Submit script for a Slurm cluster, written by `percolate plan --slurm`
-# ({version}) for {scenario_text}: {points} sweep point(s) in {tasks} array task(s) of at most
+# ({version}) for {scenario}: {points} sweep point(s) in {tasks} array task(s) of at most
 # {k} point(s). Run it with `bash` on a login node; it prints the two job ids.
 # Every job reads and writes the shared cache below; a resubmission skips what it holds.
 set -euo pipefail
 PERCOLATE=${{PERCOLATE:-{binary}}}
 SCENARIO={scenario}
 CACHE=${{PERCOLATE_CACHE:-{cache}}}
-LOGS=${{PERCOLATE_LOGS:-$PWD/slurm-{name}}}
+LOGS=${{PERCOLATE_LOGS:-"$PWD"/slurm-{name_word}}}
 mkdir -p "$LOGS"
 export PERCOLATE SCENARIO CACHE LOGS
 
@@ -122,20 +149,19 @@ final=$(sbatch --parsable --job-name={job_assemble}{partition} \
 echo "$array $final"
 "#,
         version = concat!("percolate ", env!("CARGO_PKG_VERSION")),
-        scenario_text = scenario.display(),
-        binary = quote(&binary.display().to_string()),
-        scenario = quote(&scenario.display().to_string()),
-        cache = quote(&cache.display().to_string()),
-        job = quote(&format!("percolate-{name}")),
-        job_assemble = quote(&format!("percolate-{name}-assemble")),
+        binary = path_word("percolate binary", binary)?,
+        cache = path_word("cache folder", cache)?,
+        job = word("job name", &format!("percolate-{name}"))?,
+        job_assemble = word("job name", &format!("percolate-{name}-assemble"))?,
         last_task = tasks.saturating_sub(1),
         cpus = r.cpus,
-        time = quote(&r.time),
-        mem = quote(&r.mem),
-        assemble_mem = quote(&r.assemble_mem),
-        task = quote(&task),
-        assemble = quote(&assemble),
-    )
+        time = word("--time", &r.time)?,
+        mem = word("--mem", &r.mem)?,
+        assemble_mem = word("--mem", &r.assemble_mem)?,
+        // The command lines hold only quoted words: quoting them again is safe.
+        task = shell_quote(&task),
+        assemble = shell_quote(&assemble),
+    ))
 }
 
 /// Parse `--point` values: `I`, `A-B` (inclusive) or comma lists of these. Every index
@@ -253,8 +279,12 @@ mod tests {
     }
 
     #[test]
-    fn quoting_survives_quotes() {
-        assert_eq!(quote("a'b"), r"'a'\''b'");
+    fn words_are_quoted_and_control_characters_refused() {
+        assert_eq!(word("v", "a'b").as_deref(), Ok(r"'a'\''b'"));
+        for bad in ["x\ntouch PWNED", "a\rb", "\u{1b}[31m", "\u{7f}", "\u{85}"] {
+            let e = word("--set value", bad).unwrap_err();
+            assert!(e.starts_with("--set value ") && !e.contains(bad), "{e}");
+        }
     }
 
     #[test]

@@ -72,7 +72,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
                  percolation engine stops a run: e_eff at such speeds is the model's \
                  extrapolation, not a physical contact's.",
                 f(overlap),
-                labels[point].0,
+                tables::markdown::text(&labels[point].0),
                 f(v0)
             ));
         }
@@ -130,7 +130,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
                 "v_cr = {} m/s ({} v_g) at {}",
                 f(v_ms.get(p).copied().unwrap_or(f64::NAN)),
                 f(v_cr[p]),
-                labels[p].0
+                tables::markdown::text(&labels[p].0)
             )
         };
         if n <= 6 {

@@ -198,7 +198,15 @@ pub fn suffix(label: &str) -> String {
     }
 }
 
-/// "_e_n-0.8" for file names.
+/// Longest readable part of a file-name suffix, in bytes (a file name must stay well
+/// under the 255 bytes of common file systems).
+const READABLE_SUFFIX: usize = 80;
+
+/// "_e_n_0.8" for file names: a suffix that is distinct for distinct labels, so two sweep
+/// values never share a figure. A label of plain words (`mu = 0.02`, `e_n = 0.8, Bo = 8`,
+/// `dense`) is spelled out, and can be read back from it; any other (a swept string with
+/// `|`, spaces, non-ASCII, or a long one) gets its readable part plus `__` and a blake3 of
+/// the exact label, which no spelled-out suffix contains.
 pub fn file_suffix(label: &str) -> String {
     if label.is_empty() {
         return String::new();
@@ -213,14 +221,44 @@ pub fn file_suffix(label: &str) -> String {
             }
         })
         .collect();
-    let mut out = String::from("_");
-    for part in cleaned.split('_').filter(|s| !s.is_empty()) {
-        if out.len() > 1 {
-            out.push('_');
-        }
-        out.push_str(part);
+    let readable: Vec<&str> = cleaned.split('_').filter(|s| !s.is_empty()).collect();
+    let readable = readable.join("_");
+    if plain_label(label) && readable.len() <= READABLE_SUFFIX {
+        return format!("_{readable}");
     }
-    out
+    let mut cut = READABLE_SUFFIX.min(readable.len());
+    while !readable.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    let hash = blake3::hash(label.as_bytes()).to_hex();
+    format!("_{}__{}", &readable[..cut], &hash[..12])
+}
+
+/// Whether [`file_suffix`] can spell `label` out and still tell it from every other: one
+/// word of `[A-Za-z0-9.-]` (no `_` in it), or assignments `name = number` joined by `, `,
+/// where each `_`-separated part of a name starts with a letter and a number starts with a
+/// digit, `-` or `.` and has no `_` (so the suffix's parts say where each name ends).
+fn plain_label(label: &str) -> bool {
+    let word = |s: &str| {
+        !s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '.' || c == '-')
+    };
+    if word(label) {
+        return true;
+    }
+    label.split(", ").all(|piece| {
+        let Some((name, value)) = piece.split_once(" = ") else {
+            return false;
+        };
+        let name_ok = name.split('_').all(|part| {
+            part.starts_with(|c: char| c.is_ascii_alphabetic())
+                && part.chars().all(|c| c.is_ascii_alphanumeric())
+        });
+        let value_ok =
+            word(value) && value.starts_with(|c: char| c.is_ascii_digit() || c == '-' || c == '.');
+        name_ok && value_ok
+    })
 }
 
 /// A combined table of the run by name.
@@ -510,5 +548,50 @@ mod tests {
         assert_eq!(fmt_number(9.6123e-5, 3), "9.61e-5");
         assert_eq!(fmt_number(24.0, 4), "24");
         assert_eq!(file_suffix("e_n = 0.8"), "_e_n_0.8");
+        assert_eq!(file_suffix("e_n = 0.8, Bo = 1e-5"), "_e_n_0.8_Bo_1e-5");
+        assert_eq!(file_suffix("dense"), "_dense");
+    }
+
+    #[test]
+    fn file_suffixes_are_distinct_for_distinct_labels() {
+        let labels = [
+            "p|q",
+            "p q",
+            "p_q",
+            "p__q",
+            "p-q",
+            "a = 1, b = 2",
+            "a_1_b = 2",
+            "a = 1_b = 2",
+            "law = jkr, b = 1",
+            "law_jkr_b = 1",
+            "",
+            "|",
+            "||",
+            "ü",
+            "u",
+            "x = 1",
+            "x_1",
+        ];
+        let long = "a".repeat(300);
+        let longer = format!("{long}b");
+        let mut seen = std::collections::HashMap::new();
+        for label in labels
+            .iter()
+            .copied()
+            .chain([long.as_str(), longer.as_str()])
+        {
+            let suffix = file_suffix(label);
+            assert!(suffix.len() < 120, "{suffix}");
+            assert!(
+                suffix
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c)),
+                "{suffix}"
+            );
+            if let Some(other) = seen.insert(suffix.clone(), label) {
+                panic!("{label:?} and {other:?} share {suffix}");
+            }
+        }
     }
 }

@@ -6,6 +6,12 @@
 //! (no global state) with strict undefined behaviour — a context that lacks a field the
 //! template reads is an error, not an empty string — and a `fmt` filter for numbers.
 //!
+//! Every `{{ value }}` is escaped as Markdown text ([`crate::tables::markdown::text`]): a
+//! scenario name, path, `--set` value or label renders as its characters, never as markup.
+//! Fields that are Markdown already (built by the report modules, which escape the user
+//! strings inside them with the same functions) are marked `| safe` in the templates;
+//! `| code` makes an inline code span and `| fenced("scn")` a code block of any text.
+//!
 //! Templates (the context shape of each is documented at its top):
 //! - `base.md.j2` — the common layout: title, what was run, parameters, results, figures,
 //!   free sections, the solver's cost against its error, provenance. Experiments extend it.
@@ -96,8 +102,11 @@ fn describe(e: &minijinja::Error) -> String {
 fn environment() -> Result<Environment<'static>, minijinja::Error> {
     let mut env = Environment::new();
     env.set_undefined_behavior(UndefinedBehavior::Strict);
-    // Markdown is never escaped; whitespace rules that keep `{% for %}` lines out of tables.
-    env.set_auto_escape_callback(|_| minijinja::AutoEscape::None);
+    // One escaping boundary for every template: values print as Markdown text unless the
+    // template marks them safe (Markdown built by the report code).
+    env.set_auto_escape_callback(|_| minijinja::AutoEscape::Custom("markdown".into()));
+    env.set_formatter(markdown_formatter);
+    // Whitespace rules that keep `{% for %}` lines out of tables.
     env.set_syntax(
         minijinja::syntax::SyntaxConfig::builder()
             .trim_blocks(true)
@@ -106,10 +115,33 @@ fn environment() -> Result<Environment<'static>, minijinja::Error> {
             .build()?,
     );
     env.add_filter("fmt", fmt_filter);
+    env.add_filter("code", |raw: &str| {
+        Value::from_safe_string(crate::tables::markdown::code(raw))
+    });
+    env.add_filter("fenced", |raw: &str, info: &str| {
+        Value::from_safe_string(crate::tables::markdown::fenced(raw, info))
+    });
     for (name, source) in TEMPLATES {
         env.add_template(name, source)?;
     }
     Ok(env)
+}
+
+/// How `{{ value }}` prints: a safe string as it is, any other value's text escaped as
+/// Markdown text (numbers and `none` have nothing to escape).
+fn markdown_formatter(
+    out: &mut minijinja::Output,
+    _state: &mut minijinja::State,
+    value: &Value,
+) -> Result<(), minijinja::Error> {
+    let written = if value.is_safe() {
+        write!(out, "{value}")
+    } else if let Some(text) = value.as_str() {
+        out.write_str(&crate::tables::markdown::text(text))
+    } else {
+        out.write_str(&crate::tables::markdown::text(&value.to_string()))
+    };
+    written.map_err(minijinja::Error::from)
 }
 
 /// `{{ x | fmt }}`, `{{ x | fmt(4) }}`: a number to `digits` significant digits (default 4)

@@ -187,9 +187,10 @@ fn parameters_table(scenario: &Scenario) -> String {
     let mut header = vec!["point".to_string()];
     header.extend(scenario.lets.iter().cloned());
     header.extend(["E (Pa)", "d_l (m)", "d_f (m)", "normal law", "damping"].map(String::from));
+    // Every cell escaped: a swept string may hold `|`, backticks, HTML or a newline.
     let mut text = format!(
-        "| {} |\n|{}\n",
-        header.join(" | "),
+        "{}|{}\n",
+        tables::markdown::row(&header),
         "---|".repeat(header.len())
     );
     for scene in &scenario.points {
@@ -204,7 +205,7 @@ fn parameters_table(scenario: &Scenario) -> String {
             Some(damping) => damping.label(&|x| fmt_number(x, 4)),
             None => "none".into(),
         });
-        text += &format!("| {} |\n", row.join(" | "));
+        text += &tables::markdown::row(&row);
     }
     text
 }

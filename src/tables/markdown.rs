@@ -37,8 +37,90 @@ fn trim_zeros(s: String) -> String {
     }
 }
 
-fn escape(s: &str) -> String {
-    s.replace('|', "\\|").replace(['\n', '\r'], " ")
+/// `raw` (a scenario name, a path, a swept string, a label) as Markdown text that renders
+/// as exactly those characters, on one line, in prose or in a table cell: control
+/// characters are shown as escapes (`\n`, `\u{1b}`), and every character that could open
+/// markup is backslash-escaped: HTML and entities (`<`, `&`), code spans, links and
+/// images, emphasis, table cells (`|`). An `_` inside a word (`e_n`) is no emphasis and
+/// stays as it is.
+pub fn text(raw: &str) -> String {
+    let shown = crate::diag::escape_controls(raw);
+    let chars: Vec<char> = shown.chars().collect();
+    let mut out = String::with_capacity(shown.len());
+    let alphanumeric = |j: Option<usize>| {
+        j.and_then(|j| chars.get(j))
+            .is_some_and(|c| c.is_alphanumeric())
+    };
+    for (i, &c) in chars.iter().enumerate() {
+        let escaped = match c {
+            '\\' | '`' | '*' | '~' | '[' | ']' | '<' | '&' | '|' => true,
+            // A run of `_` between two letters or digits cannot open or close emphasis.
+            '_' => {
+                let start = chars[..i].iter().rposition(|&c| c != '_').map(|j| j + 1);
+                let end = chars[i..].iter().position(|&c| c != '_').map(|j| i + j);
+                !(alphanumeric(start.and_then(|s| s.checked_sub(1))) && alphanumeric(end))
+            }
+            _ => false,
+        };
+        if escaped {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// `raw` as an inline code span in prose, showing exactly its characters: the fence is one
+/// backtick longer than the longest run inside, padded when the text starts or ends with a
+/// backtick or a space, and control characters are shown as escapes (a newline would end
+/// the paragraph). Inside a table cell use [`text`] (GitHub splits cells at `|` before it
+/// sees code spans).
+pub fn code(raw: &str) -> String {
+    let shown = crate::diag::escape_controls(raw);
+    let longest = shown.split(|c| c != '`').map(str::len).max().unwrap_or(0);
+    let fence = "`".repeat(longest + 1);
+    let pad = shown.starts_with(['`', ' ']) || shown.ends_with(['`', ' ']);
+    let pad = if pad && !shown.trim().is_empty() {
+        " "
+    } else {
+        ""
+    };
+    format!("{fence}{pad}{shown}{pad}{fence}")
+}
+
+/// `source` as a fenced code block with info string `info`: line ends normalised to `\n`
+/// (CRLF and a bare CR alike), other control characters but tabs shown as escapes, the
+/// fence longer than any backtick run in the text, so the block ends where the text does
+/// and nothing in it is read as Markdown or HTML.
+pub fn fenced(source: &str, info: &str) -> String {
+    let body = source.replace("\r\n", "\n").replace('\r', "\n");
+    let body: String = body
+        .split('\n')
+        .map(|line| {
+            line.split('\t')
+                .map(|part| crate::diag::escape_controls(part).into_owned())
+                .collect::<Vec<_>>()
+                .join("\t")
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let body = body.trim();
+    let longest = body.split(|c| c != '`').map(str::len).max().unwrap_or(0);
+    let fence = "`".repeat(longest.max(2) + 1);
+    format!("{fence}{}\n{body}\n{fence}", info_word(info))
+}
+
+/// The info string of a fence: one word, without backticks or spaces (they would end it).
+fn info_word(info: &str) -> String {
+    info.chars()
+        .filter(|c| !c.is_whitespace() && !c.is_control() && *c != '`')
+        .collect()
+}
+
+/// A table row of `cells`, each escaped as [`text`].
+pub fn row<S: AsRef<str>>(cells: &[S]) -> String {
+    let cells: Vec<String> = cells.iter().map(|c| text(c.as_ref())).collect();
+    format!("| {} |\n", cells.join(" | "))
 }
 
 /// The table as GitHub Markdown: numbers right-aligned to `digits` significant digits,
@@ -52,7 +134,7 @@ pub fn markdown(table: &Table, max_rows: usize, digits: usize) -> String {
     let mut out = String::new();
     out.push('|');
     for c in columns {
-        out.push_str(&format!(" {} |", escape(&c.name)));
+        out.push_str(&format!(" {} |", text(&c.name)));
     }
     out.push_str("\n|");
     for c in columns {
@@ -73,7 +155,7 @@ pub fn markdown(table: &Table, max_rows: usize, digits: usize) -> String {
                 ColumnData::U64(v) => v[row].to_string(),
                 ColumnData::OptU64(v) => v[row].map_or("—".to_string(), |x| x.to_string()),
                 ColumnData::Bool(v) => v[row].to_string(),
-                ColumnData::Str(v) => escape(&v[row]),
+                ColumnData::Str(v) => text(&v[row]),
             };
             out.push_str(&format!(" {cell} |"));
         }
@@ -88,6 +170,28 @@ pub fn markdown(table: &Table, max_rows: usize, digits: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn text_renders_as_itself() {
+        assert_eq!(text("e_n = 0.8, Bo = 1e-5"), "e_n = 0.8, Bo = 1e-5");
+        assert_eq!(text("p|q"), "p\\|q");
+        assert_eq!(text("<b>x</b>"), "\\<b>x\\</b>");
+        assert_eq!(text("a\nb\r`c`"), "a\\\\nb\\\\r\\`c\\`");
+        assert_eq!(text("_x_ [l](u)"), "\\_x\\_ \\[l\\](u)");
+        assert_eq!(text("v_hor_p_q__8f.svg"), "v_hor_p_q__8f.svg");
+        assert_eq!(text("a__ b"), "a\\_\\_ b");
+    }
+
+    #[test]
+    fn code_spans_outgrow_their_backticks() {
+        assert_eq!(code("a b"), "`a b`");
+        assert_eq!(code("a`b"), "``a`b``");
+        assert_eq!(code("`x``"), "``` `x`` ```");
+        assert_eq!(code("a\nb"), "`a\\nb`");
+        assert_eq!(fenced("x\r\n```\ry", "scn"), "````scn\nx\n```\ny\n````");
+        assert_eq!(fenced("x", "scn"), "```scn\nx\n```");
+        assert_eq!(fenced("\tx\u{1b}", "scn"), "```scn\n\tx\\u{1b}\n```");
+    }
 
     #[test]
     fn significant_digits() {

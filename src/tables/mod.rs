@@ -10,7 +10,7 @@
 //! Column names are the callers' (`v_cr_ms`, `z_dl`…); every SI float is a Float64.
 
 mod atomic;
-mod markdown;
+pub mod markdown;
 mod parquet;
 pub mod particles;
 pub mod schema;

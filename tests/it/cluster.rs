@@ -185,7 +185,7 @@ fn slurm_script_is_valid_shell_with_one_task_per_group() {
     assert!(syntax.status.success(), "bash -n: {}", stderr(&syntax));
     // `--set Bo = …` fixes the swept variable: one point, one task.
     assert!(script.contains("--array=0-0"), "{script}");
-    assert!(script.contains("--partition='short'"));
+    assert!(script.contains("--partition=short"));
     assert!(script.contains("--cpus-per-task=2"));
     assert!(script.contains("--dependency=afterany:"));
     let o = percolate(

@@ -24,6 +24,7 @@ mod engine_quickstart;
 mod hard_cases;
 mod input_limits;
 mod layers;
+mod output_boundary;
 mod outputs_concurrency;
 mod pair_outcomes;
 mod paper;

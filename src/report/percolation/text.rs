@@ -7,9 +7,10 @@ use super::sweep::map_axes;
 use super::*;
 use crate::scene::Integrator;
 
-/// The swept values of point `p` ("Bo = 8, mu = 0.1"), or the scenario name.
+/// The swept values of point `p` ("Bo = 8, mu = 0.1"), or the scenario name, as Markdown
+/// text (a swept string or a name may hold `|`, backticks or HTML).
 pub(super) fn case(labels: &[(String, usize)], p: usize) -> String {
-    labels[p].0.clone()
+    crate::tables::markdown::text(&labels[p].0)
 }
 
 /// The numeric `let` values of a scenario without sweeps ("Bo = 8, mu = 0.1"), or its name.
@@ -25,7 +26,7 @@ pub(super) fn single_point_values(scenario: &Scenario) -> String {
         })
         .collect();
     if values.is_empty() {
-        format!("`{}`", scenario.name)
+        crate::tables::markdown::code(&scenario.name)
     } else {
         values.join(", ")
     }
