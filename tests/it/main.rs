@@ -27,6 +27,7 @@ mod hard_cases;
 mod input_boundary;
 mod input_limits;
 mod layers;
+mod output_boundary;
 mod outputs_concurrency;
 mod pair_outcomes;
 mod paper;
