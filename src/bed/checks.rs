@@ -1,6 +1,6 @@
 //! Geometric checks shared by generated and loaded beds (docs/physics.md §9, acceptance test).
 
-use super::cells::CellList;
+use super::cells::{CellList, SizeBinnedCells};
 use super::{Bed, BedError};
 use glam::DVec3;
 
@@ -88,25 +88,38 @@ pub fn relative_overlap(d_i: f64, d_j: f64, r: f64) -> f64 {
     (d_pair - r) / d_pair
 }
 
+/// Calls `f(i, j, r)` for every pair `i < j` (with every periodic image of `j`) of the bed
+/// whose spheres touch or overlap, `r < (d_i + d_j)/2`: the size-binned search, O(N) in
+/// memory for any mix of diameters.
+fn for_each_contact(bed: &Bed, mut f: impl FnMut(usize, usize, f64)) {
+    let cells = SizeBinnedCells::new(
+        &bed.centres,
+        &bed.diameters,
+        [bed.box_size[0], bed.box_size[1]],
+    );
+    let (c, d) = (&bed.centres, &bed.diameters);
+    cells.for_each_pair(c, |i, j, shift| {
+        let reach = 0.5 * (d[i] + d[j]);
+        let r2 = (c[i] - c[j] - shift).length_squared();
+        if r2 < reach * reach {
+            f(i, j, r2.sqrt());
+        }
+    });
+}
+
 /// Largest pair overlap of the bed in units of the pair's mean diameter (0 if none overlap),
-/// with the pair that has it.
+/// with the pair that has it (the first in file order among equals).
 pub fn max_overlap(bed: &Bed) -> (f64, Option<(usize, usize)>) {
-    let mut worst = (0.0, None);
+    let mut worst: (f64, Option<(usize, usize)>) = (0.0, None);
     if bed.is_empty() {
         return worst;
     }
-    let cutoff = bed.max_diameter();
-    for_each_pair_within(
-        &bed.centres,
-        [bed.box_size[0], bed.box_size[1]],
-        cutoff,
-        |i, j, r| {
-            let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
-            if ov > worst.0 {
-                worst = (ov, Some((i, j)));
-            }
-        },
-    );
+    for_each_contact(bed, |i, j, r| {
+        let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+        if ov > worst.0 || (ov == worst.0 && worst.1.is_some_and(|w| (i, j) < w)) {
+            worst = (ov, Some((i, j)));
+        }
+    });
     worst
 }
 
@@ -117,18 +130,12 @@ pub fn overlapping_pairs(bed: &Bed, tolerance: f64) -> Vec<(usize, usize, f64)> 
     if bed.is_empty() {
         return pairs;
     }
-    let cutoff = bed.max_diameter();
-    for_each_pair_within(
-        &bed.centres,
-        [bed.box_size[0], bed.box_size[1]],
-        cutoff,
-        |i, j, r| {
-            let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
-            if ov > tolerance {
-                pairs.push((i, j, ov));
-            }
-        },
-    );
-    pairs.sort_by_key(|a| (a.0, a.1));
+    for_each_contact(bed, |i, j, r| {
+        let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+        if ov > tolerance {
+            pairs.push((i, j, ov));
+        }
+    });
+    pairs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
     pairs
 }

@@ -1,4 +1,9 @@
-//! Loading a packing made elsewhere (CSV or Parquet with columns x, y, z, diameter in metres).
+//! Loading a packing made elsewhere (CSV or Parquet with columns x, y, z, diameter in metres,
+//! or the names of the project's own `bed.parquet`: x_m, y_m, z_m, diameter_m).
+//!
+//! A bed file is untrusted data: it is read no further than [`MAX_BED_FILE_BYTES`], holds at
+//! most [`MAX_BED_SPHERES`] rows, is UTF-8 (a leading byte-order mark is skipped), names each
+//! column once, and every value is a finite number (diameters positive).
 //!
 //! The only file access of the bed module. x and y are wrapped into `[0, Lx) × [0, Ly)`, z
 //! keeps the file's origin. A sphere larger than the box, a bed taller than Lz, or two
@@ -14,6 +19,75 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 const COLUMNS: [&str; 4] = ["x", "y", "z", "diameter"];
+/// Accepted names of each of [`COLUMNS`] (ASCII case ignored): the plain ones, and the ones
+/// the project writes into `bed.parquet`, so that a published bed reads back unchanged.
+const COLUMN_NAMES: [[&str; 2]; 4] = [
+    ["x", "x_m"],
+    ["y", "y_m"],
+    ["z", "z_m"],
+    ["diameter", "diameter_m"],
+];
+
+/// Most spheres a bed file may hold: 2²² ≈ 4.2 million, far above the paper's beds (10³–10⁵)
+/// and within what a run's per-sphere tables and neighbour grid hold in a few GB.
+pub const MAX_BED_SPHERES: usize = 1 << 22;
+/// Largest bed file read: 256 MiB, about 3 million CSV rows of four shortest round-trip
+/// floats (≈ 80 bytes each); a device or a growing file (`/dev/zero`) stops there.
+pub const MAX_BED_FILE_BYTES: u64 = 256 << 20;
+
+/// The size limit's error.
+fn too_large(path: &Path, what: String) -> BedError {
+    BedError::TooLarge {
+        path: path.to_path_buf(),
+        what,
+        limit: format!("{} MiB", MAX_BED_FILE_BYTES >> 20),
+        max_spheres: MAX_BED_SPHERES,
+    }
+}
+
+/// The file's text: at most [`MAX_BED_FILE_BYTES`] read, UTF-8 checked (the first bad byte
+/// located by line and column), a leading byte-order mark dropped.
+fn read_text(path: &Path) -> Result<String, BedError> {
+    use std::io::Read;
+    let io = |source| BedError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.len() > MAX_BED_FILE_BYTES
+    {
+        return Err(too_large(path, format!("{} bytes", meta.len())));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_BED_FILE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_BED_FILE_BYTES {
+        return Err(too_large(path, "longer than that (it kept growing)".into()));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line_start = before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |k| k + 1);
+        let column = String::from_utf8_lossy(&before[line_start..])
+            .chars()
+            .count()
+            + 1;
+        BedError::NotUtf8 {
+            path: path.to_path_buf(),
+            byte: e.as_bytes()[at],
+            line: before.iter().filter(|&&b| b == b'\n').count() + 1,
+            column,
+        }
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
 
 /// Loads a bed from `path` (`.parquet` → Parquet, anything else → CSV) into the periodic box
 /// `box_size` (m). `diameter_hint` is the diameter of every sphere when the file has no
@@ -33,26 +107,28 @@ pub fn load(path: &Path, box_size: [f64; 3], diameter_hint: Option<f64>) -> Resu
     let rows = if is_parquet {
         read_parquet(path, diameter_hint)?
     } else {
-        let text = std::fs::read_to_string(path).map_err(|source| BedError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_text(path)?;
         parse_csv(path, &text, diameter_hint)?
     };
     from_rows(path, rows, box_size)
 }
 
-/// One data row: centre, diameter, and the file line it came from (CSV).
+/// One data row: centre, diameter, the file line it came from and each value's column (CSV).
 struct Row {
     values: [f64; 4],
     line: Option<usize>,
+    columns: [Option<usize>; 4],
 }
 
 fn missing(path: &Path, column: &str, found: Vec<String>) -> BedError {
     BedError::MissingColumn {
         path: path.to_path_buf(),
         column: column.to_string(),
-        found,
+        // Escaped, so that an invisible character in a name shows.
+        found: found
+            .iter()
+            .map(|n| format!("`{}`", n.escape_debug()))
+            .collect(),
         hint: if column == "diameter" {
             "; without a diameter column the bed particle's diameter is needed".to_string()
         } else {
@@ -62,14 +138,32 @@ fn missing(path: &Path, column: &str, found: Vec<String>) -> BedError {
 }
 
 /// Column positions of x, y, z, diameter in `names`; diameter may be absent with a hint.
+/// A quantity named twice (`x` twice, or `x` and `x_m`) is an error at the second name;
+/// `header` gives the header's line and each name's column (CSV).
 fn column_positions(
     path: &Path,
     names: &[String],
     diameter_hint: Option<f64>,
+    header: Option<(usize, &[usize])>,
 ) -> Result<[Option<usize>; 4], BedError> {
     let mut positions = [None; 4];
     for (k, want) in COLUMNS.iter().enumerate() {
-        positions[k] = names.iter().position(|n| n.eq_ignore_ascii_case(want));
+        let mut found = names
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| COLUMN_NAMES[k].iter().any(|a| n.eq_ignore_ascii_case(a)))
+            .map(|(p, _)| p);
+        positions[k] = found.next();
+        if let (Some(first), Some(second)) = (positions[k], found.next()) {
+            return Err(BedError::DuplicateColumn {
+                path: path.to_path_buf(),
+                name: want.to_string(),
+                first: names[first].clone(),
+                second: names[second].clone(),
+                line: header.map(|h| h.0),
+                column: header.map(|h| h.1[second]),
+            });
+        }
         if positions[k].is_none() && !(k == 3 && diameter_hint.is_some()) {
             return Err(missing(path, want, names.to_vec()));
         }
@@ -77,31 +171,57 @@ fn column_positions(
     Ok(positions)
 }
 
+/// The comma-separated fields of `line`, trimmed, each with its 1-based character column.
+fn fields(line: &str) -> Vec<(&str, usize)> {
+    let mut out = Vec::new();
+    let mut chars = 0;
+    for field in line.split(',') {
+        let lead = field.len() - field.trim_start().len();
+        out.push((field.trim(), chars + field[..lead].chars().count() + 1));
+        chars += field.chars().count() + 1;
+    }
+    out
+}
+
 fn parse_csv(path: &Path, text: &str, diameter_hint: Option<f64>) -> Result<Vec<Row>, BedError> {
     let mut lines = text
         .lines()
         .enumerate()
-        .map(|(k, l)| (k + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let Some((_, header)) = lines.next() else {
+        .map(|(k, l)| (k + 1, l))
+        .filter(|(_, l)| {
+            let l = l.trim();
+            !l.is_empty() && !l.starts_with('#')
+        });
+    let Some((header_line, header)) = lines.next() else {
         return Err(BedError::Empty {
             path: path.to_path_buf(),
         });
     };
+    let header = fields(header);
     let names: Vec<String> = header
-        .split(',')
-        .map(|s| s.trim().trim_matches('"').to_string())
+        .iter()
+        .map(|(s, _)| s.trim_matches('"').to_string())
         .collect();
-    let positions = column_positions(path, &names, diameter_hint)?;
+    let name_columns: Vec<usize> = header.iter().map(|h| h.1).collect();
+    let positions = column_positions(
+        path,
+        &names,
+        diameter_hint,
+        Some((header_line, &name_columns)),
+    )?;
     let mut rows = Vec::new();
     for (row, (line, text)) in lines.enumerate() {
         let row = row + 1;
-        let fields: Vec<&str> = text.split(',').map(str::trim).collect();
+        if row > MAX_BED_SPHERES {
+            return Err(too_large(path, format!("more than {MAX_BED_SPHERES} rows")));
+        }
+        let fields = fields(text);
         if fields.len() != names.len() {
             return Err(BedError::BadRow {
                 path: path.to_path_buf(),
                 row,
                 line: Some(line),
+                column: None,
                 message: format!(
                     "{} fields, the header has {} ({})",
                     fields.len(),
@@ -111,18 +231,27 @@ fn parse_csv(path: &Path, text: &str, diameter_hint: Option<f64>) -> Result<Vec<
             });
         }
         let mut values = [diameter_hint.unwrap_or(f64::NAN); 4];
+        let mut columns = [None; 4];
         for (k, position) in positions.iter().enumerate() {
             let Some(p) = position else { continue };
-            values[k] = fields[*p].parse::<f64>().map_err(|_| BedError::BadRow {
+            let (field, column) = fields[*p];
+            columns[k] = Some(column);
+            values[k] = field.parse::<f64>().map_err(|_| BedError::BadRow {
                 path: path.to_path_buf(),
                 row,
                 line: Some(line),
-                message: format!("{} = `{}` is not a number", COLUMNS[k], fields[*p]),
+                column: Some(column),
+                message: format!(
+                    "{} = `{}` is not a number (metres, e.g. 0.0125 or 1.25e-2)",
+                    COLUMNS[k],
+                    field.escape_debug()
+                ),
             })?;
         }
         rows.push(Row {
             values,
             line: Some(line),
+            columns,
         });
     }
     if rows.is_empty() {
@@ -143,23 +272,37 @@ fn read_parquet(path: &Path, diameter_hint: Option<f64>) -> Result<Vec<Row>, Bed
         path: path.to_path_buf(),
         source,
     })?;
+    if let Ok(meta) = file.metadata()
+        && meta.len() > MAX_BED_FILE_BYTES
+    {
+        return Err(too_large(path, format!("{} bytes", meta.len())));
+    }
     let builder =
         ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| parquet_error(e.to_string()))?;
+    // The row count is in the footer: refused before any column is decoded.
+    let declared = builder.metadata().file_metadata().num_rows();
+    if usize::try_from(declared).map_or(true, |n| n > MAX_BED_SPHERES) {
+        return Err(too_large(path, format!("{declared} rows")));
+    }
     let names: Vec<String> = builder
         .schema()
         .fields()
         .iter()
         .map(|f| f.name().clone())
         .collect();
-    let positions = column_positions(path, &names, diameter_hint)?;
+    let positions = column_positions(path, &names, diameter_hint, None)?;
     let reader = builder.build().map_err(|e| parquet_error(e.to_string()))?;
     let mut rows = Vec::new();
     for batch in reader {
         let batch = batch.map_err(|e| parquet_error(e.to_string()))?;
         let first = rows.len();
+        if first + batch.num_rows() > MAX_BED_SPHERES {
+            return Err(too_large(path, format!("more than {MAX_BED_SPHERES} rows")));
+        }
         rows.extend((0..batch.num_rows()).map(|_| Row {
             values: [diameter_hint.unwrap_or(f64::NAN); 4],
             line: None,
+            columns: [None; 4],
         }));
         for (k, position) in positions.iter().enumerate() {
             let Some(p) = position else { continue };
@@ -190,7 +333,8 @@ fn read_parquet(path: &Path, diameter_hint: Option<f64>) -> Result<Vec<Row>, Bed
                     path: path.to_path_buf(),
                     row: first + r + 1,
                     line: None,
-                    message: format!("{} is null", COLUMNS[k]),
+                    column: None,
+                    message: format!("{} is null (a number in metres is needed)", COLUMNS[k]),
                 })?;
             }
         }
@@ -209,19 +353,26 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
     let mut diameters = Vec::with_capacity(rows.len());
     for (k, row) in rows.iter().enumerate() {
         let [x, y, z, d] = row.values;
-        let bad = |message: String| BedError::BadRow {
+        let bad = |column: Option<usize>, message: String| BedError::BadRow {
             path: path.to_path_buf(),
             row: k + 1,
             line: row.line,
+            column,
             message,
         };
-        for (name, v) in COLUMNS.iter().zip(row.values) {
+        for (q, (name, v)) in COLUMNS.iter().zip(row.values).enumerate() {
             if !v.is_finite() {
-                return Err(bad(format!("{name} = {v} is not finite")));
+                return Err(bad(
+                    row.columns[q],
+                    format!("{name} = {v} is not finite (a number in metres is needed)"),
+                ));
             }
         }
         if d <= 0.0 {
-            return Err(bad(format!("diameter = {d} m must be positive")));
+            return Err(bad(
+                row.columns[3],
+                format!("diameter = {d} m must be positive"),
+            ));
         }
         if box_size.iter().any(|l| d > *l) {
             return Err(BedError::SphereLargerThanBox {

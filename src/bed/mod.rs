@@ -126,7 +126,7 @@ pub enum BedError {
     #[error("bed file {} is empty: it needs a header `x,y,z,diameter` and at least one data row", .path.display())]
     Empty { path: PathBuf },
     #[error(
-        "bed file {} has no column `{column}` (found: {}); the columns are x, y, z, diameter (metres){hint}",
+        "bed file {} has no column `{column}` (found: {}); the columns are x, y, z, diameter (metres; or x_m, y_m, z_m, diameter_m){hint}",
         .path.display(),
         .found.join(", ")
     )]
@@ -136,14 +136,52 @@ pub enum BedError {
         found: Vec<String>,
         hint: String,
     },
-    #[error("bed file {}, data row {row}{}: {message}", .path.display(), line_suffix(*.line))]
+    #[error("bed file {}, data row {row}{}: {message}", .path.display(), line_suffix(*.line, *.column))]
     BadRow {
         path: PathBuf,
         /// 1-based data row (the header is not counted).
         row: usize,
         /// 1-based line of the file (CSV only).
         line: Option<usize>,
+        /// 1-based character column of the value on its line (CSV only).
+        column: Option<usize>,
         message: String,
+    },
+    #[error(
+        "bed file {}{}: column `{name}` appears twice, as `{first}` and `{second}`; give each \
+         of x, y, z, diameter once (`x` or `x_m`, …)",
+        .path.display(), line_suffix(*.line, *.column)
+    )]
+    DuplicateColumn {
+        path: PathBuf,
+        /// The quantity (x, y, z or diameter).
+        name: String,
+        first: String,
+        second: String,
+        line: Option<usize>,
+        column: Option<usize>,
+    },
+    #[error(
+        "bed file {} is {what}, more than the limit of {limit}: a bed holds at most \
+         {max_spheres} spheres (split the packing, or check that `from` names the bed file)",
+        .path.display()
+    )]
+    TooLarge {
+        path: PathBuf,
+        what: String,
+        limit: String,
+        max_spheres: usize,
+    },
+    #[error(
+        "bed file {}{}: byte 0x{byte:02x} is not UTF-8: save the CSV as UTF-8 (a Latin-1 `µ` \
+         or `é` is the usual cause)",
+        .path.display(), line_suffix(Some(*.line), Some(*.column))
+    )]
+    NotUtf8 {
+        path: PathBuf,
+        byte: u8,
+        line: usize,
+        column: usize,
     },
     #[error(
         "bed file {}, data row {row}: sphere of diameter {diameter} m is larger than the box [{}, {}, {}] m",
@@ -197,8 +235,12 @@ pub struct OverlapError {
     pub more: usize,
 }
 
-fn line_suffix(line: Option<usize>) -> String {
-    line.map(|l| format!(" (line {l})")).unwrap_or_default()
+fn line_suffix(line: Option<usize>, column: Option<usize>) -> String {
+    match (line, column) {
+        (Some(l), Some(c)) => format!(" (line {l}, column {c})"),
+        (Some(l), None) => format!(" (line {l})"),
+        _ => String::new(),
+    }
 }
 
 fn more_suffix(more: usize) -> String {

@@ -67,7 +67,9 @@ impl StageKind {
             StageKind::ForceCurve => 2,
             StageKind::SolverAccuracy => 3,
             StageKind::Bed => 2,
-            StageKind::Pair => 7,
+            // 8: a contact the run did not resolve (tunnelling, a contact within one step, no
+            // contact, an overlap past the Hertz bound) is an error, not a "rebound" with NaN.
+            StageKind::Pair => 8,
             StageKind::Percolation => 8,
             StageKind::PercolationMeasure(_) => 3,
         }

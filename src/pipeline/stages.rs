@@ -134,7 +134,9 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
         *d = PAPER_DROP_DF * scene.scales.d_f;
     }
     let run = crate::engine::pair::run_pair(scene).map_err(|e| e.to_string())?;
-    let paper = crate::engine::pair::run_pair(&paper_scene).map_err(|e| e.to_string())?;
+    let paper = crate::engine::pair::run_pair(&paper_scene).map_err(|e| {
+        format!("at the paper's fall of {PAPER_DROP_DF} d_f (run for comparison): {e}")
+    })?;
     let g = scene.scales.g;
     let reach = scene.large.radius() + scene.fine.radius();
     // Free fall from rest: impact speed √(2 g drop); its normal part along the contact normal,
@@ -233,7 +235,26 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
             ),
         ];
     }
+    for (name, table) in &output.tables {
+        finite_cells(name, table)?;
+    }
     Ok(output)
+}
+
+/// A pair table holds no NaN or ±∞: a value that does not exist is a null, and a non-finite
+/// one that slipped past the engine's guards stops the stage instead of reaching a file.
+fn finite_cells(name: &str, table: &Table) -> Result<(), String> {
+    for column in table.columns() {
+        if let crate::tables::ColumnData::F64(values) = &column.data
+            && let Some(row) = values.iter().position(|v| !v.is_finite())
+        {
+            return Err(format!(
+                "pair table `{name}`, column `{}`, row {row}: {} is not finite",
+                column.name, values[row]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The percolation engine run: the `fines` table, plus the raw records that the declared

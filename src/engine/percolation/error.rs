@@ -5,12 +5,12 @@
 use super::context::Context;
 use super::{BLOW_UP_OVERLAP_DF, release_position};
 use crate::engine::fine::FineState;
-use crate::engine::grid::BedGrid;
 use crate::engine::stability::{MAX_DT_CONTACT_TIMES, contact_time_scale};
 use crate::physics::contact::ContactLaw;
 use crate::physics::contact::normal::{AnyNormal, NormalModel};
 use crate::physics::params::PairConstants;
 use crate::scene::{Experiment, Integrator, Scene};
+use glam::DVec3;
 
 /// Energy a fine may appear to gain before a blow-up counts as numerical, as a share of the
 /// energy it released by falling (plus m_f g d_f): contacts only dissipate, so a state
@@ -95,9 +95,11 @@ pub(super) fn release_overlap<L: ContactLaw>(
 /// only dissipate, so that energy cannot exceed the release energy m_f g z_release; if it
 /// does, the integrator made it (a dt too large for the stiffness, named with t_c and the
 /// largest safe step), else the overlap is what the force law gives (a soft material).
-pub(super) fn blow_up(
+/// `spheres(at, visit)` visits the spheres near `at` (the bed's grid, or the pair's target),
+/// so that the percolation and the pair engines diagnose alike.
+pub(crate) fn blow_up(
     scene: &Scene,
-    grid: &BedGrid,
+    mut spheres: impl FnMut(DVec3, &mut dyn FnMut(u32, DVec3)),
     index: u32,
     t: f64,
     cause: String,
@@ -105,8 +107,9 @@ pub(super) fn blow_up(
     z_release: f64,
 ) -> EngineError {
     let (dt, integrator) = match scene.experiment {
-        Experiment::Percolation { dt, integrator, .. } => (dt, integrator),
-        _ => (f64::NAN, Integrator::Synchronized),
+        Experiment::Percolation { dt, integrator, .. }
+        | Experiment::Pair { dt, integrator, .. } => (dt, integrator),
+        Experiment::Collision { .. } => (f64::NAN, Integrator::Synchronized),
     };
     let scales = &scene.scales;
     let c = PairConstants::new(&scene.large, &scene.fine);
@@ -114,7 +117,7 @@ pub(super) fn blow_up(
     let reach = c.fine_radius + c.large_radius;
     let mut stored = 0.0;
     if fine.position.is_finite() {
-        grid.candidates(fine.position, |_, centre| {
+        spheres(fine.position, &mut |_, centre| {
             let overlap = reach - (fine.position - centre).length();
             if overlap > 0.0 {
                 stored += law.potential(overlap);

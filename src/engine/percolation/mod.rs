@@ -21,7 +21,7 @@
 //! (release points), [`error`] (why a run stops, with the cause named).
 
 mod context;
-mod error;
+pub(crate) mod error;
 pub mod flight;
 pub mod release;
 mod simulate;

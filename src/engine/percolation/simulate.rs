@@ -78,7 +78,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
     let blow_up = |n: u64, cause: String, fine: &FineState| {
         error::blow_up(
             scene,
-            ctx.grid,
+            |at, visit| ctx.grid.candidates(at, visit),
             index,
             n as f64 * dt,
             cause,
