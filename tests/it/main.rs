@@ -6,6 +6,7 @@ mod physics_support;
 
 mod accuracy;
 mod adaptive_speed;
+mod bed_files;
 mod bed_generate;
 mod bed_grid;
 mod bed_load;
@@ -25,6 +26,7 @@ mod hard_cases;
 mod input_limits;
 mod layers;
 mod outputs_concurrency;
+mod pair_guards;
 mod pair_outcomes;
 mod paper;
 mod percolation_physics;

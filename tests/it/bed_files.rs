@@ -1,0 +1,322 @@
+//! Bed files as untrusted data, and the bed checks' spatial index bounded by the number of
+//! spheres: files generated in a temp folder, loaded the way `check` and `run` load them.
+
+use glam::DVec3;
+use percolate::bed::{self, Bed, BedError, checks::overlapping_pairs};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A fresh folder for one test, removed when the test ends.
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn scratch(name: &str) -> Scratch {
+    let dir =
+        std::env::temp_dir().join(format!("percolate-bed-files-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    Scratch(dir)
+}
+
+fn csv(spheres: &[(f64, f64, f64, f64)]) -> String {
+    let mut out = String::from("x,y,z,diameter\n");
+    for (x, y, z, d) in spheres {
+        out.push_str(&format!("{x},{y},{z},{d}\n"));
+    }
+    out
+}
+
+fn load_text(dir: &Path, name: &str, text: &[u8], box_size: [f64; 3]) -> Result<Bed, BedError> {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    bed::load(&path, box_size, None)
+}
+
+/// Two rows of small spheres in a box of centimetres: the cell list was sized by box /
+/// diameter (14 TB at 1 µm, "capacity overflow" at 1e-12 m). Now it is sized by the count,
+/// and an overlap among them is still found.
+#[test]
+fn small_spheres_in_a_large_box_are_checked_in_memory_of_their_count() {
+    let dir = scratch("small");
+    for d in [1e-6, 1e-12] {
+        let mut spheres: Vec<(f64, f64, f64, f64)> = (0..400)
+            .flat_map(|k| {
+                let x = 1e-3 + 2.5 * d * k as f64;
+                [(x, 1e-3, 1e-3, d), (x, 1e-3 + 2.5 * d, 1e-3, d)]
+            })
+            .collect();
+        let box_size = [0.05, 0.05, 0.01];
+        let bed = load_text(&dir.0, "rows.csv", csv(&spheres).as_bytes(), box_size)
+            .unwrap_or_else(|e| panic!("d = {d}: {e}"));
+        assert_eq!(bed.len(), 800);
+        let stats = bed::stats(&bed);
+        assert_eq!(stats.count, 800);
+        // One more sphere half a diameter from the first: the check names both rows.
+        spheres.push((1e-3 + 0.5 * d, 1e-3, 1e-3, d));
+        let error = load_text(&dir.0, "rows.csv", csv(&spheres).as_bytes(), box_size).unwrap_err();
+        assert!(
+            matches!(&error, BedError::Overlap(o) if o.row_a == 1 && o.row_b == 801),
+            "d = {d}: {error}"
+        );
+    }
+}
+
+/// A deterministic stream of numbers in [0, 1).
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Every overlapping pair, with every periodic image, by comparing all pairs.
+fn brute_force(bed: &Bed) -> Vec<(usize, usize, f64)> {
+    let [lx, ly, _] = bed.box_size;
+    let mut pairs = Vec::new();
+    for i in 0..bed.len() {
+        for j in i + 1..bed.len() {
+            for sx in [-1.0, 0.0, 1.0] {
+                for sy in [-1.0, 0.0, 1.0] {
+                    let shift = DVec3::new(sx * lx, sy * ly, 0.0);
+                    let r = (bed.centres[i] - bed.centres[j] - shift).length();
+                    let d_pair = 0.5 * (bed.diameters[i] + bed.diameters[j]);
+                    let overlap = (d_pair - r) / d_pair;
+                    if r < d_pair && overlap > 0.0 {
+                        pairs.push((i, j, overlap));
+                    }
+                }
+            }
+        }
+    }
+    pairs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
+    pairs
+}
+
+/// The size-binned search finds exactly the pairs that comparing all pairs finds, for mixes
+/// of diameters over a factor 10⁴, boxes only a few large spheres wide (periodic images of
+/// the same cell) and wide ones.
+#[test]
+fn the_size_binned_search_finds_every_overlapping_pair() {
+    let mut rng = Lcg(7);
+    for case in 0..24 {
+        let large = 1e-3;
+        let width = large * [1.0, 1.5, 2.5, 8.0][case % 4];
+        let box_size = [width, width * 1.3, 4.0 * large];
+        let n = 60 + 20 * (case % 5);
+        let mut centres = Vec::new();
+        let mut diameters = Vec::new();
+        for k in 0..n {
+            let d = match k % 4 {
+                0 => large,
+                1 => large * 10f64.powf(-4.0 * rng.next()),
+                2 => large * 1e-4,
+                _ => large * (0.3 + 0.7 * rng.next()),
+            };
+            centres.push(DVec3::new(
+                rng.next() * box_size[0],
+                rng.next() * box_size[1],
+                rng.next() * box_size[2],
+            ));
+            diameters.push(d);
+        }
+        let bed = Bed {
+            centres,
+            diameters,
+            box_size,
+        };
+        let found = overlapping_pairs(&bed, 0.0);
+        assert_eq!(found, brute_force(&bed), "case {case}");
+        assert!(!found.is_empty(), "case {case}: no overlaps to compare");
+    }
+}
+
+/// 10⁵ small spheres and one large one: all small ones fell into the large one's few cells
+/// (110 s of pair tests). The overlap of one small sphere with the large one is found.
+#[test]
+fn many_small_spheres_and_one_large_one_load_fast_and_correctly() {
+    let dir = scratch("mix");
+    let (d, big) = (10e-6, 4e-3);
+    let mut spheres = vec![(5e-3, 5e-3, 5e-3, big)];
+    for k in 0..100_000 {
+        let (i, j) = (k % 400, k / 400);
+        spheres.push((
+            12.5e-6 + 25e-6 * i as f64,
+            12.5e-6 + 25e-6 * j as f64,
+            0.5e-3,
+            d,
+        ));
+    }
+    let box_size = [0.01, 0.01, 0.01];
+    let start = std::time::Instant::now();
+    let bed = load_text(&dir.0, "mix.csv", csv(&spheres).as_bytes(), box_size).unwrap();
+    assert_eq!(bed.len(), 100_001);
+    assert_eq!(bed::checks::max_overlap(&bed).1, None);
+    // Far below the 110 s of the all-in-a-few-cells search, with room for a loaded machine.
+    assert!(start.elapsed().as_secs() < 30, "took {:?}", start.elapsed());
+    spheres.push((5e-3, 5e-3, 7e-3, d));
+    let error = load_text(&dir.0, "mix.csv", csv(&spheres).as_bytes(), box_size).unwrap_err();
+    assert!(
+        matches!(&error, BedError::Overlap(o) if o.row_a == 1 && o.row_b == 100_002),
+        "{error}"
+    );
+}
+
+/// A bed file is read no further than its limit: a large file is refused from its size, a
+/// device that never ends (`/dev/zero`) after the limit.
+#[test]
+fn a_bed_file_is_read_no_further_than_its_limit() {
+    let dir = scratch("limit");
+    let path = dir.0.join("huge.csv");
+    let file = std::fs::File::create(&path).unwrap();
+    file.set_len(bed::import::MAX_BED_FILE_BYTES + 1).unwrap();
+    let error = bed::load(&path, [1.0; 3], None).unwrap_err();
+    assert!(matches!(error, BedError::TooLarge { .. }), "{error}");
+    assert!(error.to_string().contains("256 MiB"), "{error}");
+    let zero = Path::new("/dev/zero");
+    if zero.exists() {
+        let error = bed::load(zero, [1.0; 3], None).unwrap_err();
+        assert!(matches!(error, BedError::TooLarge { .. }), "{error}");
+    }
+}
+
+/// A byte-order mark (as spreadsheet programs write) is not part of the first column name:
+/// the file reads as without it.
+#[test]
+fn a_leading_byte_order_mark_is_skipped() {
+    let dir = scratch("bom");
+    let text = csv(&[(1e-3, 1e-3, 1e-3, 1e-3), (3e-3, 1e-3, 1e-3, 1e-3)]);
+    let plain = load_text(&dir.0, "plain.csv", text.as_bytes(), [5e-3; 3]).unwrap();
+    let with_bom = format!("\u{feff}{text}");
+    let bom = load_text(&dir.0, "bom.csv", with_bom.as_bytes(), [5e-3; 3]).unwrap();
+    assert_eq!(bom, plain);
+}
+
+/// A column named twice (or under both of its names) is refused at the second name's line
+/// and column, instead of reading one of them silently.
+#[test]
+fn a_duplicate_column_is_refused_where_it_is() {
+    let dir = scratch("duplicate");
+    for (header, second, at) in [
+        ("x,y,z,diameter,X", "X", "line 2, column 16"),
+        ("x,y,z,x_m,diameter", "x_m", "line 2, column 7"),
+    ] {
+        let text = format!("# a comment\n{header}\n0.001,0.001,0.001,0.001,0.001\n");
+        let error = load_text(&dir.0, "dup.csv", text.as_bytes(), [5e-3; 3]).unwrap_err();
+        let message = error.to_string();
+        assert!(
+            matches!(&error, BedError::DuplicateColumn { name, second: s, .. } if name == "x" && s == second),
+            "{message}"
+        );
+        assert!(message.contains(at), "{message}");
+        assert!(message.contains("dup.csv"), "{message}");
+    }
+}
+
+/// Each bad value names the file, its line and column, and what is valid.
+#[test]
+fn bad_values_name_line_and_column() {
+    let dir = scratch("values");
+    for (row, at, what) in [
+        ("0.001,0.001,inf,0.001", "line 3, column 13", "not finite"),
+        ("0.001,0.001,0.001,NaN", "line 3, column 19", "not finite"),
+        (
+            "0.001,0.001,0.001,-0.001",
+            "line 3, column 19",
+            "must be positive",
+        ),
+        (
+            "0.001, 1mm,0.001,0.001",
+            "line 3, column 8",
+            "not a number (metres",
+        ),
+    ] {
+        let text = format!("x,y,z,diameter\n0.003,0.003,0.003,0.001\n{row}\n");
+        let error = load_text(&dir.0, "bad.csv", text.as_bytes(), [5e-3; 3]).unwrap_err();
+        let message = error.to_string();
+        assert!(
+            matches!(error, BedError::BadRow { row: 2, .. }),
+            "{message}"
+        );
+        assert!(message.contains(at), "{row}: want `{at}` in {message}");
+        assert!(message.contains(what), "{row}: want `{what}` in {message}");
+    }
+    // Not UTF-8 (a Latin-1 µ in a comment): located, not a generic read error.
+    let error = load_text(
+        &dir.0,
+        "latin1.csv",
+        b"x,y,z,diameter\n# 10 \xb5m\n",
+        [5e-3; 3],
+    )
+    .unwrap_err();
+    let message = error.to_string();
+    assert!(
+        matches!(
+            error,
+            BedError::NotUtf8 {
+                line: 2,
+                column: 6,
+                ..
+            }
+        ),
+        "{message}"
+    );
+    // A missing column lists what the file has, invisible characters shown.
+    let error = load_text(
+        &dir.0,
+        "nox.csv",
+        "x\u{200b},y,z,diameter\n1,1,1,1\n".as_bytes(),
+        [5e-3; 3],
+    )
+    .unwrap_err();
+    let message = error.to_string();
+    assert!(message.contains("no column `x`"), "{message}");
+    assert!(message.contains("\\u{200b}"), "{message}");
+}
+
+/// The project's own `bed.parquet` (columns x_m, y_m, z_m, diameter_m) reads back as the bed
+/// it describes, and `check` accepts it as `bed { from = … }`.
+#[test]
+fn the_published_bed_reads_back_unchanged() {
+    let dir = scratch("published");
+    let quickstart = include_str!("../../scenarios/quickstart.scn");
+    let small = quickstart.replace("count   = 1000", "count   = 1").replace(
+        "box            = [8, 8, 16] * d_l",
+        "box            = [4, 4, 6] * d_l",
+    );
+    assert_ne!(small, quickstart);
+    std::fs::write(dir.0.join("gen.scn"), &small).unwrap();
+    let percolate = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_percolate"))
+            .args(args)
+            .current_dir(&dir.0)
+            .env("PERCOLATE_CACHE", dir.0.join("cache"))
+            .output()
+            .unwrap()
+    };
+    let o = percolate(&["run", "-q", "gen.scn", "--out", "gen"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = percolate::tables::read_parquet(&dir.0.join("gen/bed.parquet")).unwrap();
+    let column = |name: &str| written.floats(name).unwrap();
+    let d_l = 4e-3;
+    let box_size = [4.0 * d_l, 4.0 * d_l, 6.0 * d_l];
+    let loaded = bed::load(&dir.0.join("gen/bed.parquet"), box_size, None).unwrap();
+    let (x, y, z) = (column("x_m"), column("y_m"), column("z_m"));
+    let centres: Vec<DVec3> = (0..x.len()).map(|k| DVec3::new(x[k], y[k], z[k])).collect();
+    assert_eq!(loaded.centres, centres);
+    assert_eq!(loaded.diameters, column("diameter_m"));
+    let reread = small.replace("solid_fraction = 0.6", "from = \"gen/bed.parquet\"");
+    assert_ne!(reread, small);
+    std::fs::write(dir.0.join("reread.scn"), reread).unwrap();
+    let o = percolate(&["check", "reread.scn"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
