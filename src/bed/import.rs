@@ -45,14 +45,11 @@ fn too_large(path: &Path, what: String) -> BedError {
     }
 }
 
-/// The file's text: at most [`MAX_BED_FILE_BYTES`] read, UTF-8 checked (the first bad byte
-/// located by line and column), a leading byte-order mark dropped.
-fn read_text(path: &Path) -> Result<String, BedError> {
+/// The bytes of a bed file, read no further than [`MAX_BED_FILE_BYTES`]: every reader of a
+/// bed file (this loader, and the scenario checker hashing it for the cache key) goes
+/// through it, so that a device or a growing file (`/dev/zero`) is refused, not read forever.
+pub fn read_capped(path: &Path) -> Result<Vec<u8>, BedError> {
     use std::io::Read;
-    let io = |source| BedError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     if let Ok(meta) = std::fs::metadata(path)
         && meta.len() > MAX_BED_FILE_BYTES
     {
@@ -61,10 +58,20 @@ fn read_text(path: &Path) -> Result<String, BedError> {
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(MAX_BED_FILE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(io)?;
+        .map_err(|source| BedError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     if bytes.len() as u64 > MAX_BED_FILE_BYTES {
         return Err(too_large(path, "longer than that (it kept growing)".into()));
     }
+    Ok(bytes)
+}
+
+/// The file's text: [`read_capped`], UTF-8 checked (the first bad byte located by line and
+/// column), a leading byte-order mark dropped.
+fn read_text(path: &Path) -> Result<String, BedError> {
+    let bytes = read_capped(path)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let before = &e.as_bytes()[..at];
