@@ -6,6 +6,7 @@ mod physics_support;
 
 mod accuracy;
 mod adaptive_speed;
+mod bed_files;
 mod bed_generate;
 mod bed_grid;
 mod bed_load;
@@ -29,6 +30,7 @@ mod input_limits;
 mod layers;
 mod output_boundary;
 mod outputs_concurrency;
+mod pair_guards;
 mod pair_outcomes;
 mod paper;
 mod percolation_physics;
