@@ -321,8 +321,14 @@ fn report_shows_names_values_and_paths_as_text() {
     for (at, _) in prose.match_indices('<') {
         let before = prose[..at].chars().last();
         let tag = &prose[at..];
+        // Only `<` that opens a tag (a letter, `/`, `!` or `?` after it) is HTML; `δ < 0` is prose.
+        let opens = tag[1..]
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || "/!?".contains(c));
         assert!(
-            before == Some('\\')
+            !opens
+                || before == Some('\\')
                 || ["<details>", "</details>", "<summary>", "</summary>"]
                     .iter()
                     .any(|t| tag.starts_with(t)),
@@ -408,7 +414,7 @@ fn control_characters_reach_the_terminal_escaped() {
     assert!(err.contains(r"\u{1b}]0;title\u{7}\u{1b}[2J"), "{err}");
     // The caret still stands under `yung`.
     let lines: Vec<&str> = err.lines().collect();
-    let at = lines.iter().position(|l| l.contains("yung")).unwrap();
+    let at = lines.iter().position(|l| l.contains("yung = 10")).unwrap();
     let column = lines[at].find("yung").unwrap();
     assert_eq!(lines[at + 1].find('^'), Some(column), "{err}");
     let _ = std::fs::remove_dir_all(&d);
