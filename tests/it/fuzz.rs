@@ -27,25 +27,12 @@ use std::time::{Duration, Instant};
 /// Root causes found on main and being fixed on other branches, tolerated until they merge:
 /// (finding kind, text its signature contains). Empty it as the fixes land.
 const KNOWN: &[(&str, &str)] = &[
-    // An edge value in one parameter rejected under a derived one (`dt`, the size ratio,
-    // the memory estimate), or a rejection with no line and column.
-    ("blame", ""),
+    // The memory refusal is a property of the whole run: it names the file, the largest
+    // stages and the inputs that size them, not one line.
     ("unlocated", "the run needs about"),
-    // Bed files: small spheres size the overlap check's cell list; no size cap on reads.
-    ("panic", "capacity overflow"),
-    ("signal", "memory allocation"),
-    ("check-memory", "check peak RSS"),
-    ("check-timeout", "check killed"),
-    // Cache damage warned about on every run instead of repaired once; a manifest that is a
-    // link to an endless file read without a cap.
-    ("cache-warns-again", ""),
-    ("run-timeout", "damaged cache"),
-    // An empty `PERCOLATE_CACHE=` puts shards in the working folder; a killed run leaves
-    // its unpublished output folder beside `--out`.
-    ("outside-write", "added cwd/"),
+    // A run killed by the harness leaves its unpublished folder beside `--out`; the next
+    // run into that folder deletes it (docs/cache.md, "Output folders").
     ("outside-write", ".out.new-"),
-    // Terminal controls from the input echoed raw in diagnostics.
-    ("raw-control", "echoed raw"),
 ];
 
 /// Seconds the default test spends on inputs (setup and the summary come on top).
