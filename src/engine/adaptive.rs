@@ -33,13 +33,14 @@ use glam::{DMat3, DVec3};
 
 /// Revision of the scheme's trajectories, hashed into the keys of the pair and percolation
 /// stages that use it (`pipeline::stage`): bump it whenever a change moves any adaptive
-/// trajectory. 3: one Newton iteration of the symmetric drift instead of two, and the
+/// trajectory. 4: the impact's fixed-step phase runs to the contact's end or to the
+/// fine's capture (at most [`IMPACT_SPAN`]) instead of a fixed 1.5 τ; 3: one Newton iteration of the symmetric drift instead of two, and the
 /// dashpot impulse as a difference of cached potentials G(δ₁) − G(δ₀) (the same scheme to
 /// O(h³) and to round-off); 2: the symmetric (trapezoidal) dashpot drift and the impact
 /// step measured per law and impact speed ([`super::calibrate`]), ungraded for damped laws;
 /// 1: the impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme
 /// before it.
-pub const REVISION: u32 = 3;
+pub const REVISION: u32 = 4;
 
 /// Candidate spheres kept from one neighbour query (a fine among spheres 7× its size sees a
 /// handful; more is reported as overflow).
@@ -490,9 +491,14 @@ fn refresh<L: ContactLaw>(
 pub fn impact_substeps(tolerance: f64) -> f64 {
     ImpactSteps::for_tolerance(tolerance).uniform
 }
-/// Length of the fixed-step phase of an impact, in contact time scales: a rebound is over
-/// within one; after it the error control takes over (a captured or sliding fine).
-const IMPACT_SPAN: f64 = 1.5;
+/// Longest fixed-step phase of an impact, in contact time scales τ. The phase ends earlier,
+/// when the contact ends (a rebound) or when the separating contact turns to approach again
+/// (the fine is captured: the normal motion cannot escape any more, §3); the error control
+/// takes over from there (a captured or sliding fine). Why not a fixed span: just above
+/// the sticking threshold the fine crawls out against the full pull-off for far longer
+/// than a Hertz contact time (1.5–1.8 τ at 1.01 v_cr), and error-controlled steps there,
+/// whose schedule differs from the calibrated one, misjudged sticking.
+const IMPACT_SPAN: f64 = 8.0;
 /// Largest sub-step, in Δt (resting contacts).
 const MAX_SUBSTEP_DT: f64 = 8.0;
 
@@ -587,6 +593,7 @@ fn start_impact<L: ContactLaw>(law: &L, s: &mut State<L::History>, c: DVec3, p: 
         h
     };
     s.fine.impact_left = s.fine.impact_left.max(IMPACT_SPAN * tau);
+    s.fine.rebounding = false;
     s.fine.substep = s.fine.impact_step;
 }
 
@@ -857,6 +864,14 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         // grading (recomputed after an event changes the contact set).
         let (closest, deepest) = contact_extremes::<L>(s, cands, reach, sep);
         events.max_overlap = events.max_overlap.max(deepest);
+        if impact {
+            // Captured: the separating contact approaches again (IMPACT_SPAN).
+            if closest.1 < 0.0 {
+                s.fine.rebounding = true;
+            } else if s.fine.rebounding && closest.1 > 0.0 {
+                s.fine.impact_left = 0.0;
+            }
+        }
         ending = if event.is_some() { None } else { Some(closest) };
         match event {
             Some((k, true)) => {

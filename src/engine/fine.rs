@@ -23,8 +23,12 @@ pub struct FineState {
     pub dashpot: DVec3,
     /// Adaptive: the fixed sub-step of the current impact, s.
     pub impact_step: f64,
-    /// Adaptive: time left of the current impact's fixed-step phase, s.
+    /// Adaptive: time left of the current impact's fixed-step phase, s (an upper bound:
+    /// the phase also ends when the contact ends or the fine is captured).
     pub impact_left: f64,
+    /// Adaptive: the contact closest to its end has begun to separate (dδ/dt < 0) during
+    /// the current impact; its next approach means the fine is captured.
+    pub rebounding: bool,
     /// Adaptive: how far the fine's own clock is ahead of the step grid, s (a contact
     /// sub-step is never cut at a grid time, so the state of a fine in contact is the one at
     /// its last sub-step, at most one sub-step ahead).

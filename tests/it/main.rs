@@ -24,6 +24,7 @@ mod engine_quickstart;
 mod hard_cases;
 mod input_limits;
 mod layers;
+mod near_threshold;
 mod outputs_concurrency;
 mod pair_outcomes;
 mod paper;
