@@ -28,6 +28,7 @@ mod hard_cases;
 mod input_boundary;
 mod input_limits;
 mod layers;
+mod near_threshold;
 mod output_boundary;
 mod outputs_concurrency;
 mod pair_guards;
