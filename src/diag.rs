@@ -307,6 +307,15 @@ pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
     std::borrow::Cow::Owned(out)
 }
 
+/// [`escape_controls`] line by line: a multi-line message keeps its line breaks, every other
+/// control character is shown escaped (messages that quote user paths and values).
+pub fn escape_controls_in_lines(text: &str) -> String {
+    text.split('\n')
+        .map(|line| escape_controls(line).into_owned())
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// Longest source line shown whole under a diagnostic, in characters.
 const SNIPPET_CHARS: usize = 160;
 

@@ -139,3 +139,24 @@ pub fn overlapping_pairs(bed: &Bed, tolerance: f64) -> Vec<(usize, usize, f64)> 
     pairs.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)).then(a.2.total_cmp(&b.2)));
     pairs
 }
+
+/// The first pair (in file order) overlapping by more than `tolerance`, with its overlap, and
+/// how many pairs do: in constant memory, since a file of many identical rows overlaps in
+/// about N² / 2 pairs, which [`overlapping_pairs`] would hold all at once.
+pub fn first_overlapping_pair(bed: &Bed, tolerance: f64) -> Option<((usize, usize, f64), usize)> {
+    let mut first: Option<(usize, usize, f64)> = None;
+    let mut count = 0usize;
+    if bed.is_empty() {
+        return None;
+    }
+    for_each_contact(bed, |i, j, r| {
+        let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+        if ov > tolerance {
+            count += 1;
+            if first.is_none_or(|(a, b, _)| (i, j) < (a, b)) {
+                first = Some((i, j, ov));
+            }
+        }
+    });
+    first.map(|f| (f, count))
+}

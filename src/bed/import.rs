@@ -11,7 +11,7 @@
 //! name the 1-based data row.
 
 use super::cells::wrap_coordinate;
-use super::checks::{OVERLAP_TOLERANCE, overlapping_pairs};
+use super::checks::{OVERLAP_TOLERANCE, first_overlapping_pair};
 use super::{Bed, BedError, OverlapError};
 use arrow_array::{Array, Float32Array, Float64Array};
 use glam::DVec3;
@@ -412,8 +412,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
             row_top,
         });
     }
-    let overlaps = overlapping_pairs(&bed, OVERLAP_TOLERANCE);
-    if let Some(&(i, j, overlap)) = overlaps.first() {
+    if let Some(((i, j, overlap), count)) = first_overlapping_pair(&bed, OVERLAP_TOLERANCE) {
         return Err(BedError::Overlap(Box::new(OverlapError {
             path: path.to_path_buf(),
             row_a: i + 1,
@@ -424,7 +423,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
             d_b: bed.diameters[j],
             overlap,
             tolerance: OVERLAP_TOLERANCE,
-            more: overlaps.len() - 1,
+            more: count - 1,
         })));
     }
     Ok(bed)

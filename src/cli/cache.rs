@@ -61,7 +61,7 @@ pub fn main(command: CacheCommand) -> i32 {
     let (CacheCommand::Ls { place } | CacheCommand::Gc { place, .. }) = &command;
     let store = place.store();
     if let Err(e) = store.check_root() {
-        eprintln!("error: {e}");
+        say!("error: {e}");
         return 2;
     }
     match command {
@@ -165,7 +165,7 @@ fn gc(store: &Store, older_than: Option<Duration>, max_size: Option<u64>) -> i32
                 removed += 1;
             }
             Err(e) => {
-                eprintln!("error: removing {}: {e}", entry.path.display());
+                say!("error: removing {}: {e}", entry.path.display());
                 code = 1;
             }
         }

@@ -119,7 +119,7 @@ pub fn run(a: &Path, b: &Path) -> i32 {
             1
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            say!("error: {e}");
             2
         }
     }

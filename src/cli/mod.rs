@@ -2,6 +2,14 @@
 //! scenarios, hand them to the pipeline, map failures to exit codes
 //! (0 success, 1 a run failed, 2 bad input or usage).
 
+/// `eprintln!` for the CLI's own `error:` and `warning:` lines: they quote user paths and
+/// values, so control characters are shown escaped (the terminal's output boundary).
+macro_rules! say {
+    ($($arg:tt)*) => {
+        eprintln!("{}", crate::diag::escape_controls_in_lines(&format!($($arg)*)))
+    };
+}
+
 mod diff;
 pub mod slurm;
 
@@ -186,7 +194,7 @@ pub fn main() -> i32 {
             cluster,
         } => {
             if let Err(e) = check_threads(threads) {
-                eprintln!("error: {e}");
+                say!("error: {e}");
                 return 2;
             }
             let pool = match rayon::ThreadPoolBuilder::new()
@@ -195,7 +203,7 @@ pub fn main() -> i32 {
             {
                 Ok(p) => p,
                 Err(e) => {
-                    eprintln!("error: cannot start {threads:?} threads: {e}");
+                    say!("error: cannot start {threads:?} threads: {e}");
                     return 2;
                 }
             };
@@ -250,7 +258,7 @@ pub fn main() -> i32 {
                 percolation,
             };
             if let Err(e) = check_threads(threads) {
-                eprintln!("error: {e}");
+                say!("error: {e}");
                 return 2;
             }
             let out = out.unwrap_or_else(|| Path::new("reports").join("bench"));
@@ -262,7 +270,7 @@ pub fn main() -> i32 {
                     pool.install(|| crate::bench::run_with(file.as_deref(), &out, quiet, options))
                 }
                 Err(e) => {
-                    eprintln!("error: cannot start {threads:?} threads: {e}");
+                    say!("error: cannot start {threads:?} threads: {e}");
                     2
                 }
             }
@@ -301,13 +309,13 @@ fn fits(scenario: &Scenario, allow_large: bool) -> Result<(Vec<PlannedStage>, Es
 
     match pipeline::estimate::memory_limit() {
         Err(e) => {
-            eprintln!("error: {e}");
+            say!("error: {e}");
             Err(2)
         }
         Ok(Some((limit, source))) => match estimate.check_fits(limit, &source) {
             Ok(()) => within_bounds(scenario, plan, estimate, allow_large),
             Err(e) => {
-                eprintln!("error: {}: {e}", scenario.path.display());
+                say!("error: {}: {e}", scenario.path.display());
                 Err(2)
             }
         },
@@ -324,7 +332,7 @@ fn within_bounds(
 ) -> Result<(Vec<PlannedStage>, Estimate), i32> {
     match estimate.check_bounds() {
         Err(e) if !allow_large => {
-            eprintln!("error: {}: {e}", scenario.path.display());
+            say!("error: {}: {e}", scenario.path.display());
             Err(2)
         }
         _ => Ok((plan, estimate)),
@@ -343,7 +351,7 @@ fn expand(files: &[PathBuf]) -> Result<(Vec<PathBuf>, Option<PathBuf>), i32> {
             continue;
         }
         let entries = std::fs::read_dir(f).map_err(|e| {
-            eprintln!("error: {}: {e}", f.display());
+            say!("error: {}: {e}", f.display());
             2
         })?;
         let scenarios: Vec<PathBuf> = entries
@@ -360,7 +368,7 @@ fn expand(files: &[PathBuf]) -> Result<(Vec<PathBuf>, Option<PathBuf>), i32> {
         }
         let mut found: Vec<PathBuf> = scenarios.into_iter().filter(|p| p.is_file()).collect();
         if found.is_empty() {
-            eprintln!("error: {}: the folder holds no .scn file", f.display());
+            say!("error: {}: the folder holds no .scn file", f.display());
             return Err(2);
         }
         found.sort();
@@ -379,7 +387,7 @@ fn expand(files: &[PathBuf]) -> Result<(Vec<PathBuf>, Option<PathBuf>), i32> {
 fn apply_scale(scenario: &mut Scenario, common: &Common) -> Result<(), i32> {
     let Some(f) = common.scale else { return Ok(()) };
     if !(f > 0.0 && f <= 1.0) {
-        eprintln!("error: --scale {f} is out of range: use 0 < F ≤ 1");
+        say!("error: --scale {f} is out of range: use 0 < F ≤ 1");
         return Err(2);
     }
     if scenario
@@ -482,7 +490,7 @@ fn run(
     };
     if !cluster.point.is_empty() {
         if cluster.cached_only || scenarios.len() != 1 {
-            eprintln!("error: --point takes one scenario and computes; it cannot be --cached-only");
+            say!("error: --point takes one scenario and computes; it cannot be --cached-only");
             return 2;
         }
         return run_points(&scenarios[0], common, &cluster.point, threads);
@@ -509,12 +517,12 @@ fn run(
     let folders = match outputs::output_folders(&refs, out_of.as_deref(), true) {
         Ok(f) => f,
         Err(e) => {
-            eprintln!("error: {e}");
+            say!("error: {e}");
             return 2;
         }
     };
     if let Err(e) = store.check_root() {
-        eprintln!("error: {e}");
+        say!("error: {e}");
         return 2;
     }
     // An output folder is replaced as a whole when published: a cache inside it would be
@@ -538,7 +546,7 @@ fn run(
     if let Some(root) = &root
         && let Err(e) = std::fs::create_dir_all(root)
     {
-        eprintln!("error: {}: {e}", root.display());
+        say!("error: {}: {e}", root.display());
         return 2;
     }
     store.remove_dead_temporaries();
@@ -570,7 +578,7 @@ fn run(
             Ok(r) => r,
             Err(e) => {
                 progress.end_work();
-                eprintln!("error: {}: {e}", scenario.path.display());
+                say!("error: {}: {e}", scenario.path.display());
                 code = 1;
                 continue;
             }
@@ -682,7 +690,7 @@ fn check(files: &[PathBuf], common: &Common) -> i32 {
     {
         let plain: Vec<&Scenario> = scenarios.iter().map(|(s, _, _)| s).collect();
         if let Err(e) = outputs::output_folders(&plain, None, false) {
-            eprintln!("error: {e}");
+            say!("error: {e}");
             return 2;
         }
     }
@@ -746,7 +754,7 @@ fn plan_folder(dir: &Path, common: &Common) -> i32 {
     };
     let store = Store::new(common.cache_dir());
     if let Err(e) = store.check_root() {
-        eprintln!("error: {e}");
+        say!("error: {e}");
         return 2;
     }
     let mut first: std::collections::HashMap<String, String> = std::collections::HashMap::new();
@@ -816,7 +824,7 @@ fn plan(file: Option<&Path>, common: &Common) -> i32 {
     };
     let store = Store::new(common.cache_dir());
     if let Err(e) = store.check_root() {
-        eprintln!("error: {e}");
+        say!("error: {e}");
         return 2;
     }
     println!(
@@ -852,7 +860,7 @@ fn run_points(scenario: &Scenario, common: &Common, points: &[String], threads: 
     let points = match slurm::parse_points(points, scenario.points.len()) {
         Ok(p) => p,
         Err(e) => {
-            eprintln!("error: {}: {e}", scenario.path.display());
+            say!("error: {}: {e}", scenario.path.display());
             return 2;
         }
     };
@@ -860,7 +868,7 @@ fn run_points(scenario: &Scenario, common: &Common, points: &[String], threads: 
     let store = Store::new(common.cache_dir());
     // The cache is this command's only product: a cache it cannot write fails it, first.
     if let Err(e) = store.check_writable() {
-        eprintln!("error: {e}");
+        say!("error: {e}");
         return 2;
     }
     store.remove_dead_temporaries();
@@ -906,7 +914,7 @@ fn run_points(scenario: &Scenario, common: &Common, points: &[String], threads: 
         }
         Err(e) => {
             progress.end_work();
-            eprintln!("error: {}: {e}", scenario.path.display());
+            say!("error: {}: {e}", scenario.path.display());
             1
         }
     }
@@ -986,7 +994,7 @@ fn slurm_script(
             0
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            say!("error: {e}");
             2
         }
     }

@@ -603,7 +603,7 @@ fn check_bed(
             }
             if let ExprKind::Str(f) = &from.value.kind {
                 let p = dir.join(f);
-                match std::fs::read(&p) {
+                match crate::bed::import::read_capped(&p) {
                     Ok(bytes) => *file = Some((p, blake3::hash(&bytes).to_hex().to_string())),
                     Err(e) => d.error(
                         path,

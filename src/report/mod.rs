@@ -115,16 +115,33 @@ fn environment() -> Result<Environment<'static>, minijinja::Error> {
             .build()?,
     );
     env.add_filter("fmt", fmt_filter);
-    env.add_filter("code", |raw: &str| {
-        Value::from_safe_string(crate::tables::markdown::code(raw))
+    // A missing field stays the strict-undefined error that names it, not a type error.
+    env.add_filter("code", |raw: Value| {
+        defined(&raw)?;
+        Ok::<_, minijinja::Error>(Value::from_safe_string(crate::tables::markdown::code(
+            &raw.to_string(),
+        )))
     });
-    env.add_filter("fenced", |raw: &str, info: &str| {
-        Value::from_safe_string(crate::tables::markdown::fenced(raw, info))
+    env.add_filter("fenced", |raw: Value, info: &str| {
+        defined(&raw)?;
+        Ok::<_, minijinja::Error>(Value::from_safe_string(crate::tables::markdown::fenced(
+            &raw.to_string(),
+            info,
+        )))
     });
     for (name, source) in TEMPLATES {
         env.add_template(name, source)?;
     }
     Ok(env)
+}
+
+/// The strict-undefined error for a filter's missing input.
+fn defined(value: &Value) -> Result<(), minijinja::Error> {
+    if value.is_undefined() {
+        Err(minijinja::Error::from(minijinja::ErrorKind::UndefinedError))
+    } else {
+        Ok(())
+    }
 }
 
 /// How `{{ value }}` prints: a safe string as it is, any other value's text escaped as

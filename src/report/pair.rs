@@ -4,6 +4,7 @@
 //! of both geometries side by side; and why they differ, from the normal impact speed
 //! against the critical velocity v_cr of the 1-D normal-collision equation.
 
+use crate::tables::markdown;
 use serde_json::json;
 
 use super::context::{self, Parts};
@@ -177,7 +178,7 @@ fn summary(labels: &[(String, usize)], rows: &[OutcomeRow]) -> String {
                     .map_or("—".to_string(), |r| format!("**{}**", r.outcome))
             })
             .collect();
-        text += &format!("\n- {label}: {}", outcomes.join(" / "));
+        text += &format!("\n- {}: {}", markdown::text(label), outcomes.join(" / "));
     }
     text
 }
@@ -349,12 +350,24 @@ fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeR
             let above: Vec<String> = rows
                 .iter()
                 .filter(|r| r.impact_normal_ms > r.v_cr_ms)
-                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(r.v_cr_ms)))
+                .map(|r| {
+                    format!(
+                        "{} (v_cr = {} m/s)",
+                        markdown::text(&labels[r.point].0),
+                        f(r.v_cr_ms)
+                    )
+                })
                 .collect();
             let below: Vec<String> = rows
                 .iter()
                 .filter(|r| r.impact_normal_ms <= r.v_cr_ms)
-                .map(|r| format!("{} (v_cr = {} m/s)", labels[r.point].0, f(r.v_cr_ms)))
+                .map(|r| {
+                    format!(
+                        "{} (v_cr = {} m/s)",
+                        markdown::text(&labels[r.point].0),
+                        f(r.v_cr_ms)
+                    )
+                })
                 .collect();
             if below.is_empty() {
                 text += &format!("v_n exceeds v_cr in every case: {}. ", above.join("; "));
@@ -376,7 +389,7 @@ fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeR
         }
         let outcomes: Vec<String> = rows
             .iter()
-            .map(|r| format!("{}: {}", labels[r.point].0, r.outcome))
+            .map(|r| format!("{}: {}", markdown::text(&labels[r.point].0), r.outcome))
             .collect();
         let all_same = rows.iter().all(|r| r.outcome == first.outcome);
         if all_same && rows.len() > 1 {
@@ -391,7 +404,13 @@ fn explanation(scenario: &Scenario, labels: &[(String, usize)], rows: &[OutcomeR
             .iter()
             .filter_map(|(p, o)| {
                 let other = outcomes_by_geometry[1].iter().find(|(q, _)| q == p)?;
-                (other.1 != *o).then(|| format!("{} (`{o}` against `{}`)", labels[*p].0, other.1))
+                (other.1 != *o).then(|| {
+                    format!(
+                        "{} (`{o}` against `{}`)",
+                        markdown::text(&labels[*p].0),
+                        other.1
+                    )
+                })
             })
             .collect();
         if differ.is_empty() {

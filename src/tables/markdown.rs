@@ -104,7 +104,8 @@ pub fn fenced(source: &str, info: &str) -> String {
         })
         .collect::<Vec<_>>()
         .join("\n");
-    let body = body.trim();
+    // Blank lines at either end go; the first line's indentation stays.
+    let body = body.trim_matches('\n');
     let longest = body.split(|c| c != '`').map(str::len).max().unwrap_or(0);
     let fence = "`".repeat(longest.max(2) + 1);
     format!("{fence}{}\n{body}\n{fence}", info_word(info))

@@ -230,9 +230,20 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
                     head_on_falls += 1;
                 }
             }
-            // The threshold's and the drift's errors are not e_eff's: they fall with the
-            // tolerance at every step (nothing of opposite sign competes).
-            Case::Threshold { .. } | Case::ElasticDrift => assert!(
+            // The threshold's error falls with the tolerance at every step until it reaches a
+            // few bisection steps (THRESHOLD_RESOLUTION = 1e-5 of v_cr; below 5 of them the
+            // bisection cannot rank two errors), and the default's is within the 0.1 % target.
+            Case::Threshold { .. } => {
+                let floor = 5.0 * percolate::bench::schemes::THRESHOLD_RESOLUTION;
+                assert!(
+                    adaptive.windows(2).all(|w| w[1] < w[0] || w[1] < floor),
+                    "{key}: {adaptive:?}"
+                );
+                assert!(adaptive[2] < 1e-3, "{key}: {adaptive:?}");
+            }
+            // The drift's error is not e_eff's: it falls with the tolerance at every step
+            // (nothing of opposite sign competes).
+            Case::ElasticDrift => assert!(
                 adaptive.windows(2).all(|w| w[1] < w[0]),
                 "{key}: {adaptive:?}"
             ),

@@ -15,16 +15,20 @@ use std::path::Path;
 /// order is the pipeline's, leaves first; `bench` and `cli` sit on top.
 const ALLOWED: &[(&str, &[&str])] = &[
     ("bed", &[]),
-    ("tables", &[]),
     ("diag", &[]),
+    // Markdown cells show control characters escaped as the terminal does (`diag`).
+    ("tables", &["diag"]),
     ("units", &[]),
     ("scene", &[]),
     ("physics", &["scene"]),
     ("engine", &["bed", "physics", "scene"]),
     ("measure", &["bed", "engine", "physics", "scene", "tables"]),
     (
+        // `let` names that would collide with output columns are read from the schema.
         "dsl",
-        &["bed", "diag", "engine", "physics", "scene", "units"],
+        &[
+            "bed", "diag", "engine", "physics", "scene", "tables", "units",
+        ],
     ),
     (
         "pipeline",
@@ -50,7 +54,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "cli",
         &[
-            "bench", "dsl", "paper", "pipeline", "report", "scene", "tables",
+            "bench", "diag", "dsl", "paper", "pipeline", "report", "scene", "tables",
         ],
     ),
 ];

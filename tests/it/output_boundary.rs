@@ -304,7 +304,7 @@ fn cells(row: &str) -> usize {
 fn report_shows_names_values_and_paths_as_text() {
     let d = temp("markdown");
     let file = "a\n<b>`x`<i> | y\r.scn";
-    let tags = "\"p|q\", \"p q\", \"`code` <b>bold</b>\", \"cr\r<i>x</i>\", \"esc\u{1b}[31m\"";
+    let tags = "\"p|q\", \"p q\", \"`code` <b>bold</b>\", \"bel\u{7}<i>x</i>\", \"esc\u{1b}[31m\"";
     std::fs::write(d.join(file), scenario(tags)).unwrap();
     let set = "Bo = 1 + 1 # `x` ``y`` <img src=x onerror=alert(1)>";
     let o = percolate(
@@ -353,7 +353,7 @@ fn report_shows_names_values_and_paths_as_text() {
     for shown in [
         r"p\|q",
         r"\`code\` \<b>bold\</b>",
-        r"cr\\r\<i>x\</i>",
+        r"bel\\u{7}\<i>x\</i>",
         r"esc\\u{1b}[31m",
     ] {
         let shown = shown.replace("[31m", r"\[31m");

@@ -211,7 +211,7 @@ fn percolation_report_reads_top_down_and_agrees_with_its_tables() {
     assert!(out.join("impact_speed.svg").exists(), "impact-speed PDF");
 
     // Provenance: the override, the command line, threads, version, date, the keys folded.
-    assert!(md.contains("seed 3, with\n`--set mu=0.01`"), "{md}");
+    assert!(md.contains("seed 3, with `--set mu=0.01`"), "{md}");
     assert!(md.contains("- `--set` overrides: `mu=0.01`\n"), "{md}");
     let command = md
         .lines()

@@ -124,7 +124,7 @@ fn collision_report_contains_every_section() {
     assert!(md.contains("- Speeds in units of v_g = √(g d_l)."));
     assert!(md.contains("\"—\": no value."));
     assert!(md.contains("Detail text.\n\n![e_eff at Bo = 8](restitution_8.svg)"));
-    assert!(md.contains("seed 42, with\n`--set Bo=8`"), "{md}");
+    assert!(md.contains("seed 42, with `--set Bo=8`"), "{md}");
     assert!(md.contains("- date: 2026-12-15 07:30:00 UTC"));
     assert!(md.contains("- command: `percolate run cv.scn --set Bo=8`"));
     assert!(md.contains("- `--set` overrides: `Bo=8`\n"));
