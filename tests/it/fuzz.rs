@@ -42,6 +42,8 @@ const KNOWN: &[(&str, &str)] = &[
 
 /// Seconds the default test spends on inputs (setup and the summary come on top).
 const DEFAULT_SECS: u64 = 40;
+/// Inputs of the suite's run (about 40 s on the 2-core reference machine).
+const DEFAULT_CASES: u64 = 400;
 const DEFAULT_SEED: u64 = 0x2412_5eed;
 /// `check` must be quick whatever the input: past this it is killed and reported.
 const CHECK_LIMIT: Duration = Duration::from_secs(10);
@@ -56,9 +58,12 @@ const EXAMPLES: usize = 5;
 
 #[test]
 fn fuzz_inputs_never_panic_and_errors_are_located() {
-    let secs = env_u64("PERCOLATE_FUZZ_SECS").unwrap_or(DEFAULT_SECS);
+    let secs = env_u64("PERCOLATE_FUZZ_SECS");
     let seed = env_u64("PERCOLATE_FUZZ_SEED").unwrap_or(DEFAULT_SEED);
-    let cases = env_u64("PERCOLATE_FUZZ_CASES");
+    // The suite's run is a fixed set of inputs, the same on every machine and load; a time
+    // budget (`PERCOLATE_FUZZ_SECS`) is for long runs.
+    let cases = env_u64("PERCOLATE_FUZZ_CASES").or(secs.is_none().then_some(DEFAULT_CASES));
+    let secs = secs.unwrap_or(DEFAULT_SECS);
     let mut h = Harness::new(seed);
     let deadline = Instant::now() + Duration::from_secs(secs);
     let started = Instant::now();
