@@ -8,10 +8,10 @@ Needs `pip install polars pandas pyarrow duckdb matplotlib`. For the output fold
 percolation run (declaring `trap_depth`, as examples/small-sweep.scn does) it
 
 1. checks with polars that `summary.parquet` and `fines.parquet` hold the columns the
-   README documents, with the documented kinds;
+   docs/outputs.md documents, with the documented kinds;
 2. recomputes, from `fines.parquet` alone, the trapped/exited/free counts and the censored
    maximum-likelihood estimate d_l/λ = n/S of every point, and compares them with
-   `summary.parquet` (README "Tables", `trap_depth`);
+   `summary.parquet` (docs/outputs.md "Tables", `trap_depth`);
 3. redraws the trap-height PDF of the first point with pandas and matplotlib, from
    `trap_depth.parquet`, next to a histogram of the trapped fines' heights from
    `fines.parquet` (written to `analyse_trap_depth.png` in the folder);
@@ -34,7 +34,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 import polars as pl  # noqa: E402
 
-# Columns the README documents (a percolation run with trap_depth, collisions and
+# Columns docs/outputs.md documents (a percolation run with trap_depth, collisions and
 # contact_fraction); the kinds are "int" (any integer), "float", "str".
 SUMMARY_COLUMNS = {
     "point": "int",
@@ -141,7 +141,7 @@ def main(out: Path) -> int:
         counts = {s: mine.filter(pl.col("state") == s).height for s in ("trapped", "exited", "free")}
         for state, n in counts.items():
             check(value(row[state]) == n, f"point {point}: {state} {row[state]} in summary, {n} in fines")
-        # Censored MLE (README, physics.md §11.2): depth s = z0 − z; trapped fines below z0
+        # Censored MLE (docs/outputs.md, physics.md §11.2): depth s = z0 − z; trapped fines below z0
         # count to their depth, exited fines are censored at the bed bottom, free fines
         # below z0 at their depth (at most the bed depth).
         length = Z0_DL + value(row["bed_height_dl"])

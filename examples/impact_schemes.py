@@ -6,7 +6,7 @@
 Issue #9 asks for e_eff within 1e-4 at the default *and* a paper-size point no slower than
 the paper's scheme (synchronized, Δt = 0.1 t_c). On the quickstart law (DMT Bo 8, e_n 0.8,
 E 10 MPa) that scheme takes ≈ 13 steps per impact; the adaptive default spends ≈ 70
-sub-steps per impact (README "Where parity stands"), and the rest of its run already costs
+sub-steps per impact (docs/performance.md), and the rest of its run already costs
 ≈ 0.8 of the paper scheme's whole point. Parity therefore needs ≈ 10 force evaluations per
 impact at 1e-4.
 

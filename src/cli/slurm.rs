@@ -197,7 +197,7 @@ pub fn parse_points(values: &[String], points: usize) -> Result<Vec<usize>, Stri
 }
 
 /// Seconds per unit of estimated work, by the estimate's unit (measured on this project's
-/// 2-core reference machine, README → Performance, rounded up): a fine-step of the engine
+/// 2-core reference machine, docs/performance.md, rounded up): a fine-step of the engine
 /// about 6 ns, an integrated pair step 150 ns, a 1-D collision solve up to 50 µs, one
 /// sphere relaxation of bed growth 4.3 µs (paper bed: 9387 spheres in 1.4 s). The work
 /// estimates are upper bounds (every fine integrated every step), so the limits err long.

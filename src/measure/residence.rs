@@ -1,7 +1,7 @@
 //! `measure residence`: how long each fine stays in the bed below z0 (docs/physics.md §11.7):
 //! from its first passage of z0 until it is trapped, exits the bed bottom, or the run ends
 //! (then it is censored, state `free`). The worked example of "adding a measurement"
-//! (README): this file holds the recorder, its tables' schema and its summary scalars; one
+//! (docs/extending.md): this file holds the recorder, its tables' schema and its summary scalars; one
 //! line in `measure/mod.rs` (`observed_measurements!`) wires it in.
 
 use super::{MeasureOutput, Observed, Scalar};

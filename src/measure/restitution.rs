@@ -23,7 +23,7 @@ pub fn restitution(scene: &Scene) -> MeasureOutput {
         .f64(rest::V0_VG, solutions.iter().map(|s| s.v0 / v_g).collect())
         .f64(rest::E_EFF, solutions.iter().map(|s| s.e_eff).collect())
         .bool(rest::STUCK, solutions.iter().map(|s| s.stuck).collect())
-        // Null for a fine that sticks: its contact never ends (README, "Tables": no NaN).
+        // Null for a fine that sticks: its contact never ends (docs/outputs.md, "Tables": no NaN).
         .opt_f64(
             rest::CONTACT_TIME_S,
             solutions

@@ -184,7 +184,7 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
             o::SLIDE_ANGLE_DEG,
             rows.iter().map(|r| r.2.slide_angle_deg).collect(),
         )
-        // Null where the fine does not come to rest (README, "Tables": never a NaN).
+        // Null where the fine does not come to rest (docs/outputs.md, "Tables": never a NaN).
         .opt_f64(
             o::REST_ANGLE_DEG,
             rows.iter().map(|r| r.2.rest_angle_deg).collect(),

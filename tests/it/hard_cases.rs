@@ -268,7 +268,7 @@ fn elastic_frictionless_fines_conserve_energy_across_the_boundary_and_in_pores()
 /// No secular drift: the energy error at contact ends, over the first and the last third
 /// of each fine's contacts, stays within the per-bounce bound times the contacts so far
 /// (a drift that grows faster than linearly, or a gain, fails). Measured with the test
-/// above's setting; a linear loss of ≈ 8.7e-7 per bounce is the known shortfall (README).
+/// above's setting; a linear loss of ≈ 8.7e-7 per bounce is the known shortfall (docs/performance.md).
 #[test]
 fn elastic_energy_error_grows_at_most_linearly_with_the_bounces() {
     let s = scene(FRICTIONLESS_ELASTIC, "10 MPa", 6, 100.0);
@@ -784,7 +784,7 @@ fn measure_energy_closes_the_account_adaptive_far_better_than_synchronized() {
 /// it must be seen (some sample in contact, no pass through the sphere: |x| never below
 /// R_l + R_f by more than the Hertz overlap of a head-on impact at the full speed) and
 /// conserve energy. Bound 1e-6 m_f g d_l: every force is conservative (e_n = 1, μ = 0),
-/// and the adaptive scheme's error per bounce is ≈ 1e-6 of the impact energy (README),
+/// and the adaptive scheme's error per bounce is ≈ 1e-6 of the impact energy (docs/performance.md),
 /// which is ≤ m_f g d_l here.
 #[test]
 fn a_grazing_impact_is_seen_and_conserves_energy() {
@@ -892,7 +892,7 @@ fn a_fine_sliding_on_two_spheres_at_once_closes_the_energy_account() {
 }
 
 // ---------------------------------------------------------------------------------------
-// Is the paper's scheme biased? (issue #9, README "Is the paper's scheme biased?")
+// Is the paper's scheme biased? (docs/performance.md, "Is the paper's scheme biased?")
 // ---------------------------------------------------------------------------------------
 
 /// Per-fine terms of the three ratio estimators of one run: d_l/λ = Σ n_i / Σ S_i (censored
@@ -1064,7 +1064,7 @@ fn scheme_bias(file: &str) -> Vec<Compared> {
     rows
 }
 
-/// The measurement behind the README's "Is the paper's scheme biased?": the fig. 16 point
+/// The measurement behind docs/performance.md's "Is the paper's scheme biased?": the fig. 16 point
 /// e_n = 0.4, Bo = 8, μ = 0.05, then e_n = 0.4 at Bo 24 and e_n = 0.2 at Bo 8 (10⁴ fines
 /// each, paper-size bed; ≈ 20–40 CPU-s per scheme and point, so ignored):
 /// `cargo test --release --test it hard_cases::paper_scheme_bias -- --ignored --nocapture`.
@@ -1123,7 +1123,7 @@ fn bench_bias_scenarios_come_in_like_for_like_pairs() {
 }
 
 /// Every f64 value `percolate run` publishes in `out` (every column of every Parquet table)
-/// must be finite: a float column may hold a null where a number is undefined (README,
+/// must be finite: a float column may hold a null where a number is undefined (docs/outputs.md,
 /// "Tables"), never a NaN or an infinity; the figures and the report print neither.
 /// Returns the number of float values checked.
 fn assert_published_finite(out: &Path) -> usize {

@@ -37,7 +37,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     // A measurement's report section reads the table schema its measurement file declares
-    // (`measure::residence::schema`): one file per measurement (README, "Adding a measurement").
+    // (`measure::residence::schema`): one file per measurement (docs/extending.md, "Adding a measurement").
     (
         "report",
         &["measure", "physics", "pipeline", "scene", "tables"],

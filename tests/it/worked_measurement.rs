@@ -1,4 +1,4 @@
-//! The worked example of "adding a measurement" (README): `measure residence`, the time a
+//! The worked example of "adding a measurement" (docs/extending.md): `measure residence`, the time a
 //! fine spends below z0 until it is trapped, exits or the run ends (docs/physics.md §11.7),
 //! run through the real pipeline and report; and a scene without it builds no recorder and
 //! keeps its stage keys.

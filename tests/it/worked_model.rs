@@ -1,4 +1,4 @@
-//! The worked example of "adding a contact model" (README): the constant-torque rolling
+//! The worked example of "adding a contact model" (docs/extending.md): the constant-torque rolling
 //! resistance `rolling = constant(friction = μ_r)` (Ai et al. 2011, model A;
 //! docs/physics.md §5.1), reached only through its registry row, and the registry's own
 //! contracts (every row builds its own spec and describes itself; defaults exist once).

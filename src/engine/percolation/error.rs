@@ -15,7 +15,7 @@ use glam::DVec3;
 /// Energy a fine may appear to gain before a blow-up counts as numerical, as a share of the
 /// energy it released by falling (plus m_f g d_f): contacts only dissipate, so a state
 /// holding more than its release energy was made by the integrator; 1 % is far above the
-/// adaptive scheme's error (≤ 1e-6 m_f g d_l per contact, README) and far below what an
+/// adaptive scheme's error (≤ 1e-6 m_f g d_l per contact, docs/performance.md) and far below what an
 /// unresolved impact creates.
 const ENERGY_GAIN_SHARE: f64 = 0.01;
 

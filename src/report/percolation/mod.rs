@@ -17,7 +17,7 @@ mod sweep;
 mod text;
 mod trap_depth;
 
-/// The sections of measurements added as one file each (README, "Adding a measurement"):
+/// The sections of measurements added as one file each (docs/extending.md, "Adding a measurement"):
 /// one name per line; the file's `section` draws its figures and appends its text section.
 macro_rules! measurement_section_files {
     ($($module:ident),* $(,)?) => {
