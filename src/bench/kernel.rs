@@ -327,7 +327,7 @@ impl ContactVisitor for Bounce<'_> {
     }
 }
 
-/// Contact-onset phases of the gravity-consistent head-on probe (issue #9): 16 evenly
+/// Contact-onset phases of the gravity-consistent head-on probe: 16 evenly
 /// spaced fractions of a step between the last step start before touch and the touch.
 pub const HEAD_ON_PHASES: usize = 16;
 

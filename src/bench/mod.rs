@@ -1,4 +1,4 @@
-//! `percolate bench`: speed against error on paired settings (issue #5).
+//! `percolate bench`: speed against error on paired settings.
 //!
 //! One scene (the built-in benchmark scene, or the first sweep point of a percolation
 //! scenario), one bed, and the same release positions for every setting (the engine draws

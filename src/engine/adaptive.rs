@@ -1,4 +1,4 @@
-//! The adaptive integrator (issue #9): one Δt of one fine in sub-steps of its own.
+//! The adaptive integrator (docs/physics.md §7.3): one Δt of one fine in sub-steps of its own.
 //!
 //! Fines never interact, so each fine can take its own steps inside the global grid of Δt
 //! (the grid only times samples, rest windows and snapshots):

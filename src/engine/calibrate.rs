@@ -1,4 +1,4 @@
-//! The adaptive impact step measured for the scene's own contact law (issue #9).
+//! The adaptive impact step measured for the scene's own contact law.
 //!
 //! The adaptive scheme's e_eff error is second order, ≈ A (h/τ)², and A depends on the law
 //! and on the impact speed: 0.04–0.35 far above the sticking threshold, growing as

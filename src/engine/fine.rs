@@ -47,7 +47,7 @@ pub struct FineState {
 
 impl FineState {
     /// Add the non-conservative work of one step of length `h` from the state before it
-    /// (`v0`, `w0`, conservative force `fc0`) to `self`, the state after it (issue #9).
+    /// (`v0`, `w0`, conservative force `fc0`) to `self`, the state after it.
     ///
     /// The step's impulse m Δv splits into the conservative part, by the trapezoid rule
     /// `h (F_c0 + F_c1)/2` (velocity Verlet's own), and the rest, whose work is taken at the
@@ -156,7 +156,7 @@ impl<H: Copy + Default> ActiveContacts<H> {
     }
 
     /// Become a copy of `other`, copying only its live slots (the adaptive integrator's
-    /// trial state: a whole copy moves 12 histories per sub-step, issue #9).
+    /// trial state: a whole copy moves 12 histories per sub-step).
     #[inline]
     pub(crate) fn copy_live_from(&mut self, other: &Self) {
         let n = other.len;

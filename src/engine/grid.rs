@@ -1,4 +1,4 @@
-//! Static neighbour structure of the bed for fines (issue #5: only fines move, the bed is
+//! Static neighbour structure of the bed for fines (only fines move, the bed is
 //! never searched pairwise).
 //!
 //! The box is cut into uniform cells (x, y periodic, z covering the bed plus the reach).

@@ -1,4 +1,4 @@
-//! Observer hooks of the percolation engine (issue #11): what a measurement may watch while
+//! Observer hooks of the percolation engine: what a measurement may watch while
 //! a fine moves, without the engine knowing which measurements exist.
 //!
 //! As rapier's `PhysicsHooks`/`EventHandler`: every method does nothing by default and
@@ -82,7 +82,7 @@ pub struct ContactStart {
 /// Observer of one fine. Every method is a no-op by default.
 pub trait FineHooks: Send {
     /// Whether the observer reads [`FineState::nonconservative_work`]; without it the
-    /// engine compiles the accumulator out (issue #9).
+    /// engine compiles the accumulator out.
     const NONCONSERVATIVE_WORK: bool = false;
     /// At release (step 0), after the initial force evaluation.
     #[inline]

@@ -1,6 +1,6 @@
 //! One time step of one fine against fixed spheres: LAMMPS velocity Verlet (§7.1), with the
 //! synchronized contact frame of Vyas et al. (§7.2), or the adaptive scheme of
-//! [`super::adaptive`] (the default, issue #9).
+//! [`super::adaptive`] (the default).
 
 use super::fine::{ActiveContacts, FineState, MAX_CONTACTS};
 use crate::physics::contact::{ContactLaw, Kinematics};

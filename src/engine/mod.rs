@@ -8,9 +8,9 @@
 //!   conservative clearance for exact free flight).
 //! - [`pair`]: the two-particle experiment (one fine dropped onto one fixed sphere, §10, §14.6).
 //! - [`percolation`]: the percolation experiment (many independent fines through the bed,
-//!   with exact free flight and retirement, §10, §14.5, issue #5).
+//!   with exact free flight and retirement, §10, §14.5).
 //! - [`hooks`]: the observer traits measurements implement (empty defaults, `()` observes
-//!   nothing); the engine never imports `measure` (issue #11).
+//!   nothing); the engine never imports `measure`.
 //! - [`rest`]: the at-rest criterion's constants (§14.5), shared by integrator, pair and
 //!   percolation.
 

@@ -1,4 +1,4 @@
-//! The largest time step the fixed-step schemes resolve (issue #9): checked with the scene,
+//! The largest time step the fixed-step schemes resolve: checked with the scene,
 //! before any work.
 
 use crate::physics::contact::normal::{AnyNormal, NormalModel};

@@ -40,7 +40,7 @@ pub const UNIFORM_ERROR_COEFFICIENT: f64 = 3.0;
 pub const IMPACT_NODES: usize = 16;
 
 /// Sub-steps per contact time of an adaptive impact as a function of the normal impact
-/// speed (issue #9): plain data, made once per run by [`super::calibrate::impact_steps`].
+/// speed: plain data, made once per run by [`super::calibrate::impact_steps`].
 /// Between two measured speeds the larger count of the two holds; below the first and above
 /// the last, the first's and the last's.
 #[derive(Clone, Copy, Debug, PartialEq)]

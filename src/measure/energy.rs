@@ -1,4 +1,4 @@
-//! The energy account of each fine (issue #9), as an engine hook: kinetic (translation and
+//! The energy account of each fine, as an engine hook: kinetic (translation and
 //! rotation) + gravitational + the normal law's stored energy U(δ) of every overlap
 //! (elastic and cohesive, docs/physics.md §2), against the energy at release.
 //!

@@ -18,7 +18,7 @@ use crate::engine::percolation::FineRecord;
 use crate::scene::{Measure, Scene};
 use crate::tables::Table;
 
-/// A percolation measurement that watches the engine with its own recorder (issue #11). Its
+/// A percolation measurement that watches the engine with its own recorder. Its
 /// file implements this trait; its line in [`observed_measurements!`] wires it into the
 /// engine run ([`recording`]), the engine stage's raw tables and its own measurement stage
 /// (`pipeline::stages`), so neither of those names it. A scene that does not declare it

@@ -1,5 +1,5 @@
 //! What the percolation engine records for the declared measurements, as engine hooks
-//! (issue #11): the engine knows no measurement; the stage builds [`Recorders`] from
+//!: the engine knows no measurement; the stage builds [`Recorders`] from
 //! [`Recording`] and merges each fine's records in fine order (thread-count independent).
 
 use super::collisions::{CollisionEvent, CollisionRecorder};

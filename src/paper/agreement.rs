@@ -1,4 +1,4 @@
-//! The agreement table: one row per statement of the study (issue #10), each judged by a
+//! The agreement table: one row per statement of the study, each judged by a
 //! numerical criterion computed from the published tables, never by eye.
 
 use std::fmt::Write as _;

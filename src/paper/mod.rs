@@ -1,4 +1,4 @@
-//! The study reproduced figure by figure (issue #10): the report of a folder run,
+//! The study reproduced figure by figure: the report of a folder run,
 //! `percolate run scenarios/paper/` → `reports/paper/report.md`.
 //!
 //! Each scenario of the folder has already been run and published in `ROOT/<name>/`; this

@@ -1,5 +1,5 @@
 //! Supplementary figures S1–S4: the headline statements against the contact parameters the
-//! study does not give (issue #10: "where a statement depends on a parameter the study does
+//! study does not give ("where a statement depends on a parameter the study does
 //! not give, add a figure that shows how the statement changes with that parameter").
 //!
 //! Each `figSn-…` scenario sweeps one unstated parameter (docs/physics.md §4–§6, §14.4) at

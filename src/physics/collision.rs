@@ -16,7 +16,7 @@ use std::time::Instant;
 
 /// Default relative tolerance of the adaptive solver (far below the 1e-4 the tests need).
 pub const DEFAULT_RTOL: f64 = 1e-10;
-/// Relative width of the v_cr bracket at which bisection stops (issue #2).
+/// Relative width of the v_cr bracket at which bisection stops.
 pub const CRITICAL_VELOCITY_RTOL: f64 = 1e-4;
 /// Safety cap on accepted steps per solve.
 const MAX_STEPS: usize = 2_000_000;
@@ -122,7 +122,7 @@ impl NormalCollision {
 
     /// Same collision with a constant force `force` (N) pressing the fine into the contact
     /// during it: `m δ̈ = −F_ne − C δ^{1/4} δ̇ + W`. With W = m_f g this is the head-on drop
-    /// of a 3-D run with gravity (issue #9); for DMT it equals the W-free equation at Bo + 1.
+    /// of a 3-D run with gravity; for DMT it equals the W-free equation at Bo + 1.
     pub fn with_external_force(mut self, force: f64) -> Self {
         self.external = force;
         self

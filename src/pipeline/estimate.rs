@@ -1,6 +1,6 @@
 //! Memory and work of every planned stage, estimated from the scene alone, before any work:
 //! `check` and `plan` print them, and a scenario whose estimate exceeds the machine's memory
-//! is refused with the estimate and the input that drives it (issue #8).
+//! is refused with the estimate and the input that drives it.
 //!
 //! Memory counts what each stage holds at its peak: the arrays sized by the inputs (fines,
 //! bins, snapshots, bed spheres, neighbour-grid cells, trajectory rows, overlaps, speeds) at

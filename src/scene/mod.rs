@@ -233,7 +233,7 @@ pub enum BedSpec {
     },
 }
 
-/// Time integration of the fines (docs/physics.md §7, issue #9).
+/// Time integration of the fines (docs/physics.md §7).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub enum Integrator {
     /// §7.2, the paper's scheme: velocity Verlet with the synchronized frame, fixed Δt.
@@ -340,7 +340,7 @@ pub enum Measure {
     /// Snapshots of all fines at the given times, s; `export`: particle files written with
     /// them.
     Positions { at: Vec<f64>, export: Vec<Export> },
-    /// The per-fine energy account (issue #9): worst imbalance and excess, m_f g d_l.
+    /// The per-fine energy account (kinetic + potential + dissipated work against the release energy): worst imbalance and excess, m_f g d_l.
     Energy,
     /// Residence time below z0 per fine, until trapped, exited or `until` (docs/physics.md
     /// §11.7).

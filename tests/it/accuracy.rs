@@ -1,4 +1,4 @@
-//! Accuracy under control (issue #9): the pair kernel against the gravity-consistent 1-D
+//! Accuracy under control: the pair kernel against the gravity-consistent 1-D
 //! normal-collision reference (the fine's weight pressing it into the contact; for DMT the
 //! 1-D equation at Bo + 1, solved by adaptive Dormand–Prince at rtol 1e-10), the adaptive
 //! integrator's targets, its guards and hard cases.

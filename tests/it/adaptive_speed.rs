@@ -1,4 +1,4 @@
-//! Speed-ups of the integrators that must not change a trajectory (issue #9): the energy
+//! Speed-ups of the integrators that must not change a trajectory: the energy
 //! account's accumulator (`FineState::nonconservative_work`) is compiled out of runs whose
 //! observers do not read it and leaves every fine where it was. (The adaptive scheme's
 //! reused trial buffer and event-search shortcut were checked byte for byte against the

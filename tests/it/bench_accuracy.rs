@@ -120,7 +120,7 @@ fn synchronized_head_on_error_matches_a_direct_engine_run() {
     assert!((8.0..16.0).contains(&per_contact), "{per_contact}");
 }
 
-/// The paper's scheme is first order in Δt (issue #9): along 0.1 → 0.05 → 0.025 t_c the
+/// The paper's scheme is first order in Δt: along 0.1 → 0.05 → 0.025 t_c the
 /// head-on errors at low restitution and with cohesion, and the sticking threshold, halve
 /// with Δt. Measured orders 0.99–1.20; [0.8, 1.35] accepts first order and rejects second
 /// (2) and zeroth (0). The elastic drift (≈ 2.5 in the issue) and e_n = 0.8 (two error

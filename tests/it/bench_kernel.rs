@@ -1,4 +1,4 @@
-//! The bench's kernel probes (issue #5): e_eff of head-on impacts against the 1-D
+//! The bench's kernel probes: e_eff of head-on impacts against the 1-D
 //! normal-collision reference, and the energy drift of an elastic bounce.
 
 use percolate::bench::default_scene;

@@ -1,5 +1,5 @@
 //! Hard cases of issue #9 through the real percolation engine, watched by engine hooks
-//! (issue #11): each against an analytic result (a static equilibrium, energy
+//!: each against an analytic result (a static equilibrium, energy
 //! conservation, a sticking threshold far above the impact speed) with its tolerance
 //! justified where it is asserted.
 
@@ -727,7 +727,7 @@ fn energy_account_cost() {
     }
 }
 
-/// The worst |E − W_nc − E_release| over all fines of `s`, in m_f g d_l (issue #9).
+/// The worst |E − W_nc − E_release| over all fines of `s`, in m_f g d_l.
 fn worst_imbalance(s: &Scene) -> f64 {
     let bed = crate::engine_support::bed_of(s);
     let run = run_percolation(
@@ -1167,7 +1167,7 @@ fn assert_published_finite(out: &Path) -> usize {
     checked
 }
 
-/// No NaN or infinity in any published table over the hard cases (issue #9), through the
+/// No NaN or infinity in any published table over the hard cases, through the
 /// real pipeline (`percolate run`, every percolation measurement): no cohesion with
 /// elastic contacts (nothing traps: λ undefined), Bo 1000, e_n 0.01 and 0.05, E = 1 GPa
 /// and the study's softest 1 MPa; and the pair experiment on a grazing impact (offset

@@ -1,4 +1,4 @@
-//! Input that used to crash, hang or pass `check` and then fail `run` (issue #8, "Input that
+//! Input that used to crash, hang or pass `check` and then fail `run` ("Input that
 //! crashes or hangs instead of a diagnostic"): each case runs the way a user meets it (the
 //! binary on a real file, or the library's `load_source` on the caller's thread), and must
 //! end in a located diagnostic (exit 2) or success, before any work.

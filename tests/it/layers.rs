@@ -1,4 +1,4 @@
-//! The module graph keeps the pipeline's layering (issue #11): reads every `src/**/*.rs`,
+//! The module graph keeps the pipeline's layering: reads every `src/**/*.rs`,
 //! extracts its `crate::…`, `super::…` and `self::…` paths (use trees included, comments
 //! and strings left out), and checks
 //!

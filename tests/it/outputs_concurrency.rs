@@ -1,4 +1,4 @@
-//! Output folders and concurrent runs (issue #8), with real processes: two runs into one
+//! Output folders and concurrent runs, with real processes: two runs into one
 //! folder, two scenarios with one name, a write that fails part way, runs killed part way,
 //! four runs on one cache, a cache path that is a file, the folder lock, `cache ls`/`gc`.
 //!

@@ -1,4 +1,4 @@
-//! The study reproduced as a whole (issue #10): `percolate run scenarios/paper/` at a small
+//! The study reproduced as a whole: `percolate run scenarios/paper/` at a small
 //! `--scale`, through the real binary, must write every figure of docs/physics.md §15, the
 //! supplementary figures and every row of the agreement table; `plan` of the folder must
 //! show the shared points as one key; editing one scenario and rerunning must compute only

@@ -1,4 +1,4 @@
-//! What must come out of the percolation experiment (issue #4), on a small bed: the trends of
+//! What must come out of the percolation experiment, on a small bed: the trends of
 //! d_l/λ with Bo and μ, nearly free passage without cohesion at low friction, and the v_hor
 //! PDF peak near v_g/3. Differences are required to exceed 3 combined standard errors, so
 //! a statistical fluke fails with probability ~1e-3 while a wrong trend fails for sure.
@@ -54,7 +54,7 @@ fn inverse_trapping_length_follows_bond_number_and_friction() {
         t.floats("free").unwrap(),
     );
     let count = trapped[0] + exited[0] + free[0];
-    // Bo = 0, μ = 0.01: nearly every fine passes (issue #4: trapped share below 5 %).
+    // Bo = 0, μ = 0.01: nearly every fine passes (trapped share below 5 %).
     assert!(
         trapped[0] / count < 0.05,
         "Bo = 0 trapped share {}",

@@ -55,7 +55,7 @@ fn csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
 
 #[test]
 fn restitution_matches_reference_table() {
-    // Tolerance 1e-4 (issue #2); the reference is good to 2e-11 and our rtol is 1e-10.
+    // Tolerance 1e-4; the reference is good to 2e-11 and our rtol is 1e-10.
     let (header, rows) = csv("e_eff_vs_v0_en0.8_E1e7.csv");
     let mut worst = 0.0f64;
     for (col, name) in header.iter().enumerate().skip(2) {
@@ -87,7 +87,7 @@ fn check_v_cr_table(file: &str, scene_of: impl Fn(&str, f64) -> Scene) {
         }
     }
     println!("{file}: max relative Δv_cr = {worst:.3e}");
-    // 0.5 % (issue #2); bisection stops at a relative bracket of 1e-4.
+    // 0.5 %; bisection stops at a relative bracket of 1e-4.
     assert!(worst <= 5e-3, "relative Δv_cr = {worst}");
 }
 

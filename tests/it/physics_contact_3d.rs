@@ -191,7 +191,7 @@ impl ContactVisitor for Bounces {
 
 #[test]
 fn elastic_bounces_conserve_energy() {
-    // Bo = 0, e_n = 1, μ = 0: drift ≤ 1e-4 of the drop energy over 20 bounces (issue #3).
+    // Bo = 0, e_n = 1, μ = 0: drift ≤ 1e-4 of the drop energy over 20 bounces.
     // Free flight under constant gravity is exact for velocity Verlet; each contact leaves an
     // energy error of random sign that scales as (Δt/t_c)^{5/2} (the force switches on inside
     // a step with F ∝ δ^{3/2}). Measured: drift 2.7e-3 (t_c/10), 2.3e-3 (t_c/20), 1.5e-4
@@ -296,7 +296,7 @@ fn static_friction_holds_iff_coulomb_allows() {
 #[test]
 fn critical_friction_matches_theory() {
     // §11.5: μ_c(Bo) = 1/√(4Bo² − 1) at θ_max = arccos(−1/(2Bo)); bisect the simulated
-    // threshold (1e5 steps each) to 0.3 % and require 2 % agreement (issue #3).
+    // threshold (1e5 steps each) to 0.3 % and require 2 % agreement.
     for bond in [2.0, 4.0] {
         let mu_c = 1.0 / (4.0 * bond * bond - 1.0f64).sqrt();
         let theta = (-1.0 / (2.0 * bond)).acos();

@@ -1,4 +1,4 @@
-//! The pipeline's cache: what reruns when what changes (issue #2), corrupt entries,
+//! The pipeline's cache: what reruns when what changes, corrupt entries,
 //! `run.json`, and reproducible tables.
 
 use std::path::{Path, PathBuf};

@@ -6,7 +6,7 @@
 //! missing table) fails here, on real tables, not on synthetic ones.
 //!
 //! `PERCOLATE_PNG_DIR=/work/png cargo test --release report_figures` also writes the PNGs to
-//! `$PERCOLATE_PNG_DIR/<scenario>/<figure>.png`, to be looked at by eye (issue #12).
+//! `$PERCOLATE_PNG_DIR/<scenario>/<figure>.png`, to be looked at by eye.
 //!
 //! The paper-size scenarios (10 000 fines in a 16 × 16 × 32 d_l bed, up to 63 points) run in
 //! a reduced copy made by text substitution of the reference file: 300 fines, a 6 × 6 × 12

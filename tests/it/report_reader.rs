@@ -1,6 +1,6 @@
 //! The report as a researcher reads it, produced the way a user produces it: the real
 //! binary on small scenario files, `--set` overrides and `--threads`, then `report.md` and
-//! the figures checked against the tables the same run wrote (issue #12).
+//! the figures checked against the tables the same run wrote.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,4 +1,4 @@
-//! Why a percolation run stops, with the cause named (issue #9): a fine released inside a
+//! Why a percolation run stops, with the cause named: a fine released inside a
 //! sphere (before any step), a time step too large for the stiffness, or a material so soft
 //! that the physical overlap passes the blow-up bound.
 

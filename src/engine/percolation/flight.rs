@@ -1,4 +1,4 @@
-//! Exact free flight (issue #5): how far a contact-free fine may jump on its parabola, and
+//! Exact free flight: how far a contact-free fine may jump on its parabola, and
 //! where the parabola crosses the bed bottom.
 
 use glam::DVec3;

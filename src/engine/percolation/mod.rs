@@ -6,7 +6,7 @@
 //! its randomness drawn from the scene seed and its index only, so results do not depend on
 //! the thread count. Time is `step index × Δt` on one global step grid.
 //!
-//! Speed (issue #5):
+//! Speed:
 //! - Candidate spheres come from the precomputed [`BedGrid`]; the bed is never integrated.
 //! - **Exact free flight**: a fine without contact jumps over the longest whole number of
 //!   steps `k` during which it provably cannot touch a sphere: its displacement over
@@ -14,7 +14,7 @@
 //!   `x += v τ + ½ g τ²`, `v += g τ` equals `k` velocity-Verlet steps in exact arithmetic
 //!   (constant force). Samples and exits inside a jump are evaluated on the parabola.
 //! - **Retirement**: trapped (§14.5) and exited fines cost nothing afterwards.
-//! - Measurements observe the run through [`Hooks`](super::hooks::Hooks) (issue #11): the
+//! - Measurements observe the run through [`Hooks`](super::hooks::Hooks): the
 //!   engine records only each fine's outcome; a scene without a measurement pays nothing.
 //!
 //! Files: [`simulate`] (one fine's loop), [`flight`] (free-flight jumps), [`release`]
@@ -112,7 +112,7 @@ pub struct EngineStats {
     /// Steps of the run per fine, `⌈until/Δt⌉`.
     pub steps_per_fine: u64,
     /// Largest fine–sphere overlap met at any step of any fine, m (0 without contact;
-    /// issue #9: the paper bounds it by 1 % of d_f).
+    /// the paper bounds it by 1 % of d_f).
     pub max_overlap: f64,
     /// Wall-clock time of the run, s (not part of determinism).
     pub wall_seconds: f64,

@@ -127,7 +127,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
 
         let v_before = fine.velocity;
         let events = if let Integrator::Adaptive { tolerance } = p.integrator {
-            // Adaptive sub-steps (issue #9): candidates re-queried as the fine moves.
+            // Adaptive sub-steps: candidates re-queried as the fine moves.
             let query =
                 |at: DVec3, visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(at, &mut *visit);
             // The energy account's accumulator only when an observer reads it.

@@ -38,7 +38,7 @@ pub struct ContactOutput {
     /// Scalar normal force F_n (elastic + cohesive + damping), positive = repulsive.
     pub normal_force: f64,
     /// Normal dashpot η_n of this step, N s/m: the force holds `−η_n v_n n`, which the
-    /// adaptive integrator treats implicitly in v_n (issue #9).
+    /// adaptive integrator treats implicitly in v_n.
     pub normal_damping: f64,
 }
 
