@@ -11,20 +11,11 @@ use crate::physics_support::*;
 use percolate::bench::kernel::{HEAD_ON_PHASES, HeadOnProbe, head_on_reference};
 use percolate::scene::*;
 
-fn contact(normal: NormalSpec, e_n: f64) -> ContactSpec {
-    ContactSpec {
-        normal,
-        damping: (e_n < 1.0).then_some(DampingSpec::Restitution { restitution: e_n }),
-        tangential: None,
-        rolling: None,
-        twisting: None,
-    }
-}
-
-fn pair_scene(young: f64, normal: NormalSpec, e_n: f64) -> Scene {
+/// A head-on pair scene with the normal law and its dashpot only (e_n = 1: undamped).
+fn head_on_scene(young: f64, normal: NormalSpec, e_n: f64) -> Scene {
     scene(
         young,
-        contact(normal, e_n),
+        normal_only(normal, (e_n < 1.0).then_some(e_n)),
         Experiment::Pair {
             drop: 0.0,
             offset: 0.0,
@@ -33,12 +24,6 @@ fn pair_scene(young: f64, normal: NormalSpec, e_n: f64) -> Scene {
             integrator: Integrator::default(),
         },
     )
-}
-
-fn jkr(bond: f64) -> NormalSpec {
-    NormalSpec::Jkr {
-        surface_energy: surface_energy(bond),
-    }
 }
 
 const ADAPTIVE: Integrator = Integrator::Adaptive {
@@ -54,7 +39,7 @@ fn laws() -> Vec<(String, Scene)> {
             for (name, normal) in [("dmt", dmt(bo)), ("jkr", jkr(bo))] {
                 for e_n in [0.05, 0.2, 0.4, 0.8] {
                     let label = format!("E {young:e} {name} Bo {bo} e_n {e_n}");
-                    out.push((label, pair_scene(young, normal.clone(), e_n)));
+                    out.push((label, head_on_scene(young, normal.clone(), e_n)));
                 }
             }
         }
@@ -64,7 +49,7 @@ fn laws() -> Vec<(String, Scene)> {
         ("off-grid DMT Bo 2 e_n 0.95 E 1e7", 1e7, dmt(2.0), 0.95),
         ("off-grid DMT Bo 2 e_n 0.2 E 5e10", 5e10, dmt(2.0), 0.2),
     ] {
-        out.push((label.to_string(), pair_scene(young, normal, e_n)));
+        out.push((label.to_string(), head_on_scene(young, normal, e_n)));
     }
     out
 }
