@@ -163,6 +163,8 @@ struct HashedCells {
     width: [f64; 3],
     z0: f64,
     box_xy: [f64; 2],
+    /// Smallest diameter of the class (at least half its largest, which is the cell width).
+    d_lo: f64,
     /// Cell → range of `items`.
     cells: HashMap<[i64; 3], (u32, u32)>,
     /// Sphere indices sorted by cell.
@@ -170,7 +172,7 @@ struct HashedCells {
 }
 
 impl HashedCells {
-    fn new(centres: &[DVec3], members: Vec<u32>, box_xy: [f64; 2], cutoff: f64) -> Self {
+    fn new(centres: &[DVec3], members: Vec<u32>, box_xy: [f64; 2], cutoff: f64, d_lo: f64) -> Self {
         let (zmin, zmax) = members
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &i| {
@@ -188,6 +190,7 @@ impl HashedCells {
             ],
             z0: zmin,
             box_xy,
+            d_lo,
             cells: HashMap::new(),
             items: Vec::with_capacity(members.len()),
         };
@@ -216,6 +219,16 @@ impl HashedCells {
         ]
     }
 
+    /// Most spheres of this class one cell can hold with no pair overlapping by more than
+    /// `tolerance` (relative to the pair's mean diameter). Such centres are at least
+    /// `s = d_lo (1 − tolerance)` apart, so balls of radius s/2 around them are disjoint and
+    /// lie in the cell grown by s/2 on every side: `N π s³/6 ≤ Π (w_k + s)`.
+    fn packing_bound(&self, tolerance: f64) -> usize {
+        let s = self.d_lo * (1.0 - tolerance);
+        let room: f64 = self.width.iter().map(|w| w + s).product();
+        (room / (std::f64::consts::PI / 6.0 * s.powi(3))).floor() as usize
+    }
+
     /// Calls `f(members, shift)` for the cells around `key`, with the image shift of each.
     fn around(&self, key: [i64; 3], mut f: impl FnMut(&[u32], DVec3)) {
         for dz in -1i64..=1 {
@@ -234,34 +247,59 @@ impl HashedCells {
 
 impl SizeBinnedCells {
     /// Bins `centres` (x, y in `[0, L)`) with their `diameters` (finite, positive, at most
-    /// the box width).
-    pub fn new(centres: &[DVec3], diameters: &[f64], box_xy: [f64; 2]) -> Self {
+    /// the box width) for pairs within `reach × (d_i + d_j)/2` (`reach ≥ 1`, and `reach ×
+    /// d_max` at most the box width).
+    pub fn new(centres: &[DVec3], diameters: &[f64], box_xy: [f64; 2], reach: f64) -> Self {
         let d_min = diameters.iter().copied().fold(f64::INFINITY, f64::min);
         let class = |d: f64| (d / d_min).log2().floor().clamp(0.0, 2047.0) as usize;
-        let mut members: Vec<(usize, Vec<u32>, f64)> = Vec::new();
+        let mut members: Vec<(usize, Vec<u32>, f64, f64)> = Vec::new();
         let mut class_of = vec![0; diameters.len()];
         let mut order: Vec<usize> = diameters.iter().map(|&d| class(d)).collect();
         order.sort_unstable();
         order.dedup();
         for &k in &order {
-            members.push((k, Vec::new(), 0.0));
+            members.push((k, Vec::new(), 0.0, f64::INFINITY));
         }
         for (i, &d) in diameters.iter().enumerate() {
             let c = order.binary_search(&class(d)).unwrap_or(0);
             class_of[i] = c;
             members[c].1.push(i as u32);
             members[c].2 = members[c].2.max(d);
+            members[c].3 = members[c].3.min(d);
         }
         let classes = members
             .into_iter()
-            .map(|(_, m, d_max)| HashedCells::new(centres, m, box_xy, d_max))
+            .map(|(_, m, d_max, d_lo)| HashedCells::new(centres, m, box_xy, reach * d_max, d_lo))
             .collect();
         SizeBinnedCells { classes, class_of }
     }
 
+    /// A cell holding more spheres than its [packing bound](HashedCells::packing_bound) at
+    /// `tolerance`, as (its sphere indices, ascending, and the bound): any `bound + 1` of them
+    /// hold a pair overlapping by more than `tolerance`. Of all such cells, the one whose
+    /// lowest index is lowest. A pair search over a crowded cell is quadratic in its
+    /// population (a file of many identical rows), so checks ask this first.
+    pub fn crowded_cell(&self, tolerance: f64) -> Option<(Vec<u32>, usize)> {
+        let mut best: Option<(Vec<u32>, usize)> = None;
+        for grid in &self.classes {
+            let bound = grid.packing_bound(tolerance);
+            for &(a, b) in grid.cells.values() {
+                if (b - a) as usize <= bound {
+                    continue;
+                }
+                let mut members = grid.items[a as usize..b as usize].to_vec();
+                members.sort_unstable();
+                if best.as_ref().is_none_or(|(m, _)| members[0] < m[0]) {
+                    best = Some((members, bound));
+                }
+            }
+        }
+        best
+    }
+
     /// Calls `f(i, j, shift)` once for every unordered pair `i < j` and every periodic image
-    /// of `j`, at `centres[j] + shift`, that may lie within `(d_i + d_j)/2` of `centres[i]`
-    /// (the caller tests the distance).
+    /// of `j`, at `centres[j] + shift`, that may lie within `reach × (d_i + d_j)/2` of
+    /// `centres[i]` (the caller tests the distance).
     pub fn for_each_pair(&self, centres: &[DVec3], mut f: impl FnMut(usize, usize, DVec3)) {
         for (i, c) in centres.iter().enumerate() {
             let own = self.class_of[i];

@@ -81,6 +81,17 @@ pub fn for_each_pair_within(
     });
 }
 
+/// Calls `f(i, j, r)` for every pair `i < j` (with every periodic image of `j`) whose gap is
+/// below `gap` of its mean diameter, `r < (1 + gap)(d_i + d_j)/2`: time O(N) for any mix of
+/// diameters, as the size-binned search is (the bed's contact statistics).
+pub fn for_each_near_contact(bed: &Bed, gap: f64, f: impl FnMut(usize, usize, f64)) {
+    if bed.is_empty() {
+        return;
+    }
+    let reach = 1.0 + gap;
+    for_each_pair_touching(bed, &contact_cells(bed, reach), reach, f);
+}
+
 /// Overlap of one pair in units of its mean diameter: `(R_i + R_j − r) / ((d_i + d_j)/2)`.
 #[inline]
 pub fn relative_overlap(d_i: f64, d_j: f64, r: f64) -> f64 {
@@ -88,18 +99,34 @@ pub fn relative_overlap(d_i: f64, d_j: f64, r: f64) -> f64 {
     (d_pair - r) / d_pair
 }
 
-/// Calls `f(i, j, r)` for every pair `i < j` (with every periodic image of `j`) of the bed
-/// whose spheres touch or overlap, `r < (d_i + d_j)/2`: the size-binned search, O(N) in
-/// memory for any mix of diameters.
-fn for_each_contact(bed: &Bed, mut f: impl FnMut(usize, usize, f64)) {
-    let cells = SizeBinnedCells::new(
+/// The size-binned cell index of the bed's spheres, for pairs within `reach × (d_i + d_j)/2`.
+fn contact_cells(bed: &Bed, reach: f64) -> SizeBinnedCells {
+    SizeBinnedCells::new(
         &bed.centres,
         &bed.diameters,
         [bed.box_size[0], bed.box_size[1]],
-    );
+        reach,
+    )
+}
+
+/// Calls `f(i, j, r)` for every pair `i < j` (with every periodic image of `j`) of the bed
+/// whose spheres touch or overlap, `r < (d_i + d_j)/2`: the size-binned search, O(N) in
+/// memory for any mix of diameters.
+fn for_each_contact(bed: &Bed, cells: &SizeBinnedCells, f: impl FnMut(usize, usize, f64)) {
+    for_each_pair_touching(bed, cells, 1.0, f)
+}
+
+/// Calls `f(i, j, r)` for every pair `i < j` (with every periodic image of `j`) with
+/// `r < reach × (d_i + d_j)/2`, from `cells` built for that `reach`.
+fn for_each_pair_touching(
+    bed: &Bed,
+    cells: &SizeBinnedCells,
+    reach: f64,
+    mut f: impl FnMut(usize, usize, f64),
+) {
     let (c, d) = (&bed.centres, &bed.diameters);
     cells.for_each_pair(c, |i, j, shift| {
-        let reach = 0.5 * (d[i] + d[j]);
+        let reach = reach * 0.5 * (d[i] + d[j]);
         let r2 = (c[i] - c[j] - shift).length_squared();
         if r2 < reach * reach {
             f(i, j, r2.sqrt());
@@ -114,7 +141,7 @@ pub fn max_overlap(bed: &Bed) -> (f64, Option<(usize, usize)>) {
     if bed.is_empty() {
         return worst;
     }
-    for_each_contact(bed, |i, j, r| {
+    for_each_contact(bed, &contact_cells(bed, 1.0), |i, j, r| {
         let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
         if ov > worst.0 || (ov == worst.0 && worst.1.is_some_and(|w| (i, j) < w)) {
             worst = (ov, Some((i, j)));
@@ -130,7 +157,7 @@ pub fn overlapping_pairs(bed: &Bed, tolerance: f64) -> Vec<(usize, usize, f64)> 
     if bed.is_empty() {
         return pairs;
     }
-    for_each_contact(bed, |i, j, r| {
+    for_each_contact(bed, &contact_cells(bed, 1.0), |i, j, r| {
         let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
         if ov > tolerance {
             pairs.push((i, j, ov));
@@ -140,16 +167,51 @@ pub fn overlapping_pairs(bed: &Bed, tolerance: f64) -> Vec<(usize, usize, f64)> 
     pairs
 }
 
+/// How many pairs overlap besides the one named.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MoreOverlaps {
+    /// Exactly this many.
+    Counted(usize),
+    /// Not counted: `spheres` centres share one cell where at most `fit` fit without
+    /// overlapping, so at least `spheres − fit` more pairs overlap.
+    Crowded { spheres: usize, fit: usize },
+}
+
 /// The first pair (in file order) overlapping by more than `tolerance`, with its overlap, and
-/// how many pairs do: in constant memory, since a file of many identical rows overlaps in
-/// about N² / 2 pairs, which [`overlapping_pairs`] would hold all at once.
-pub fn first_overlapping_pair(bed: &Bed, tolerance: f64) -> Option<((usize, usize, f64), usize)> {
-    let mut first: Option<(usize, usize, f64)> = None;
-    let mut count = 0usize;
+/// how many more pairs do: in constant memory, since a file of many identical rows overlaps
+/// in about N² / 2 pairs, which [`overlapping_pairs`] would hold all at once. In time linear
+/// in N as well: a cell holding more spheres than fit in it without overlapping (its packing
+/// bound B) is found first, and its overlapping pair among its B + 1 first rows is named
+/// (the first in file order among those) instead of searching N² / 2 pairs.
+pub fn first_overlapping_pair(
+    bed: &Bed,
+    tolerance: f64,
+) -> Option<((usize, usize, f64), MoreOverlaps)> {
     if bed.is_empty() {
         return None;
     }
-    for_each_contact(bed, |i, j, r| {
+    let cells = contact_cells(bed, 1.0);
+    if let Some((members, fit)) = cells.crowded_cell(tolerance) {
+        let rows = &members[..(fit + 1).min(members.len())];
+        for (k, &i) in rows.iter().enumerate() {
+            for &j in &rows[k + 1..] {
+                let (i, j) = (i as usize, j as usize);
+                let r = (bed.centres[i] - bed.centres[j]).length();
+                let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+                if ov > tolerance {
+                    let more = MoreOverlaps::Crowded {
+                        spheres: members.len(),
+                        fit,
+                    };
+                    return Some(((i, j, ov), more));
+                }
+            }
+        }
+        unreachable!("a cell past its packing bound holds an overlapping pair");
+    }
+    let mut first: Option<(usize, usize, f64)> = None;
+    let mut count = 0usize;
+    for_each_contact(bed, &cells, |i, j, r| {
         let ov = relative_overlap(bed.diameters[i], bed.diameters[j], r);
         if ov > tolerance {
             count += 1;
@@ -158,5 +220,5 @@ pub fn first_overlapping_pair(bed: &Bed, tolerance: f64) -> Option<((usize, usiz
             }
         }
     });
-    first.map(|f| (f, count))
+    first.map(|f| (f, MoreOverlaps::Counted(count - 1)))
 }

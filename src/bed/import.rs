@@ -164,7 +164,7 @@ fn column_positions(
         if let (Some(first), Some(second)) = (positions[k], found.next()) {
             return Err(BedError::DuplicateColumn {
                 path: path.to_path_buf(),
-                name: want.to_string(),
+                name: want,
                 first: names[first].clone(),
                 second: names[second].clone(),
                 line: header.map(|h| h.0),
@@ -423,7 +423,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
             d_b: bed.diameters[j],
             overlap,
             tolerance: OVERLAP_TOLERANCE,
-            more: count - 1,
+            more: count,
         })));
     }
     Ok(bed)

@@ -155,7 +155,7 @@ pub enum BedError {
     DuplicateColumn {
         path: PathBuf,
         /// The quantity (x, y, z or diameter).
-        name: String,
+        name: &'static str,
         first: String,
         second: String,
         line: Option<usize>,
@@ -232,7 +232,7 @@ pub struct OverlapError {
     pub overlap: f64,
     pub tolerance: f64,
     /// Further overlapping pairs not named.
-    pub more: usize,
+    pub more: checks::MoreOverlaps,
 }
 
 fn line_suffix(line: Option<usize>, column: Option<usize>) -> String {
@@ -243,10 +243,12 @@ fn line_suffix(line: Option<usize>, column: Option<usize>) -> String {
     }
 }
 
-fn more_suffix(more: usize) -> String {
-    if more == 0 {
-        String::new()
-    } else {
-        format!("; {more} more overlapping pairs")
+fn more_suffix(more: checks::MoreOverlaps) -> String {
+    match more {
+        checks::MoreOverlaps::Counted(0) => String::new(),
+        checks::MoreOverlaps::Counted(more) => format!("; {more} more overlapping pairs"),
+        checks::MoreOverlaps::Crowded { spheres, fit } => format!(
+            "; {spheres} sphere centres lie within one cell about a diameter wide, where at most {fit} fit without overlapping (repeated rows?), so many more pairs overlap"
+        ),
     }
 }

@@ -1,7 +1,7 @@
 //! Measurements of a bed for its report section (docs/physics.md §9.5).
 
 use super::Bed;
-use super::checks::{for_each_pair_within, relative_overlap};
+use super::checks::{for_each_near_contact, for_each_pair_within, relative_overlap};
 use std::f64::consts::PI;
 
 /// Pairs closer than this gap (in units of d) count as contacts (docs/physics.md §9.5).
@@ -121,14 +121,21 @@ pub fn stats(bed: &Bed) -> BedStats {
         .sum();
     let solid_fraction_interior = slab_solid / (area * (slab_hi - slab_lo));
 
-    // Pair statistics in one pass over pairs within max(4 d, d_max + gap).
-    let d_max = bed.max_diameter();
-    // The cell list needs cutoff ≤ Lx, Ly: a narrower box shortens g(r).
+    // Contacts: pairs within their own contact distance plus the gap, by the size-binned
+    // search (linear in N for any mix of sizes; a cutoff of d_max over small spheres is not).
+    let mut max_overlap: f64 = 0.0;
+    let mut contacts = 0usize;
+    let mut fabric = nalgebra::Matrix3::<f64>::zeros();
+    for_each_near_contact(bed, 2.0 * CONTACT_GAP, |i, j, r| {
+        let overlap = relative_overlap(bed.diameters[i], bed.diameters[j], r);
+        max_overlap = max_overlap.max(overlap);
+        if overlap > -CONTACT_GAP {
+            contacts += 1;
+            fabric += outer(branch(bed.centres[i], bed.centres[j], lx, ly));
+        }
+    });
+    // g(r): pairs within 4 d (the cell list needs cutoff ≤ Lx, Ly: a narrower box shortens it).
     let rdf_range = (RDF_RANGE * d).min(lx).min(ly);
-    let cutoff = rdf_range
-        .max(d_max * (1.0 + 2.0 * CONTACT_GAP))
-        .min(lx)
-        .min(ly);
     let reference: Vec<bool> = bed
         .centres
         .iter()
@@ -142,17 +149,7 @@ pub fn stats(bed: &Bed) -> BedStats {
     let is_reference = |i: usize| all_reference || reference[i];
     let bins = (rdf_range / d / RDF_BIN + 1e-9).floor() as usize;
     let mut histogram = vec![0u64; bins];
-    let mut max_overlap: f64 = 0.0;
-    let mut contacts = 0usize;
-    let mut fabric = nalgebra::Matrix3::<f64>::zeros();
-    for_each_pair_within(&bed.centres, [lx, ly], cutoff, |i, j, r| {
-        let (di, dj) = (bed.diameters[i], bed.diameters[j]);
-        let overlap = relative_overlap(di, dj, r);
-        max_overlap = max_overlap.max(overlap);
-        if overlap > -CONTACT_GAP {
-            contacts += 1;
-            fabric += outer(branch(bed.centres[i], bed.centres[j], lx, ly));
-        }
+    for_each_pair_within(&bed.centres, [lx, ly], rdf_range, |i, j, r| {
         let k = (r / d / RDF_BIN) as usize;
         if k < bins {
             histogram[k] += is_reference(i) as u64 + is_reference(j) as u64;

@@ -314,8 +314,8 @@ fn fits(scenario: &Scenario, allow_large: bool) -> Result<(Vec<PlannedStage>, Es
         }
         Ok(Some((limit, source))) => match estimate.check_fits(limit, &source) {
             Ok(()) => within_bounds(scenario, plan, estimate, allow_large),
-            Err(e) => {
-                say!("error: {}: {e}", scenario.path.display());
+            Err(refusal) => {
+                refuse(scenario, &refusal);
                 Err(2)
             }
         },
@@ -331,12 +331,22 @@ fn within_bounds(
     allow_large: bool,
 ) -> Result<(Vec<PlannedStage>, Estimate), i32> {
     match estimate.check_bounds() {
-        Err(e) if !allow_large => {
-            say!("error: {}: {e}", scenario.path.display());
+        Err(refusal) if !allow_large => {
+            refuse(scenario, &refusal);
             Err(2)
         }
         _ => Ok((plan, estimate)),
     }
+}
+
+/// Prints a refusal at the first written input that drives it (`file:line:col: error: …`).
+fn refuse(scenario: &Scenario, refusal: &pipeline::estimate::Refusal) {
+    let (line, column) = dsl::locate_key(&scenario.source, refusal.keys);
+    say!(
+        "{}:{line}:{column}: error: {}",
+        scenario.path.display(),
+        refusal.message
+    );
 }
 
 /// The scenario files of the command line: a folder stands for its `*.scn` files in

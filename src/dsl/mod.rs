@@ -253,3 +253,58 @@ fn shift(e: &mut syntax::Expr, by: usize) {
         Number(_) | Str(_) | Name(_) => {}
     }
 }
+
+/// Line and column (1-based) of the first setting, argument or measure in `source` named by
+/// `keys`, tried in order: where a refusal that depends on the whole run (its memory or work
+/// estimate) points the user to the input that drives it. Line 1, column 1 if none is
+/// written (the value is a default) or the text does not parse.
+pub fn locate_key(source: &str, keys: &[&str]) -> (usize, usize) {
+    use syntax::{ExprKind, Item};
+    let Ok(file) = parse::parse_file(source) else {
+        return (1, 1);
+    };
+    let mut found: Vec<(&str, usize)> = Vec::new();
+    fn expr<'a>(e: &'a syntax::Expr, found: &mut Vec<(&'a str, usize)>) {
+        match &e.kind {
+            ExprKind::Call { args, .. } => {
+                for a in args {
+                    if let Some(n) = &a.name {
+                        found.push((&n.name, n.span.start));
+                    }
+                    expr(&a.value, found);
+                }
+            }
+            ExprKind::List(items) | ExprKind::Tuple(items) => {
+                items.iter().for_each(|i| expr(i, found))
+            }
+            ExprKind::Neg(inner) => expr(inner, found),
+            ExprKind::Binary { lhs, rhs, .. } => {
+                expr(lhs, found);
+                expr(rhs, found);
+            }
+            _ => {}
+        }
+    }
+    fn settings<'a>(body: &'a [syntax::Setting], found: &mut Vec<(&'a str, usize)>) {
+        for s in body {
+            found.push((&s.key.name, s.key.span.start));
+        }
+        for s in body {
+            expr(&s.value, found);
+        }
+    }
+    for item in &file.items {
+        match item {
+            Item::Setting(s) => settings(std::slice::from_ref(s), &mut found),
+            Item::Block { body, .. } => settings(body, &mut found),
+            Item::Measure { name, body, .. } => {
+                found.push((&name.name, name.span.start));
+                settings(body.as_deref().unwrap_or(&[]), &mut found);
+            }
+            Item::Let { .. } | Item::Sweep { .. } => {}
+        }
+    }
+    keys.iter()
+        .find_map(|k| found.iter().find(|(name, _)| name == k))
+        .map_or((1, 1), |&(_, at)| crate::diag::line_column(source, at))
+}

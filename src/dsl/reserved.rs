@@ -1,16 +1,18 @@
 //! Names a `let` cannot take because the run would write another column of that name:
 //! every `let` becomes a column of `summary.parquet`, beside `point`, `bed` and the
 //! summary's result columns. The list is read from the table schema itself
-//! (`src/tables/schema.rs`), so a column added there is reserved without a second list.
+//! (`src/tables/schema.rs`) and from each observed measurement's own list, so a column added
+//! there is reserved without a second list.
 
 use crate::tables::schema;
 
 const SCHEMA_SOURCE: &str = include_str!("../tables/schema.rs");
 
 /// The summary table's columns that a `let` would collide with: the top-level column
-/// constants (`point`, `bed`) and every constant of `pub mod summary` except its `TABLE`.
+/// constants (`point`, `bed`), every constant of `pub mod summary` except its `TABLE`, and
+/// the summary columns of the observed measurements (each declares its own).
 pub fn summary_columns() -> Vec<&'static str> {
-    let mut out = Vec::new();
+    let mut out = crate::measure::observed_summary_columns();
     let mut depth = 0usize;
     let mut in_summary = false;
     for line in SCHEMA_SOURCE.lines() {
@@ -71,6 +73,8 @@ mod tests {
             .unwrap()
             .matches("pub const ")
             .count();
-        assert_eq!(c.len(), declared - 1 + 2);
+        let observed = crate::measure::observed_summary_columns();
+        assert!(observed.contains(&crate::measure::residence::schema::PASSED));
+        assert_eq!(c.len(), declared - 1 + 2 + observed.len());
     }
 }

@@ -43,6 +43,9 @@ pub trait Observed {
         fines: &[FineRecord],
         recorders: Vec<Self::Fine>,
     ) -> Vec<(String, Table)>;
+    /// The `summary.parquet` columns its measurement stage writes: a `let` cannot take these
+    /// names (the checker reads them from here), and a scalar not listed is an error.
+    const SUMMARY: &'static [&'static str];
     /// The measurement stage: published tables and summary scalars from the engine stage's
     /// output `run`.
     fn measure(measure: &Measure, run: &MeasureOutput) -> Result<MeasureOutput, String>;
@@ -126,9 +129,26 @@ macro_rules! observed_measurements {
             run: &MeasureOutput,
         ) -> Option<Result<MeasureOutput, String>> {
             $(if measure.keyword() == <$module::$ty as Observed>::KEYWORD {
-                return Some(<$module::$ty as Observed>::measure(measure, run));
+                let summary = <$module::$ty as Observed>::SUMMARY;
+                let out = <$module::$ty as Observed>::measure(measure, run).and_then(|out| {
+                    match out.scalars.iter().find(|(n, _)| !summary.contains(&n.as_str())) {
+                        Some((n, _)) => Err(format!(
+                            "measure {}: summary column `{n}` is not in its SUMMARY list",
+                            <$module::$ty as Observed>::KEYWORD
+                        )),
+                        None => Ok(out),
+                    }
+                });
+                return Some(out);
             })*
             None
+        }
+
+        /// The `summary.parquet` columns of every observed measurement.
+        pub fn observed_summary_columns() -> Vec<&'static str> {
+            let mut out = Vec::new();
+            $(out.extend_from_slice(<$module::$ty as Observed>::SUMMARY);)*
+            out
         }
 
         impl FineHooks for ObservedFine {

@@ -184,6 +184,8 @@ impl Observed for Residence {
         vec![(c::RAW_TABLE.into(), table)]
     }
 
+    const SUMMARY: &'static [&'static str] =
+        &[schema::PASSED, schema::EXITED_MEDIAN_TG, schema::TRAPPED_MEDIAN_TG];
     fn measure(_measure: &Measure, run: &MeasureOutput) -> Result<MeasureOutput, String> {
         use schema as c;
         let raw = run

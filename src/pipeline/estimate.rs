@@ -84,6 +84,8 @@ pub struct StageEstimate {
     pub work_unit: &'static str,
     /// The inputs that size it, e.g. `count = 1000 fines × 1 snapshot`.
     pub drivers: String,
+    /// The keys (or measures) of those inputs, the one driving it most first.
+    pub keys: &'static [&'static str],
     /// Time steps of one fine or geometry, until/dt (0 for stages without steps).
     pub steps_each: f64,
     /// Upper bound of the adaptive integrator's impact sub-steps, all fines (0 for the
@@ -179,6 +181,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
         work: 1.0,
         work_unit: "steps",
         drivers: String::new(),
+        keys: &[],
         steps_each: 0.0,
         substeps: 0.0,
     };
@@ -201,6 +204,11 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 "spheres read"
             };
             e.drivers = drivers;
+            e.keys = if generated {
+                &["box", "solid_fraction", "diameter"]
+            } else {
+                &["from", "box"]
+            };
         }
         StageKind::Percolation => {
             let Experiment::Percolation {
@@ -242,6 +250,11 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             e.work_unit = "fine steps";
             e.steps_each = steps;
             e.substeps = fines * impact_substeps(scene, until, integrator);
+            e.keys = if snapshots > 0.0 {
+                &["positions", "count", "until"]
+            } else {
+                &["count", "until", "dt"]
+            };
             e.drivers = format!(
                 "count = {count} fines{}, ≤ {steps} steps each",
                 if snapshots > 0.0 {
@@ -258,22 +271,28 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             };
             // Each measurement reads the engine's tables (a column copy per fine) and builds
             // its own.
-            let (own, drivers) = match m {
-                Measure::TrapDepth { bins, .. } => {
-                    (*bins as f64 * BIN_BYTES, format!("bins = {bins}"))
-                }
-                Measure::HorizontalVelocity { bins } => {
-                    (*bins as f64 * BIN_BYTES, format!("bins = {bins}"))
-                }
+            let (own, drivers, keys): (f64, String, &'static [&'static str]) = match m {
+                Measure::TrapDepth { bins, .. } => (
+                    *bins as f64 * BIN_BYTES,
+                    format!("bins = {bins}"),
+                    &["bins", "trap_depth"],
+                ),
+                Measure::HorizontalVelocity { bins } => (
+                    *bins as f64 * BIN_BYTES,
+                    format!("bins = {bins}"),
+                    &["bins", "horizontal_velocity"],
+                ),
                 Measure::Positions { at, .. } => {
                     let rows = fines * at.len() as f64;
                     (
                         rows * SNAPSHOT_BYTES,
                         format!("{} snapshots × {fines} fines", at.len()),
+                        &["positions", "count"],
                     )
                 }
-                _ => (0.0, format!("{fines} fines")),
+                _ => (0.0, format!("{fines} fines"), &["count"]),
             };
+            e.keys = keys;
             e.output_bytes += own;
             e.bytes = e.output_bytes + fines * 64.0 + own;
             e.work = fines.max(1.0) + own / BIN_BYTES;
@@ -304,6 +323,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 e.bytes = 2.0 * e.output_bytes;
                 e.work = 2.0 * steps;
                 e.drivers = format!("until/dt = {steps} steps, two geometries");
+                e.keys = &["until", "dt", "trajectory"];
             }
         }
         StageKind::Restitution => {
@@ -316,6 +336,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             e.work = n;
             e.work_unit = "collision solves";
             e.drivers = format!("{n} speeds");
+            e.keys = &["speeds"];
         }
         StageKind::ForceCurve => {
             let n = scene
@@ -331,6 +352,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             e.work = 2.0 * n;
             e.work_unit = "force evaluations";
             e.drivers = format!("{n} overlaps");
+            e.keys = &["force_curve", "overlaps"];
         }
         StageKind::CriticalVelocity | StageKind::SolverAccuracy => {
             e.work = 100.0;
@@ -437,10 +459,18 @@ pub fn human_count(x: f64) -> String {
     }
 }
 
+/// A run refused on its estimate: the message, and the keys of the inputs that drive it, in
+/// the order the user should look at them (the CLI points to the first one written).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refusal {
+    pub message: String,
+    pub keys: &'static [&'static str],
+}
+
 impl Estimate {
     /// Refuses a run whose peak exceeds `limit` bytes (from `source`), naming the stage and
     /// inputs that drive it and what to change.
-    pub fn check_fits(&self, limit: f64, source: &str) -> Result<(), String> {
+    pub fn check_fits(&self, limit: f64, source: &str) -> Result<(), Refusal> {
         if self.peak_bytes <= limit {
             return Ok(());
         }
@@ -459,18 +489,22 @@ impl Estimate {
                 )
             })
             .collect();
-        Err(format!(
-            "the run needs about {} of memory, more than the {} available ({source}); largest stages: {}; reduce what drives them (`count`, `bins`, the number of `positions` snapshots, the bed box or the sweep points), or set PERCOLATE_MEMORY_LIMIT (e.g. `PERCOLATE_MEMORY_LIMIT=64GB`) if more memory is in fact available",
-            human_bytes(self.peak_bytes),
-            human_bytes(limit),
-            named.join("; ")
-        ))
+        Err(Refusal {
+            keys: biggest.first().map_or(&[][..], |s| s.keys),
+            message: format!(
+                "the run needs about {} of memory, more than the {} available ({source}); largest stages: {}; reduce what drives them (`count`, `bins`, the number of `positions` snapshots, the bed box or the sweep points), or set PERCOLATE_MEMORY_LIMIT (e.g. `PERCOLATE_MEMORY_LIMIT=64GB`) if more memory is in fact available",
+                human_bytes(self.peak_bytes),
+                human_bytes(limit),
+                named.join("; ")
+            ),
+        })
     }
 
     /// Refuses a run past [`MAX_STEPS_EACH`], [`MAX_FINE_STEPS`], [`MAX_SUBSTEPS`] or
     /// [`MAX_OUTPUT_BYTES`], with the estimate, the stage and inputs that drive it, and the
     /// flag that runs it anyway.
-    pub fn check_bounds(&self) -> Result<(), String> {
+    pub fn check_bounds(&self) -> Result<(), Refusal> {
+        let refuse = |keys, message| Err(Refusal { message, keys });
         let go_ahead = format!("pass {ALLOW_LARGE_FLAG} to run it anyway");
         let at = |s: &StageEstimate| format!("`{}` of point {}: {}", s.stage, s.point, s.drivers);
         let worst = |f: fn(&StageEstimate) -> f64| {
@@ -480,12 +514,15 @@ impl Estimate {
                 .filter(|s| f(s) > 0.0)
         };
         if let Some(s) = worst(|s| s.steps_each).filter(|s| s.steps_each > MAX_STEPS_EACH) {
-            return Err(format!(
-                "`until`/`dt` is {} time steps, more than the bound of {} ({}); a `dt` this small is usually a mistyped exponent or unit: use a larger `dt` (e.g. `dt = 0.1 t_c`) or a shorter `until`, or {go_ahead}",
-                human_count(s.steps_each),
-                human_count(MAX_STEPS_EACH),
-                at(s)
-            ));
+            return refuse(
+                &["dt", "until"],
+                format!(
+                    "`until`/`dt` is {} time steps, more than the bound of {} ({}); a `dt` this small is usually a mistyped exponent or unit: use a larger `dt` (e.g. `dt = 0.1 t_c`) or a shorter `until`, or {go_ahead}",
+                    human_count(s.steps_each),
+                    human_count(MAX_STEPS_EACH),
+                    at(s)
+                ),
+            );
         }
         let fine_steps: f64 = self
             .stages
@@ -495,34 +532,43 @@ impl Estimate {
             .sum();
         if fine_steps > MAX_FINE_STEPS {
             let s = worst(|s| s.work * f64::from(s.work_unit == "fine steps")).unwrap();
-            return Err(format!(
-                "the run is about {} fine steps (≈ {:.0} core-hours at 6 ns each), more than the bound of {}; largest: {}; reduce `count`, `until`, the sweep points or raise `dt`, or {go_ahead}",
-                human_count(fine_steps),
-                fine_steps * 6e-9 / 3600.0,
-                human_count(MAX_FINE_STEPS),
-                at(s)
-            ));
+            return refuse(
+                &["count", "until", "dt"],
+                format!(
+                    "the run is about {} fine steps (≈ {:.0} core-hours at 6 ns each), more than the bound of {}; largest: {}; reduce `count`, `until`, the sweep points or raise `dt`, or {go_ahead}",
+                    human_count(fine_steps),
+                    fine_steps * 6e-9 / 3600.0,
+                    human_count(MAX_FINE_STEPS),
+                    at(s)
+                ),
+            );
         }
         let substeps: f64 = self.stages.iter().map(|s| s.substeps).sum();
         if substeps > MAX_SUBSTEPS {
             let s = worst(|s| s.substeps).unwrap();
-            return Err(format!(
-                "the adaptive integrator may take up to {} impact sub-steps, more than the bound of {}; largest: {}; the tolerance sets √(3/tolerance) sub-steps per contact: loosen `adaptive(tolerance = …)` (default 1e-4), reduce `count` or `until`, or {go_ahead}",
-                human_count(substeps),
-                human_count(MAX_SUBSTEPS),
-                at(s)
-            ));
+            return refuse(
+                &["tolerance", "integrator", "count", "until"],
+                format!(
+                    "the adaptive integrator may take up to {} impact sub-steps, more than the bound of {}; largest: {}; the tolerance sets √(3/tolerance) sub-steps per contact: loosen `adaptive(tolerance = …)` (default 1e-4), reduce `count` or `until`, or {go_ahead}",
+                    human_count(substeps),
+                    human_count(MAX_SUBSTEPS),
+                    at(s)
+                ),
+            );
         }
         let output: f64 = self.stages.iter().map(|s| s.output_bytes).sum();
         if output > MAX_OUTPUT_BYTES {
             let s = worst(|s| s.output_bytes).unwrap();
-            return Err(format!(
-                "the run would write about {} of tables, more than the bound of {}; largest: {} ({}); reduce what drives it (`bins`, `positions` snapshots, `count`, trajectory length), or {go_ahead}",
-                human_bytes(output),
-                human_bytes(MAX_OUTPUT_BYTES),
-                at(s),
-                human_bytes(s.output_bytes)
-            ));
+            return refuse(
+                s.keys,
+                format!(
+                    "the run would write about {} of tables, more than the bound of {}; largest: {} ({}); reduce what drives it (`bins`, `positions` snapshots, `count`, trajectory length), or {go_ahead}",
+                    human_bytes(output),
+                    human_bytes(MAX_OUTPUT_BYTES),
+                    at(s),
+                    human_bytes(s.output_bytes)
+                ),
+            );
         }
         Ok(())
     }

@@ -66,7 +66,9 @@ impl StageKind {
             StageKind::CriticalVelocity => 2,
             StageKind::ForceCurve => 2,
             StageKind::SolverAccuracy => 3,
-            StageKind::Bed => 2,
+            // 3: contact statistics summed in the size-binned search's order (the fabric
+            // tensor's last digits).
+            StageKind::Bed => 3,
             // 8: a contact the run did not resolve (tunnelling, a contact within one step, no
             // contact, an overlap past the Hertz bound) is an error, not a "rebound" with NaN.
             StageKind::Pair => 8,

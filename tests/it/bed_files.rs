@@ -214,7 +214,7 @@ fn a_duplicate_column_is_refused_where_it_is() {
         let error = load_text(&dir.0, "dup.csv", text.as_bytes(), [5e-3; 3]).unwrap_err();
         let message = error.to_string();
         assert!(
-            matches!(&error, BedError::DuplicateColumn { name, second: s, .. } if name == "x" && s == second),
+            matches!(&error, BedError::DuplicateColumn { name, second: s, .. } if *name == "x" && s == second),
             "{message}"
         );
         assert!(message.contains(at), "{message}");

@@ -110,7 +110,11 @@ fn overlapping_rows_are_named_also_across_the_periodic_boundary() {
     let BedError::Overlap(o) = &error else {
         panic!("{message}")
     };
-    assert_eq!((o.row_a, o.row_b, o.more), (1, 3, 1), "{message}");
+    assert_eq!(
+        (o.row_a, o.row_b, o.more),
+        (1, 3, bed::checks::MoreOverlaps::Counted(1)),
+        "{message}"
+    );
     assert!((o.overlap - 0.1).abs() < 1e-9, "{message}");
     assert!(message.contains("data rows 1 and 3"), "{message}");
     eprintln!("{message}");
@@ -201,4 +205,57 @@ fn a_missing_diameter_column_needs_the_hint() {
     let path = temp_file("nodiameter2.csv", csv.as_bytes());
     let bed = bed::load(&path, [0.1, 0.1, 0.1], Some(D)).unwrap();
     assert_eq!(bed.diameters, vec![D, D]);
+}
+
+#[test]
+fn many_identical_rows_are_refused_without_a_pair_search_over_all_of_them() {
+    // Before: 2·10⁵ identical rows put every pair in one cell, 2·10¹⁰ distance tests (the
+    // fuzz harness killed `check` after minutes). A cell past its packing bound is found
+    // first, and its overlapping pair named.
+    let rows = 200_000;
+    let mut csv = String::from("x,y,z,diameter\n");
+    for _ in 0..rows {
+        csv.push_str(&format!("0.01,0.01,0.01,{D}\n"));
+    }
+    let (error, message) = load_error("stacked.csv", &csv, [10.0 * D, 10.0 * D, 4.0 * D]);
+    let BedError::Overlap(o) = &error else {
+        panic!("{message}")
+    };
+    assert_eq!((o.row_a, o.row_b), (1, 2), "{message}");
+    let bed::checks::MoreOverlaps::Crowded { spheres, fit } = o.more else {
+        panic!("counted all pairs: {message}")
+    };
+    assert_eq!(spheres, rows, "{message}");
+    assert!(fit < 200, "{message}");
+    assert!(message.contains("repeated rows?"), "{message}");
+}
+
+#[test]
+fn the_densest_valid_packing_is_not_taken_for_a_crowded_cell() {
+    // A face-centred cubic lattice of touching spheres (φ = 0.74, denser than any random
+    // bed) passes: the packing bound is a bound, not an estimate.
+    let a = D * 2f64.sqrt(); // cube edge of the fcc cell whose nearest neighbours touch
+    let cells = 6;
+    let l = cells as f64 * a;
+    let mut csv = String::from("x,y,z,diameter\n");
+    for i in 0..cells {
+        for j in 0..cells {
+            for k in 0..cells {
+                for (u, v, w) in [
+                    (0.0, 0.0, 0.0),
+                    (0.5, 0.5, 0.0),
+                    (0.5, 0.0, 0.5),
+                    (0.0, 0.5, 0.5),
+                ] {
+                    let x = (i as f64 + u) * a;
+                    let y = (j as f64 + v) * a;
+                    let z = (k as f64 + w) * a + 0.5 * D;
+                    csv.push_str(&format!("{x},{y},{z},{}\n", D * (1.0 - 1e-9)));
+                }
+            }
+        }
+    }
+    let path = temp_file("fcc.csv", csv.as_bytes());
+    let bed = bed::load(&path, [l, l, l + D], None).unwrap();
+    assert_eq!(bed.len(), 4 * cells * cells * cells);
 }

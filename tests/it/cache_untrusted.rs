@@ -370,6 +370,8 @@ fn paused_writer(dir: &Path, cache: &str) -> Child {
             return child;
         }
     }
+    let _ = child.kill();
+    let _ = child.wait();
     panic!("the writer ended without pausing");
 }
 

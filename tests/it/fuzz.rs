@@ -27,17 +27,9 @@ use std::time::{Duration, Instant};
 /// Root causes found on main and being fixed on other branches, tolerated until they merge:
 /// (finding kind, text its signature contains). Empty it as the fixes land.
 const KNOWN: &[(&str, &str)] = &[
-    // The memory refusal is a property of the whole run: it names the file, the largest
-    // stages and the inputs that size them, not one line.
-    ("unlocated", "the run needs about"),
     // A run killed by the harness leaves its unpublished folder beside `--out`; the next
     // run into that folder deletes it (docs/cache.md, "Output folders").
     ("outside-write", ".out.new-"),
-    // Open: a bed file of many identical rows is checked in constant memory but in time
-    // quadratic in its rows (every pair shares a cell); the work bounds of `check` name the
-    // file and the inputs that size them, not a line.
-    ("check-timeout", "check killed"),
-    ("unlocated", "more than the bound"),
 ];
 
 /// Seconds the default test spends on inputs (setup and the summary come on top).

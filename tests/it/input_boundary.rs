@@ -149,6 +149,7 @@ fn derived_work_and_output_past_their_bounds_are_refused_with_the_estimate_and_a
         (
             quickstart_with(&[("dt      = 0.1 t_c", "dt      = 1e-12 t_c")]),
             "time steps, more than the bound of 1.00e10",
+            "dt ",
         ),
         // The tolerance's effect: the same count passes at the default tolerance.
         (
@@ -160,10 +161,12 @@ fn derived_work_and_output_past_their_bounds_are_refused_with_the_estimate_and_a
                 ),
             ]),
             "impact sub-steps, more than the bound of 1.00e15",
+            "tolerance",
         ),
         (
             quickstart_with(&[("count   = 1000", "count   = 4000000000")]),
             "fine steps (≈",
+            "count ",
         ),
         (
             format!(
@@ -171,12 +174,15 @@ fn derived_work_and_output_past_their_bounds_are_refused_with_the_estimate_and_a
                 quickstart_with(&[("count   = 1000", "count   = 100000")])
             ),
             "of tables, more than the bound of 4.0 GB",
+            "positions",
         ),
     ];
-    for (text, message) in &cases {
+    for (text, message, driver) in &cases {
         let (code, e) = check(&dir, text, &[]);
         assert_eq!(code, Some(2), "{message}: {e}");
-        assert!(e.starts_with("error: t.scn: "), "{e}");
+        // Located at the input that drives the estimate, as any other input error is.
+        let at = format!("t.scn:{}:", line_of(text, driver));
+        assert!(e.starts_with(&at) && e.contains(": error: "), "{at}: {e}");
         assert!(e.contains(message), "{message}: {e}");
         assert!(e.contains("pass --allow-large to run it anyway"), "{e}");
         // The flag lets it through (`check` does no work).
@@ -187,7 +193,7 @@ fn derived_work_and_output_past_their_bounds_are_refused_with_the_estimate_and_a
     let (code, e) = check(&dir, &default_tolerance, &[]);
     assert_eq!(code, Some(0), "{e}");
     // `run` refuses the same way, before any work: no cache, no report folder.
-    std::fs::write(dir.0.join("t.scn"), &cases[0].0).unwrap();
+    std::fs::write(dir.0.join("t.scn"), cases[0].0.as_str()).unwrap();
     let o = percolate(&dir.0, &["run", "t.scn", "--out", "out"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--allow-large"));
@@ -207,6 +213,8 @@ fn let_names_of_output_columns_and_functions_are_refused_at_check() {
         schema::summary::INV_LAMBDA,
         schema::summary::V_CR_VG,
         schema::summary::BED_SPHERES,
+        // A measurement's own summary column (declared in its file, not in the schema).
+        percolate::measure::residence::schema::PASSED,
     ];
     for name in columns {
         let text = quickstart_with(&[(

@@ -284,14 +284,16 @@ fn sizes_that_cannot_fit_are_refused_with_the_estimate_before_any_work() {
             "count",
             quickstart_with("count   = 1000", "count   = 1e9"),
             "count = 1000000000 fines",
+            "count",
         ),
         (
             "snapshots",
             format!("{QUICKSTART}\nmeasure positions {{ at = linspace(0 s, 500 t_g, 100000) }}\n"),
             "× 100000 snapshots",
+            "measure positions",
         ),
     ];
-    for (name, text, driver) in &cases {
+    for (name, text, driver, key) in &cases {
         let file = format!("{name}.scn");
         std::fs::write(dir.join(&file), text).unwrap();
         // Under a fixed limit, so that the test means the same on every machine.
@@ -303,8 +305,11 @@ fn sizes_that_cannot_fit_are_refused_with_the_estimate_before_any_work() {
             let o = percolate(&dir, &args, &[("PERCOLATE_MEMORY_LIMIT", "16GiB")]);
             let e = stderr(&o);
             assert_eq!(o.status.code(), Some(2), "{name} {args:?}: {e}");
+            // Located at the first written input that drives it.
+            let line = text.lines().position(|l| l.contains(key)).unwrap() + 1;
             assert!(
-                e.starts_with(&format!("error: {file}: the run needs about ")),
+                e.starts_with(&format!("{file}:{line}:"))
+                    && e.contains(": error: the run needs about "),
                 "{e}"
             );
             assert!(

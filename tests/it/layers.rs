@@ -24,10 +24,11 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("engine", &["bed", "physics", "scene"]),
     ("measure", &["bed", "engine", "physics", "scene", "tables"]),
     (
-        // `let` names that would collide with output columns are read from the schema.
+        // `let` names that would collide with output columns are read from the schema and
+        // from the measurements' own summary lists.
         "dsl",
         &[
-            "bed", "diag", "engine", "physics", "scene", "tables", "units",
+            "bed", "diag", "engine", "measure", "physics", "scene", "tables", "units",
         ],
     ),
     (
