@@ -289,17 +289,36 @@ impl fmt::Display for Diagnostics {
 
 impl std::error::Error for Diagnostics {}
 
-/// `text` for a terminal: every control character (C0, DEL, C1) shown as its Rust escape
-/// (`\n`, `\t`, `\u{1b}`), so that a file name or a scenario line cannot move the cursor,
-/// recolour the terminal or forge a line of output. Text without one is borrowed unchanged.
+/// Whether a terminal acts on `c` rather than showing it: the control characters (C0, DEL,
+/// C1) and the bidirectional formatting characters (embeddings and overrides U+202A–U+202E,
+/// isolates U+2066–U+2069, the marks U+200E, U+200F and U+061C), which reorder what
+/// follows them on the line (the "Trojan Source" trick).
+pub fn acts_on_terminal(c: char) -> bool {
+    c.is_control()
+        || ('\u{202a}'..='\u{202e}').contains(&c)
+        || ('\u{2066}'..='\u{2069}').contains(&c)
+        || matches!(c, '\u{200e}' | '\u{200f}' | '\u{061c}')
+}
+
+/// `text` for a terminal: every character a terminal acts on ([`acts_on_terminal`]) shown as
+/// its Rust escape (`\n`, `\t`, `\u{1b}`, `\u{202e}`), so that a file name or a scenario
+/// line cannot move the cursor, recolour the terminal, reorder the line or forge a line of
+/// output. Text without one is borrowed unchanged.
 pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
-    if !text.chars().any(char::is_control) {
+    if !text.chars().any(acts_on_terminal) {
         return std::borrow::Cow::Borrowed(text);
     }
     let mut out = String::with_capacity(text.len() + 8);
     for c in text.chars() {
-        if c.is_control() {
-            out.extend(c.escape_debug());
+        if acts_on_terminal(c) {
+            // `escape_debug` spells `\n` and `\t` as a reader expects; a character it would
+            // print as it is (a bidi control may count as printable) gets `\u{…}`.
+            let debug: String = c.escape_debug().collect();
+            if debug.chars().eq(std::iter::once(c)) {
+                out.extend(c.escape_unicode());
+            } else {
+                out.push_str(&debug);
+            }
         } else {
             out.push(c);
         }

@@ -68,10 +68,9 @@ pub fn read_capped(path: &Path) -> Result<Vec<u8>, BedError> {
     Ok(bytes)
 }
 
-/// The file's text: [`read_capped`], UTF-8 checked (the first bad byte located by line and
+/// The file's text from its bytes, UTF-8 checked (the first bad byte located by line and
 /// column), a leading byte-order mark dropped.
-fn read_text(path: &Path) -> Result<String, BedError> {
-    let bytes = read_capped(path)?;
+fn text_of(path: &Path, bytes: Vec<u8>) -> Result<String, BedError> {
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let before = &e.as_bytes()[..at];
@@ -100,6 +99,35 @@ fn read_text(path: &Path) -> Result<String, BedError> {
 /// `box_size` (m). `diameter_hint` is the diameter of every sphere when the file has no
 /// `diameter` column; a file's own diameters always win.
 pub fn load(path: &Path, box_size: [f64; 3], diameter_hint: Option<f64>) -> Result<Bed, BedError> {
+    load_bytes(path, read_capped(path)?, box_size, diameter_hint)
+}
+
+/// [`load`], refused unless the file's blake3 (hex) is still `content_hash`, the hash the
+/// scenario checker took for the cache key: the bytes parsed are the bytes hashed, so a
+/// file edited between `check` and the bed stage cannot be cached under the old key.
+pub fn load_expecting(
+    path: &Path,
+    box_size: [f64; 3],
+    diameter_hint: Option<f64>,
+    content_hash: &str,
+) -> Result<Bed, BedError> {
+    let bytes = read_capped(path)?;
+    let found = blake3::hash(&bytes).to_hex().to_string();
+    if found != content_hash {
+        return Err(BedError::Changed {
+            path: path.to_path_buf(),
+        });
+    }
+    load_bytes(path, bytes, box_size, diameter_hint)
+}
+
+/// [`load`] of the file's bytes.
+fn load_bytes(
+    path: &Path,
+    bytes: Vec<u8>,
+    box_size: [f64; 3],
+    diameter_hint: Option<f64>,
+) -> Result<Bed, BedError> {
     if box_size.iter().any(|l| !l.is_finite() || *l <= 0.0) {
         return Err(BedError::InvalidBox(box_size));
     }
@@ -112,9 +140,9 @@ pub fn load(path: &Path, box_size: [f64; 3], diameter_hint: Option<f64>) -> Resu
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
     let rows = if is_parquet {
-        read_parquet(path, diameter_hint)?
+        read_parquet(path, bytes, diameter_hint)?
     } else {
-        let text = read_text(path)?;
+        let text = text_of(path, bytes)?;
         parse_csv(path, &text, diameter_hint)?
     };
     from_rows(path, rows, box_size)
@@ -269,23 +297,18 @@ fn parse_csv(path: &Path, text: &str, diameter_hint: Option<f64>) -> Result<Vec<
     Ok(rows)
 }
 
-fn read_parquet(path: &Path, diameter_hint: Option<f64>) -> Result<Vec<Row>, BedError> {
+fn read_parquet(
+    path: &Path,
+    bytes: Vec<u8>,
+    diameter_hint: Option<f64>,
+) -> Result<Vec<Row>, BedError> {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let parquet_error = |message: String| BedError::Parquet {
         path: path.to_path_buf(),
         message,
     };
-    let file = std::fs::File::open(path).map_err(|source| BedError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    if let Ok(meta) = file.metadata()
-        && meta.len() > MAX_BED_FILE_BYTES
-    {
-        return Err(too_large(path, format!("{} bytes", meta.len())));
-    }
-    let builder =
-        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| parquet_error(e.to_string()))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes))
+        .map_err(|e| parquet_error(e.to_string()))?;
     // The row count is in the footer: refused before any column is decoded.
     let declared = builder.metadata().file_metadata().num_rows();
     if usize::try_from(declared).map_or(true, |n| n > MAX_BED_SPHERES) {

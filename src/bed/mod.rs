@@ -17,7 +17,7 @@ use glam::DVec3;
 use std::path::PathBuf;
 
 pub use growth::generate;
-pub use import::{load, to_csv};
+pub use import::{load, load_expecting, to_csv};
 pub use stats::{BedStats, stats};
 
 /// A static packing of spheres.
@@ -206,6 +206,11 @@ pub enum BedError {
     },
     #[error("{0}")]
     Overlap(Box<OverlapError>),
+    #[error(
+        "bed file {} changed after the scenario was checked (its content no longer has the hash the cache key was made from): run again, so that the key covers what is read",
+        .path.display()
+    )]
+    Changed { path: PathBuf },
 }
 
 /// Two spheres of a loaded bed that overlap (boxed: it is the largest error).

@@ -8,6 +8,7 @@
 
 use serde::Serialize;
 
+use crate::engine::percolation::{EngineConstants, EngineSettings};
 use crate::measure::recording::Recording;
 use crate::scene::{BedSpec, ContactSpec, Experiment, Measure, Particle, Scene};
 
@@ -43,6 +44,10 @@ pub struct BedInput {
 pub struct PercolationInput {
     pub scene: Scene,
     pub recording: Recording,
+    /// The engine's switches and constants as this build runs them (keyed, so that a change
+    /// of either recomputes the runs).
+    pub settings: EngineSettings,
+    pub constants: EngineConstants,
 }
 
 /// A percolation measurement's input: its parameters and the few scene numbers it reads.
@@ -183,6 +188,8 @@ pub fn pair(scene: &Scene) -> StageInput {
 pub fn percolation(scene: &Scene) -> StageInput {
     StageInput::Percolation(PercolationInput {
         recording: Recording::of(scene),
+        settings: EngineSettings::default(),
+        constants: EngineConstants::CURRENT,
         scene: reduced(
             scene,
             scene.contact.clone(),

@@ -234,9 +234,15 @@ impl<'a> ser::Serializer for &'a mut CanonicalHasher {
     }
     fn serialize_newtype_struct<T: Serialize + ?Sized>(
         self,
-        _name: &'static str,
+        name: &'static str,
         value: &T,
     ) -> Result<(), KeyError> {
+        // Where an input came from, not what it is (a bed file's path; its content hash is
+        // keyed beside it): one tag, so that the same bytes give the same key anywhere.
+        if name == crate::scene::NOT_KEYED {
+            self.tag(tag::UNIT);
+            return Ok(());
+        }
         value.serialize(self)
     }
     fn serialize_newtype_variant<T: Serialize + ?Sized>(

@@ -24,9 +24,11 @@ pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
             box_size,
             solid_fraction,
         } => crate::bed::generate(*box_size, *solid_fraction, input.diameter, input.seed),
-        BedSpec::File { path, box_size, .. } => {
-            crate::bed::load(path, *box_size, Some(input.diameter))
-        }
+        BedSpec::File {
+            path,
+            box_size,
+            content_hash,
+        } => crate::bed::load_expecting(path, *box_size, Some(input.diameter), content_hash),
     }
     .map_err(|e| e.to_string())?;
     let stats = crate::bed::stats(&built);
@@ -265,7 +267,7 @@ pub fn percolation(
     bed_output: &MeasureOutput,
     progress: &Progress,
 ) -> Result<MeasureOutput, String> {
-    use crate::engine::percolation::{EngineSettings, FinalState};
+    use crate::engine::percolation::FinalState;
     let (scene, recording) = (&input.scene, &input.recording);
     let bed = bed_from_output(scene, bed_output)?;
     let count = match scene.experiment {
@@ -275,13 +277,8 @@ pub fn percolation(
     let bar = progress.start_work("percolation (fines)", count as u64);
     // The engine reports the running number of finished fines.
     let report = |done: u64| bar.set_done(done);
-    let result = measure::recording::run_percolation(
-        scene,
-        &bed,
-        recording,
-        &EngineSettings::default(),
-        &report,
-    );
+    let result =
+        measure::recording::run_percolation(scene, &bed, recording, &input.settings, &report);
     progress.end_work();
     let mut run = result.map_err(|e| e.to_string())?;
     let (d_l, v_g, top) = (scene.scales.d_l, scene.scales.v_g, bed.top());

@@ -31,6 +31,19 @@ pub struct Scenario {
     pub warnings: Vec<String>,
 }
 
+/// Name of the newtype wrapper ([`serialize_not_keyed`]) that stage keys hash as a constant
+/// and every other serializer writes as its content: for where an input was found, whose
+/// content is keyed by its hash instead.
+pub const NOT_KEYED: &str = "percolate::not_keyed";
+
+/// Serializes `value` as [`NOT_KEYED`]'s content (`#[serde(serialize_with)]`).
+pub fn serialize_not_keyed<T: Serialize, S: serde::Serializer>(
+    value: &T,
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    serializer.serialize_newtype_struct(NOT_KEYED, value)
+}
+
 /// One sweep point, fully resolved, SI units.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Scene {
@@ -225,7 +238,9 @@ pub enum BedSpec {
     },
     /// `bed { from = "file"  box = [Lx, Ly, Lz] }`: an existing packing.
     File {
-        /// Absolute path (a relative `from` is resolved against the scenario's folder).
+        /// Absolute path (a relative `from` is resolved against the scenario's folder). Left
+        /// out of stage keys: the same bytes read from another folder are the same bed.
+        #[serde(serialize_with = "serialize_not_keyed")]
         path: PathBuf,
         box_size: [f64; 3],
         /// blake3 of the file's bytes (hex), so that editing the file changes the bed key.

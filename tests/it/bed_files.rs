@@ -320,3 +320,85 @@ fn the_published_bed_reads_back_unchanged() {
     let o = percolate(&["check", "reread.scn"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A bed file is keyed by its content, not by where it was found: the same bytes named from
+/// another folder (or a copy of them) give the same stage keys, so a cache serves them; an
+/// edit of the bytes gives other keys.
+#[test]
+fn a_bed_file_is_keyed_by_its_content_not_its_path() {
+    let dir = scratch("keyed");
+    let d_l = 4e-3;
+    let bed = Bed {
+        centres: vec![
+            DVec3::new(0.5 * d_l, 0.5 * d_l, 0.5 * d_l),
+            DVec3::new(2.0 * d_l, 2.0 * d_l, 0.5 * d_l),
+        ],
+        diameters: vec![d_l, d_l],
+        box_size: [4.0 * d_l, 4.0 * d_l, 2.0 * d_l],
+    };
+    let csv = bed::to_csv(&bed);
+    for sub in ["a", "b/sub", "c"] {
+        std::fs::create_dir_all(dir.0.join(sub)).unwrap();
+    }
+    std::fs::write(dir.0.join("a/bed.csv"), &csv).unwrap();
+    std::fs::write(dir.0.join("c/bed.csv"), &csv).unwrap();
+    let quickstart = include_str!("../../scenarios/quickstart.scn");
+    let with_from = |from: &str| {
+        quickstart.replace(
+            "box            = [8, 8, 16] * d_l     # x and y are periodic, z is open\n  solid_fraction = 0.6",
+            &format!("box = [4, 4, 2] * d_l\n  from = \"{from}\""),
+        )
+    };
+    assert_ne!(with_from("x"), quickstart);
+    std::fs::write(dir.0.join("a/s.scn"), with_from("bed.csv")).unwrap();
+    std::fs::write(dir.0.join("b/sub/s.scn"), with_from("../../a/bed.csv")).unwrap();
+    std::fs::write(dir.0.join("c/s.scn"), with_from("bed.csv")).unwrap();
+    let keys = |scn: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_percolate"))
+            .args(["plan", scn, "--cache", "cache"])
+            .current_dir(&dir.0)
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // (stage, key) of every row.
+        out.lines()
+            .filter_map(|l| {
+                let w: Vec<&str> = l.split_whitespace().collect();
+                (w.len() > 3 && w[0] == "0").then(|| (w[1].to_string(), w[2].to_string()))
+            })
+            .collect::<Vec<_>>()
+    };
+    let a = keys("a/s.scn");
+    assert!(a.iter().any(|(s, _)| s == "percolation"), "{a:?}");
+    assert_eq!(keys("b/sub/s.scn"), a, "the same file from another folder");
+    assert_eq!(keys("c/s.scn"), a, "a copy of the file");
+    // Another sphere position: another bed, other keys downstream.
+    std::fs::write(
+        dir.0.join("c/bed.csv"),
+        csv.replacen("0.002,", "0.0021,", 1),
+    )
+    .unwrap();
+    let edited = keys("c/s.scn");
+    assert_ne!(edited[0], a[0], "{edited:?}");
+}
+
+#[test]
+fn a_bed_file_changed_after_its_hash_was_taken_is_refused() {
+    let dir = scratch("changed");
+    let path = dir.0.join("bed.csv");
+    std::fs::write(&path, "x,y,z,diameter\n0.002,0.002,0.002,0.004\n").unwrap();
+    let hash = blake3::hash(&std::fs::read(&path).unwrap())
+        .to_hex()
+        .to_string();
+    let box_size = [0.016, 0.016, 0.008];
+    assert!(bed::load_expecting(&path, box_size, None, &hash).is_ok());
+    std::fs::write(&path, "x,y,z,diameter\n0.003,0.002,0.002,0.004\n").unwrap();
+    let error = bed::load_expecting(&path, box_size, None, &hash).unwrap_err();
+    assert!(matches!(error, BedError::Changed { .. }), "{error}");
+    assert!(
+        error
+            .to_string()
+            .contains("changed after the scenario was checked")
+    );
+}

@@ -421,6 +421,23 @@ fn control_characters_reach_the_terminal_escaped() {
 }
 
 #[test]
+fn bidirectional_overrides_reach_the_terminal_escaped() {
+    // Before: a right-to-left override inside a name was echoed raw in the parse error and
+    // its snippet, reordering the rest of the line on screen.
+    let d = temp("bidi");
+    let source = scenario(r#""a", "b""#).replace("name = ", "\u{202e}name = ");
+    std::fs::write(d.join("s.scn"), source).unwrap();
+    let o = percolate(&d, &["check", "s.scn"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    for c in ['\u{202e}', '\u{2066}', '\u{200f}'] {
+        assert!(!err.contains(c), "{err:?}");
+    }
+    assert!(err.contains(r"\u{202e}"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
 fn diff_errors_name_the_file() {
     let d = temp("diff");
     std::fs::write(d.join("s.scn"), scenario(r#""a", "b""#)).unwrap();

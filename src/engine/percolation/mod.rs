@@ -79,6 +79,32 @@ impl Default for EngineSettings {
     }
 }
 
+/// The engine's constants that shape its tables, with their values: the percolation stage
+/// hashes them (and the [`EngineSettings`]) into its key, so that changing one recomputes
+/// the runs it moves without anyone having to remember a version bump.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EngineConstants {
+    pub blow_up_overlap_df: f64,
+    pub grid_margin_dl: f64,
+    pub rest_cap_margin: f64,
+    pub rest_radius_df: f64,
+    /// The at-rest window, in t_g (§14.5).
+    pub rest_window_tg: f64,
+}
+
+/// The at-rest window T_w, in t_g (§14.5).
+pub const REST_WINDOW_TG: f64 = 1.0;
+
+impl EngineConstants {
+    pub const CURRENT: EngineConstants = EngineConstants {
+        blow_up_overlap_df: BLOW_UP_OVERLAP_DF,
+        grid_margin_dl: GRID_MARGIN_DL,
+        rest_cap_margin: crate::engine::rest::REST_CAP_MARGIN,
+        rest_radius_df: crate::engine::rest::REST_RADIUS_DF,
+        rest_window_tg: REST_WINDOW_TG,
+    };
+}
+
 /// The outcome of one fine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FineRecord {
@@ -242,7 +268,7 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
             bottom: self.bed.bottom(),
             steps: self.steps_per_fine,
             until: self.until,
-            window_steps: (scales.t_g / self.params.dt).ceil() as u64,
+            window_steps: (REST_WINDOW_TG * scales.t_g / self.params.dt).ceil() as u64,
             rest_radius: REST_RADIUS_DF * scales.d_f,
             blow_up_overlap: BLOW_UP_OVERLAP_DF * scales.d_f,
             abort: AtomicBool::new(false),
