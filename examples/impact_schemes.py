@@ -3,7 +3,7 @@
 
     python3 examples/impact_schemes.py        (standard library only, ≈ 20 s)
 
-Issue #9 asks for e_eff within 1e-4 at the default *and* a paper-size point no slower than
+The goal is e_eff within 1e-4 at the default *and* a paper-size point no slower than
 the paper's scheme (synchronized, Δt = 0.1 t_c). On the quickstart law (DMT Bo 8, e_n 0.8,
 E 10 MPa) that scheme takes ≈ 13 steps per impact; the adaptive default spends ≈ 70
 sub-steps per impact (docs/performance.md), and the rest of its run already costs

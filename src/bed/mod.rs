@@ -101,7 +101,7 @@ pub enum BedError {
         needed: f64,
     },
     #[error(
-        "bed holds no sphere: solid_fraction {solid_fraction} of a {volume:.3e} m^3 box is less than half a sphere of diameter {diameter} m; use a larger box or solid_fraction"
+        "bed holds no sphere: solid_fraction {solid_fraction:?} of a {volume:.3e} m^3 box is less than half a sphere of diameter {diameter:?} m; use a larger box or solid_fraction"
     )]
     NoSpheres {
         solid_fraction: f64,

@@ -13,7 +13,7 @@
 //!
 //! Then how wall time grows with the number of fines and with the bed height, as ratios
 //! against a baseline measured in the same run; the three integrators side by side on the
-//! hard cases of issue #9 ([`schemes`], with the Pareto figure of [`pareto`]); and, on
+//! hard cases of the integrators ([`schemes`], with the Pareto figure of [`pareto`]); and, on
 //! request, the paper point with both schemes ([`paper_point`]). Outputs ([`report`]):
 //! `bench.parquet`, `scaling.parquet`, `schemes.parquet`/`.csv`, `report.md` and the figures.
 
@@ -45,7 +45,7 @@ pub const SIGMA_FACTOR: f64 = 2.0;
 /// Largest acceptable e_eff error (absolute) of a recommended setting: e_eff to two
 /// decimals, which is how the e_eff(v0) curves are read.
 /// Largest acceptable phase-averaged e_eff error of head-on impacts: the contact-resolution
-/// bound that issue #3 sets for the 3-D kernel at the paper's step (|Δe_eff| ≤ 2e-3).
+/// bound docs/physics.md §13 sets for the 3-D kernel at the paper's step (|Δe_eff| ≤ 2e-3).
 pub const E_EFF_TOLERANCE: f64 = 2e-3;
 
 /// The built-in benchmark scene: quickstart (Bo = 8, μ = 0.1, e_n = 0.8, E = 10 MPa,

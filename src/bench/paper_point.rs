@@ -1,4 +1,4 @@
-//! The open bias question of issue #9 (`percolate bench --percolation`): at the paper point
+//! Does the paper's scheme bias the study's numbers? (`percolate bench --percolation`): at the paper point
 //! (16×16×32 d_l bed, Bo 8, μ 0.1, e_n 0.8, 10⁴ fines, 500 t_g) does the paper's scheme
 //! (synchronized, Δt = 0.1 t_c) give another d_l/λ, trapped share or collision rate than
 //! the adaptive default? Both on the same bed and the same release positions; a
@@ -145,7 +145,7 @@ pub fn compare(scene: &Scene, bed: &Bed, progress: &dyn Fn(&str)) -> Result<Pape
 
 /// The Markdown section of the comparison.
 pub fn markdown(p: &PaperPoint, fines: usize) -> String {
-    let mut m = String::from("\n## Does the paper's scheme bias d_l/λ? (issue #9)\n\n");
+    let mut m = String::from("\n## Does the paper's scheme bias d_l/λ?\n\n");
     m.push_str(&format!(
         "The paper point ({fines} fines, same bed and release positions for both), \
          synchronized Δt = 0.1 t_c against the adaptive default. SE: d_l/λ censored MLE √n/S; \

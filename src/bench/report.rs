@@ -436,7 +436,7 @@ pub fn schemes_markdown(b: &SchemeBench) -> String {
         }
         m.push('\n');
     };
-    m.push_str("\n## The schemes side by side on the hard cases (issue #9)\n\n");
+    m.push_str("\n## The schemes side by side on the hard cases\n\n");
     m.push_str(&format!(
         "Error against the exact 1-D normal-collision solution with gravity during the contact \
          (for DMT the 1-D equation at Bo + 1), single fine on one fixed sphere, head-on drops \

@@ -1,4 +1,4 @@
-//! The three integrators side by side on the hard cases of issue #9: error against the exact
+//! The three integrators side by side on their hard cases: error against the exact
 //! 1-D solution and cost per contact, for each scheme and setting.
 //!
 //! Settings: the paper's `synchronized` (§7.2) and the `standard` velocity Verlet (§7.1) at
@@ -99,7 +99,7 @@ pub fn scheme_settings() -> Vec<SchemeSetting> {
     all
 }
 
-/// A hard case of issue #9.
+/// A hard case of the integrators.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub enum Case {
     /// Phase-averaged head-on e_eff at impact speed `v_vg` v_g, error signed.
@@ -139,7 +139,7 @@ impl Case {
     }
 }
 
-/// The cases of issue #9, in the order of the table.
+/// The hard cases, in the order of the table.
 pub fn cases() -> Vec<Case> {
     vec![
         Case::HeadOn {

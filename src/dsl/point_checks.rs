@@ -37,6 +37,15 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
             if let Err(e) = crate::bed::checks::generate_inputs(*box_size, *solid_fraction, d_l) {
                 let key = match e {
                     crate::bed::BedError::InvalidSolidFraction { .. } => "solid_fraction",
+                    // The box would hold a sphere at the densest accepted packing: the
+                    // solid fraction is what leaves it empty.
+                    crate::bed::BedError::NoSpheres {
+                        volume, diameter, ..
+                    } if crate::bed::checks::MAX_SOLID_FRACTION * volume
+                        >= std::f64::consts::PI / 6.0 * diameter.powi(3) =>
+                    {
+                        "solid_fraction"
+                    }
                     _ => "box",
                 };
                 d.error(&path, span_of(key), e.to_string());

@@ -160,9 +160,18 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
         } else {
             "fines"
         };
-        let span = exp
-            .get(key)
-            .map_or(exp.span.clone(), |s| s.value.span.clone());
+        // At the fine's diameter, the number that is usually the mistake; else where the
+        // experiment names its particles.
+        let span = prog
+            .particles
+            .iter()
+            .find(|(name, _)| *name == f.name)
+            .and_then(|(_, b)| b.get("diameter"))
+            .map(|s| s.value.span.clone())
+            .unwrap_or_else(|| {
+                exp.get(key)
+                    .map_or(exp.span.clone(), |s| s.value.span.clone())
+            });
         ev.error(
             0,
             span,
@@ -210,13 +219,30 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
         experiment: experiment?,
         measures,
     };
-    // Issue #9: a dt the fixed-step scheme cannot resolve is an error before any work.
+    // A dt the fixed-step scheme cannot resolve is an error before any work. Blamed on `dt`
+    // when it is too long for the scene's own contact time t_c, else on the normal law,
+    // whose contacts are then shorter than t_c (a strong cohesion, say).
     if let Some(message) = crate::engine::stability::time_step_error(&scene) {
-        let span = c
+        let dt_span = c
             .experiment
             .as_ref()
             .map(|(_, b)| b.get("dt").map_or(b.span.clone(), |s| s.value.span.clone()));
-        ev.error(0, span.unwrap_or(0..0), message);
+        let dt_is_long = match scene.experiment {
+            Experiment::Pair { dt, .. } | Experiment::Percolation { dt, .. } => {
+                dt > crate::engine::stability::MAX_DT_CONTACT_TIMES * scene.scales.t_c
+            }
+            Experiment::Collision { .. } => true,
+        };
+        let law_span = c
+            .contact
+            .as_ref()
+            .and_then(|b| b.get("normal"))
+            .map(|s| s.value.span.clone());
+        let span = match (dt_is_long, law_span) {
+            (false, Some(law)) => law,
+            _ => dt_span.unwrap_or(0..0),
+        };
+        ev.error(0, span, message);
         return None;
     }
     Some(scene)

@@ -440,7 +440,7 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
             .or_default()
             .push(&r.scenario.name);
     }
-    md.push_str("Schemes used (docs/physics.md §7, issue #9):\n\n");
+    md.push_str("Schemes used (docs/physics.md §7):\n\n");
     for (scheme, names) in &schemes {
         let what = match *scheme {
             "synchronized" => "the study's synchronized velocity Verlet (§7.2), fixed dt = 0.1 t_c",

@@ -404,12 +404,16 @@ fn guard_scene(bond: &str, dt: &str, integrator: &str) -> String {
 
 /// Guard: a dt above the fixed-step scheme's stable step is an error at check time, naming
 /// dt, t_c and the largest safe step (dt = 10 t_g, and Bo = 1e9 whose cohesive well is far
-/// shorter than t_c), with file, line and column; the process exits non-zero.
+/// shorter than t_c), with file, line and column: at `dt` (line 9) when it is long against
+/// t_c, at the normal law (line 7) when the law's contacts are short; exits non-zero.
 #[test]
 fn too_large_dt_for_a_fixed_step_scheme_is_a_check_error() {
     let dir = std::env::temp_dir().join(format!("percolate-accuracy-guard-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for (bond, dt) in [("8", "10 t_g"), ("1e9", "0.1 t_c")] {
+    for (bond, dt, at) in [
+        ("8", "10 t_g", "guard.scn:9:"),
+        ("1e9", "0.1 t_c", "guard.scn:7:"),
+    ] {
         let file = dir.join("guard.scn");
         std::fs::write(&file, guard_scene(bond, dt, "integrator = synchronized")).unwrap();
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_percolate"))
@@ -427,13 +431,7 @@ fn too_large_dt_for_a_fixed_step_scheme_is_a_check_error() {
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{bond} {dt}: exit 0");
-        for needle in [
-            "guard.scn:9:",
-            "dt = ",
-            "largest safe step",
-            "t_c = ",
-            "adaptive",
-        ] {
+        for needle in [at, "dt = ", "largest safe step", "t_c = ", "adaptive"] {
             assert!(
                 err.contains(needle),
                 "{bond} {dt}: `{needle}` missing in {err}"

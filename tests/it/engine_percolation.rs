@@ -238,7 +238,7 @@ fn exact_free_flight_matches_fixed_stepping_to_round_off() {
         until_tg: 2.0,
         ..Default::default()
     });
-    // The fixed-step scheme, whose steps the jump replaces (issue #9's adaptive default
+    // The fixed-step scheme, whose steps the jump replaces (the adaptive default
     // flies the exact parabola in both modes).
     set_synchronized(&mut scene);
     let bed = bed_of(&scene);
@@ -450,7 +450,7 @@ fn trapped_share(bond: f64, friction: f64) -> f64 {
 
 #[test]
 fn without_cohesion_and_nearly_without_friction_nearly_every_fine_passes() {
-    // Issue #4: Bo = 0, μ = 0.01 — trapped share below 5 % (the throats of the bed are wider
+    // Bo = 0, μ = 0.01 — trapped share below 5 % (the throats of the bed are wider
     // than d_f, §9, so only friction and rolling resistance could hold a fine).
     let s = trapped_share(0.0, 0.01);
     assert!(s < 0.05, "trapped share {s}");
@@ -478,7 +478,7 @@ fn absurd_time_step_is_a_blow_up_naming_dt() {
         dt_tc: 8.0,
         ..Default::default()
     });
-    // The fixed-step scheme (the adaptive default resolves any dt, issue #9; the checker
+    // The fixed-step scheme (the adaptive default resolves any dt; the checker
     // rejects such a dt for a fixed-step scheme, this engine-level guard remains).
     set_synchronized(&mut scene);
     let bed = bed_of(&scene);

@@ -989,8 +989,11 @@ fn estimate(stdout: &str) -> Estimate {
                 .take(2)
                 .collect::<Vec<_>>()
                 .join(" ");
+            // A fine step is a free-flight jump (≈ 6 ns) or an integrated contact step
+            // (≈ 0.5 µs): the bound is on steps, so "small" must hold if all are integrated
+            // (a frictionless cohesive fine never rests and integrates every step).
             let cap = if unit.starts_with("fine steps") {
-                2e8
+                2e7
             } else if unit.starts_with("steps") {
                 2e7
             } else if unit.starts_with("sphere relaxations") {

@@ -159,9 +159,14 @@ pub fn bed_file(
         match rng.random_range(0..9) {
             0..=2 if !rows.is_empty() => {
                 let r = rng.random_range(0..rows.len());
-                let f = rng.random_range(0..4);
+                // A row shortened by an earlier mutation has fewer fields.
+                let f = rng.random_range(0..4).min(rows[r].len().saturating_sub(1));
                 let v = BAD_FIELDS[rng.random_range(0..BAD_FIELDS.len())];
-                rows[r][f] = v.into();
+                if rows[r].is_empty() {
+                    rows[r].push(v.into());
+                } else {
+                    rows[r][f] = v.into();
+                }
                 what.push(format!("row {} field {f} = {v:?}", r + 1));
             }
             3 if !rows.is_empty() => {
@@ -195,9 +200,13 @@ pub fn bed_file(
             }
             6 if !rows.is_empty() => {
                 let r = rng.random_range(0..rows.len());
-                let f = rng.random_range(0..3);
+                let f = rng.random_range(0..3).min(rows[r].len().saturating_sub(1));
                 let v = ["-0.001", "1", "0.1", "-1e-9"][rng.random_range(0..4)];
-                rows[r][f] = v.into();
+                if rows[r].is_empty() {
+                    rows[r].push(v.into());
+                } else {
+                    rows[r][f] = v.into();
+                }
                 what.push(format!(
                     "row {} coordinate {f} = {v} (outside the box)",
                     r + 1

@@ -1,4 +1,4 @@
-//! Hard cases of issue #9 through the real percolation engine, watched by engine hooks
+//! Hard cases of the integrators through the real percolation engine, watched by engine hooks
 //!: each against an analytic result (a static equilibrium, energy
 //! conservation, a sticking threshold far above the impact speed) with its tolerance
 //! justified where it is asserted.
@@ -407,7 +407,7 @@ fn triangle_throat_under(scene: &Scene, above: DVec3) -> (Bed, f64) {
     (bed, d / 3f64.sqrt())
 }
 
-/// A fine at rest in the throat of three touching spheres (issue #9 hard case): for both
+/// A fine at rest in the throat of three touching spheres (a hard case): for both
 /// the adaptive default and the paper's synchronized scheme, and for Hertz and DMT Bo 8
 /// (frictionless, e_n = 0.5), one fine released exactly above the throat's centroid falls
 /// into it, must rest on all three spheres and stays there for 10⁶ steps (not retired).

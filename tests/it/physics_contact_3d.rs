@@ -96,7 +96,7 @@ fn collision_scene(normal: NormalSpec, e_n: f64) -> Scene {
 
 #[test]
 fn head_on_impacts_match_the_1d_solve() {
-    // Issue #3: |Δ| ≤ 2e-3 at dt = 0.1 t_c, phase-averaged, against the 1-D solve with m = m_f
+    // The 3-D kernel's bound: |Δ| ≤ 2e-3 at dt = 0.1 t_c, phase-averaged, against the 1-D solve with m = m_f
     // (§14.2), at the study's e_n = 0.8 (§13.1 quotes 1.5e-3). Speeds are ≥ 8 v_cr
     // (v_cr(Bo 8, e_n 0.8) ≈ 0.006 m/s), away from the threshold. The dashpot's half-step
     // velocity makes the error first order and growing with damping (e_n = 0.4: ~1.5e-2 at

@@ -146,7 +146,7 @@ pub trait NormalModel: Copy + std::fmt::Debug + Send + Sync + 'static {
     /// Stored (elastic + cohesive) energy of an existing contact at overlap δ, J:
     /// `U(δ) = ∫₀^δ F_ne(s) ds`, so `dU/dδ = F_ne` (the force along the separation r is
     /// `−dU/dr`, with dδ = −dr) and U(0) = 0 where a contact forms (docs/physics.md §2;
-    /// the energy account of issue #9).
+    /// the energy account of `measure energy`).
     fn potential(&self, overlap: f64) -> f64;
     /// Contact radius a(δ), m (√(r_eff δ) for Hertz and DMT, §0; the JKR root, §2.4).
     fn contact_radius(&self, overlap: f64) -> f64;
