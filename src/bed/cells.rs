@@ -225,8 +225,14 @@ impl HashedCells {
     /// lie in the cell grown by s/2 on every side: `N π s³/6 ≤ Π (w_k + s)`.
     fn packing_bound(&self, tolerance: f64) -> usize {
         let s = self.d_lo * (1.0 - tolerance);
-        let room: f64 = self.width.iter().map(|w| w + s).product();
-        (room / (std::f64::consts::PI / 6.0 * s.powi(3))).floor() as usize
+        // In units of s, so that a 1e-300 m sphere neither underflows s³ nor the room.
+        let room: f64 = self.width.iter().map(|w| w / s + 1.0).product();
+        let bound = (room / (std::f64::consts::PI / 6.0)).floor();
+        if bound >= 0.0 {
+            bound as usize // saturates at usize::MAX for an infinite room
+        } else {
+            usize::MAX // NaN: no bound known, no cell is called crowded
+        }
     }
 
     /// Calls `f(members, shift)` for the cells around `key`, with the image shift of each.

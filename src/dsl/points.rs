@@ -12,6 +12,10 @@ use super::structure::Checked;
 use super::sweep;
 use super::syntax::*;
 use super::value::{ModelValue, Value};
+
+/// Smallest non-zero Bond number (pull-off force over the fine's weight) a scene may have:
+/// below it the sticking speed (∝ Bo^{5/6}) and the contact's scales underflow in f64.
+pub const MIN_BOND: f64 = 1e-9;
 use crate::diag::Diagnostics;
 use crate::physics::params::PairConstants;
 use crate::scene::*;
@@ -219,6 +223,32 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
         experiment: experiment?,
         measures,
     };
+    // A cohesion so weak that its sticking speed underflows: no physics tells it from none.
+    {
+        use crate::physics::contact::normal::{AnyNormal, NormalModel};
+        let constants = crate::physics::params::PairConstants::new(&scene.large, &scene.fine);
+        let pull_off = AnyNormal::new(&scene.contact.normal, &constants).pull_off_force();
+        let bond = pull_off / (constants.fine_mass * scene.scales.g);
+        // (to 1e-6, so that `bond = 1e-9` itself passes whatever the mass convention's rounding)
+        if bond > 0.0 && bond < MIN_BOND * (1.0 - 1e-6) {
+            let span = c
+                .contact
+                .as_ref()
+                .and_then(|b| b.get("normal"))
+                .map_or(0..0, |s| s.value.span.clone());
+            ev.error(
+                0,
+                span,
+                format!(
+                    "the normal law's pull-off is {bond:.3e} of the fine's weight, below \
+                     {MIN_BOND:e}: cohesion this weak changes no outcome, and its sticking speed \
+                     (∝ Bo^(5/6), about 1e-10 v_g at Bo = 1e-9) underflows the contact's \
+                     scales; write 0 for none, or a Bond number of at least {MIN_BOND:e}"
+                ),
+            );
+            return None;
+        }
+    }
     // A dt the fixed-step scheme cannot resolve is an error before any work. Blamed on `dt`
     // when it is too long for the scene's own contact time t_c, else on the normal law,
     // whose contacts are then shorter than t_c (a strong cohesion, say).
@@ -233,11 +263,19 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
             }
             Experiment::Collision { .. } => true,
         };
-        let law_span = c
-            .contact
-            .as_ref()
-            .and_then(|b| b.get("normal"))
-            .map(|s| s.value.span.clone());
+        // The law where it is written: its `let` when the slot names one (`normal = law`).
+        let law_span =
+            c.contact
+                .as_ref()
+                .and_then(|b| b.get("normal"))
+                .map(|s| match &s.value.kind {
+                    ExprKind::Name(name) => prog
+                        .lets
+                        .iter()
+                        .find(|l| l.name.name == *name && l.file == 0)
+                        .map_or(s.value.span.clone(), |l| l.value.span.clone()),
+                    _ => s.value.span.clone(),
+                });
         let span = match (dt_is_long, law_span) {
             (false, Some(law)) => law,
             _ => dt_span.unwrap_or(0..0),

@@ -283,8 +283,10 @@ const YOUNG: Range = Range::closed(1e3, 1e13);
 const DIAMETER: Range = Range::closed(1e-9, 10.0);
 /// Bed box sides, up to 1 km (the bed checks bound them against the bed diameter).
 const BOX: Range = Range::above(0.0, 1e3);
-/// Impact speeds, up to 10 km/s (beyond, impacts are no longer elastic–plastic contacts).
-const SPEED: Range = Range::above(0.0, 1e4);
+/// Impact speeds, from 1 nm/s (slower, the contact's scales underflow long before any
+/// physics changes: a fine at 1 nm/s sticks at any cohesion) up to 10 km/s (beyond, impacts
+/// are no longer elastic–plastic contacts).
+const SPEED: Range = Range::closed(1e-9, 1e4);
 /// Heights and offsets of the experiments, up to 10 km.
 const DROP: Range = Range::closed(0.0, 1e4);
 const OFFSET: Range = Range::closed(-1e4, 1e4);

@@ -33,14 +33,15 @@ use glam::{DMat3, DVec3};
 
 /// Revision of the scheme's trajectories, hashed into the keys of the pair and percolation
 /// stages that use it (`pipeline::stage`): bump it whenever a change moves any adaptive
-/// trajectory. 4: the impact's fixed-step phase runs to the contact's end or to the
+/// trajectory. 5: a sticking threshold below 1e-4 v_g is calibrated as cohesionless
+/// (`calibrate`); 4: the impact's fixed-step phase runs to the contact's end or to the
 /// fine's capture (at most [`IMPACT_SPAN`]) instead of a fixed 1.5 τ; 3: one Newton iteration of the symmetric drift instead of two, and the
 /// dashpot impulse as a difference of cached potentials G(δ₁) − G(δ₀) (the same scheme to
 /// O(h³) and to round-off); 2: the symmetric (trapezoidal) dashpot drift and the impact
 /// step measured per law and impact speed ([`super::calibrate`]), ungraded for damped laws;
 /// 1: the impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme
 /// before it.
-pub const REVISION: u32 = 4;
+pub const REVISION: u32 = 5;
 
 /// Candidate spheres kept from one neighbour query (a fine among spheres 7× its size sees a
 /// handful; more is reported as overflow).

@@ -39,6 +39,9 @@ const BELOW_THRESHOLD: f64 = 0.99;
 /// Calibration speeds over v_g for a law without a threshold (none at the test grid's 0.3
 /// and 1 v_g, tests/it/accuracy.rs, so that the grid checks the table between its nodes).
 const ABOUT_V_G: [f64; 9] = [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 2.0, 5.0, 10.0];
+/// Slowest sticking threshold calibrated as one, in v_g (the slowest cohesionless node,
+/// [`ABOUT_V_G`], is 0.01 v_g).
+const MIN_THRESHOLD_VG: f64 = 1e-4;
 /// Fastest calibration speed, in v_g.
 const MAX_SPEED_VG: f64 = 10.0;
 /// Fewest sub-steps per contact time in the table.
@@ -64,7 +67,15 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
     let g = scene.scales.g;
     let reference = NormalCollision::with_mass(scene, params.fine_mass)
         .with_external_force(params.fine_mass * g);
+    // A threshold far below every speed a falling fine reaches (Bo = 1e-300, say) is no
+    // threshold for the calibration: its speeds would be ~v_cr, whose contacts last
+    // ~v^{-1/5} and would take ages to integrate. Such a law is calibrated as cohesionless.
     let v_cr = reference.critical_velocity().v_cr;
+    let v_cr = if v_cr >= MIN_THRESHOLD_VG * scene.scales.v_g {
+        v_cr
+    } else {
+        0.0
+    };
     // No faster than a fine falling through the bed ever hits a sphere (overlaps grow as
     // v^{4/5}: a soft law at 100 v_cr could push the fine through the sphere's centre).
     let fastest = MAX_SPEED_VG * scene.scales.v_g;

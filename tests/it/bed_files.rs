@@ -402,3 +402,13 @@ fn a_bed_file_changed_after_its_hash_was_taken_is_refused() {
             .contains("changed after the scenario was checked")
     );
 }
+
+/// Spheres so small that their volume underflows (1e-300 m) beside ordinary ones: the
+/// packing bound of their cell is computed in units of their diameter, not as 0/0.
+#[test]
+fn a_tiny_sphere_does_not_make_its_cell_look_crowded() {
+    let dir = scratch("tiny");
+    let text = "x,y,z,diameter\n0.001,0.001,0.001,0.00001\n0.002,0.001,0.001,1e-300\n";
+    let bed = load_text(&dir.0, "tiny.csv", text.as_bytes(), [0.0168, 0.012, 0.012]).unwrap();
+    assert_eq!(bed.len(), 2);
+}

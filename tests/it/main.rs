@@ -45,6 +45,7 @@ mod report_percolation;
 mod report_plot;
 mod report_reader;
 mod report_render;
+mod stage_versions;
 mod tables_parquet;
 mod worked_measurement;
 mod worked_model;
