@@ -253,27 +253,11 @@ fn age(now: SystemTime, then: SystemTime) -> String {
     }
 }
 
-/// `YYYY-MM-DD HH:MM UTC` (days to civil date: H. Hinnant's algorithm).
+/// `YYYY-MM-DD HH:MM UTC`: the report's date (`report::provenance::utc_text`) to the minute.
 fn utc(time: SystemTime) -> String {
-    let secs = time
-        .duration_since(SystemTime::UNIX_EPOCH)
-        .unwrap_or_default()
-        .as_secs() as i64;
-    let (days, rest) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02} {:02}:{:02} UTC",
-        rest / 3600,
-        (rest % 3600) / 60
-    )
+    let full = crate::report::provenance::utc_text(time);
+    // `YYYY-MM-DD HH:MM:SS UTC` → drop `:SS`.
+    format!("{} UTC", &full[..full.len() - " UTC".len() - 3])
 }
 
 #[cfg(test)]

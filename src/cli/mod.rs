@@ -235,7 +235,7 @@ pub fn main() -> i32 {
                 match &file {
                     Some(file) => slurm_script(file, &common, resources, out.as_deref()),
                     None => {
-                        eprintln!(
+                        say!(
                             "error: `plan --slurm` needs a scenario file on the cluster's shared file system"
                         );
                         2
@@ -371,7 +371,7 @@ fn expand(files: &[PathBuf]) -> Result<(Vec<PathBuf>, Option<PathBuf>), i32> {
         // A `.scn` that cannot be read as a file (a dangling link, a folder) is named, not
         // silently left out of the run.
         for p in scenarios.iter().filter(|p| !p.is_file()) {
-            eprintln!(
+            say!(
                 "warning: {}: not a readable file (a dangling link or a folder?); left out",
                 p.display()
             );
@@ -405,7 +405,7 @@ fn apply_scale(scenario: &mut Scenario, common: &Common) -> Result<(), i32> {
         .iter()
         .all(|p| !matches!(p.experiment, crate::scene::Experiment::Percolation { .. }))
     {
-        eprintln!(
+        say!(
             "warning: {}: --scale changes only percolation runs (their fine counts); this \
              scenario runs `{}` and is run as written",
             scenario.path.display(),
@@ -447,7 +447,7 @@ fn load(file: Option<&Path>, common: &Common) -> Result<Scenario, i32> {
     })?;
     apply_scale(&mut scenario, common)?;
     for w in &scenario.warnings {
-        eprintln!("{w}");
+        say!("{w}");
     }
     Ok(scenario)
 }
@@ -542,7 +542,7 @@ fn run(
             if let Ok(out) = Target::resolve(folder)
                 && cache.dir.starts_with(&out.dir)
             {
-                eprintln!(
+                say!(
                     "error: the cache {} is inside the output folder {}, which a run replaces \
                      as a whole; put the cache beside it (e.g. --cache cache)",
                     common.cache_dir().display(),
@@ -629,7 +629,7 @@ fn run(
                 ));
             }
             Err(e) => {
-                eprintln!(
+                say!(
                     "error: {}: writing outputs to {}: {e}",
                     scenario.path.display(),
                     out_dir.display()
@@ -652,7 +652,7 @@ fn run(
         // Output folders of scenarios no longer in the folder are left alone (they may hold
         // the user's files) but named, so that nobody mistakes them for this run's.
         for stale in stale_outputs(root, &folders) {
-            eprintln!(
+            say!(
                 "warning: {} holds the outputs of an earlier run of a scenario that is not in \
                  this run (not in its folder report); delete it if it is no longer needed",
                 stale.display()
@@ -661,7 +661,7 @@ fn run(
         match crate::paper::write_report(&run) {
             Ok(path) => progress.info(&format!("folder report: {}", path.display())),
             Err(e) => {
-                eprintln!(
+                say!(
                     "error: writing the folder report in {}: {e}",
                     root.display()
                 );
@@ -900,7 +900,7 @@ fn run_points(scenario: &Scenario, common: &Common, points: &[String], threads: 
                 .collect();
             if !unstored.is_empty() {
                 progress.end_work();
-                eprintln!(
+                say!(
                     "error: {}: point(s) {:?} computed but not stored in the cache {}: {} of \
                      {} stage(s) missing ({}); see the warnings above for the cause",
                     scenario.path.display(),
@@ -938,7 +938,7 @@ fn report_missing(scenario: &Scenario, missing: &[usize], cluster: &Cluster) {
     } else {
         "the report holds the others"
     };
-    eprintln!(
+    say!(
         "error: {}: {} of {} sweep point(s) have no results in the cache (their task failed or did not run); {published}",
         scenario.path.display(),
         missing.len(),
@@ -947,11 +947,11 @@ fn report_missing(scenario: &Scenario, missing: &[usize], cluster: &Cluster) {
     for &point in missing {
         let task = point / k;
         match &cluster.task_logs {
-            Some(pattern) => eprintln!(
+            Some(pattern) => say!(
                 "  point {point}: array task {task}, log {}",
                 pattern.replace("%a", &task.to_string())
             ),
-            None => eprintln!("  point {point}: array task {task}"),
+            None => say!("  point {point}: array task {task}"),
         }
     }
 }

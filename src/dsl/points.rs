@@ -453,7 +453,7 @@ fn experiment(ev: &mut Evaluator, kind: &str, b: &BlockDef) -> Option<Experiment
                 integrator: integ?,
             })
         }
-        _ => {
+        "percolation" => {
             let (count, release, until, dt, integ) = (
                 r.integer(ev, "count"),
                 r.scalar(ev, "release"),
@@ -468,6 +468,18 @@ fn experiment(ev: &mut Evaluator, kind: &str, b: &BlockDef) -> Option<Experiment
                 dt: dt?,
                 integrator: integ?,
             })
+        }
+        // The structure check admits only the registry's experiment blocks: a new one must
+        // be built here, not fall into another kind.
+        other => {
+            ev.error(
+                0,
+                b.span.start..b.span.start + kind.len(),
+                format!(
+                    "experiment `{other}` has no builder (an internal error: please report it)"
+                ),
+            );
+            None
         }
     }
 }

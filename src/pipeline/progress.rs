@@ -90,7 +90,11 @@ impl Progress {
         }
     }
 
+    /// Every line this prints goes through the terminal escaper (`diag::escape_controls`):
+    /// stage names are ours, but warnings quote cache paths and parse errors of damaged
+    /// files, which may hold any byte.
     fn println(&self, line: &str) {
+        let line = &crate::diag::escape_controls_in_lines(line);
         let bar = self.bar.lock().unwrap();
         match bar.as_ref() {
             Some(b) => b.println(line),
@@ -99,6 +103,7 @@ impl Progress {
     }
 
     fn println_always(&self, line: &str) {
+        let line = &crate::diag::escape_controls_in_lines(line);
         let bar = self.bar.lock().unwrap();
         match bar.as_ref() {
             Some(b) if !b.is_hidden() => b.println(line),

@@ -327,7 +327,9 @@ pub fn publish(
 ) -> Result<Vec<PathBuf>, String> {
     let target = Target::resolve(out_dir)?;
     target.check()?;
-    let _lock = FolderLock::acquire(&target, |message| eprintln!("{message}"))?;
+    let _lock = FolderLock::acquire(&target, |message| {
+        eprintln!("{}", crate::diag::escape_controls_in_lines(message))
+    })?;
     remove_dead_staging(&target);
     let staging = target.sibling(&format!(".new-{}", std::process::id()));
     fs::create_dir(&staging).map_err(|e| format!("{}: {e}", staging.display()))?;
@@ -472,8 +474,11 @@ fn swap_in(target: &Target, staging: &Path) -> Result<(), String> {
     // next run into this folder to delete.
     if let Err(e) = remove_tree(&old) {
         eprintln!(
-            "warning: deleting the previous outputs {}: {e}",
-            old.display()
+            "{}",
+            crate::diag::escape_controls_in_lines(&format!(
+                "warning: deleting the previous outputs {}: {e}",
+                old.display()
+            ))
         );
     }
     Ok(())

@@ -31,10 +31,11 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "bed", "diag", "engine", "measure", "physics", "scene", "tables", "units",
         ],
     ),
+    // Progress and warning lines reach the terminal through its escaper (`diag`).
     (
         "pipeline",
         &[
-            "bed", "dsl", "engine", "measure", "physics", "scene", "tables",
+            "bed", "diag", "dsl", "engine", "measure", "physics", "scene", "tables",
         ],
     ),
     // A measurement's report section reads the table schema its measurement file declares
