@@ -231,14 +231,9 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
         let bond = pull_off / (constants.fine_mass * scene.scales.g);
         // (to 1e-6, so that `bond = 1e-9` itself passes whatever the mass convention's rounding)
         if bond > 0.0 && bond < MIN_BOND * (1.0 - 1e-6) {
-            let span = c
-                .contact
-                .as_ref()
-                .and_then(|b| b.get("normal"))
-                .map_or(0..0, |s| s.value.span.clone());
             ev.error(
                 0,
-                span,
+                normal_law_span(c).unwrap_or(0..0),
                 format!(
                     "the normal law's pull-off is {bond:.3e} of the fine's weight, below \
                      {MIN_BOND:e}: cohesion this weak changes no outcome, and its sticking speed \
@@ -263,19 +258,7 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
             }
             Experiment::Collision { .. } => true,
         };
-        // The law where it is written: its `let` when the slot names one (`normal = law`).
-        let law_span =
-            c.contact
-                .as_ref()
-                .and_then(|b| b.get("normal"))
-                .map(|s| match &s.value.kind {
-                    ExprKind::Name(name) => prog
-                        .lets
-                        .iter()
-                        .find(|l| l.name.name == *name && l.file == 0)
-                        .map_or(s.value.span.clone(), |l| l.value.span.clone()),
-                    _ => s.value.span.clone(),
-                });
+        let law_span = normal_law_span(c);
         let span = match (dt_is_long, law_span) {
             (false, Some(law)) => law,
             _ => dt_span.unwrap_or(0..0),
@@ -284,6 +267,21 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
         return None;
     }
     Some(scene)
+}
+
+/// Where the contact's normal law is written: the value of `normal = …`, or the `let` it
+/// names (`normal = law`), so that an error of the law points at its parameters.
+fn normal_law_span(c: &Checked) -> Option<Span> {
+    let s = c.contact.as_ref()?.get("normal")?;
+    Some(match &s.value.kind {
+        ExprKind::Name(name) => c
+            .prog
+            .lets
+            .iter()
+            .find(|l| l.name.name == *name && l.file == 0)
+            .map_or(s.value.span.clone(), |l| l.value.span.clone()),
+        _ => s.value.span.clone(),
+    })
 }
 
 /// Evaluates a contact slot: it must be a model of that slot.

@@ -295,3 +295,49 @@ fn the_evaluation_depth_limit_does_not_depend_on_declaration_order() {
         assert_eq!(outcomes, vec![n < 2000; 2], "chain of {n}");
     }
 }
+
+#[test]
+fn a_vanishing_cohesion_is_refused_at_its_law_and_a_tiny_one_runs() {
+    // Before: `bond = 1e-300` passed `check`, and the run hung in the search for its
+    // sticking speed (≈ 1e-250 m/s, whose contact scales underflow).
+    let dir = scratch("vanishing-bond");
+    for bo in ["1e-300", "1e-12"] {
+        let text = quickstart_with(&[("let Bo = 8", &format!("let Bo = {bo}"))]);
+        let (code, e) = check(&dir, &text, &[]);
+        assert_eq!(code, Some(2), "{bo}: {e}");
+        assert!(
+            e.starts_with(&format!("t.scn:{}:", line_of(&text, "normal     = dmt"))),
+            "{bo}: {e}"
+        );
+        assert!(e.contains("below 1e-9"), "{bo}: {e}");
+    }
+    // At the bound the law is accepted, and a collision run finds its tiny threshold.
+    let collision = r#"
+name = "weak"
+material glass { density = 2500 kg/m^3  young = 1e7 Pa  poisson = 0.17 }
+particle large { material = glass  diameter = 4 mm }
+particle fine  { material = glass  diameter = 4 mm / 7 }
+contact fine large { normal = dmt(bond = 1e-9)  damping = restitution(0.8) }
+collision { target = large  projectile = fine  speeds = [0.1] * v_g }
+measure critical_velocity
+"#;
+    std::fs::write(dir.0.join("weak.scn"), collision).unwrap();
+    let o = percolate(
+        &dir.0,
+        &["run", "-q", "weak.scn", "--out", "out", "--cache", "cache"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = percolate::tables::read_parquet(&dir.0.join("out/summary.parquet")).unwrap();
+    let v_cr = summary.floats("v_cr_vg").unwrap()[0];
+    // v_cr ∝ Bo^(5/6): 0.029 v_g at Bo 8 (docs/physics.md §12) → ≈ 1.6e-10 v_g at 1e-9
+    // (the scaling holds within a factor 2 over these decades).
+    assert!(v_cr > 5e-11 && v_cr < 5e-10, "v_cr = {v_cr} v_g");
+    // Impact speeds below 1 nm/s are refused at the key.
+    let (code, e) = check(
+        &dir,
+        &collision.replace("speeds = [0.1] * v_g", "speeds = [1e-300] * v_g"),
+        &[],
+    );
+    assert_eq!(code, Some(2), "{e}");
+    assert!(e.contains("`speeds` must satisfy 1e-9 m/s ≤ speeds"), "{e}");
+}

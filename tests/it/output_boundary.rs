@@ -446,15 +446,20 @@ fn a_damaged_cache_entry_is_reported_with_its_bytes_escaped() {
     let o = percolate(&d, &["run", "s.scn", "--out", "a", "--cache", "c", "-q"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let manifest = files_named(&d.join("c"), "manifest.json").remove(0);
-    let damaged = std::fs::read_to_string(&manifest)
-        .unwrap()
-        .replacen("compute_seconds", "compute_sec\u{7f}nds", 1);
+    let damaged = std::fs::read_to_string(&manifest).unwrap().replacen(
+        "compute_seconds",
+        "compute_sec\u{7f}nds",
+        1,
+    );
     std::fs::write(&manifest, damaged).unwrap();
     let o = percolate(&d, &["run", "s.scn", "--out", "a", "--cache", "c"]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let err = text(&o.stderr);
     assert!(err.contains("is corrupt"), "{err}");
-    assert!(!err.contains('\u{7f}') && !err.contains('\u{1b}'), "{err:?}");
+    assert!(
+        !err.contains('\u{7f}') && !err.contains('\u{1b}'),
+        "{err:?}"
+    );
     assert!(err.contains(r"\u{7f}"), "{err}");
     let _ = std::fs::remove_dir_all(&d);
 }
