@@ -56,6 +56,9 @@ pub struct Invocation<'a> {
     pub logs: &'a Path,
 }
 
+/// Most bytes of a child's stdout or stderr the harness reads.
+const OUTPUT_CAP: u64 = 16 << 20;
+
 /// Starts the real binary, waits for it with `wait4` (so the peak memory is this child's
 /// own) and kills it with SIGKILL at `limit`.
 pub fn run(inv: &Invocation) -> Outcome {
@@ -134,8 +137,23 @@ pub fn run(inv: &Invocation) -> Outcome {
     } else {
         (None, None)
     };
-    let read =
-        |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap_or_default()).into_owned();
+    // At most OUTPUT_CAP bytes of each stream: a 30-minute run's harness was killed for
+    // memory at 23 GB, and unbounded reads of child output are one way there. A longer
+    // stream is cut with a marker that names its size (so that a flood of output is itself
+    // visible in the finding's text).
+    let read = |p: &Path| {
+        use std::io::Read;
+        let size = std::fs::metadata(p).map_or(0, |m| m.len());
+        let mut bytes = Vec::new();
+        if let Ok(f) = std::fs::File::open(p) {
+            let _ = f.take(OUTPUT_CAP).read_to_end(&mut bytes);
+        }
+        let mut text = String::from_utf8_lossy(&bytes).into_owned();
+        if size > OUTPUT_CAP {
+            text.push_str(&format!("\n[output cut: {size} bytes in all]\n"));
+        }
+        text
+    };
     Outcome {
         code,
         signal,
