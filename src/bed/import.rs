@@ -136,10 +136,13 @@ fn load_bytes(
     {
         return Err(BedError::InvalidDiameter(d));
     }
-    let is_parquet = path
+    // The format from the bytes (Parquet's `PAR1` magic), so that a bed keyed by its content
+    // hash reads the same whatever the file is named; a `.parquet` name without the magic
+    // still goes to the Parquet reader, whose error says what is wrong.
+    let named_parquet = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
-    let rows = if is_parquet {
+    let rows = if bytes.starts_with(b"PAR1") || named_parquet {
         read_parquet(path, bytes, diameter_hint)?
     } else {
         let text = text_of(path, bytes)?;

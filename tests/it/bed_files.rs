@@ -412,3 +412,25 @@ fn a_tiny_sphere_does_not_make_its_cell_look_crowded() {
     let bed = load_text(&dir.0, "tiny.csv", text.as_bytes(), [0.0168, 0.012, 0.012]).unwrap();
     assert_eq!(bed.len(), 2);
 }
+
+/// The stage key holds the file's content hash, not its name: the format must come from the
+/// content too, so a Parquet bed saved as `bed.csv` reads as the same bed.
+#[test]
+fn a_parquet_bed_under_another_name_reads_as_parquet() {
+    let dir = scratch("parquet-named-csv");
+    let d = 4e-3;
+    let bed = Bed {
+        centres: vec![DVec3::new(0.5 * d, 0.5 * d, 0.5 * d)],
+        diameters: vec![d],
+        box_size: [4.0 * d, 4.0 * d, 2.0 * d],
+    };
+    let table = percolate::tables::Table::new()
+        .f64("x_m", vec![bed.centres[0].x])
+        .f64("y_m", vec![bed.centres[0].y])
+        .f64("z_m", vec![bed.centres[0].z])
+        .f64("diameter_m", vec![d]);
+    let bytes = percolate::tables::parquet_bytes(&table).unwrap();
+    let named_csv = dir.0.join("bed.csv");
+    std::fs::write(&named_csv, &bytes).unwrap();
+    assert_eq!(bed::load(&named_csv, bed.box_size, None).unwrap(), bed);
+}
