@@ -362,24 +362,8 @@ fn snippet_window(text: &str, pad: usize, width: usize) -> (String, usize, usize
     (shown, caret, width)
 }
 
-/// Levenshtein distance, for "did you mean".
-pub fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
-            prev = cur;
-        }
-    }
-    row[b.len()]
-}
-
-/// The closest candidate to `word`, if it is close enough to be a plausible typo
-/// (distance at most a third of the word's length, at least 1).
+/// The closest candidate to `word` by Levenshtein distance, if it is close enough to be a
+/// plausible typo (distance at most a third of the word's length, at least 1).
 pub fn did_you_mean<'a>(
     word: &str,
     candidates: impl IntoIterator<Item = &'a str>,
@@ -387,7 +371,12 @@ pub fn did_you_mean<'a>(
     let limit = (word.chars().count() / 3).max(1);
     candidates
         .into_iter()
-        .map(|c| (edit_distance(&word.to_lowercase(), &c.to_lowercase()), c))
+        .map(|c| {
+            (
+                strsim::levenshtein(&word.to_lowercase(), &c.to_lowercase()),
+                c,
+            )
+        })
         .filter(|(d, _)| *d <= limit)
         .min_by_key(|(d, _)| *d)
         .map(|(_, c)| format!("did you mean `{c}`?"))
@@ -425,7 +414,6 @@ mod tests {
 
     #[test]
     fn suggests_close_names_only() {
-        assert_eq!(edit_distance("yung", "young"), 1);
         assert_eq!(
             did_you_mean("yung", ["density", "young"]),
             Some("did you mean `young`?".into())

@@ -182,7 +182,7 @@ fn column_positions(
     path: &Path,
     names: &[String],
     diameter_hint: Option<f64>,
-    header: Option<(usize, &[usize])>,
+    header: Option<(usize, &[Option<usize>])>,
 ) -> Result<[Option<usize>; 4], BedError> {
     let mut positions = [None; 4];
     for (k, want) in COLUMNS.iter().enumerate() {
@@ -199,7 +199,7 @@ fn column_positions(
                 first: names[first].clone(),
                 second: names[second].clone(),
                 line: header.map(|h| h.0),
-                column: header.map(|h| h.1[second]),
+                column: header.and_then(|h| h.1[second]),
             });
         }
         if positions[k].is_none() && !(k == 3 && diameter_hint.is_some()) {
@@ -209,52 +209,116 @@ fn column_positions(
     Ok(positions)
 }
 
-/// The comma-separated fields of `line`, trimmed, each with its 1-based character column.
-fn fields(line: &str) -> Vec<(&str, usize)> {
+/// One CSV record: its 1-based line, its fields trimmed, and each field's 1-based character
+/// column on that line (`None` on a line with quoting, where the file's characters and the
+/// fields' differ).
+struct CsvRecord {
+    line: usize,
+    fields: Vec<String>,
+    columns: Vec<Option<usize>>,
+}
+
+/// The records of `text`, read by the `csv` crate (RFC 4180: quoted fields may hold commas),
+/// skipping blank lines and `#` comment lines.
+fn csv_records(path: &Path, text: &str) -> Result<Vec<CsvRecord>, BedError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let mut out = Vec::new();
+    let mut record = csv::StringRecord::new();
+    // 1-based line of byte `counted` of `text`.
+    let (mut line, mut counted) = (1, 0);
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => {
+                return Err(BedError::BadRow {
+                    path: path.to_path_buf(),
+                    row: out.len(),
+                    line: None,
+                    column: None,
+                    message: format!("not readable as CSV: {e}"),
+                });
+            }
+        }
+        let fields: Vec<String> = record.iter().map(|f| f.trim().to_string()).collect();
+        if fields.iter().all(String::is_empty) || fields[0].starts_with('#') {
+            continue; // a blank line, or a comment after leading blanks
+        }
+        let position = record.position().expect("a read record has a position");
+        // The record's own line, counted here: the reader's position may be at the `\n` of
+        // a CRLF or at comment lines before the record, and its line count leaves comment
+        // lines out.
+        let mut rest = &text[position.byte() as usize..];
+        loop {
+            rest = rest.trim_start_matches(['\r', '\n']);
+            match rest.strip_prefix('#') {
+                Some(comment) => rest = comment.split_once('\n').map_or("", |(_, r)| r),
+                None => break,
+            }
+        }
+        let start = text.len() - rest.len();
+        line += bytecount_newlines(&text.as_bytes()[counted..start]);
+        counted = start;
+        let raw = rest.lines().next().unwrap_or("");
+        let columns = match raw_columns(raw) {
+            c if !raw.contains('"') && c.len() == fields.len() => c,
+            _ => vec![None; fields.len()],
+        };
+        out.push(CsvRecord {
+            line,
+            fields,
+            columns,
+        });
+        if out.len() > MAX_BED_SPHERES + 1 {
+            return Err(too_large(path, format!("more than {MAX_BED_SPHERES} rows")));
+        }
+    }
+    Ok(out)
+}
+
+fn bytecount_newlines(bytes: &[u8]) -> usize {
+    bytes.iter().filter(|&&b| b == b'\n').count()
+}
+
+/// The 1-based character column of each comma-separated field of an unquoted line, after
+/// its leading blanks.
+fn raw_columns(line: &str) -> Vec<Option<usize>> {
     let mut out = Vec::new();
     let mut chars = 0;
     for field in line.split(',') {
         let lead = field.len() - field.trim_start().len();
-        out.push((field.trim(), chars + field[..lead].chars().count() + 1));
+        out.push(Some(chars + field[..lead].chars().count() + 1));
         chars += field.chars().count() + 1;
     }
     out
 }
 
 fn parse_csv(path: &Path, text: &str, diameter_hint: Option<f64>) -> Result<Vec<Row>, BedError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(k, l)| (k + 1, l))
-        .filter(|(_, l)| {
-            let l = l.trim();
-            !l.is_empty() && !l.starts_with('#')
-        });
-    let Some((header_line, header)) = lines.next() else {
+    let mut records = csv_records(path, text)?.into_iter();
+    let Some(header) = records.next() else {
         return Err(BedError::Empty {
             path: path.to_path_buf(),
         });
     };
-    let header = fields(header);
-    let names: Vec<String> = header
-        .iter()
-        .map(|(s, _)| s.trim_matches('"').to_string())
-        .collect();
-    let name_columns: Vec<usize> = header.iter().map(|h| h.1).collect();
+    let names = header.fields.clone();
     let positions = column_positions(
         path,
         &names,
         diameter_hint,
-        Some((header_line, &name_columns)),
+        Some((header.line, &header.columns)),
     )?;
     let mut rows = Vec::new();
-    for (row, (line, text)) in lines.enumerate() {
+    for (row, record) in records.enumerate() {
         let row = row + 1;
         if row > MAX_BED_SPHERES {
             return Err(too_large(path, format!("more than {MAX_BED_SPHERES} rows")));
         }
-        let fields = fields(text);
-        if fields.len() != names.len() {
+        let line = record.line;
+        if record.fields.len() != names.len() {
             return Err(BedError::BadRow {
                 path: path.to_path_buf(),
                 row,
@@ -262,7 +326,7 @@ fn parse_csv(path: &Path, text: &str, diameter_hint: Option<f64>) -> Result<Vec<
                 column: None,
                 message: format!(
                     "{} fields, the header has {} ({})",
-                    fields.len(),
+                    record.fields.len(),
                     names.len(),
                     names.join(",")
                 ),
@@ -272,13 +336,13 @@ fn parse_csv(path: &Path, text: &str, diameter_hint: Option<f64>) -> Result<Vec<
         let mut columns = [None; 4];
         for (k, position) in positions.iter().enumerate() {
             let Some(p) = position else { continue };
-            let (field, column) = fields[*p];
-            columns[k] = Some(column);
+            let (field, column) = (&record.fields[*p], record.columns[*p]);
+            columns[k] = column;
             values[k] = field.parse::<f64>().map_err(|_| BedError::BadRow {
                 path: path.to_path_buf(),
                 row,
                 line: Some(line),
-                column: Some(column),
+                column,
                 message: format!(
                     "{} = `{}` is not a number (metres, e.g. 0.0125 or 1.25e-2)",
                     COLUMNS[k],

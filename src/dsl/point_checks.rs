@@ -85,13 +85,13 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
     }
 }
 
-/// The pair experiment's start (`crate::engine::pair::initial_position`, the same check and
-/// message as the pair stage): the offset must let the fine hit the target.
+/// The pair experiment's start ([`crate::physics::pair_start`], the check and message of the
+/// pair stage): the offset must let the fine hit the target.
 pub(super) fn pair_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
     let Experiment::Pair { drop, offset, .. } = scene.experiment else {
         return;
     };
-    if let Err(e) = crate::engine::pair::initial_position(scene, drop, offset) {
+    if let Err(e) = crate::physics::pair_start::start(scene, drop, offset) {
         let span = c
             .experiment
             .as_ref()
@@ -194,7 +194,7 @@ pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics)
     }
 }
 
-/// The neighbour grid of the percolation engine (`crate::engine::grid::BedGrid::new`) needs
+/// The neighbour grid of the percolation engine (`BedGrid::new` in the engine) needs
 /// `Lx, Ly > 2 (R_max + R_f + margin) + one cell`, so that no two periodic images of a sphere
 /// reach one cell; margin and cell width are computed as the engine computes them.
 fn grid_fits(scene: &Scene, box_size: [f64; 3], r_max: f64) -> Result<(), String> {
@@ -206,7 +206,7 @@ fn grid_fits(scene: &Scene, box_size: [f64; 3], r_max: f64) -> Result<(), String
         }
     }
     let reach = crate::physics::contact::visit_contact_law(scene, Reach);
-    let margin = (crate::engine::percolation::GRID_MARGIN_DL * scene.scales.d_l).max(2.0 * reach);
+    let margin = (crate::physics::params::GRID_MARGIN_DL * scene.scales.d_l).max(2.0 * reach);
     let fine_radius = scene.fine.radius();
     let target = (2.0 * fine_radius).max(0.5 * r_max);
     for (axis, length) in [('x', box_size[0]), ('y', box_size[1])] {

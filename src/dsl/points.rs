@@ -247,14 +247,14 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
     // A dt the fixed-step scheme cannot resolve is an error before any work. Blamed on `dt`
     // when it is too long for the scene's own contact time t_c, else on the normal law,
     // whose contacts are then shorter than t_c (a strong cohesion, say).
-    if let Some(message) = crate::engine::stability::time_step_error(&scene) {
+    if let Some(message) = crate::physics::stability::time_step_error(&scene) {
         let dt_span = c
             .experiment
             .as_ref()
             .map(|(_, b)| b.get("dt").map_or(b.span.clone(), |s| s.value.span.clone()));
         let dt_is_long = match scene.experiment {
             Experiment::Pair { dt, .. } | Experiment::Percolation { dt, .. } => {
-                dt > crate::engine::stability::MAX_DT_CONTACT_TIMES * scene.scales.t_c
+                dt > crate::physics::stability::MAX_DT_CONTACT_TIMES * scene.scales.t_c
             }
             Experiment::Collision { .. } => true,
         };

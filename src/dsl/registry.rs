@@ -306,7 +306,7 @@ const DAMPING_MULTIPLIER: Range = Range::closed(0.0, 1e3);
 const ROLLING_STIFFNESS: Range = Range::above(0.0, 1e12);
 const ROLLING_DAMPING: Range = Range::closed(0.0, 1e6);
 /// The adaptive integrator's error per impact. Below 10⁻⁸ the step's position error bound
-/// (10⁻⁴ × tolerance × d_f, `crate::engine::adaptive`) reaches the rounding of f64
+/// (10⁻⁴ × tolerance × d_f, the engine's adaptive step) reaches the rounding of f64
 /// positions (≈ 10⁻¹⁶ of the box, 10⁻¹⁴ d_f), so the control cannot be met, and an impact
 /// takes √(3/tol) > 17 000 sub-steps; above 10⁻² the e_eff of an impact is off by more
 /// than a percent, which no measurement of this tool tolerates.

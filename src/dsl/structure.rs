@@ -547,7 +547,7 @@ fn param_keys(
         if !keys.iter().any(|k| k.name == s.key.name) {
             if let Some(k) = keys
                 .iter()
-                .min_by_key(|k| crate::diag::edit_distance(&s.key.name, k.name))
+                .min_by_key(|k| strsim::levenshtein(&s.key.name, k.name))
                 && did_you_mean(&s.key.name, [k.name]).is_some()
             {
                 misspelt.push(k.name);

@@ -23,5 +23,4 @@ pub mod integrator;
 pub mod pair;
 pub mod percolation;
 pub mod rest;
-pub mod stability;
 pub mod step;

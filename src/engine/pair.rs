@@ -6,9 +6,9 @@ use super::fine::{ActiveContacts, FineState};
 use super::integrator::{StepParams, initial_forces, step};
 use super::percolation::{BLOW_UP_OVERLAP_DF, EngineError, error::blow_up};
 use super::rest::REST_RADIUS_DF;
-use super::stability::{MAX_DT_CONTACT_TIMES, contact_time_scale};
 use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
 use crate::physics::params::PairConstants;
+use crate::physics::stability::{MAX_DT_CONTACT_TIMES, contact_time_scale};
 use crate::scene::{Experiment, Integrator, Scene};
 use glam::DVec3;
 
@@ -81,8 +81,8 @@ pub struct PairResult {
 pub enum PairError {
     #[error("the scene's experiment is `{0}`, not `pair`")]
     NotPair(&'static str),
-    #[error("offset {offset} m is not below R_l + R_f = {reach} m: the fine would miss the target")]
-    Misses { offset: f64, reach: f64 },
+    #[error("{0}")]
+    Misses(#[from] crate::physics::pair_start::Misses),
     /// The percolation engine's stop (non-finite state, overlap past the Hertz bound, a
     /// collapsed adaptive step), with the same diagnosis of its cause.
     #[error("{0}")]
@@ -126,17 +126,9 @@ pub enum PairError {
     },
 }
 
-/// Initial centre: `(offset, 0, z_touch + drop)`, `z_touch = √((R_l+R_f)² − offset²)`.
+/// Initial centre ([`crate::physics::pair_start::start`]).
 pub fn initial_position(scene: &Scene, drop: f64, offset: f64) -> Result<DVec3, PairError> {
-    let reach = scene.large.radius() + scene.fine.radius();
-    if offset.abs() >= reach {
-        return Err(PairError::Misses { offset, reach });
-    }
-    Ok(DVec3::new(
-        offset,
-        0.0,
-        (reach * reach - offset * offset).sqrt() + drop,
-    ))
+    Ok(crate::physics::pair_start::start(scene, drop, offset)?)
 }
 
 /// Run the scene's `pair` experiment.

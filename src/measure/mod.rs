@@ -199,6 +199,8 @@ observed_measurements! {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Scalar {
     Number(f64),
+    /// A count (fines, spheres, steps): an unsigned integer column, never a float.
+    Count(u64),
     Text(String),
 }
 

@@ -211,7 +211,7 @@ impl Observed for Residence {
         Ok(MeasureOutput {
             tables: vec![(c::TABLE.into(), raw.clone())],
             scalars: vec![
-                (c::PASSED.into(), Scalar::Number(raw.len() as f64)),
+                (c::PASSED.into(), Scalar::Count(raw.len() as u64)),
                 (
                     c::EXITED_MEDIAN_TG.into(),
                     Scalar::Number(median(of(shared::fines::EXITED))),

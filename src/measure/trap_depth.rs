@@ -152,12 +152,12 @@ pub fn output(result: &TrapDepth) -> MeasureOutput {
                 sum::LAMBDA_TRUNCATED_DL.into(),
                 number(result.lambda_truncated_dl),
             ),
-            (sum::TRAPPED.into(), number(result.trapped as f64)),
-            (sum::EXITED.into(), number(result.exited as f64)),
-            (sum::FREE.into(), number(result.free as f64)),
+            (sum::TRAPPED.into(), Scalar::Count(result.trapped as u64)),
+            (sum::EXITED.into(), Scalar::Count(result.exited as u64)),
+            (sum::FREE.into(), Scalar::Count(result.free as u64)),
             (
                 sum::TRAPPED_BELOW.into(),
-                number(result.trapped_below as f64),
+                Scalar::Count(result.trapped_below as u64),
             ),
         ],
     }

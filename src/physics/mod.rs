@@ -2,4 +2,6 @@
 
 pub mod collision;
 pub mod contact;
+pub mod pair_start;
 pub mod params;
+pub mod stability;

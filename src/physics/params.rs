@@ -65,5 +65,10 @@ impl PairConstants {
 /// percolation engine stops a run past it; the collision report flags it.
 pub const MAX_HERTZ_OVERLAP_DF: f64 = 0.10;
 
+/// Reach margin of the percolation engine's neighbour grid beyond contact, in d_l (the
+/// free-flight distance a fine is guaranteed anywhere in the voids; larger margins lengthen
+/// candidate lists). The checker sizes the grid with it as the engine does.
+pub const GRID_MARGIN_DL: f64 = 0.05;
+
 /// `2 (5/4)^{2/5} ∫₀¹ dx/√(1−x^{5/2})` = `(4/5)(5/4)^{2/5} B(2/5, 1/2)` = 3.2181… (docs/physics.md §8).
 pub const HERTZ_TIME_CONSTANT: f64 = 3.218_065_459_719_043_5;

@@ -227,6 +227,24 @@ fn cell(value: Option<&Scalar>) -> Option<f64> {
     }
 }
 
+/// The column type of a summary scalar.
+#[derive(Clone, Copy)]
+enum ScalarKind {
+    Number,
+    Count,
+    Text,
+}
+
+impl ScalarKind {
+    fn of(value: &Scalar) -> Self {
+        match value {
+            Scalar::Number(_) => ScalarKind::Number,
+            Scalar::Count(_) => ScalarKind::Count,
+            Scalar::Text(_) => ScalarKind::Text,
+        }
+    }
+}
+
 fn summary_table(
     scenario: &Scenario,
     stages: &[StageOutput],
@@ -275,17 +293,18 @@ fn summary_table(
             table.opt_u64(BED_LABEL, beds)
         };
     }
-    // One column per scalar result, in first-appearance order. Numbers are nullable (see
-    // [`cell`]); texts absent at a point are "".
-    let mut names: Vec<(String, bool)> = Vec::new();
+    // One column per scalar result, in first-appearance order, typed by its first value.
+    // Numbers are nullable (see [`cell`]); counts are unsigned integers, null where a point
+    // has none; texts absent at a point are "".
+    let mut names: Vec<(String, ScalarKind)> = Vec::new();
     for stage in stages {
         for (name, value) in &stage.output.scalars {
             if !names.iter().any(|(n, _)| n == name) {
-                names.push((name.clone(), matches!(value, Scalar::Number(_))));
+                names.push((name.clone(), ScalarKind::of(value)));
             }
         }
     }
-    for (name, numeric) in names {
+    for (name, kind) in names {
         let lookup = |point: usize| {
             layout.per_point[point]
                 .iter()
@@ -293,19 +312,38 @@ fn summary_table(
                 .find(|(n, _)| *n == name)
                 .map(|(_, v)| v)
         };
-        if numeric {
-            let column = (0..points).map(|p| cell(lookup(p))).collect();
-            table = table.opt_f64(&name, column);
-        } else {
-            let column = (0..points)
-                .map(|p| match lookup(p) {
-                    Some(Scalar::Text(t)) => t.clone(),
-                    Some(Scalar::Number(x)) => format!("{x}"),
-                    None => String::new(),
-                })
-                .collect();
-            table = table.string(&name, column);
-        }
+        table = match kind {
+            ScalarKind::Number => {
+                table.opt_f64(&name, (0..points).map(|p| cell(lookup(p))).collect())
+            }
+            ScalarKind::Count => {
+                let column: Vec<Option<u64>> = (0..points)
+                    .map(|p| match lookup(p) {
+                        Some(Scalar::Count(n)) => Ok(Some(*n)),
+                        None => Ok(None),
+                        Some(other) => Err(format!(
+                            "summary column `{name}` is a count at one point and {other:?} at another"
+                        )),
+                    })
+                    .collect::<Result<_, String>>()?;
+                if column.iter().all(Option::is_some) {
+                    table.u64(&name, column.into_iter().flatten().collect())
+                } else {
+                    table.opt_u64(&name, column)
+                }
+            }
+            ScalarKind::Text => {
+                let column = (0..points)
+                    .map(|p| match lookup(p) {
+                        Some(Scalar::Text(t)) => t.clone(),
+                        Some(Scalar::Number(x)) => format!("{x}"),
+                        Some(Scalar::Count(n)) => format!("{n}"),
+                        None => String::new(),
+                    })
+                    .collect();
+                table.string(&name, column)
+            }
+        };
     }
     let wall = (0..points)
         .map(|p| {

@@ -367,7 +367,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
 fn impact_substeps(scene: &Scene, until: f64, integrator: Integrator) -> f64 {
     match integrator {
         Integrator::Adaptive { tolerance } => {
-            let tau = crate::engine::stability::contact_time_scale(scene);
+            let tau = crate::physics::stability::contact_time_scale(scene);
             let per_contact = crate::engine::step::ImpactSteps::for_tolerance(tolerance).uniform;
             (until / tau).ceil() * per_contact
         }

@@ -112,6 +112,7 @@ pub fn from_artifacts(artifacts: &Artifacts) -> Result<MeasureOutput, String> {
 #[derive(serde::Serialize, serde::Deserialize)]
 enum StoredScalar {
     Bits(u64),
+    Count(u64),
     Text(String),
 }
 
@@ -119,6 +120,7 @@ impl From<&Scalar> for StoredScalar {
     fn from(value: &Scalar) -> Self {
         match value {
             Scalar::Number(x) => StoredScalar::Bits(x.to_bits()),
+            Scalar::Count(n) => StoredScalar::Count(*n),
             Scalar::Text(t) => StoredScalar::Text(t.clone()),
         }
     }
@@ -128,6 +130,7 @@ impl From<StoredScalar> for Scalar {
     fn from(value: StoredScalar) -> Self {
         match value {
             StoredScalar::Bits(b) => Scalar::Number(f64::from_bits(b)),
+            StoredScalar::Count(n) => Scalar::Count(n),
             StoredScalar::Text(t) => Scalar::Text(t),
         }
     }

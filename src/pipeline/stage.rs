@@ -66,14 +66,15 @@ impl StageKind {
             StageKind::CriticalVelocity => 2,
             StageKind::ForceCurve => 2,
             StageKind::SolverAccuracy => 3,
-            // 3: contact statistics summed in the size-binned search's order (the fabric
-            // tensor's last digits).
-            StageKind::Bed => 3,
+            // 4: `bed_spheres` a count (UInt64), not a float.
+            StageKind::Bed => 4,
             // 8: a contact the run did not resolve (tunnelling, a contact within one step, no
             // contact, an overlap past the Hertz bound) is an error, not a "rebound" with NaN.
             StageKind::Pair => 8,
-            StageKind::Percolation => 8,
-            StageKind::PercolationMeasure(_) => 3,
+            // 9: the step and jump counts are counts (UInt64), not floats.
+            StageKind::Percolation => 9,
+            // 4: the fine counts (`trapped`, `exited`, `free`, …) are counts (UInt64).
+            StageKind::PercolationMeasure(_) => 4,
         }
     }
 

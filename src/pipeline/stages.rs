@@ -59,7 +59,7 @@ pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
             (bed_phi::TABLE.into(), phi),
         ],
         scalars: vec![
-            (sum::BED_SPHERES.into(), number(stats.count as f64)),
+            (sum::BED_SPHERES.into(), Scalar::Count(stats.count as u64)),
             (
                 sum::BED_SOLID_FRACTION_INTERIOR.into(),
                 number(stats.solid_fraction_interior),
@@ -356,15 +356,15 @@ pub fn percolation(
         scalars: vec![
             (
                 schema::summary::CONTACT_STEPS.into(),
-                number(stats.contact_steps as f64),
+                Scalar::Count(stats.contact_steps),
             ),
             (
                 schema::summary::FREE_FLIGHT_JUMPS.into(),
-                number(stats.free_flight_jumps as f64),
+                Scalar::Count(stats.free_flight_jumps),
             ),
             (
                 schema::summary::STEPS_SKIPPED.into(),
-                number(stats.steps_skipped as f64),
+                Scalar::Count(stats.steps_skipped),
             ),
             (
                 schema::summary::MAX_OVERLAP_DF.into(),

@@ -222,6 +222,35 @@ fn a_duplicate_column_is_refused_where_it_is() {
     }
 }
 
+/// CSV as other tools write it (RFC 4180): quoted names, a quoted label column whose text
+/// holds commas and a doubled quote, CRLF line ends. It reads as the plain file does; a bad
+/// value on a quoted line still names its line.
+#[test]
+fn quoted_csv_fields_read_as_csv() {
+    let dir = scratch("quoted");
+    let plain = csv(&[(1e-3, 1e-3, 1e-3, 1e-3), (3e-3, 1e-3, 1e-3, 1e-3)]);
+    let plain = load_text(&dir.0, "plain.csv", plain.as_bytes(), [5e-3; 3]).unwrap();
+    let quoted = "\"label\",\"x\",\"y\",\"z\",\"diameter\"\r\n\
+                  \"grain 1, top\",0.001,0.001,0.001,0.001\r\n\
+                  \"the \"\"second\"\"\",0.003,0.001,0.001,0.001\r\n";
+    let bed = load_text(&dir.0, "quoted.csv", quoted.as_bytes(), [5e-3; 3]).unwrap();
+    assert_eq!(bed, plain);
+    let bad = "\"label\",x,y,z,diameter\n\"a, b\",0.001,0.001,oops,0.001\n";
+    let message = load_text(&dir.0, "bad.csv", bad.as_bytes(), [5e-3; 3])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("line 2") && message.contains("`oops`"),
+        "{message}"
+    );
+    // CRLF line ends keep lines and columns exact.
+    let crlf = "x,y,z,diameter\r\n0.003,0.003,0.003,0.001\r\n0.001, 1mm,0.001,0.001\r\n";
+    let message = load_text(&dir.0, "crlf.csv", crlf.as_bytes(), [5e-3; 3])
+        .unwrap_err()
+        .to_string();
+    assert!(message.contains("line 3, column 8"), "{message}");
+}
+
 /// Each bad value names the file, its line and column, and what is valid.
 #[test]
 fn bad_values_name_line_and_column() {

@@ -365,7 +365,7 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
             let Some(f) = pick(rng, &files) else {
                 return "nothing".into();
             };
-            let mut bytes = std::fs::read(f).unwrap_or_default();
+            let mut bytes = std::fs::read(f).unwrap_or_default(); // a regular file (`entries`)
             if !bytes.is_empty() {
                 let i = rng.random_range(0..bytes.len());
                 bytes[i] ^= 1 << rng.random_range(0..8);
@@ -378,7 +378,9 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
                 return "nothing".into();
             };
             let manifest = e.join("manifest.json");
-            let old = std::fs::read_to_string(&manifest).unwrap_or_default();
+            // Read through `capped`: an earlier damage may have made the manifest a link to
+            // /dev/zero, which `read_to_string` would read until memory runs out.
+            let old = String::from_utf8(capped(&manifest)).unwrap_or_default();
             let mut json: serde_json::Value =
                 serde_json::from_str(&old).unwrap_or(serde_json::Value::Null);
             let names: Vec<String> = json["files"]
@@ -503,6 +505,17 @@ pub fn corrupt_cache(rng: &mut Rng, cache: &Path) -> String {
             format!("shard {} is a symlink to the cache itself", rel(s))
         }
     }
+}
+
+/// At most 1 MiB of a file (a manifest is far smaller): a damaged entry may be a link to a
+/// device.
+fn capped(path: &Path) -> Vec<u8> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    if let Ok(f) = std::fs::File::open(path) {
+        let _ = f.take(1 << 20).read_to_end(&mut bytes);
+    }
+    bytes
 }
 
 /// Copies a folder tree: files and folders, links as links (they may loop).

@@ -25,10 +25,11 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("measure", &["bed", "engine", "physics", "scene", "tables"]),
     (
         // `let` names that would collide with output columns are read from the schema and
-        // from the measurements' own summary lists.
+        // from the measurements' own summary lists. The checker knows no engine: the limits
+        // it shares with it (stable time step, grid margin, the pair's start) are physics.
         "dsl",
         &[
-            "bed", "diag", "engine", "measure", "physics", "scene", "tables", "units",
+            "bed", "diag", "measure", "physics", "scene", "tables", "units",
         ],
     ),
     // Progress and warning lines reach the terminal through its escaper (`diag`).

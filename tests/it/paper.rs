@@ -211,13 +211,13 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             .unwrap();
     let count = |c: &str| {
         summary
-            .floats(c)
-            .unwrap_or_else(|| panic!("summary column {c}"))
+            .column_u64(c)
+            .unwrap_or_else(|| panic!("summary column {c}: UInt64"))
     };
     let (t, e, f) = (count("trapped"), count("exited"), count("free"));
     assert_eq!(summary.len(), 63);
     for p in 0..summary.len() {
-        assert_eq!(t[p] + e[p] + f[p], 100.0, "point {p}");
+        assert_eq!(t[p] + e[p] + f[p], 100, "point {p}");
     }
 
     // `plan` of the folder: shared points are one key, and everything is now cached.
@@ -458,10 +458,15 @@ fn slurm_script_passes_the_scale_to_tasks_and_assembly() {
     // a local run at the same scale, table for table.
     let summary = percolate::tables::read_parquet(&assembled.join("summary.parquet")).unwrap();
     assert_eq!(summary.len(), 2);
-    let col = |c: &str| summary.floats(c).unwrap_or_else(|| panic!("{c}"));
+    // Counts are unsigned integer columns (UInt64), not floats.
+    let col = |c: &str| {
+        summary
+            .column_u64(c)
+            .unwrap_or_else(|| panic!("{c}: UInt64"))
+    };
     let (t, e, f) = (col("trapped"), col("exited"), col("free"));
     for p in 0..2 {
-        assert_eq!(t[p] + e[p] + f[p], 10.0, "point {p}");
+        assert_eq!(t[p] + e[p] + f[p], 10, "point {p}");
     }
     let cache_arg = cache.to_str().unwrap();
     let local = percolate(
@@ -539,15 +544,15 @@ fn scale_is_checked_and_shrinks_the_bed_on_request() {
     );
     assert!(run.status.success(), "{}", text(&run.stderr));
     let summary = percolate::tables::read_parquet(&out_dir.join("summary.parquet")).unwrap();
-    let col = |c: &str| summary.floats(c).unwrap_or_else(|| panic!("{c}"))[0];
-    assert_eq!(col("trapped") + col("exited") + col("free"), 125.0);
+    let col = |c: &str| {
+        summary
+            .column_u64(c)
+            .unwrap_or_else(|| panic!("{c}: UInt64"))[0]
+    };
+    assert_eq!(col("trapped") + col("exited") + col("free"), 125);
     let spheres = summary
-        .floats("bed_spheres")
-        .or_else(|| {
-            summary
-                .column_u64("bed_spheres")
-                .map(|v| v.iter().map(|&x| x as f64).collect())
-        })
+        .column_u64("bed_spheres")
+        .map(|v| v.iter().map(|&x| x as f64).collect::<Vec<f64>>())
         .unwrap()[0];
     // An eighth of the volume at the same solid fraction: 1173/8 ≈ 147 spheres (growth
     // fills a box to φ = 0.6 up to one sphere either way, and walls cut a few more).

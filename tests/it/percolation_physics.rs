@@ -49,9 +49,21 @@ fn inverse_trapping_length_follows_bond_number_and_friction() {
     let inv = t.floats("inv_lambda").unwrap();
     let err = t.floats("inv_lambda_err").unwrap();
     let (trapped, exited, free) = (
-        t.floats("trapped").unwrap(),
-        t.floats("exited").unwrap(),
-        t.floats("free").unwrap(),
+        t.column_u64("trapped")
+            .unwrap()
+            .iter()
+            .map(|&n| n as f64)
+            .collect::<Vec<_>>(),
+        t.column_u64("exited")
+            .unwrap()
+            .iter()
+            .map(|&n| n as f64)
+            .collect::<Vec<_>>(),
+        t.column_u64("free")
+            .unwrap()
+            .iter()
+            .map(|&n| n as f64)
+            .collect::<Vec<_>>(),
     );
     let count = trapped[0] + exited[0] + free[0];
     // Bo = 0, μ = 0.01: nearly every fine passes (trapped share below 5 %).

@@ -56,8 +56,8 @@ percolation { fines = fine  count = 60  release = d_f + d_l  until = 200 t_g  dt
 "#;
 
 fn numbers(table: &Table, name: &str) -> Vec<f64> {
-    table
-        .floats(name)
+    // Counts are UInt64 columns; the report's reader gives every numeric column as floats.
+    percolate::report::context::numbers(table, name)
         .unwrap_or_else(|| panic!("summary column {name}"))
 }
 

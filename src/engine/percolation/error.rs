@@ -5,10 +5,10 @@
 use super::context::Context;
 use super::{BLOW_UP_OVERLAP_DF, release_position};
 use crate::engine::fine::FineState;
-use crate::engine::stability::{MAX_DT_CONTACT_TIMES, contact_time_scale};
 use crate::physics::contact::ContactLaw;
 use crate::physics::contact::normal::{AnyNormal, NormalModel};
 use crate::physics::params::PairConstants;
+use crate::physics::stability::{MAX_DT_CONTACT_TIMES, contact_time_scale};
 use crate::scene::{Experiment, Integrator, Scene};
 use glam::DVec3;
 

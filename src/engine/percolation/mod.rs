@@ -51,9 +51,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 /// cause (a too-soft material, or a step that gained energy) is diagnosed in `error.rs`.
 pub const BLOW_UP_OVERLAP_DF: f64 = crate::physics::params::MAX_HERTZ_OVERLAP_DF;
 
-/// Reach margin of the neighbour grid beyond contact, in d_l (the free-flight distance a
-/// fine is guaranteed anywhere in the voids; larger margins lengthen candidate lists).
-pub const GRID_MARGIN_DL: f64 = 0.05;
+pub use crate::physics::params::GRID_MARGIN_DL;
 
 /// Engine switches that change speed, not physics (each has a test showing it changes no
 /// result beyond round-off).

@@ -26,24 +26,14 @@ pub(super) const MARKER_COLOUR: RGBColor = RGBColor(0x55, 0x55, 0x55);
 pub(super) const MISSING_COLOUR: RGBColor = RGBColor(0xd0, 0xd0, 0xd0);
 pub(super) const FONT: &str = "sans-serif";
 
-/// Viridis, linearly interpolated between five of its samples; `t` in [0, 1].
+/// Viridis (plotters' eight-sample table, linearly interpolated); `t` in [0, 1], a
+/// non-finite `t` draws as 0.
 pub fn viridis(t: f64) -> RGBColor {
-    const STOPS: [(f64, f64, f64); 5] = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
+    use plotters::style::colors::colormaps::ViridisRGB;
     let t = if t.is_finite() {
         t.clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let s = t * (STOPS.len() - 1) as f64;
-    let i = (s.floor() as usize).min(STOPS.len() - 2);
-    let f = s - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
-    let mix = |p: f64, q: f64| (p + f * (q - p)).round() as u8;
-    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    ViridisRGB::get_color(t)
 }
