@@ -24,7 +24,7 @@ fn percolation(c: &mut Criterion) {
         ..Default::default()
     });
     let bed = bed_of(&scene);
-    let recording = Recording::of(&scene);
+    let recording = Recording::of(&scene, &EngineSettings::default());
     let settings = |exact_free_flight| EngineSettings {
         exact_free_flight,
         ..Default::default()

@@ -10,7 +10,7 @@ use crate::bed::Bed;
 use crate::engine::percolation::{EngineSettings, EngineStats};
 use crate::measure::collisions::collisions_per_dl;
 use crate::measure::recording::{Recording, run_percolation};
-use crate::scene::{Experiment, Integrator, Scene};
+use crate::scene::{Experiment, Integrator, Measure, Scene};
 
 /// Standard errors of the difference within which two settings agree.
 pub const AGREEMENT_SE: f64 = 2.0;
@@ -75,19 +75,24 @@ pub fn run_one(scene: &Scene, bed: &Bed, integrator: Integrator) -> Result<Point
     *i = integrator;
     *dt = super::DEFAULT_DT_TC * s.scales.t_c;
     let dt = *dt;
-    let recording = Recording {
-        collisions: true,
-        ..Recording::default()
-    };
-    let run = run_percolation(&s, bed, &recording, &EngineSettings::default(), &|_| {})
-        .map_err(|e| e.to_string())?;
+    // Only the collision events are recorded.
+    s.measures = vec![Measure::Collisions];
+    let settings = EngineSettings::default();
+    let recording = Recording::of(&s, &settings);
+    let run =
+        run_percolation(&s, bed, &recording, &settings, &|_| {}).map_err(|e| e.to_string())?;
+    let events: Vec<_> = run
+        .observed
+        .iter()
+        .flat_map(|o| o.collisions.iter().flat_map(|c| c.events.iter()))
+        .collect();
     let trap = super::trap_numbers(&s, bed, &run.fines);
     let d_l = s.scales.d_l;
     let top = bed.top();
     let z_dl = |z: f64| (z - top) / d_l;
     let z0 = trap_depth_z0(&s) / d_l;
-    let event_z: Vec<f64> = run.collisions.iter().map(|c| z_dl(c.z)).collect();
-    let free: Vec<f64> = run.collisions.iter().map(|c| c.free_before).collect();
+    let event_z: Vec<f64> = events.iter().map(|c| z_dl(c.z)).collect();
+    let free: Vec<f64> = events.iter().map(|c| c.free_before).collect();
     let end: Vec<f64> = run.fines.iter().map(|f| z_dl(f.position.z)).collect();
     let bottom = z_dl(bed.bottom());
     // The stage's own debounce (10 Δt, src/pipeline/stages.rs); k uses every collision.

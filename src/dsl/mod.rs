@@ -149,6 +149,12 @@ fn load_source_here(
         return Err(d);
     }
     let prog = &checked.prog;
+    // `replicates = N > 1` added the replicate variable to every point.
+    let replicated = points.first().is_some_and(|p| {
+        p.variables
+            .iter()
+            .any(|v| v.name == points::REPLICATE && v.swept)
+    }) && !prog.lets.iter().any(|l| l.name.name == points::REPLICATE);
     let warnings = d
         .items
         .iter()
@@ -165,8 +171,14 @@ fn load_source_here(
             .sweeps
             .iter()
             .flat_map(|s| s.names.iter().map(|n| n.name.clone()))
+            .chain(replicated.then(|| points::REPLICATE.to_string()))
             .collect(),
-        lets: prog.lets.iter().map(|l| l.name.name.clone()).collect(),
+        lets: prog
+            .lets
+            .iter()
+            .map(|l| l.name.name.clone())
+            .chain(replicated.then(|| points::REPLICATE.to_string()))
+            .collect(),
         points,
     })
 }

@@ -38,7 +38,10 @@ pub fn points(c: &Checked, d: &mut Diagnostics) -> Vec<Scene> {
     let Some(counts) = counts else {
         return Vec::new();
     };
-    let mut total: usize = 1;
+    let Some(replicates) = replicates(c, &counts, d) else {
+        return Vec::new();
+    };
+    let mut total: usize = replicates;
     for (sw, &n) in c.prog.sweeps.iter().zip(&counts) {
         match total.checked_mul(n) {
             Some(t) if t <= MAX_SWEEP_POINTS => total = t,
@@ -53,8 +56,13 @@ pub fn points(c: &Checked, d: &mut Diagnostics) -> Vec<Scene> {
                     &path,
                     sw.span.clone(),
                     format!(
-                        "the sweeps give {product} points ({}), more than the limit of {MAX_SWEEP_POINTS}",
-                        all.join(" × ")
+                        "the sweeps give {product} points ({}{}), more than the limit of {MAX_SWEEP_POINTS}",
+                        all.join(" × "),
+                        if replicates > 1 {
+                            format!(", each run {replicates} times")
+                        } else {
+                            String::new()
+                        }
                     ),
                     vec!["sweep fewer values, or split the study into several scenario files".into()],
                 );
@@ -107,7 +115,81 @@ pub fn points(c: &Checked, d: &mut Diagnostics) -> Vec<Scene> {
             break;
         }
     }
+    if replicates > 1 {
+        scenes = replicated(scenes, replicates);
+    }
     scenes
+}
+
+/// The variable that numbers a point's replicates (`replicates = N`), 0 … N − 1: a swept
+/// variable of every point, so that the summary, the labels and the report's grouping see it.
+pub use crate::scene::REPLICATE;
+
+/// `replicates = N` (1 when absent): a number, the same at every point (read at the first
+/// choice of the sweeps). A `let` of the replicate variable's name is refused beside it.
+fn replicates(c: &Checked, counts: &[usize], d: &mut Diagnostics) -> Option<usize> {
+    let Some(setting) = &c.replicates else {
+        return Some(1);
+    };
+    let zero = vec![0; counts.len()];
+    let mut ev = Evaluator::new(&c.prog, &zero, d);
+    let r = Reader {
+        keys: registry::TOP_LEVEL,
+        settings: std::slice::from_ref(setting),
+        head: setting.key.span.clone(),
+    };
+    let n = r.integer(&mut ev, "replicates")? as usize;
+    if n > 1
+        && let Some(l) = c.prog.lets.iter().find(|l| l.name.name == REPLICATE)
+    {
+        let path = c.prog.files[0].clone();
+        d.error_with(
+            &path,
+            l.name.span.clone(),
+            format!(
+                "`let {REPLICATE}` is taken: `replicates = {n}` numbers each point's runs with it"
+            ),
+            vec![format!("rename the `let`, or drop `replicates`")],
+        );
+        return None;
+    }
+    Some(n)
+}
+
+/// The seed of replicate `r` of a point whose seed is `seed`: the point's own for r = 0 (so
+/// the first replicate is the run without `replicates`, and shares its cache entries), a
+/// SplitMix64 mix of (seed, r) otherwise. Bed growth and fine release both take it, so each
+/// replicate is an independent bed and release.
+pub fn replicate_seed(seed: u64, r: u64) -> u64 {
+    if r == 0 {
+        return seed;
+    }
+    let splitmix = |mut z: u64| {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    splitmix(seed ^ splitmix(r))
+}
+
+/// Every scene `n` times, replicate after replicate of each point, renumbered.
+fn replicated(scenes: Vec<Scene>, n: usize) -> Vec<Scene> {
+    let mut out = Vec::with_capacity(scenes.len() * n);
+    for base in scenes {
+        for r in 0..n as u64 {
+            let mut s = base.clone();
+            s.point = out.len();
+            s.seed = replicate_seed(base.seed, r);
+            s.variables.push(Variable {
+                name: REPLICATE.into(),
+                value: VariableValue::Number(r as f64),
+                swept: true,
+            });
+            out.push(s);
+        }
+    }
+    out
 }
 
 fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {

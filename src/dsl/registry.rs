@@ -273,6 +273,9 @@ const DURATION: Range = Range::above(0.0, 1e7);
 const SNAPSHOT_TIME: Range = Range::closed(0.0, 1e7);
 /// Seeds are `u64`.
 const SEED: Range = Range::closed(0.0, u64::MAX as f64);
+/// Realisations per sweep point: 1000 replicates already resolve a spread to 2 %, and the
+/// sweep-point limit bounds their product with the sweeps.
+const REPLICATES: Range = Range::closed(1.0, 1000.0);
 /// From microgravity (10⁻⁶ m/s²) to a centrifuge's 10⁵ g.
 const GRAVITY: Range = Range::closed(1e-6, 1e6);
 /// From aerogels (~0.1 kg/m³) to past the densest metals (osmium, 22 590 kg/m³).
@@ -344,6 +347,13 @@ pub const TOP_LEVEL: &[Key] = &[
         "scenario name; reports go to reports/<name>/",
     ),
     with_default("seed", Kind::Integer, "0", SEED, "random seed"),
+    with_default(
+        "replicates",
+        Kind::Integer,
+        "1",
+        REPLICATES,
+        "independent realisations of every sweep point (each its own bed and release seeds)",
+    ),
     with_default(
         "gravity",
         Kind::Quantity(ACCELERATION),

@@ -22,6 +22,8 @@ pub struct Checked {
     pub bed_file: Option<(PathBuf, String)>,
     /// `seed = N` written as a plain integer literal, read exactly (any u64).
     pub seed_literal: Option<u64>,
+    /// `replicates = N`.
+    pub replicates: Option<Setting>,
 }
 
 const RESERVED: &[&str] = &["true", "false"];
@@ -212,6 +214,7 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
                 }
             }
             "gravity" => c.prog.gravity = Some(s.value.clone()),
+            "replicates" => c.replicates = Some((*s).clone()),
             _ => {}
         }
     }

@@ -81,9 +81,13 @@ pub struct ContactStart {
 
 /// Observer of one fine. Every method is a no-op by default.
 pub trait FineHooks: Send {
-    /// Whether the observer reads [`FineState::nonconservative_work`]; without it the
-    /// engine compiles the accumulator out.
-    const NONCONSERVATIVE_WORK: bool = false;
+    /// Whether the observer reads [`FineState::nonconservative_work`]. Asked once per fine:
+    /// without it the engine runs the steps whose accumulator is compiled out (a runtime
+    /// answer, so that an absent `Option` observer turns it off).
+    #[inline]
+    fn nonconservative_work(&self) -> bool {
+        false
+    }
     /// At release (step 0), after the initial force evaluation.
     #[inline]
     fn on_release(&mut self, _frame: &Frame, _fine: &FineState) {}
@@ -122,7 +126,10 @@ impl FineHooks for () {}
 
 /// An optional observer: `None` costs one predictable branch per hook.
 impl<H: FineHooks> FineHooks for Option<H> {
-    const NONCONSERVATIVE_WORK: bool = H::NONCONSERVATIVE_WORK;
+    #[inline]
+    fn nonconservative_work(&self) -> bool {
+        self.as_ref().is_some_and(H::nonconservative_work)
+    }
     #[inline]
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         if let Some(h) = self {
@@ -170,7 +177,10 @@ impl<H: FineHooks> FineHooks for Option<H> {
 
 /// Two observers side by side (nest pairs for more).
 impl<A: FineHooks, B: FineHooks> FineHooks for (A, B) {
-    const NONCONSERVATIVE_WORK: bool = A::NONCONSERVATIVE_WORK || B::NONCONSERVATIVE_WORK;
+    #[inline]
+    fn nonconservative_work(&self) -> bool {
+        self.0.nonconservative_work() || self.1.nonconservative_work()
+    }
     #[inline]
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         self.0.on_release(frame, fine);

@@ -6,11 +6,83 @@
 //! an exited fine ends at the bed bottom). The debounced count ignores contacts after a
 //! free interval shorter than 10 Δt (≈ t_c), i.e. micro-rebounds.
 
-use super::{MeasureOutput, Scalar};
+use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{ContactStart, FineHooks, Frame};
+use crate::engine::percolation::{EngineSettings, FineRecord};
+use crate::scene::{Measure, Scene};
 use crate::tables::{Table, schema};
 use glam::DVec3;
+
+/// The measurement (its [`Observed`] implementation).
+pub struct Collisions;
+
+/// Bytes per collision event, for the work estimate: the record (56 B), its table row (8
+/// columns of 8 B) and its share of the Parquet encoder's buffers.
+const EVENT_BYTES: f64 = 150.0;
+/// Collision events per fine and per bed diameter of descent: the paper's beds give 1–3 per
+/// d_l; with a typical descent of half the box height (trapped fines stop within a few d_l,
+/// passing ones cross it all), 2 per d_l of half the height is typical, not a bound.
+const EVENTS_PER_DL: f64 = 2.0;
+
+/// The event recorder is on for `collisions` and for `trapping_probability`, which reads
+/// k from this measurement's stage.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Request;
+
+impl Observed for Collisions {
+    const KEYWORD: &'static str = "collisions";
+    type Request = Request;
+    type Fine = CollisionRecorder;
+
+    fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
+        (declares(scene, Self::KEYWORD) || declares(scene, "trapping_probability"))
+            .then_some(Request)
+    }
+
+    fn recorder(_request: &Request, index: u32) -> CollisionRecorder {
+        CollisionRecorder::new(index)
+    }
+
+    /// The events are published by the engine stage itself (not copied by the measurement:
+    /// they are the largest table of a run).
+    fn raw_tables(
+        _request: &Request,
+        scene: &Scene,
+        top: f64,
+        _fines: &[FineRecord],
+        recorders: Vec<CollisionRecorder>,
+    ) -> Vec<(String, Table)> {
+        let events: Vec<CollisionEvent> = recorders.into_iter().flat_map(|r| r.events).collect();
+        let (d_l, v_g) = (scene.scales.d_l, scene.scales.v_g);
+        vec![(
+            schema::collisions::TABLE.into(),
+            events_table(&events, d_l, top, v_g),
+        )]
+    }
+
+    fn raw_bytes(_request: &Request, fines: f64, height_dl: f64) -> (f64, f64) {
+        let published = fines * EVENTS_PER_DL * (0.5 * height_dl).max(1.0) * EVENT_BYTES;
+        (published, 0.0)
+    }
+
+    const SUMMARY: &'static [&'static str] =
+        &[schema::summary::K_DL, schema::summary::K_DL_DEBOUNCED];
+
+    /// k d_l over the descent below z0, debounced at 10 Δt (≈ t_c).
+    fn measure(_measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
+        use schema::{collisions as c, fines as f};
+        let (k, k_debounced) = collisions_per_dl(
+            reads.run_f64s(c::TABLE, c::Z_DL)?,
+            reads.run_f64s(c::TABLE, c::FREE_BEFORE_S)?,
+            reads.run_f64s(f::TABLE, f::Z_DL)?,
+            reads.z0_dl,
+            reads.z_bottom_dl()?,
+            10.0 * reads.dt,
+        );
+        Ok(output(k, k_debounced))
+    }
+}
 
 /// One free → contact transition (§11.3), with the impact kinematics.
 #[derive(Clone, Copy, Debug, PartialEq)]

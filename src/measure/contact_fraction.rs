@@ -1,8 +1,32 @@
 //! `measure contact_fraction`: the share of trapped fines that rest on exactly one bed
 //! sphere (docs/physics.md §11.6; all trapped fines, not only those below z0).
 
-use super::{MeasureOutput, Scalar};
+use super::{MeasureOutput, Observed, Scalar, StageReads};
+use crate::scene::Measure;
 use crate::tables::schema;
+
+/// The measurement (its [`Observed`] implementation): it reads the engine's `fines` table and
+/// records nothing.
+pub struct ContactFraction;
+
+impl Observed for ContactFraction {
+    const KEYWORD: &'static str = "contact_fraction";
+    records_nothing!();
+
+    const SUMMARY: &'static [&'static str] = &[schema::summary::SINGLE_CONTACT_FRACTION];
+
+    fn measure(_measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
+        use schema::fines as f;
+        let table = reads.run_table(f::TABLE)?;
+        let state = table
+            .column_string(f::STATE)
+            .ok_or("column `state` missing")?;
+        let contacts = table
+            .column_u64(f::CONTACTS_AT_END)
+            .ok_or("column `contacts_at_end` missing")?;
+        Ok(output(single_contact_fraction(state, contacts).0))
+    }
+}
 
 pub fn single_contact_fraction(state: &[String], contacts_at_end: &[u64]) -> (f64, usize) {
     let trapped: Vec<u64> = state

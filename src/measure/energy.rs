@@ -20,13 +20,102 @@
 //! split D from S, so energy made inside a slot spring itself is not seen by it.
 //!
 //! Cost: one neighbour query and one U(δ) per integrated step (free flight is exact and
-//! skipped), so it is opt-in ([`Recording::energy`](super::recording::Recording)).
+//! skipped), so it is opt-in: only `measure energy` turns the recorder and the engine's
+//! accumulator on.
 
+use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
+use crate::engine::percolation::{EngineSettings, FineRecord};
 use crate::physics::contact::normal::{AnyNormal, NormalModel};
 use crate::physics::params::PairConstants;
-use crate::scene::Scene;
+use crate::scene::{Measure, Scene};
+use crate::tables::{Table, schema};
+
+/// The measurement (its [`Observed`] implementation).
+pub struct Energy;
+
+/// The account's constants (derived from the scene, which the key holds already).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Request {
+    #[serde(skip)]
+    pub scales: EnergyScales,
+}
+
+/// The stage-internal per-fine table and its columns (m_f g d_l; null for a fine with no
+/// integrated step).
+pub const RAW_TABLE: &str = "raw_energy";
+const FINE: &str = "fine";
+const EXCESS: &str = "excess_mgdl";
+const IMBALANCE: &str = "imbalance_mgdl";
+
+impl Observed for Energy {
+    const KEYWORD: &'static str = "energy";
+    type Request = Request;
+    type Fine = EnergyRecorder;
+
+    fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
+        declares(scene, Self::KEYWORD).then(|| Request {
+            scales: EnergyScales::of(scene),
+        })
+    }
+
+    fn recorder(request: &Request, _index: u32) -> EnergyRecorder {
+        EnergyRecorder::new(request.scales)
+    }
+
+    fn raw_tables(
+        _request: &Request,
+        _scene: &Scene,
+        _top: f64,
+        fines: &[FineRecord],
+        recorders: Vec<EnergyRecorder>,
+    ) -> Vec<(String, Table)> {
+        let table = Table::new()
+            .u64(FINE, fines.iter().map(|f| f.fine as u64).collect())
+            .opt_f64(
+                EXCESS,
+                recorders.iter().map(EnergyRecorder::worst_excess_mgdl).collect(),
+            )
+            .opt_f64(
+                IMBALANCE,
+                recorders
+                    .iter()
+                    .map(EnergyRecorder::worst_imbalance_mgdl)
+                    .collect(),
+            );
+        vec![(RAW_TABLE.into(), table)]
+    }
+
+    const SUMMARY: &'static [&'static str] = &[
+        schema::summary::ENERGY_EXCESS_MAX,
+        schema::summary::ENERGY_IMBALANCE_MAX,
+    ];
+
+    /// The worst over all fines (null when no fine integrated a step).
+    fn measure(_measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
+        let raw = reads.run_table(RAW_TABLE)?;
+        let worst = |column: &str| -> Result<Scalar, String> {
+            let values = raw
+                .column_opt_f64(column)
+                .ok_or_else(|| format!("column `{column}` missing"))?;
+            let max = values
+                .iter()
+                .flatten()
+                .copied()
+                .reduce(f64::max)
+                .unwrap_or(f64::NAN);
+            Ok(Scalar::Number(max))
+        };
+        Ok(MeasureOutput {
+            tables: vec![],
+            scalars: vec![
+                (schema::summary::ENERGY_EXCESS_MAX.into(), worst(EXCESS)?),
+                (schema::summary::ENERGY_IMBALANCE_MAX.into(), worst(IMBALANCE)?),
+            ],
+        })
+    }
+}
 
 /// The constants of the account, shared by every fine of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -128,7 +217,9 @@ impl EnergyRecorder {
 }
 
 impl FineHooks for EnergyRecorder {
-    const NONCONSERVATIVE_WORK: bool = true;
+    fn nonconservative_work(&self) -> bool {
+        true
+    }
     fn on_release(&mut self, frame: &Frame, fine: &FineState) {
         // W_nc counts from here (a fine is released at rest, with nothing accumulated).
         self.release = self.scales.energy(frame, fine) - fine.nonconservative_work;

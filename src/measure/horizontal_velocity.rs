@@ -2,12 +2,98 @@
 //! `v_hor = √(v_x² + v_y²)` of free fines below z0 (docs/physics.md §11.4, §14.7), sampled every
 //! 100 Δt by the engine; the variant that keeps in-contact samples is reported beside it.
 
-use super::{MeasureOutput, Scalar};
+use super::{BIN_BYTES, MeasureOutput, Observed, Scalar, StageBytes, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
 use crate::engine::percolation::flight::parabola;
+use crate::engine::percolation::{EngineSettings, FineRecord};
+use crate::scene::{Measure, Scene};
 use crate::tables::Table;
-use crate::tables::schema::{self, horizontal_velocity as hv};
+use crate::tables::schema::{self, horizontal_velocity as hv, raw_horizontal_samples as raw};
+
+/// The measurement (its [`Observed`] implementation).
+pub struct HorizontalVelocity;
+
+/// Bytes per v_hor sample, for the work estimate: the record (40 B), the gathered copy and
+/// the measurement's columns.
+const SAMPLE_BYTES: f64 = 120.0;
+/// Typical v_hor samples per fine and per d_l of box height (one every 100 steps while it
+/// moves below the bed top): calibrated on the quickstart bed with 10 000 fines (the
+/// estimate's baseline, `pipeline::estimate`).
+const SAMPLES_PER_FINE_DL: f64 = 25.0;
+
+/// The sampling interval in steps ([`EngineSettings::sample_interval_steps`]). The sampler
+/// is on for `horizontal_velocity` and for `trapping_probability`, which integrates the same
+/// samples up to v_cr.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Request {
+    pub interval: u64,
+}
+
+impl Observed for HorizontalVelocity {
+    const KEYWORD: &'static str = "horizontal_velocity";
+    type Request = Request;
+    type Fine = SampleRecorder;
+
+    fn request(scene: &Scene, settings: &EngineSettings) -> Option<Request> {
+        (declares(scene, Self::KEYWORD) || declares(scene, "trapping_probability")).then_some(
+            Request {
+                interval: settings.sample_interval_steps,
+            },
+        )
+    }
+
+    fn recorder(request: &Request, index: u32) -> SampleRecorder {
+        SampleRecorder::new(index, request.interval)
+    }
+
+    fn raw_tables(
+        _request: &Request,
+        scene: &Scene,
+        top: f64,
+        _fines: &[FineRecord],
+        recorders: Vec<SampleRecorder>,
+    ) -> Vec<(String, Table)> {
+        let samples: Vec<HorizontalSample> =
+            recorders.into_iter().flat_map(|r| r.samples).collect();
+        let (d_l, v_g) = (scene.scales.d_l, scene.scales.v_g);
+        vec![(raw::TABLE.into(), samples_table(&samples, d_l, top, v_g))]
+    }
+
+    fn raw_bytes(_request: &Request, fines: f64, height_dl: f64) -> (f64, f64) {
+        (0.0, fines * SAMPLES_PER_FINE_DL * height_dl.max(1.0) * SAMPLE_BYTES)
+    }
+
+    const SUMMARY: &'static [&'static str] = &[schema::summary::V_HOR_PEAK_VG];
+
+    fn measure(measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
+        let &Measure::HorizontalVelocity { bins } = measure else {
+            return Err(format!("not `{}`", Self::KEYWORD));
+        };
+        let samples = reads.run_table(raw::TABLE)?;
+        let (centres, free, all) = pdf(
+            super::f64s(samples, raw::V_HOR_VG)?,
+            super::f64s(samples, raw::Z_DL)?,
+            samples
+                .column_bool(raw::IN_CONTACT)
+                .ok_or("column `in_contact` missing")?,
+            reads.z0_dl,
+            bins,
+        );
+        Ok(output(centres, free, all))
+    }
+
+    fn stage_bytes(measure: &Measure, _fines: f64) -> Option<StageBytes> {
+        let &Measure::HorizontalVelocity { bins } = measure else {
+            return None;
+        };
+        Some(StageBytes {
+            bytes: bins as f64 * BIN_BYTES,
+            drivers: format!("bins = {bins}"),
+            keys: &["bins", "horizontal_velocity"],
+        })
+    }
+}
 
 /// A sample of the horizontal speed of an untrapped fine below the bed top (§11.4, §14.7).
 #[derive(Clone, Copy, Debug, PartialEq)]

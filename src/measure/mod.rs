@@ -1,41 +1,39 @@
 //! Measurements: each turns physics or engine output into tables and summary scalars.
 //! One file per measurement; every one returns a plain [`MeasureOutput`].
 
-pub mod collisions;
-pub mod contact_fraction;
 pub mod critical_velocity;
-pub mod energy;
 pub mod force_curve;
-pub mod horizontal_velocity;
-pub mod positions;
 pub mod recording;
 pub mod restitution;
-pub mod trap_depth;
 pub mod trapping_probability;
 
-use crate::engine::hooks::FineHooks;
-use crate::engine::percolation::FineRecord;
+use crate::engine::fine::FineState;
+use crate::engine::hooks::{ContactStart, FineHooks, Flight, Frame, Step};
+use crate::engine::percolation::{EngineSettings, FinalState, FineRecord};
 use crate::scene::{Measure, Scene};
 use crate::tables::Table;
 
-/// A percolation measurement that watches the engine with its own recorder. Its
-/// file implements this trait; its line in [`observed_measurements!`] wires it into the
-/// engine run ([`recording`]), the engine stage's raw tables and its own measurement stage
-/// (`pipeline::stages`), so neither of those names it. A scene that does not declare it
-/// builds no recorder and keeps its stage keys.
+/// A percolation measurement: its file implements this trait, and its line in
+/// [`observed_measurements!`] wires it into the engine run ([`recording`]), the engine
+/// stage's tables, its own measurement stage and the work estimate, so none of those names
+/// it. What it records is optional: a measurement that reads only the engine's `fines`
+/// table asks for nothing ([`Observed::request`] is `None`), and a scene that does not
+/// declare a recording measurement builds no recorder and keeps its stage keys.
 pub trait Observed {
     /// `measure KEYWORD`, as in its registry row.
     const KEYWORD: &'static str;
     /// What the engine must record for it (hashed into the percolation stage's key).
     type Request: Clone + std::fmt::Debug + PartialEq + serde::Serialize;
-    /// One fine's recorder.
+    /// One fine's recorder (`()` for a measurement that records nothing).
     type Fine: FineHooks + Clone + std::fmt::Debug + PartialEq;
-    /// The request of the declared `measure`.
-    fn request(measure: &Measure, scene: &Scene) -> Self::Request;
+    /// What the engine records for it in `scene`; `None` when it records nothing there (not
+    /// declared, nor needed by a declared measurement, or it reads only the `fines` table).
+    fn request(scene: &Scene, settings: &EngineSettings) -> Option<Self::Request>;
     /// The recorder of fine `index`.
     fn recorder(request: &Self::Request, index: u32) -> Self::Fine;
-    /// The engine stage's stage-internal tables (`raw_…`), from every fine's record and
-    /// recorder in fine order; `top` is the bed top, m (z = 0 of the tables).
+    /// The engine stage's tables made from its records (`raw_…` ones are stage-internal),
+    /// from every fine's record and recorder in fine order; `top` is the bed top, m (z = 0
+    /// of the tables).
     fn raw_tables(
         request: &Self::Request,
         scene: &Scene,
@@ -43,44 +41,164 @@ pub trait Observed {
         fines: &[FineRecord],
         recorders: Vec<Self::Fine>,
     ) -> Vec<(String, Table)>;
+    /// Bytes of [`Self::raw_tables`] for `fines` fines in a bed `height_dl` tall: (published
+    /// and kept until the report, stage-internal), for the work estimate.
+    fn raw_bytes(_request: &Self::Request, _fines: f64, _height_dl: f64) -> (f64, f64) {
+        (0.0, 0.0)
+    }
     /// The `summary.parquet` columns its measurement stage writes: a `let` cannot take these
     /// names (the checker reads them from here), and a scalar not listed is an error.
     const SUMMARY: &'static [&'static str];
-    /// The measurement stage: published tables and summary scalars from the engine stage's
-    /// output `run`.
-    fn measure(measure: &Measure, run: &MeasureOutput) -> Result<MeasureOutput, String>;
+    /// The measurement stage: published tables and summary scalars from what it reads.
+    fn measure(measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String>;
+    /// The measurement stage's own output for `fines` fines, for the work estimate: bytes,
+    /// what drives them and the keys that set them (`None`: a few scalars).
+    fn stage_bytes(_measure: &Measure, _fines: f64) -> Option<StageBytes> {
+        None
+    }
 }
 
-/// The observed measurements, one line each: `module::Type` (the type implements
-/// [`Observed`]). A line declares the file and generates the recording plumbing:
+/// Bytes per histogram bin, for the work estimate: the count, the table columns and the
+/// report's plot data.
+pub const BIN_BYTES: f64 = 100.0;
+
+/// A measurement stage's own output size ([`Observed::stage_bytes`]).
+pub struct StageBytes {
+    pub bytes: f64,
+    /// What drives them, e.g. `bins = 40`.
+    pub drivers: String,
+    /// The scenario keys that set them, most direct first.
+    pub keys: &'static [&'static str],
+}
+
+/// What a percolation measurement stage reads: the bed and engine stages' outputs, and the
+/// frame of its input.
+pub struct StageReads<'a> {
+    pub bed: &'a MeasureOutput,
+    pub run: &'a MeasureOutput,
+    /// d_l, m.
+    pub d_l: f64,
+    /// z0 in d_l (the scene's `trap_depth { below }`, or the default).
+    pub z0_dl: f64,
+    /// Δt, s.
+    pub dt: f64,
+}
+
+impl StageReads<'_> {
+    /// Table `name` of the engine stage.
+    pub fn run_table(&self, name: &str) -> Result<&Table, String> {
+        table(self.run, name)
+    }
+    /// Float column `column` of the engine stage's table `name`.
+    pub fn run_f64s(&self, name: &str, column: &str) -> Result<&[f64], String> {
+        f64s(self.run_table(name)?, column)
+    }
+    /// The bed bottom in d_l below the bed top (negative).
+    pub fn z_bottom_dl(&self) -> Result<f64, String> {
+        Ok(-scalar(
+            &[self.bed],
+            crate::tables::schema::summary::BED_HEIGHT_DL,
+        )?)
+    }
+}
+
+/// Table `name` of a stage's output.
+pub fn table<'a>(output: &'a MeasureOutput, name: &str) -> Result<&'a Table, String> {
+    output
+        .tables
+        .iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, t)| t)
+        .ok_or_else(|| format!("input table `{name}` missing"))
+}
+
+/// Numeric scalar `name` of the first of `outputs` that has it.
+pub fn scalar(outputs: &[&MeasureOutput], name: &str) -> Result<f64, String> {
+    outputs
+        .iter()
+        .flat_map(|o| o.scalars.iter())
+        .find_map(|(n, v)| match v {
+            Scalar::Number(x) if n == name => Some(*x),
+            _ => None,
+        })
+        .ok_or_else(|| format!("input scalar `{name}` missing"))
+}
+
+/// Float column `name` of `t`.
+pub fn f64s<'a>(t: &'a Table, name: &str) -> Result<&'a [f64], String> {
+    t.column_f64(name)
+        .ok_or_else(|| format!("column `{name}` missing"))
+}
+
+/// Whether `scene` declares a measurement with keyword `keyword`.
+pub fn declares(scene: &Scene, keyword: &str) -> bool {
+    scene.measures.iter().any(|m| m.keyword() == keyword)
+}
+
+/// The [`Observed`] items of a measurement that reads only the engine's `fines` table: no
+/// request (so declaring it never changes the engine stage's key), no recorder, no tables.
+macro_rules! records_nothing {
+    () => {
+        type Request = ();
+        type Fine = ();
+        fn request(
+            _scene: &crate::scene::Scene,
+            _settings: &crate::engine::percolation::EngineSettings,
+        ) -> Option<()> {
+            None
+        }
+        fn recorder(_request: &(), _index: u32) {}
+        fn raw_tables(
+            _request: &(),
+            _scene: &crate::scene::Scene,
+            _top: f64,
+            _fines: &[crate::engine::percolation::FineRecord],
+            _recorders: Vec<()>,
+        ) -> Vec<(String, crate::tables::Table)> {
+            Vec::new()
+        }
+    };
+}
+
+/// The percolation measurements, one line each: `module::Type` (the type implements
+/// [`Observed`]). A line declares the file and generates the plumbing:
 /// [`ObservedRequests`] (what to record; left out of the engine stage's key when empty),
-/// [`ObservedFine`] (the per-fine recorders as one hook) and [`observed_measure`] (the
-/// measurement stage's dispatch).
+/// [`ObservedFine`] (the per-fine recorders as one hook), [`observed_measure`] (the
+/// measurement stage's dispatch) and the estimate's questions.
 macro_rules! observed_measurements {
     ($($module:ident :: $ty:ident),* $(,)?) => {
         $(pub mod $module;)*
 
-        /// What the declared observed measurements ask the engine to record.
-        #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+        /// What the declared percolation measurements ask the engine to record. Serialized
+        /// into the engine stage's key with only the fields that record something.
+        #[derive(Clone, Debug, Default, PartialEq)]
         pub struct ObservedRequests {
             $(pub $module: Option<<$module::$ty as Observed>::Request>,)*
         }
 
-        /// The per-fine recorders of the declared observed measurements (`None`: not declared).
+        impl serde::Serialize for ObservedRequests {
+            fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                use serde::ser::SerializeMap;
+                let len = 0 $(+ usize::from(self.$module.is_some()))*;
+                let mut map = serializer.serialize_map(Some(len))?;
+                $(if let Some(r) = &self.$module {
+                    map.serialize_entry(stringify!($module), r)?;
+                })*
+                map.end()
+            }
+        }
+
+        /// The per-fine recorders of the percolation measurements (`None`: nothing recorded).
         #[derive(Clone, Debug, PartialEq)]
         pub struct ObservedFine {
             $(pub $module: Option<<$module::$ty as Observed>::Fine>,)*
         }
 
         impl ObservedRequests {
-            /// The requests of the scene's declared measurements.
-            pub fn of(scene: &Scene) -> Self {
+            /// The requests of the scene's measurements.
+            pub fn of(scene: &Scene, settings: &EngineSettings) -> Self {
                 ObservedRequests {
-                    $($module: scene
-                        .measures
-                        .iter()
-                        .find(|m| m.keyword() == <$module::$ty as Observed>::KEYWORD)
-                        .map(|m| <$module::$ty as Observed>::request(m, scene)),)*
+                    $($module: <$module::$ty as Observed>::request(scene, settings),)*
                 }
             }
 
@@ -99,7 +217,7 @@ macro_rules! observed_measurements {
                 }
             }
 
-            /// Every declared measurement's raw tables, in list order.
+            /// Every recording measurement's tables, in list order.
             #[allow(unused_mut, unused_variables)]
             pub fn raw_tables(
                 &self,
@@ -120,17 +238,30 @@ macro_rules! observed_measurements {
                 })*
                 tables
             }
+
+            /// Bytes of the recorded tables: (published, stage-internal).
+            pub fn raw_bytes(&self, fines: f64, height_dl: f64) -> (f64, f64) {
+                let mut total = (0.0, 0.0);
+                $(if let Some(request) = &self.$module {
+                    let (published, raw) =
+                        <$module::$ty as Observed>::raw_bytes(request, fines, height_dl);
+                    total.0 += published;
+                    total.1 += raw;
+                })*
+                total
+            }
         }
 
-        /// The measurement stage of an observed measurement; `None` when `measure` is not one.
+        /// The measurement stage of a percolation measurement; `None` when `measure` is not
+        /// one of the list.
         #[allow(unused_variables)]
         pub fn observed_measure(
             measure: &Measure,
-            run: &MeasureOutput,
+            reads: &StageReads,
         ) -> Option<Result<MeasureOutput, String>> {
             $(if measure.keyword() == <$module::$ty as Observed>::KEYWORD {
                 let summary = <$module::$ty as Observed>::SUMMARY;
-                let out = <$module::$ty as Observed>::measure(measure, run).and_then(|out| {
+                let out = <$module::$ty as Observed>::measure(measure, reads).and_then(|out| {
                     match out.scalars.iter().find(|(n, _)| !summary.contains(&n.as_str())) {
                         Some((n, _)) => Err(format!(
                             "measure {}: summary column `{n}` is not in its SUMMARY list",
@@ -144,7 +275,16 @@ macro_rules! observed_measurements {
             None
         }
 
-        /// The `summary.parquet` columns of every observed measurement.
+        /// The measurement stage's own output size of a percolation measurement.
+        #[allow(unused_variables)]
+        pub fn observed_stage_bytes(measure: &Measure, fines: f64) -> Option<StageBytes> {
+            $(if measure.keyword() == <$module::$ty as Observed>::KEYWORD {
+                return <$module::$ty as Observed>::stage_bytes(measure, fines);
+            })*
+            None
+        }
+
+        /// The `summary.parquet` columns of every percolation measurement.
         pub fn observed_summary_columns() -> Vec<&'static str> {
             let mut out = Vec::new();
             $(out.extend_from_slice(<$module::$ty as Observed>::SUMMARY);)*
@@ -152,6 +292,10 @@ macro_rules! observed_measurements {
         }
 
         impl FineHooks for ObservedFine {
+            #[inline]
+            fn nonconservative_work(&self) -> bool {
+                false $(|| self.$module.nonconservative_work())*
+            }
             #[inline]
             fn on_release(&mut self, frame: &Frame, fine: &FineState) {
                 $(self.$module.on_release(frame, fine);)*
@@ -187,11 +331,14 @@ macro_rules! observed_measurements {
     };
 }
 
-use crate::engine::fine::FineState;
-use crate::engine::hooks::{ContactStart, Flight, Frame, Step};
-use crate::engine::percolation::FinalState;
-
+// The order is the engine stage's table order.
 observed_measurements! {
+    trap_depth::TrapDepthMeasure,
+    collisions::Collisions,
+    contact_fraction::ContactFraction,
+    horizontal_velocity::HorizontalVelocity,
+    positions::Positions,
+    energy::Energy,
     residence::Residence,
 }
 

@@ -1,13 +1,117 @@
 //! `measure positions { at }`: every fine's position, velocity and state at the requested
 //! times (docs/physics.md §14.7), recorded by an engine hook at the nearest step.
 
+use super::{MeasureOutput, Observed, StageBytes, StageReads};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
-use crate::engine::percolation::FinalState;
 use crate::engine::percolation::flight::parabola;
+use crate::engine::percolation::{EngineSettings, FinalState, FineRecord};
+use crate::scene::{Experiment, Measure, Scene};
 use crate::tables::{Table, schema};
 use glam::DVec3;
 use std::sync::Arc;
+
+/// The measurement (its [`Observed`] implementation).
+pub struct Positions;
+
+/// Bytes per snapshot row, for the work estimate: the record (56 B), the gathered copy and
+/// the table row (the measurement stage's copy is counted there).
+const SNAPSHOT_BYTES: f64 = 200.0;
+
+/// How snapshots are taken, hashed with their times (so only runs that declare `positions`
+/// change key when it changes). 1: a snapshot inside a free-flight jump samples the jump's
+/// parabola; before, the engine cut the jump at the snapshot step, which moved the
+/// trajectory at round-off and so the run's statistics.
+const SNAPSHOT_SAMPLING: u32 = 1;
+
+/// The snapshot plan: (step, requested time), from [`snapshot_steps`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Request {
+    /// [`SNAPSHOT_SAMPLING`].
+    pub sampling: u32,
+    pub times: Vec<f64>,
+    #[serde(skip)]
+    pub plan: Arc<[(u64, f64)]>,
+}
+
+impl Observed for Positions {
+    const KEYWORD: &'static str = "positions";
+    type Request = Request;
+    type Fine = SnapshotRecorder;
+
+    fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
+        let times: Vec<f64> = scene
+            .measures
+            .iter()
+            .filter_map(|m| match m {
+                Measure::Positions { at, .. } => Some(at.iter().copied()),
+                _ => None,
+            })
+            .flatten()
+            .collect();
+        let Experiment::Percolation { dt, until, .. } = scene.experiment else {
+            return None;
+        };
+        (!times.is_empty()).then(|| Request {
+            sampling: SNAPSHOT_SAMPLING,
+            plan: snapshot_steps(&times, dt, until).into(),
+            times,
+        })
+    }
+
+    fn recorder(request: &Request, index: u32) -> SnapshotRecorder {
+        SnapshotRecorder::new(index, request.plan.clone())
+    }
+
+    /// Rows by snapshot time, then fine.
+    fn raw_tables(
+        _request: &Request,
+        scene: &Scene,
+        top: f64,
+        _fines: &[FineRecord],
+        recorders: Vec<SnapshotRecorder>,
+    ) -> Vec<(String, Table)> {
+        let mut snapshots: Vec<Vec<SnapshotRow>> = Vec::new();
+        for recorder in recorders {
+            for (k, row) in recorder.rows {
+                if snapshots.len() <= k {
+                    snapshots.resize_with(k + 1, Vec::new);
+                }
+                snapshots[k].push(row);
+            }
+        }
+        let rows: Vec<SnapshotRow> = snapshots.into_iter().flatten().collect();
+        let s = &scene.scales;
+        let table = positions_table(&rows, s.d_l, top, s.v_g, s.t_g);
+        vec![(schema::positions::RAW_TABLE.into(), table)]
+    }
+
+    fn raw_bytes(request: &Request, fines: f64, _height_dl: f64) -> (f64, f64) {
+        (0.0, fines * request.times.len() as f64 * SNAPSHOT_BYTES)
+    }
+
+    const SUMMARY: &'static [&'static str] = &[];
+
+    /// Publishes the engine stage's snapshots.
+    fn measure(_measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
+        let snapshots = reads.run_table(schema::positions::RAW_TABLE)?;
+        Ok(MeasureOutput {
+            tables: vec![(schema::positions::TABLE.into(), snapshots.clone())],
+            scalars: vec![],
+        })
+    }
+
+    fn stage_bytes(measure: &Measure, fines: f64) -> Option<StageBytes> {
+        let Measure::Positions { at, .. } = measure else {
+            return None;
+        };
+        Some(StageBytes {
+            bytes: fines * at.len() as f64 * SNAPSHOT_BYTES,
+            drivers: format!("{} snapshots × {fines} fines", at.len()),
+            keys: &["positions", "count"],
+        })
+    }
+}
 
 /// Position and state of one fine at one snapshot time.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,10 +4,10 @@
 //! (docs/extending.md): this file holds the recorder, its tables' schema and its summary scalars; one
 //! line in `measure/mod.rs` (`observed_measurements!`) wires it in.
 
-use super::{MeasureOutput, Observed, Scalar};
+use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
-use crate::engine::percolation::{FinalState, FineRecord};
+use crate::engine::percolation::{EngineSettings, FinalState, FineRecord};
 use crate::scene::{Measure, Scene};
 use crate::tables::{Table, schema as shared};
 
@@ -148,8 +148,8 @@ impl Observed for Residence {
     type Request = Request;
     type Fine = ResidenceRecorder;
 
-    fn request(_measure: &Measure, scene: &Scene) -> Request {
-        Request { z0: scene.z0() }
+    fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
+        declares(scene, Self::KEYWORD).then(|| Request { z0: scene.z0() })
     }
 
     fn recorder(request: &Request, _index: u32) -> ResidenceRecorder {
@@ -186,14 +186,9 @@ impl Observed for Residence {
 
     const SUMMARY: &'static [&'static str] =
         &[schema::PASSED, schema::EXITED_MEDIAN_TG, schema::TRAPPED_MEDIAN_TG];
-    fn measure(_measure: &Measure, run: &MeasureOutput) -> Result<MeasureOutput, String> {
+    fn measure(_measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
         use schema as c;
-        let raw = run
-            .tables
-            .iter()
-            .find(|(n, _)| n == c::RAW_TABLE)
-            .map(|(_, t)| t)
-            .ok_or_else(|| format!("input table `{}` missing", c::RAW_TABLE))?;
+        let raw = reads.run_table(c::RAW_TABLE)?;
         let state = raw
             .column_string(c::STATE)
             .ok_or_else(|| format!("column `{}` missing", c::STATE))?;

@@ -8,9 +8,54 @@
 //! `1/λ̂ = n/S` with `SE(1/λ̂) = √n/S` (Poisson count n over the exposure S), which stays
 //! finite when nothing traps.
 
-use super::{MeasureOutput, Scalar};
+use super::{BIN_BYTES, MeasureOutput, Observed, Scalar, StageBytes, StageReads};
+use crate::scene::Measure;
 use crate::tables::Table;
-use crate::tables::schema::{summary as sum, trap_depth as td};
+use crate::tables::schema::{fines, summary as sum, trap_depth as td};
+
+/// The measurement (its [`Observed`] implementation): it reads the engine's `fines` table and
+/// records nothing.
+pub struct TrapDepthMeasure;
+
+impl Observed for TrapDepthMeasure {
+    const KEYWORD: &'static str = "trap_depth";
+    records_nothing!();
+
+    const SUMMARY: &'static [&'static str] = &[
+        sum::LAMBDA_DL,
+        sum::INV_LAMBDA,
+        sum::INV_LAMBDA_ERR,
+        sum::LAMBDA_TRUNCATED_DL,
+        sum::TRAPPED,
+        sum::EXITED,
+        sum::FREE,
+        sum::TRAPPED_BELOW,
+    ];
+
+    fn measure(measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
+        let &Measure::TrapDepth { below, bins } = measure else {
+            return Err(format!("not `{}`", Self::KEYWORD));
+        };
+        let table = reads.run_table(fines::TABLE)?;
+        let z = super::f64s(table, fines::Z_DL)?;
+        let state = table
+            .column_string(fines::STATE)
+            .ok_or("column `state` missing")?;
+        let result = estimate(z, state, below / reads.d_l, reads.z_bottom_dl()?, bins);
+        Ok(output(&result))
+    }
+
+    fn stage_bytes(measure: &Measure, _fines: f64) -> Option<StageBytes> {
+        let &Measure::TrapDepth { bins, .. } = measure else {
+            return None;
+        };
+        Some(StageBytes {
+            bytes: bins as f64 * BIN_BYTES,
+            drivers: format!("bins = {bins}"),
+            keys: &["bins", "trap_depth"],
+        })
+    }
+}
 
 /// Trap statistics of one point, lengths in units of d_l.
 #[derive(Clone, Debug, PartialEq)]

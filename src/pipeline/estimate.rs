@@ -21,29 +21,13 @@ use super::stage::{PlannedStage, StageKind};
 /// Bytes held per fine by the engine and the final-state table: the fine's record and
 /// output slot (≈ 200 B), the `fines` table (≈ 10 columns) and its Parquet encoding.
 const FINE_BYTES: f64 = 400.0;
-/// Bytes per collision event: the record (56 B), its table row (8 columns of 8 B) and its
-/// share of the Parquet encoder's buffers.
-const EVENT_BYTES: f64 = 150.0;
-/// Collision events per fine and per bed diameter of descent: the paper's beds give 1–3 per
-/// d_l; with a typical descent of half the box height (trapped fines stop within a few d_l,
-/// passing ones cross it all), 2 per d_l of half the height is typical, not a bound.
-const EVENTS_PER_DL: f64 = 2.0;
-/// Bytes per v_hor sample: the record (40 B), the gathered copy and the measurement's columns.
-const SAMPLE_BYTES: f64 = 120.0;
-/// Typical v_hor samples per fine and per d_l of box height (one every 100 steps while it
-/// moves below the bed top): calibrated on the quickstart bed with 10 000 fines, see
-/// [`BASELINE_BYTES`].
-const SAMPLES_PER_FINE_DL: f64 = 25.0;
+/// The per-measurement sizes (events, samples, snapshots, histogram bins) are each
+/// measurement's own ([`crate::measure::Observed::raw_bytes`], `stage_bytes`).
 /// The process itself: binary, thread stacks, allocator, Parquet writers, report. Measured
 /// maximum resident set of `percolate run` (2 threads): the quickstart 31.6 MB (estimate
 /// with this baseline 41 MB); the quickstart with 10 000 fines, `horizontal_velocity`,
 /// `trapping_probability` and three `positions` snapshots 500 MB (estimate 0.6 GB).
 const BASELINE_BYTES: f64 = 32.0 * 1024.0 * 1024.0;
-/// Bytes per snapshot row: the record (56 B), the gathered copy and the table row (the
-/// `positions` measurement then publishes the table, counted there).
-const SNAPSHOT_BYTES: f64 = 200.0;
-/// Bytes per histogram bin: the count, the table columns and the report's plot data.
-const BIN_BYTES: f64 = 100.0;
 /// Bytes per bed sphere during growth: positions, velocities, forces (FIRE), the Verlet list
 /// (≈ 10 pairs of 8 B), the cell list and the output table.
 const GROWTH_SPHERE_BYTES: f64 = 512.0;
@@ -222,24 +206,25 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 return e;
             };
             let fines = count as f64;
-            let recording = crate::measure::recording::Recording::of(scene);
-            let snapshots = recording.snapshots.len() as f64;
+            let recording = crate::measure::recording::Recording::of(
+                scene,
+                &crate::engine::percolation::EngineSettings::default(),
+            );
+            let snapshots = recording
+                .positions
+                .as_ref()
+                .map_or(0.0, |r| r.times.len() as f64);
             let height_dl = match &scene.bed {
                 Some(BedSpec::Generate { box_size, .. } | BedSpec::File { box_size, .. }) => {
                     box_size[2] / scene.large.diameter
                 }
                 None => 0.0,
             };
-            // Published and kept until the report: the final states and the collision events.
-            let mut out = fines * FINE_BYTES;
-            if recording.collisions {
-                out += fines * EVENTS_PER_DL * (0.5 * height_dl).max(1.0) * EVENT_BYTES;
-            }
-            // Stage-internal, dropped once the measurements read them: snapshots, samples.
-            let mut raw = fines * snapshots * SNAPSHOT_BYTES;
-            if recording.horizontal_samples {
-                raw += fines * SAMPLES_PER_FINE_DL * height_dl.max(1.0) * SAMPLE_BYTES;
-            }
+            // Published and kept until the report: the final states and the recorded tables
+            // the measurements publish (the collision events); stage-internal, dropped once
+            // the measurements read them: snapshots, samples.
+            let (published, raw) = recording.raw_bytes(fines, height_dl);
+            let out = fines * FINE_BYTES + published;
             let (spheres, _) = bed_spheres(scene);
             let grid = grid_cells(scene) * GRID_CELL_BYTES + spheres * GRID_IMAGE_BYTES;
             e.output_bytes += out;
@@ -271,31 +256,14 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             };
             // Each measurement reads the engine's tables (a column copy per fine) and builds
             // its own.
-            let (own, drivers, keys): (f64, String, &'static [&'static str]) = match m {
-                Measure::TrapDepth { bins, .. } => (
-                    *bins as f64 * BIN_BYTES,
-                    format!("bins = {bins}"),
-                    &["bins", "trap_depth"],
-                ),
-                Measure::HorizontalVelocity { bins } => (
-                    *bins as f64 * BIN_BYTES,
-                    format!("bins = {bins}"),
-                    &["bins", "horizontal_velocity"],
-                ),
-                Measure::Positions { at, .. } => {
-                    let rows = fines * at.len() as f64;
-                    (
-                        rows * SNAPSHOT_BYTES,
-                        format!("{} snapshots × {fines} fines", at.len()),
-                        &["positions", "count"],
-                    )
-                }
-                _ => (0.0, format!("{fines} fines"), &["count"]),
+            let (own, drivers, keys) = match crate::measure::observed_stage_bytes(m, fines) {
+                Some(b) => (b.bytes, b.drivers, b.keys),
+                None => (0.0, format!("{fines} fines"), &["count"][..]),
             };
             e.keys = keys;
             e.output_bytes += own;
             e.bytes = e.output_bytes + fines * 64.0 + own;
-            e.work = fines.max(1.0) + own / BIN_BYTES;
+            e.work = fines.max(1.0) + own / crate::measure::BIN_BYTES;
             e.work_unit = "rows";
             e.drivers = drivers;
         }

@@ -22,8 +22,9 @@ pub enum StageInput {
     Bed(BedInput),
     /// One fine dropped onto one fixed sphere.
     Pair(Scene),
-    /// The percolation engine run.
-    Percolation(PercolationInput),
+    /// The percolation engine run (boxed: its recording requests are the largest input; a
+    /// box serializes as its content, so the key is the same).
+    Percolation(Box<PercolationInput>),
     /// A percolation measurement over the engine's tables.
     Measure(MeasureInput),
 }
@@ -186,8 +187,8 @@ pub fn pair(scene: &Scene) -> StageInput {
 
 /// The percolation engine stage.
 pub fn percolation(scene: &Scene) -> StageInput {
-    StageInput::Percolation(PercolationInput {
-        recording: Recording::of(scene),
+    StageInput::Percolation(Box::new(PercolationInput {
+        recording: Recording::of(scene, &EngineSettings::default()),
         settings: EngineSettings::default(),
         constants: EngineConstants::CURRENT,
         scene: reduced(
@@ -198,7 +199,7 @@ pub fn percolation(scene: &Scene) -> StageInput {
             scene.seed,
             Vec::new(),
         ),
-    })
+    }))
 }
 
 /// z0 of the scene in d_l: its `trap_depth { below }`, else [`crate::scene::DEFAULT_Z0_DL`].

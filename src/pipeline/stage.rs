@@ -71,10 +71,12 @@ impl StageKind {
             // 8: a contact the run did not resolve (tunnelling, a contact within one step, no
             // contact, an overlap past the Hertz bound) is an error, not a "rebound" with NaN.
             StageKind::Pair => 8,
-            // 9: the step and jump counts are counts (UInt64), not floats.
-            StageKind::Percolation => 9,
-            // 4: the fine counts (`trapped`, `exited`, `free`, …) are counts (UInt64).
-            StageKind::PercolationMeasure(_) => 4,
+            // 10: every measurement's records come from its own file (`Observed`); the energy
+            // account is a per-fine table, its maxima are the `energy` stage's.
+            StageKind::Percolation => 10,
+            // 5: the fine counts (`trapped`, `exited`, `free`, …) are counts (UInt64); `energy`
+            // writes its excess before its imbalance.
+            StageKind::PercolationMeasure(_) => 5,
         }
     }
 

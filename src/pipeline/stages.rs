@@ -2,20 +2,15 @@
 //! measurements: pure functions from a scene and their inputs' outputs to tables.
 
 use crate::engine::pair::TrajectoryRow;
-use crate::measure::{self, MeasureOutput, Scalar};
+use crate::measure::{self, MeasureOutput, Scalar, f64s, scalar, table};
 use crate::scene::{BedSpec, Experiment, Measure, Scene};
 use crate::tables::{Table, schema};
 
 use super::input::{BedInput, MeasureInput, PercolationInput};
 use super::progress::Progress;
 
-/// The engine's raw records (stage-internal, not written to the report folder): the
-/// measurements read them and publish what they define (`collisions`, `positions`).
+/// The engine's v_hor samples (stage-internal), which `trapping_probability` integrates.
 pub const RAW_SAMPLES: &str = schema::raw_horizontal_samples::TABLE;
-/// The collision events are published by the engine stage itself (not copied by the
-/// measurement: they are the largest table of a run).
-pub const COLLISIONS: &str = schema::collisions::TABLE;
-pub const RAW_POSITIONS: &str = schema::positions::RAW_TABLE;
 
 /// The static bed: generated (docs/physics.md §9) or loaded, with its acceptance numbers.
 pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
@@ -281,7 +276,7 @@ pub fn percolation(
         measure::recording::run_percolation(scene, &bed, recording, &input.settings, &report);
     progress.end_work();
     let mut run = result.map_err(|e| e.to_string())?;
-    let (d_l, v_g, top) = (scene.scales.d_l, scene.scales.v_g, bed.top());
+    let (d_l, top) = (scene.scales.d_l, bed.top());
     let z_dl = |z: f64| (z - top) / d_l;
     let fines = &run.fines;
     let state_text = |s: &FinalState| match s {
@@ -330,25 +325,8 @@ pub fn percolation(
             fines.iter().map(|f| z_dl(f.z_release)).collect(),
         );
     let mut tables = vec![(schema::fines::TABLE.to_string(), fines_table)];
-    if recording.collisions {
-        let table = measure::collisions::events_table(&run.collisions, d_l, top, v_g);
-        tables.push((COLLISIONS.into(), table));
-    }
-    if recording.horizontal_samples {
-        let table = measure::horizontal_velocity::samples_table(&run.samples, d_l, top, v_g);
-        tables.push((RAW_SAMPLES.into(), table));
-    }
-    if !recording.snapshots.is_empty() {
-        let t_g = scene.scales.t_g;
-        let table = measure::positions::positions_table(&run.snapshots, d_l, top, v_g, t_g);
-        tables.push((RAW_POSITIONS.into(), table));
-    }
     let observed = std::mem::take(&mut run.observed);
-    tables.extend(
-        recording
-            .observed
-            .raw_tables(scene, top, &run.fines, observed),
-    );
+    tables.extend(recording.raw_tables(scene, top, &run.fines, observed));
     let stats = &run.stats;
     let number = Scalar::Number;
     Ok(MeasureOutput {
@@ -370,44 +348,8 @@ pub fn percolation(
                 schema::summary::MAX_OVERLAP_DF.into(),
                 number(stats.max_overlap / scene.scales.d_f),
             ),
-        ]
-        .into_iter()
-        .chain(recording.energy.then(|| {
-            // NaN (null) when no step was integrated.
-            let x = run.energy_excess_max.unwrap_or(f64::NAN);
-            (schema::summary::ENERGY_EXCESS_MAX.to_string(), number(x))
-        }))
-        .chain(recording.energy.then(|| {
-            let x = run.energy_imbalance_max.unwrap_or(f64::NAN);
-            ("energy_imbalance_max".to_string(), number(x))
-        }))
-        .collect(),
+        ],
     })
-}
-
-fn table<'a>(output: &'a MeasureOutput, name: &str) -> Result<&'a Table, String> {
-    output
-        .tables
-        .iter()
-        .find(|(n, _)| n == name)
-        .map(|(_, t)| t)
-        .ok_or_else(|| format!("input table `{name}` missing"))
-}
-
-fn scalar(outputs: &[&MeasureOutput], name: &str) -> Result<f64, String> {
-    outputs
-        .iter()
-        .flat_map(|o| o.scalars.iter())
-        .find_map(|(n, v)| match v {
-            Scalar::Number(x) if n == name => Some(*x),
-            _ => None,
-        })
-        .ok_or_else(|| format!("input scalar `{name}` missing"))
-}
-
-fn f64s<'a>(t: &'a Table, name: &str) -> Result<&'a [f64], String> {
-    t.column_f64(name)
-        .ok_or_else(|| format!("column `{name}` missing"))
 }
 
 /// A percolation measurement. Inputs: `[bed, run]`, or for trapping_probability
@@ -433,72 +375,17 @@ pub fn percolation_measure(
         );
         return Ok(measure::trapping_probability::output(p_t, k_dl));
     }
-    let (bed, run) = (inputs[0], inputs[1]);
-    if let Some(output) = measure::observed_measure(&input.measure, run) {
-        return output;
-    }
-    let fines = table(run, schema::fines::TABLE)?;
-    let z = f64s(fines, schema::fines::Z_DL)?;
-    let state = fines
-        .column_string(schema::fines::STATE)
-        .ok_or("column `state` missing")?;
-    let z_bottom_dl = -scalar(&[bed], schema::summary::BED_HEIGHT_DL)?;
-    Ok(match &input.measure {
-        Measure::TrapDepth { below, bins } => {
-            let result = measure::trap_depth::estimate(z, state, below / d_l, z_bottom_dl, *bins);
-            measure::trap_depth::output(&result)
-        }
-        Measure::Collisions => {
-            let events = table(run, COLLISIONS)?;
-            let (k, k_debounced) = measure::collisions::collisions_per_dl(
-                f64s(events, schema::collisions::Z_DL)?,
-                f64s(events, schema::collisions::FREE_BEFORE_S)?,
-                z,
-                z0_dl,
-                z_bottom_dl,
-                10.0 * dt,
-            );
-            measure::collisions::output(k, k_debounced)
-        }
-        Measure::ContactFraction => {
-            let contacts = fines
-                .column_u64(schema::fines::CONTACTS_AT_END)
-                .ok_or("column `contacts_at_end` missing")?;
-            let (fraction, _) = measure::contact_fraction::single_contact_fraction(state, contacts);
-            measure::contact_fraction::output(fraction)
-        }
-        Measure::HorizontalVelocity { bins } => {
-            let samples = table(run, RAW_SAMPLES)?;
-            let (centres, free, all) = measure::horizontal_velocity::pdf(
-                f64s(samples, schema::raw_horizontal_samples::V_HOR_VG)?,
-                f64s(samples, schema::raw_horizontal_samples::Z_DL)?,
-                samples
-                    .column_bool(schema::raw_horizontal_samples::IN_CONTACT)
-                    .ok_or("column `in_contact` missing")?,
-                z0_dl,
-                *bins,
-            );
-            measure::horizontal_velocity::output(centres, free, all)
-        }
-        Measure::Energy => MeasureOutput {
-            tables: vec![],
-            scalars: ["energy_imbalance_max", "energy_excess_max"]
-                .into_iter()
-                .map(|name| Ok((name.to_string(), Scalar::Number(scalar(&[run], name)?))))
-                .collect::<Result<_, String>>()?,
-        },
-        Measure::Positions { .. } => {
-            let snapshots = table(run, RAW_POSITIONS)?;
-            MeasureOutput {
-                tables: vec![(schema::positions::TABLE.into(), snapshots.clone())],
-                scalars: vec![],
-            }
-        }
-        other => {
-            return Err(format!(
-                "`{}` is not a percolation measurement",
-                other.keyword()
-            ));
-        }
+    let reads = measure::StageReads {
+        bed: inputs[0],
+        run: inputs[1],
+        d_l,
+        z0_dl,
+        dt,
+    };
+    measure::observed_measure(&input.measure, &reads).unwrap_or_else(|| {
+        Err(format!(
+            "`{}` is not a percolation measurement",
+            input.measure.keyword()
+        ))
     })
 }

@@ -112,6 +112,23 @@ fn label_of(scenario: &Scenario, point: usize, names: &[String]) -> String {
         .join(", ")
 }
 
+/// The label of sweep point `point` without its replicate number ("Bo = 8"); the scenario
+/// name when nothing else is swept.
+pub fn sweep_point_label(scenario: &Scenario, point: usize) -> String {
+    let names: Vec<String> = scenario
+        .swept
+        .iter()
+        .filter(|n| *n != crate::scene::REPLICATE)
+        .cloned()
+        .collect();
+    let label = label_of(scenario, point, &names);
+    if label.is_empty() {
+        scenario.name.clone()
+    } else {
+        label
+    }
+}
+
 /// One label per point from its swept values ("Bo = 8, e_n = 0.8"); the scenario name
 /// when nothing is swept.
 pub fn point_labels(scenario: &Scenario) -> Vec<(String, usize)> {
@@ -468,9 +485,128 @@ pub fn numeric_swept(scenario: &Scenario) -> Vec<String> {
     scenario
         .swept
         .iter()
-        .filter(|n| variable(scenario, 0, n).is_some())
+        .filter(|n| *n != crate::scene::REPLICATE && variable(scenario, 0, n).is_some())
         .cloned()
         .collect()
+}
+
+/// Runs per sweep point under `replicates = N` (`None` without replicates). The replicates of
+/// one sweep point are consecutive points, replicate 0 first.
+pub fn replicates(scenario: &Scenario) -> Option<usize> {
+    if !scenario.swept.iter().any(|n| n == crate::scene::REPLICATE) {
+        return None;
+    }
+    let n = (0..scenario.points.len())
+        .filter(|&p| variable(scenario, p, crate::scene::REPLICATE) == Some(0.0))
+        .count();
+    (n > 0 && scenario.points.len().is_multiple_of(n)).then(|| scenario.points.len() / n)
+}
+
+/// Whether point `p` is the first replicate of its sweep point (every point without
+/// replicates): figures over the sweep draw one value per sweep point, at its first replicate.
+pub fn first_replicate(scenario: &Scenario, p: usize) -> bool {
+    variable(scenario, p, crate::scene::REPLICATE).is_none_or(|r| r == 0.0)
+}
+
+/// The replicate statistics of one sweep point's values (non-finite ones left out).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplicateStats {
+    /// Replicates with a finite value.
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation between replicates (NaN for fewer than 2).
+    pub sd: f64,
+    /// Root mean square of the within-run standard errors (NaN when none is given).
+    pub within: f64,
+    /// Standard error of the mean: `max(sd, within)/√n`. The spread between replicates holds
+    /// the within-run noise already; the floor keeps a few replicates that happen to agree
+    /// from claiming more than each run can resolve.
+    pub se: f64,
+}
+
+impl ReplicateStats {
+    /// The bed-to-bed (realisation) part of the spread: `√max(0, sd² − within²)`.
+    pub fn realisation_sd(&self) -> f64 {
+        (self.sd * self.sd - self.within * self.within)
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+/// Statistics of `values` over the replicates `points` (their within-run errors `err`).
+pub fn replicate_stats(points: &[usize], values: &[f64], err: Option<&[f64]>) -> ReplicateStats {
+    let ok: Vec<usize> = points
+        .iter()
+        .copied()
+        .filter(|&p| values.get(p).is_some_and(|v| v.is_finite()))
+        .collect();
+    let n = ok.len();
+    let mean = ok.iter().map(|&p| values[p]).sum::<f64>() / n as f64;
+    let sd = if n >= 2 {
+        let ss: f64 = ok.iter().map(|&p| (values[p] - mean).powi(2)).sum();
+        (ss / (n - 1) as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    let within = err.map_or(f64::NAN, |e| {
+        let sq: Vec<f64> = ok
+            .iter()
+            .filter_map(|&p| e.get(p).copied().filter(|x| x.is_finite()))
+            .map(|x| x * x)
+            .collect();
+        if sq.is_empty() {
+            f64::NAN
+        } else {
+            (sq.iter().sum::<f64>() / sq.len() as f64).sqrt()
+        }
+    });
+    let spread = match (sd.is_finite(), within.is_finite()) {
+        (true, true) => sd.max(within),
+        (true, false) => sd,
+        (false, true) => within,
+        (false, false) => f64::NAN,
+    };
+    ReplicateStats {
+        n,
+        mean: if n > 0 { mean } else { f64::NAN },
+        sd,
+        within,
+        se: spread / (n as f64).sqrt(),
+    }
+}
+
+/// The points of each sweep point, in order: consecutive runs of `replicates` points (one
+/// point each without replicates).
+pub fn replicate_groups(scenario: &Scenario) -> Vec<Vec<usize>> {
+    let n = replicates(scenario).unwrap_or(1);
+    (0..scenario.points.len())
+        .collect::<Vec<_>>()
+        .chunks(n)
+        .map(<[usize]>::to_vec)
+        .collect()
+}
+
+/// Per point, its sweep point's replicate mean of `values` and the standard error of that
+/// mean ([`ReplicateStats::se`]); without replicates, `values` and `err` as given.
+pub fn replicate_means(
+    scenario: &Scenario,
+    values: &[f64],
+    err: Option<&[f64]>,
+) -> (Vec<f64>, Option<Vec<f64>>) {
+    if replicates(scenario).is_none() {
+        return (values.to_vec(), err.map(<[f64]>::to_vec));
+    }
+    let (mut mean, mut se) = (values.to_vec(), vec![f64::NAN; values.len()]);
+    for group in replicate_groups(scenario) {
+        let s = replicate_stats(&group, values, err);
+        for &p in &group {
+            if p < mean.len() {
+                mean[p] = s.mean;
+                se[p] = s.se;
+            }
+        }
+    }
+    (mean, Some(se))
 }
 
 /// Curves over swept variable `x_name`: one per combination of the other swept variables,
@@ -479,11 +615,11 @@ pub fn curves_over(scenario: &Scenario, x_name: &str) -> Vec<(String, Vec<(f64, 
     let others: Vec<String> = scenario
         .swept
         .iter()
-        .filter(|n| *n != x_name)
+        .filter(|n| *n != x_name && *n != crate::scene::REPLICATE)
         .cloned()
         .collect();
     let mut curves: Vec<(String, Vec<(f64, usize)>)> = Vec::new();
-    for p in 0..scenario.points.len() {
+    for p in (0..scenario.points.len()).filter(|&p| first_replicate(scenario, p)) {
         let x = variable(scenario, p, x_name).unwrap_or(p as f64);
         let label = label_of(scenario, p, &others);
         let label = if label.is_empty() {

@@ -329,6 +329,10 @@ pub enum Export {
     Xyz,
 }
 
+/// The swept variable that numbers a point's runs under `replicates = N` (0 … N − 1; the
+/// points of one sweep point are consecutive).
+pub const REPLICATE: &str = "replicate";
+
 /// A `measure NAME {…}` line, resolved.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub enum Measure {

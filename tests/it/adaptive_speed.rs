@@ -12,7 +12,7 @@ use percolate::engine::percolation::{EngineSettings, FinalState, run_percolation
 use percolate::scene::{Experiment, Integrator, Scene};
 
 /// Records each fine's `nonconservative_work` at its end; `WORK` is the observer's
-/// [`FineHooks::NONCONSERVATIVE_WORK`].
+/// [`FineHooks::nonconservative_work`].
 struct EndWork<const WORK: bool>;
 
 struct EndWorkFine<const WORK: bool>(f64);
@@ -25,7 +25,9 @@ impl<const WORK: bool> Hooks for EndWork<WORK> {
 }
 
 impl<const WORK: bool> FineHooks for EndWorkFine<WORK> {
-    const NONCONSERVATIVE_WORK: bool = WORK;
+    fn nonconservative_work(&self) -> bool {
+        WORK
+    }
     fn on_end(
         &mut self,
         _frame: &Frame,
@@ -118,4 +120,27 @@ fn accumulator_cost() {
             off.stats.contact_steps
         );
     }
+}
+
+/// The recorders a run really uses ask for the accumulator only when the scene declares
+/// `measure energy`: every other run takes the steps without it (before, the recorder
+/// tuple's type always held an energy slot, so every run paid for the account).
+#[test]
+fn only_measure_energy_turns_the_accumulator_on() {
+    use percolate::measure::recording::{Recorders, Recording};
+    use percolate::scene::Measure;
+    let mut s = scene(&Knobs {
+        count: 4,
+        ..Default::default()
+    });
+    let settings = EngineSettings::default();
+    let asks = |s: &Scene| {
+        Recorders::new(&Recording::of(s, &settings))
+            .fine(0)
+            .nonconservative_work()
+    };
+    s.measures.retain(|m| *m != Measure::Energy);
+    assert!(!asks(&s), "{:?}", s.measures);
+    s.measures.push(Measure::Energy);
+    assert!(asks(&s));
 }

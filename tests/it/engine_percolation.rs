@@ -7,16 +7,23 @@ use engine_support::*;
 use percolate::bed::Bed;
 use percolate::engine::percolation::*;
 use percolate::measure::recording::{PercolationRun, Recording, run_percolation};
-use percolate::scene::{Experiment, Scene};
+use percolate::scene::{Experiment, Measure, Scene};
 
-fn all_records() -> Recording {
-    Recording {
-        collisions: true,
-        horizontal_samples: true,
-        snapshots: vec![],
-        energy: false,
-        observed: Default::default(),
+/// The collision events and v_hor samples, and the snapshots at `snapshots` (s), as the
+/// measurements that record them ask for them.
+fn all_records(scene: &Scene, snapshots: &[f64]) -> Recording {
+    let mut s = scene.clone();
+    s.measures = vec![
+        Measure::Collisions,
+        Measure::HorizontalVelocity { bins: 60 },
+    ];
+    if !snapshots.is_empty() {
+        s.measures.push(Measure::Positions {
+            at: snapshots.to_vec(),
+            export: Vec::new(),
+        });
     }
+    Recording::of(&s, &EngineSettings::default())
 }
 
 fn count(run: &PercolationRun, state: FinalState) -> usize {
@@ -72,8 +79,8 @@ fn one_and_two_threads_give_identical_records() {
         ..Default::default()
     });
     let bed = bed_of(&scene);
-    let mut recording = all_records();
-    recording.snapshots = vec![0.0, 5.0 * scene.scales.t_g, 12.5 * scene.scales.t_g];
+    let t_g = scene.scales.t_g;
+    let recording = all_records(&scene, &[0.0, 5.0 * t_g, 12.5 * t_g]);
     let settings = EngineSettings::default();
     let one = in_threads(1, || {
         deterministic(run(&scene, &bed, &recording, &settings))
@@ -81,7 +88,7 @@ fn one_and_two_threads_give_identical_records() {
     let two = in_threads(2, || {
         deterministic(run(&scene, &bed, &recording, &settings))
     });
-    assert!(count(&one, FinalState::Trapped) > 0 && one.collisions.len() > 1000);
+    assert!(count(&one, FinalState::Trapped) > 0 && one.collisions().len() > 1000);
     assert_eq!(one, two);
     // A different seed gives different release points (the streams really use the seed).
     scene.seed += 1;
@@ -98,24 +105,23 @@ fn records_are_sorted_and_consistent() {
     });
     let bed = bed_of(&scene);
     let t_g = scene.scales.t_g;
-    let mut recording = all_records();
-    recording.snapshots = vec![12.0 * t_g, 0.0, 30.0 * t_g];
+    let recording = all_records(&scene, &[12.0 * t_g, 0.0, 30.0 * t_g]);
     let settings = EngineSettings::default();
     let r = run(&scene, &bed, &recording, &settings);
     let dt = dt_of(&scene);
     let top = bed.top();
     // Events and samples in (fine, t) order; samples on the global grid, below the top.
     assert!(
-        r.collisions
+        r.collisions()
             .windows(2)
             .all(|w| (w[0].fine, w[0].t) < (w[1].fine, w[1].t))
     );
     assert!(
-        r.samples
+        r.samples()
             .windows(2)
             .all(|w| (w[0].fine, w[0].t) < (w[1].fine, w[1].t))
     );
-    for s in &r.samples {
+    for s in &r.samples() {
         let n = (s.t / dt).round();
         assert!(
             (s.t / dt - n).abs() < 1e-6
@@ -126,7 +132,11 @@ fn records_are_sorted_and_consistent() {
     // Each fine's collision count equals its events; a first impact comes after the fall
     // from the release plane, with a positive approach speed.
     for f in &r.fines {
-        let events: Vec<_> = r.collisions.iter().filter(|e| e.fine == f.fine).collect();
+        let events: Vec<_> = r
+            .collisions()
+            .into_iter()
+            .filter(|e| e.fine == f.fine)
+            .collect();
         assert_eq!(events.len(), f.collisions as usize);
         for e in &events {
             assert!(e.v_normal > 0.0 && e.v_tangential >= 0.0, "{e:?}");
@@ -146,16 +156,16 @@ fn records_are_sorted_and_consistent() {
     // Snapshots in time order, one row per fine each; at t = 0 every fine is at release, at
     // `until` the rows are the final records.
     let per = r.fines.len();
-    assert_eq!(r.snapshots.len(), 3 * per);
+    assert_eq!(r.snapshots().len(), 3 * per);
     assert!(
-        r.snapshots[..per]
+        r.snapshots()[..per]
             .iter()
             .all(|s| s.time == 0.0 && s.state == "moving")
     );
-    for (s, f) in r.snapshots[..per].iter().zip(&r.fines) {
+    for (s, f) in r.snapshots()[..per].iter().zip(&r.fines) {
         assert_eq!(s.position.z, f.z_release);
     }
-    for (s, f) in r.snapshots[2 * per..].iter().zip(&r.fines) {
+    for (s, f) in r.snapshots()[2 * per..].iter().zip(&r.fines) {
         assert_eq!(s.fine, f.fine);
         assert_eq!(s.position, f.position);
         let want = match f.state {
@@ -166,7 +176,7 @@ fn records_are_sorted_and_consistent() {
         assert_eq!(s.state, want);
     }
     // A fine trapped or exited before 12 t_g shows that state at 12 t_g.
-    for (s, f) in r.snapshots[per..2 * per].iter().zip(&r.fines) {
+    for (s, f) in r.snapshots()[per..2 * per].iter().zip(&r.fines) {
         if f.state != FinalState::Free && f.t_end <= 12.0 * t_g - dt {
             assert_eq!(s.position, f.position);
         }
@@ -183,8 +193,10 @@ fn recording_nothing_changes_no_final_state() {
     let bed = bed_of(&scene);
     let settings = EngineSettings::default();
     let bare = run(&scene, &bed, &Recording::default(), &settings);
-    let full = run(&scene, &bed, &all_records(), &settings);
-    assert!(bare.collisions.is_empty() && bare.samples.is_empty() && bare.snapshots.is_empty());
+    let full = run(&scene, &bed, &all_records(&scene, &[]), &settings);
+    assert!(
+        bare.collisions().is_empty() && bare.samples().is_empty() && bare.snapshots().is_empty()
+    );
     assert_eq!(bare.fines, full.fines);
 }
 
@@ -242,7 +254,7 @@ fn exact_free_flight_matches_fixed_stepping_to_round_off() {
     // flies the exact parabola in both modes).
     set_synchronized(&mut scene);
     let bed = bed_of(&scene);
-    let recording = all_records();
+    let recording = all_records(&scene, &[]);
     let exact = run(&scene, &bed, &recording, &EngineSettings::default());
     let fixed = run(
         &scene,
@@ -254,7 +266,7 @@ fn exact_free_flight_matches_fixed_stepping_to_round_off() {
         },
     );
     assert!(exact.stats.steps_skipped > 10 * exact.stats.contact_steps);
-    assert!(exact.collisions.len() > 300);
+    assert!(exact.collisions().len() > 300);
     for (a, b) in exact.fines.iter().zip(&fixed.fines) {
         assert!(
             (a.position - b.position).length() < 1e-8 * scene.scales.d_l,
@@ -265,8 +277,8 @@ fn exact_free_flight_matches_fixed_stepping_to_round_off() {
             (b.state, b.collisions, b.contacts_at_end)
         );
     }
-    assert_eq!(exact.collisions.len(), fixed.collisions.len());
-    for (a, b) in exact.collisions.iter().zip(&fixed.collisions) {
+    assert_eq!(exact.collisions().len(), fixed.collisions().len());
+    for (a, b) in exact.collisions().iter().zip(&fixed.collisions()) {
         assert_eq!(
             (a.fine, a.t, a.bed_sphere, a.rebounded),
             (b.fine, b.t, b.bed_sphere, b.rebounded)
@@ -277,8 +289,8 @@ fn exact_free_flight_matches_fixed_stepping_to_round_off() {
         );
     }
     // Samples inside a jump are taken on the parabola at the same grid steps.
-    assert_eq!(exact.samples.len(), fixed.samples.len());
-    for (a, b) in exact.samples.iter().zip(&fixed.samples) {
+    assert_eq!(exact.samples().len(), fixed.samples().len());
+    for (a, b) in exact.samples().iter().zip(&fixed.samples()) {
         assert_eq!((a.fine, a.t, a.in_contact), (b.fine, b.t, b.in_contact));
         assert!((a.z - b.z).abs() < 1e-8 * scene.scales.d_l && (a.v_hor - b.v_hor).abs() < 1e-8);
     }
@@ -339,8 +351,7 @@ fn retirement_changes_no_result() {
         ..Default::default()
     });
     let bed = bed_of(&scene);
-    let mut recording = all_records();
-    recording.snapshots = vec![20.0 * scene.scales.t_g];
+    let recording = all_records(&scene, &[20.0 * scene.scales.t_g]);
     let retired = run(&scene, &bed, &recording, &EngineSettings::default());
     let kept = run(
         &scene,
@@ -369,9 +380,9 @@ fn retirement_changes_no_result() {
             assert_eq!(a.position, b.position);
         }
     }
-    assert_eq!(retired.collisions, kept.collisions);
-    assert_eq!(retired.samples, kept.samples);
-    for (a, b) in retired.snapshots.iter().zip(&kept.snapshots) {
+    assert_eq!(retired.collisions(), kept.collisions());
+    assert_eq!(retired.samples(), kept.samples());
+    for (a, b) in retired.snapshots().iter().zip(&kept.snapshots()) {
         assert_eq!((a.fine, a.state), (b.fine, b.state));
         assert!((a.position - b.position).length() < 0.01 * d_f);
     }
@@ -531,11 +542,16 @@ fn exits_inside_a_jump_are_found_at_the_fixed_stepping_step() {
         ..Default::default()
     });
     let bed = bed_of(&scene);
-    let exact = run(&scene, &bed, &all_records(), &EngineSettings::default());
+    let exact = run(
+        &scene,
+        &bed,
+        &all_records(&scene, &[]),
+        &EngineSettings::default(),
+    );
     let fixed = run(
         &scene,
         &bed,
-        &all_records(),
+        &all_records(&scene, &[]),
         &EngineSettings {
             exact_free_flight: false,
             ..Default::default()
@@ -562,7 +578,7 @@ fn exits_inside_a_jump_are_found_at_the_fixed_stepping_step() {
                 && (a.position - b.position).length() < 1e-9 * scene.scales.d_l
         );
         let samples = |r: &PercolationRun| {
-            r.samples
+            r.samples()
                 .iter()
                 .filter(|s| s.fine == a.fine)
                 .map(|s| s.t)

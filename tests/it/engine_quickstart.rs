@@ -22,7 +22,7 @@ fn quickstart_wall_time() {
         bed.len(),
         t0.elapsed().as_secs_f64()
     );
-    let recording = Recording::of(scene);
+    let recording = Recording::of(scene, &EngineSettings::default());
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

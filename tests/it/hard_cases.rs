@@ -764,7 +764,9 @@ fn measure_energy_closes_the_account_adaptive_far_better_than_synchronized() {
     };
     let adaptive = knob_scene(&knobs);
     assert!(
-        percolate::measure::recording::Recording::of(&adaptive).energy,
+        percolate::measure::recording::Recording::of(&adaptive, &EngineSettings::default())
+            .energy
+            .is_some(),
         "`measure energy` turns the account on"
     );
     let mut synchronized = adaptive.clone();
@@ -919,10 +921,8 @@ fn per_fine(s: &Scene, bed: &Bed, integrator: percolate::scene::Integrator) -> P
         *i = integrator;
         *dt = percolate::bench::DEFAULT_DT_TC * s.scales.t_c;
     }
-    let recording = Recording {
-        collisions: true,
-        ..Recording::default()
-    };
+    s.measures = vec![percolate::scene::Measure::Collisions];
+    let recording = Recording::of(&s, &EngineSettings::default());
     let run = recorded(&s, bed, &recording, &EngineSettings::default(), &|_| {})
         .unwrap_or_else(|e| panic!("{integrator:?}: {e}"));
     let d_l = s.scales.d_l;
@@ -955,7 +955,7 @@ fn per_fine(s: &Scene, bed: &Bed, integrator: percolate::scene::Integrator) -> P
         p.trapped[i] = f64::from(u8::from(f.state == FinalState::Trapped));
         p.descent[i] = (z0 - z.max(bottom)).max(0.0);
     }
-    for c in &run.collisions {
+    for c in &run.collisions() {
         if (c.z - top) / d_l < z0 {
             p.collisions_below[c.fine as usize] += 1.0;
         }

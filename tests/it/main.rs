@@ -39,6 +39,7 @@ mod physics_caps;
 mod physics_collision;
 mod physics_contact_3d;
 mod pipeline_cache;
+mod replicates;
 mod report_figures;
 mod report_pair;
 mod report_percolation;

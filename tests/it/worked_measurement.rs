@@ -252,14 +252,21 @@ fn a_scene_without_residence_builds_no_recorder() {
     let (with, without) = (load(&dir, &with), load(&dir, &without));
     let (w, wo) = (&with.points[0], &without.points[0]);
     assert!(w.measures.contains(&Measure::Residence));
-    let requests = ObservedRequests::of(wo);
-    assert!(requests.is_empty());
+    let settings = percolate::engine::percolation::EngineSettings::default();
+    let requests = ObservedRequests::of(wo, &settings);
+    assert!(requests.residence.is_none());
     assert!(requests.fine(0).residence.is_none());
-    assert!(ObservedRequests::of(w).fine(0).residence.is_some());
-    let json = serde_json::to_value(Recording::of(wo)).unwrap();
-    assert!(json.get("observed").is_none(), "{json}");
-    let json = serde_json::to_value(Recording::of(w)).unwrap();
-    assert!(json.get("observed").is_some(), "{json}");
+    assert!(
+        ObservedRequests::of(w, &settings)
+            .fine(0)
+            .residence
+            .is_some()
+    );
+    // The engine stage's key holds only what is recorded.
+    let json = serde_json::to_value(Recording::of(wo, &settings)).unwrap();
+    assert!(json.get("residence").is_none(), "{json}");
+    let json = serde_json::to_value(Recording::of(w, &settings)).unwrap();
+    assert!(json.get("residence").is_some(), "{json}");
     let key = |s: &percolate::scene::Scene, kind: &str| {
         pipeline::plan_scene(s)
             .into_iter()

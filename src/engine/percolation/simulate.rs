@@ -42,6 +42,8 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
     };
     let start = release_position(ctx.seed, index, ctx.box_xy, ctx.z_release);
     let mut fine = FineState::at_rest(start);
+    // The energy account's accumulator only when an observer of this fine reads it.
+    let work = hooks.nonconservative_work();
     let mut contacts = ActiveContacts::<L::History>::new();
     // The adaptive step's working memory, reused by every step of this fine.
     let mut scratch = adaptive::Scratch::<L::History>::new();
@@ -131,7 +133,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
             let query =
                 |at: DVec3, visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(at, &mut *visit);
             // The energy account's accumulator only when an observer reads it.
-            let events = if H::NONCONSERVATIVE_WORK {
+            let events = if work {
                 adaptive::advance_with::<L, true>(
                     ctx.law,
                     &mut fine,
@@ -169,7 +171,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
                 fine.position + dt * (fine.velocity + 0.5 * dt / p.fine_mass * fine.force);
             let spheres =
                 |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(predicted, &mut *visit);
-            let events = if H::NONCONSERVATIVE_WORK {
+            let events = if work {
                 step_with::<L, true>(ctx.law, &mut fine, &mut contacts, spheres, p)
             } else {
                 step_with::<L, false>(ctx.law, &mut fine, &mut contacts, spheres, p)

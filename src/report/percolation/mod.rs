@@ -13,6 +13,7 @@ mod bed;
 mod collisions;
 mod horizontal_velocity;
 mod positions;
+mod replicates;
 mod sweep;
 mod text;
 mod trap_depth;
@@ -105,6 +106,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     parts.results_notes = notes;
     parts.sections = measurement_sections(outputs)?;
     listed_sections(outputs, &mut parts)?;
+    replicates::section(outputs, &mut parts)?;
     parts.extra.insert(
         "percolation".into(),
         json!({

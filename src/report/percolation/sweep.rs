@@ -7,6 +7,39 @@ use super::*;
 /// The heading of the sweep-level figures.
 pub(super) const SWEEP_GROUP: &str = "Over the sweep";
 
+/// What the error bars of d_l/λ are, for the figure titles.
+fn error_words(scenario: &Scenario) -> String {
+    match context::replicates(scenario) {
+        Some(n) => format!("mean of {n} replicates ± its standard error"),
+        None => "± standard error".into(),
+    }
+}
+
+/// Summary column `name` of a declared measurement ([`measured`]), as its sweep point's
+/// replicate mean under `replicates = N` (every point of a sweep point holds the mean).
+fn measured_mean(
+    outputs: &RunOutputs,
+    declared: bool,
+    name: &str,
+) -> Result<Option<Vec<f64>>, String> {
+    Ok(measured(outputs, declared, name)?
+        .map(|v| context::replicate_means(outputs.scenario, &v, None).0))
+}
+
+/// d_l/λ and its standard error per point: the run's own (`inv_lambda_err`), or under
+/// `replicates = N` the replicate mean and the standard error of that mean
+/// ([`context::ReplicateStats::se`]: the spread between replicates, floored at the runs' own).
+type Column = Option<Vec<f64>>;
+
+fn inv_lambda_with_error(outputs: &RunOutputs, declared: bool) -> Result<(Column, Column), String> {
+    let Some(inv) = measured(outputs, declared, sum::INV_LAMBDA)? else {
+        return Ok((None, None));
+    };
+    let err = measured(outputs, declared, sum::INV_LAMBDA_ERR)?;
+    let (mean, se) = context::replicate_means(outputs.scenario, &inv, err.as_deref());
+    Ok((Some(mean), se))
+}
+
 /// (x, y) variables of a map: (Bo, mu) when both are swept, else the two swept ones.
 /// The palette's grey (tab10 index 7), for reference lines drawn as series.
 const GREY: usize = 7;
@@ -143,15 +176,14 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
     let collisions = declares(scenario, |m| matches!(m, Measure::Collisions));
     let probability = declares(scenario, |m| matches!(m, Measure::TrappingProbability));
     let contact_fraction = declares(scenario, |m| matches!(m, Measure::ContactFraction));
-    let trapped_below = measured(outputs, trap_depth, sum::TRAPPED_BELOW)?;
+    let trapped_below = measured_mean(outputs, trap_depth, sum::TRAPPED_BELOW)?;
     let reliable = |p: usize| {
         trapped_below
             .as_ref()
             .map(|t| t.get(p).is_some_and(|&n| n >= RELIABLE_TRAPPED))
             .unwrap_or(true)
     };
-    let inv_lambda = measured(outputs, trap_depth, sum::INV_LAMBDA)?;
-    let inv_err = measured(outputs, trap_depth, sum::INV_LAMBDA_ERR)?;
+    let (inv_lambda, inv_err) = inv_lambda_with_error(outputs, trap_depth)?;
 
     if let Some(inv) = &inv_lambda {
         if let Some((x, y)) = map_axes(scenario) {
@@ -167,7 +199,7 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
         for (i, x_name) in swept.iter().take(2).enumerate() {
             let figure = curve_figure(
                 outputs,
-                &format!("d_l/λ against {x_name} (± standard error)"),
+                &format!("d_l/λ against {x_name} ({})", error_words(scenario)),
                 x_name,
                 "d_l/λ",
                 inv,
@@ -193,7 +225,7 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
     } else {
         swept.first().cloned()
     };
-    if let (Some(x_name), Some(k)) = (&x_bo, measured(outputs, collisions, sum::K_DL)?) {
+    if let (Some(x_name), Some(k)) = (&x_bo, measured_mean(outputs, collisions, sum::K_DL)?) {
         let mut figure = curve_figure(
             outputs,
             "Collisions per d_l of descent below z0",
@@ -202,7 +234,7 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
             &k,
             None,
         );
-        if let Some(k_db) = measured(outputs, collisions, sum::K_DL_DEBOUNCED)? {
+        if let Some(k_db) = measured_mean(outputs, collisions, sum::K_DL_DEBOUNCED)? {
             let debounced = curve_figure(outputs, "", x_name, "", &k_db, None);
             // Each debounced curve dashed in the colour of its raw count.
             for (i, s) in debounced.series.into_iter().enumerate() {
@@ -217,7 +249,7 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
         }
         parts.chart(group, "k_dl", figure);
     }
-    if let (Some(x_name), Some(p_t)) = (&x_bo, measured(outputs, probability, sum::P_T)?) {
+    if let (Some(x_name), Some(p_t)) = (&x_bo, measured_mean(outputs, probability, sum::P_T)?) {
         let mut figure = curve_figure(
             outputs,
             "Trapping probability per collision",
@@ -231,7 +263,7 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
     }
     if let (Some(inv), Some(prediction)) = (
         &inv_lambda,
-        measured(outputs, probability, sum::COLLISION_PREDICTION)?,
+        measured_mean(outputs, probability, sum::COLLISION_PREDICTION)?,
     ) {
         let mut figure = context::new_figure(
             "Measured d_l/λ against the collisional prediction",
@@ -272,7 +304,7 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
     if !(has("Bo") && has("mu"))
         && let (Some(x_name), Some(fraction)) = (
             &x_bo,
-            measured(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?,
+            measured_mean(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?,
         )
     {
         let figure = curve_figure(
@@ -325,8 +357,10 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
             figure.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
             parts.chart(group, "inv_lambda_mu_tilde", figure);
         }
-        if let Some(fraction) = measured(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)? {
-            let trapped = measured(outputs, trap_depth, sum::TRAPPED)?;
+        if let Some(fraction) =
+            measured_mean(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?
+        {
+            let trapped = measured_mean(outputs, trap_depth, sum::TRAPPED)?;
             let ok = |p: usize| {
                 trapped
                     .as_ref()
@@ -387,14 +421,16 @@ pub(super) fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) -> Result
         return Ok(());
     }
     let trap_depth = declares(scenario, |m| matches!(m, Measure::TrapDepth { .. }));
-    let Some(inv) = measured(outputs, trap_depth, sum::INV_LAMBDA)? else {
+    let (Some(inv), inv_err) = inv_lambda_with_error(outputs, trap_depth)? else {
         return Ok(());
     };
-    let inv_err = measured(outputs, trap_depth, sum::INV_LAMBDA_ERR)?;
     // Per law: (Bo of the pull-off, d_l/λ, its standard error) per point.
     type Line<'a> = (&'a str, Vec<(f64, f64, f64)>);
     let mut lines: Vec<Line> = Vec::new();
     for (p, scene) in scenario.points.iter().enumerate() {
+        if !context::first_replicate(scenario, p) {
+            continue; // one value per sweep point: its replicates' mean
+        }
         let (r_l, r_f) = (0.5 * scene.large.diameter, 0.5 * scene.fine.diameter);
         let r_eff = r_l * r_f / (r_l + r_f);
         let weight = scene.fine.density * std::f64::consts::PI / 6.0
@@ -411,7 +447,10 @@ pub(super) fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) -> Result
         }
     }
     let mut figure = context::new_figure(
-        "d_l/λ against the Bond number of the actual pull-off force (± standard error)",
+        &format!(
+            "d_l/λ against the Bond number of the actual pull-off force ({})",
+            error_words(scenario)
+        ),
         "Bo_pull-off = F_pull-off / m_f g (JKR 3πσ r_eff, DMT 4πσ r_eff)",
         "d_l/λ",
     );
