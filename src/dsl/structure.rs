@@ -32,20 +32,49 @@ const RESERVED: &[&str] = &["true", "false"];
 /// records all of them).
 pub const MAX_LETS: usize = 10_000;
 
-/// Structural checks of a parsed file. `dir` resolves relative `from` paths.
+/// Structural checks of a parsed file. `dir` resolves relative `from` paths. Each part of
+/// the file is checked by its own function below, in this order.
 pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> Checked {
     let mut c = Checked::default();
     c.prog.files.push(path.to_path_buf());
-    let mut top: Vec<&Setting> = Vec::new();
-    let mut experiments: Vec<(&Ident, BlockDef)> = Vec::new();
-    let mut contacts: Vec<BlockDef> = Vec::new();
+    let items = collect_items(file, path, &mut c, d);
+    top_level(&items.top, path, &mut c, d);
+    particle_materials(path, &c, d);
+    let particle_names: Vec<String> = c.prog.particles.iter().map(|(n, _)| n.clone()).collect();
+    experiment_block(items.experiments, path, dir, &particle_names, &mut c, d);
+    contact_blocks(&items.contacts, path, &particle_names, &mut c, d);
+    measures(path, &c, d);
+    sweeps(path, &c, d);
+    c
+}
+
+/// The file's items sorted into the program, and what the later checks read.
+struct Items<'f> {
+    /// Top-level settings, each once.
+    top: Vec<&'f Setting>,
+    /// Experiment blocks, in file order (exactly one is allowed).
+    experiments: Vec<(&'f Ident, BlockDef)>,
+    contacts: Vec<BlockDef>,
+}
+
+fn collect_items<'f>(
+    file: &'f File,
+    path: &Path,
+    c: &mut Checked,
+    d: &mut Diagnostics,
+) -> Items<'f> {
+    let mut items = Items {
+        top: Vec::new(),
+        experiments: Vec::new(),
+        contacts: Vec::new(),
+    };
     for item in &file.items {
         match item {
             Item::Setting(s) => {
-                if let Some(prev) = top.iter().find(|p| p.key.name == s.key.name) {
+                if let Some(prev) = items.top.iter().find(|p| p.key.name == s.key.name) {
                     duplicate(d, path, &s.key, "setting", &prev.key, "");
                 } else if registry::TOP_LEVEL.iter().any(|k| k.name == s.key.name) {
-                    top.push(s);
+                    items.top.push(s);
                 } else {
                     let mut cands: Vec<&str> = registry::TOP_LEVEL.iter().map(|k| k.name).collect();
                     cands.extend(["let", "sweep", "measure"]);
@@ -59,46 +88,7 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
                     );
                 }
             }
-            Item::Let { name, value } => {
-                if c.prog.lets.len() >= MAX_LETS {
-                    if c.prog.lets.len() == MAX_LETS {
-                        d.error(
-                            path,
-                            name.span.clone(),
-                            format!("more than {MAX_LETS} `let` definitions; use lists and sweeps instead"),
-                        );
-                        // Marks the limit as reported (never evaluated: errors stop the check).
-                        c.prog.lets.push(LetDef {
-                            name: name.clone(),
-                            value: value.clone(),
-                            file: 0,
-                        });
-                    }
-                    continue;
-                }
-                if let Some(prev) = c.prog.lets.iter().find(|l| l.name.name == name.name) {
-                    duplicate(d, path, name, "let", &prev.name, "");
-                    continue;
-                }
-                let reserved = registry::SCALES.iter().any(|(s, _)| *s == name.name)
-                    || crate::units::unit(&name.name).is_some()
-                    || registry::model(&name.name).is_some()
-                    || registry::FUNCTIONS.iter().any(|(f, _)| *f == name.name)
-                    || RESERVED.contains(&name.name.as_str());
-                if reserved {
-                    d.error(path, name.span.clone(), format!("`{}` is a built-in name (scale, unit, function or model) and cannot be redefined", name.name));
-                    continue;
-                }
-                if let Some(message) = super::reserved::output_column_conflict(&name.name) {
-                    d.error(path, name.span.clone(), message);
-                    continue;
-                }
-                c.prog.lets.push(LetDef {
-                    name: name.clone(),
-                    value: value.clone(),
-                    file: 0,
-                });
-            }
+            Item::Let { name, value } => add_let(name, value, path, c, d),
             Item::Sweep {
                 names,
                 zipped,
@@ -120,59 +110,127 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
                 names,
                 body,
                 span,
-            } => {
-                let spec = registry::block(&kind.name).expect("grammar lists the block kinds");
-                if names.len() != spec.names {
-                    let want = match spec.names {
-                        0 => "no name".to_string(),
-                        1 => "one name".to_string(),
-                        n => format!("{n} names"),
-                    };
-                    d.error(
-                        path,
-                        kind.span.clone(),
-                        format!("`{}` takes {want}, found {}", kind.name, names.len()),
-                    );
-                    continue;
-                }
-                let def = block_keys(d, path, spec, names, body, span);
-                match kind.name.as_str() {
-                    "material" | "particle" => {
-                        let list = if kind.name == "material" {
-                            &mut c.prog.materials
-                        } else {
-                            &mut c.prog.particles
-                        };
-                        if let Some((_, prev)) = list.iter().find(|(n, _)| *n == names[0].name) {
-                            let prev = prev.names[0].clone();
-                            duplicate(d, path, &names[0], &kind.name, &prev, "");
-                        } else {
-                            list.push((names[0].name.clone(), def));
-                        }
-                    }
-                    "contact" => contacts.push(def),
-                    "bed" => {
-                        if let Some(prev) = &c.bed {
-                            d.error_with(
-                                path,
-                                kind.span.clone(),
-                                "duplicate `bed` block",
-                                vec![format!(
-                                    "first defined on line {}",
-                                    line_of(d, path, prev.span.start)
-                                )],
-                            );
-                        } else {
-                            c.bed = Some(def);
-                        }
-                    }
-                    _ => experiments.push((kind, def)),
-                }
-            }
+            } => add_block(kind, names, body, span, path, c, &mut items, d),
         }
     }
-    // Top level: name required.
-    for s in &top {
+    items
+}
+
+/// A `let`: at most [`MAX_LETS`], each name once, and no built-in or output-column name.
+fn add_let(name: &Ident, value: &Expr, path: &Path, c: &mut Checked, d: &mut Diagnostics) {
+    if c.prog.lets.len() >= MAX_LETS {
+        if c.prog.lets.len() == MAX_LETS {
+            d.error(
+                path,
+                name.span.clone(),
+                format!("more than {MAX_LETS} `let` definitions; use lists and sweeps instead"),
+            );
+            // Marks the limit as reported (never evaluated: errors stop the check).
+            c.prog.lets.push(LetDef {
+                name: name.clone(),
+                value: value.clone(),
+                file: 0,
+            });
+        }
+        return;
+    }
+    if let Some(prev) = c.prog.lets.iter().find(|l| l.name.name == name.name) {
+        duplicate(d, path, name, "let", &prev.name, "");
+        return;
+    }
+    let reserved = registry::SCALES.iter().any(|(s, _)| *s == name.name)
+        || crate::units::unit(&name.name).is_some()
+        || registry::model(&name.name).is_some()
+        || registry::FUNCTIONS.iter().any(|(f, _)| *f == name.name)
+        || RESERVED.contains(&name.name.as_str());
+    if reserved {
+        d.error(
+            path,
+            name.span.clone(),
+            format!(
+                "`{}` is a built-in name (scale, unit, function or model) and cannot be redefined",
+                name.name
+            ),
+        );
+        return;
+    }
+    if let Some(message) = super::reserved::output_column_conflict(&name.name) {
+        d.error(path, name.span.clone(), message);
+        return;
+    }
+    c.prog.lets.push(LetDef {
+        name: name.clone(),
+        value: value.clone(),
+        file: 0,
+    });
+}
+
+/// A block with the number of names its kind takes; materials and particles once per
+/// name, one `bed`.
+#[allow(clippy::too_many_arguments)]
+fn add_block<'f>(
+    kind: &'f Ident,
+    names: &[Ident],
+    body: &[Setting],
+    span: &Span,
+    path: &Path,
+    c: &mut Checked,
+    items: &mut Items<'f>,
+    d: &mut Diagnostics,
+) {
+    let spec = registry::block(&kind.name).expect("grammar lists the block kinds");
+    if names.len() != spec.names {
+        let want = match spec.names {
+            0 => "no name".to_string(),
+            1 => "one name".to_string(),
+            n => format!("{n} names"),
+        };
+        d.error(
+            path,
+            kind.span.clone(),
+            format!("`{}` takes {want}, found {}", kind.name, names.len()),
+        );
+        return;
+    }
+    let def = block_keys(d, path, spec, names, body, span);
+    match kind.name.as_str() {
+        "material" | "particle" => {
+            let list = if kind.name == "material" {
+                &mut c.prog.materials
+            } else {
+                &mut c.prog.particles
+            };
+            if let Some((_, prev)) = list.iter().find(|(n, _)| *n == names[0].name) {
+                let prev = prev.names[0].clone();
+                duplicate(d, path, &names[0], &kind.name, &prev, "");
+            } else {
+                list.push((names[0].name.clone(), def));
+            }
+        }
+        "contact" => items.contacts.push(def),
+        "bed" => {
+            if let Some(prev) = &c.bed {
+                d.error_with(
+                    path,
+                    kind.span.clone(),
+                    "duplicate `bed` block",
+                    vec![format!(
+                        "first defined on line {}",
+                        line_of(d, path, prev.span.start)
+                    )],
+                );
+            } else {
+                c.bed = Some(def);
+            }
+        }
+        _ => items.experiments.push((kind, def)),
+    }
+}
+
+/// The top-level settings: `name` (required, a plain file name), `seed`, `gravity`,
+/// `replicates`.
+fn top_level(top: &[&Setting], path: &Path, c: &mut Checked, d: &mut Diagnostics) {
+    for s in top {
         match s.key.name.as_str() {
             "name" => match &s.value.kind {
                 ExprKind::Str(n) => match plain_file_name(n) {
@@ -226,15 +284,28 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
             vec!["add `name = \"…\"` at the top of the file".into()],
         );
     }
-    // Materials of particles.
+}
+
+/// Every particle's material is a declared one.
+fn particle_materials(path: &Path, c: &Checked, d: &mut Diagnostics) {
     let material_names: Vec<String> = c.prog.materials.iter().map(|(n, _)| n.clone()).collect();
     for (_, p) in &c.prog.particles {
         if let Some(s) = p.get("material") {
             reference(d, path, s, "material", &material_names);
         }
     }
-    let particle_names: Vec<String> = c.prog.particles.iter().map(|(n, _)| n.clone()).collect();
-    // Exactly one experiment.
+}
+
+/// Exactly one experiment block; its particles, and the bed that `percolation` needs (and
+/// only it uses).
+fn experiment_block(
+    experiments: Vec<(&Ident, BlockDef)>,
+    path: &Path,
+    dir: &Path,
+    particle_names: &[String],
+    c: &mut Checked,
+    d: &mut Diagnostics,
+) {
     if experiments.is_empty() {
         d.error_with(
             path,
@@ -265,7 +336,7 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
                 .map(|k| k.kind)
                 == Some(Kind::Particle)
             {
-                reference(d, path, s, "particle", &particle_names);
+                reference(d, path, s, "particle", particle_names);
             }
         }
         let as_name = |s: Option<&Setting>| match s.map(|s| &s.value.kind) {
@@ -284,7 +355,7 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
                 ),
                 Some(bed) => {
                     if let Some(s) = bed.get("particle") {
-                        reference(d, path, s, "particle", &particle_names);
+                        reference(d, path, s, "particle", particle_names);
                     }
                     c.prog.large = as_name(bed.get("particle")).or_else(|| {
                         let others: Vec<&String> = particle_names
@@ -309,7 +380,17 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
         }
         c.experiment = Some((kind.name.clone(), def));
     }
-    // The contact block connecting large and fine.
+}
+
+/// The contact blocks name declared particles, each pair once, and one connects the
+/// experiment's large and fine particles.
+fn contact_blocks(
+    contacts: &[BlockDef],
+    path: &Path,
+    particle_names: &[String],
+    c: &mut Checked,
+    d: &mut Diagnostics,
+) {
     for (i, ct) in contacts.iter().enumerate() {
         for n in &ct.names {
             if !particle_names.contains(&n.name) {
@@ -373,7 +454,10 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
             }
         }
     }
-    // Measures.
+}
+
+/// Each measurement once, known, of the file's experiment, with its own parameters.
+fn measures(path: &Path, c: &Checked, d: &mut Diagnostics) {
     let experiment = c.experiment.as_ref().map(|(k, _)| k.clone());
     let mut seen: Vec<&Ident> = Vec::new();
     for (name, body) in &c.measures {
@@ -415,7 +499,10 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
             name.span.clone(),
         );
     }
-    // Sweeps: names must be lets, each swept once.
+}
+
+/// Sweeps: names must be lets, each swept once.
+fn sweeps(path: &Path, c: &Checked, d: &mut Diagnostics) {
     let mut swept: Vec<&Ident> = Vec::new();
     for sw in &c.prog.sweeps {
         for n in &sw.names {
@@ -437,7 +524,6 @@ pub fn structure(file: &File, path: &Path, dir: &Path, d: &mut Diagnostics) -> C
             }
         }
     }
-    c
 }
 
 /// Longest scenario `name` (it names a folder).
