@@ -632,6 +632,11 @@ pub fn advance<L: ContactLaw>(
 /// the energy account's accumulator is compiled out of runs that do not `measure energy`
 /// (the trajectory is the same bit for bit; the accumulator is never fed back). `scratch`:
 /// working memory, best kept across the steps of a fine (its contents carry nothing over).
+///
+/// One function on purpose: it is the default integrator's inner loop (impact sub-steps,
+/// error control, event location), kept whole so that its state stays local across those
+/// phases instead of passing through calls in the hottest loop; its parts are marked by
+/// comments instead.
 #[allow(clippy::too_many_arguments)]
 pub fn advance_with<L: ContactLaw, const WORK: bool>(
     law: &L,

@@ -19,7 +19,10 @@ use std::sync::atomic::Ordering;
 /// another fine blew up).
 const ABORT_CHECK_STEPS: u64 = 4096;
 
-/// Simulate fine `index` from release to retirement or `until`, observed by `hooks`.
+/// Simulate fine `index` from release to retirement or `until`, observed by `hooks`. One
+/// function on purpose: it is the per-fine step loop (free flight, a step, contact
+/// bookkeeping, rest and exit tests), kept whole so that the compiler keeps the fine's
+/// state local across them; its phases are marked by comments.
 pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
     ctx: &Context<'_, L>,
     scene: &Scene,
