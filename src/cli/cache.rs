@@ -230,17 +230,9 @@ fn parse_size(text: &str) -> Result<u64, String> {
     Ok(bytes.round() as u64)
 }
 
+/// Bytes for people, as every size the tool prints ([`human_bytes`](crate::pipeline::estimate::human_bytes)).
 fn size(bytes: u64) -> String {
-    let b = bytes as f64;
-    if b < 1e3 {
-        format!("{bytes} B")
-    } else if b < 1e6 {
-        format!("{:.1} kB", b / 1e3)
-    } else if b < 1e9 {
-        format!("{:.1} MB", b / 1e6)
-    } else {
-        format!("{:.2} GB", b / 1e9)
-    }
+    crate::pipeline::estimate::human_bytes(bytes as f64)
 }
 
 fn age(now: SystemTime, then: SystemTime) -> String {
