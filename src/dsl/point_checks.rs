@@ -131,21 +131,41 @@ pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics)
     match scene.experiment {
         Experiment::Pair { drop, .. } => {
             // Released at rest `drop` above touching: contact after a free fall of √(2 drop/g).
+            // The pair stage also runs the paper's fall of 2 d_f for comparison, with the
+            // same `until`, so the longer of the two falls bounds it.
             let g = scene.scales.g;
-            let fall = if g > 0.0 {
-                (2.0 * drop / g).sqrt()
+            let fall_of = |h: f64| {
+                if g > 0.0 {
+                    (2.0 * h / g).sqrt()
+                } else {
+                    f64::INFINITY
+                }
+            };
+            let paper = crate::scene::PAPER_DROP_DF * scene.scales.d_f;
+            let (fall, what) = if drop >= paper {
+                (
+                    fall_of(drop),
+                    format!("a fall of `drop` = {drop:.4e} m from rest"),
+                )
             } else {
-                f64::INFINITY
+                (
+                    fall_of(paper),
+                    format!(
+                        "in the comparison run from the paper's fall of {} d_f = {paper:.4e} m, \
+                         which the pair stage makes beside the scenario's own",
+                        crate::scene::PAPER_DROP_DF
+                    ),
+                )
             };
             if until <= fall {
                 d.error(
                     &path,
                     span_of("until"),
                     format!(
-                        "the fine reaches the target only after {fall:.4e} s (a fall of \
-                         `drop` = {drop:.4e} m from rest), and `until` = {until:.4e} s ends the \
-                         run before: there would be no contact to classify; use until > \
-                         {fall:.3e} s (e.g. `until = 4 t_g`)"
+                        "the fine reaches the target only after {fall:.4e} s ({what}), and \
+                         `until` = {until:.4e} s ends the run before: \
+                         there would be no contact to classify; use until > {fall:.3e} s \
+                         (e.g. `until = 4 t_g`)"
                     ),
                 );
             }

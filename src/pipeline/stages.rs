@@ -115,7 +115,7 @@ fn trajectory_table(rows: &[TrajectoryRow]) -> Table {
 }
 
 /// The fall the paper states for its two-particle figure (docs/physics.md §10): 2 d_f.
-pub const PAPER_DROP_DF: f64 = 2.0;
+pub use crate::scene::PAPER_DROP_DF;
 
 /// The pair experiment at the scenario's geometry and, for comparison, at the paper's
 /// stated fall of 2 d_f (docs/physics.md §10: the two disagree, and the report says why).

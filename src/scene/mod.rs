@@ -329,6 +329,10 @@ pub enum Export {
     Xyz,
 }
 
+/// The fall the paper states for its two-particle figure (docs/physics.md §10), in d_f: every
+/// pair run is also run from it, for comparison, so the checker bounds `until` by it too.
+pub const PAPER_DROP_DF: f64 = 2.0;
+
 /// The swept variable that numbers a point's runs under `replicates = N` (0 … N − 1; the
 /// points of one sweep point are consecutive).
 pub const REPLICATE: &str = "replicate";

@@ -142,3 +142,37 @@ fn pair_tables_hold_no_nan() {
     }
     assert!(seen >= 3, "expected the pair tables, found {seen}");
 }
+
+/// The pair stage repeats the run from the paper's fall of 2 d_f for comparison. An `until`
+/// long enough for the scenario's short `drop` but not for that fall passed `check`, ran the
+/// first geometry and then failed ("the fine never touched the target"); `check` now
+/// refuses it at `until`, naming the comparison fall, before any work.
+#[test]
+fn until_too_short_for_the_comparison_fall_is_refused_by_check() {
+    let dir = scratch("comparison-fall");
+    // drop 0.25 d_f falls in 4.8 ms, the paper's 2 d_f in 15.3 ms; until = 0.5 t_g = 10.1 ms.
+    let text = scenario(&[("until      = 40 t_g", "until      = 0.5 t_g")]);
+    std::fs::write(dir.0.join("case.scn"), &text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_percolate"))
+        .args(["check", "case.scn"])
+        .current_dir(&dir.0)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    let line = text.lines().position(|l| l.contains("until")).unwrap() + 1;
+    assert!(!o.status.success(), "accepted: {e}");
+    assert!(e.contains(&format!("case.scn:{line}:")), "{e}");
+    assert!(
+        e.contains("the paper's fall of 2 d_f") && e.contains("use until >"),
+        "{e}"
+    );
+    // Long enough for both falls: accepted.
+    let text = scenario(&[("until      = 40 t_g", "until      = 0.8 t_g")]);
+    std::fs::write(dir.0.join("case.scn"), &text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_percolate"))
+        .args(["check", "case.scn"])
+        .current_dir(&dir.0)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
