@@ -35,25 +35,25 @@ import pandas as pd  # noqa: E402
 import polars as pl  # noqa: E402
 
 # Columns docs/outputs.md documents (a percolation run with trap_depth, collisions and
-# contact_fraction); the kinds are "int" (any integer), "float", "str".
+# contact_fraction); the kinds are "int" (any integer: the counts are UInt64), "float", "str".
 SUMMARY_COLUMNS = {
     "point": "int",
-    "bed_spheres": "float",
+    "bed_spheres": "int",
     "bed_solid_fraction_interior": "float",
     "bed_max_overlap_d": "float",
     "bed_mean_contacts": "float",
     "bed_height_dl": "float",
-    "contact_steps": "float",
-    "free_flight_jumps": "float",
-    "steps_skipped": "float",
+    "contact_steps": "int",
+    "free_flight_jumps": "int",
+    "steps_skipped": "int",
     "lambda_dl": "float",
     "inv_lambda": "float",
     "inv_lambda_err": "float",
     "lambda_truncated_dl": "float",
-    "trapped": "number",
-    "exited": "number",
-    "free": "number",
-    "trapped_below": "number",
+    "trapped": "int",
+    "exited": "int",
+    "free": "int",
+    "trapped_below": "int",
     "wall_s": "float",
 }
 OPTIONAL_SUMMARY_COLUMNS = {
