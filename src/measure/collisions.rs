@@ -25,8 +25,8 @@ const EVENT_BYTES: f64 = 150.0;
 /// passing ones cross it all), 2 per d_l of half the height is typical, not a bound.
 const EVENTS_PER_DL: f64 = 2.0;
 
-/// The event recorder is on for `collisions` and for `trapping_probability`, which reads
-/// k from this measurement's stage.
+/// The event recorder is on when `collisions` is declared (or implied: `trapping_probability`
+/// reads k from this measurement's stage).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Request;
 
@@ -36,8 +36,7 @@ impl Observed for Collisions {
     type Fine = CollisionRecorder;
 
     fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
-        (declares(scene, Self::KEYWORD) || declares(scene, "trapping_probability"))
-            .then_some(Request)
+        declares(scene, Self::KEYWORD).then_some(Request)
     }
 
     fn recorder(_request: &Request, index: u32) -> CollisionRecorder {

@@ -23,8 +23,8 @@ const SAMPLE_BYTES: f64 = 120.0;
 const SAMPLES_PER_FINE_DL: f64 = 25.0;
 
 /// The sampling interval in steps ([`EngineSettings::sample_interval_steps`]). The sampler
-/// is on for `horizontal_velocity` and for `trapping_probability`, which integrates the same
-/// samples up to v_cr.
+/// is on when `horizontal_velocity` is declared (or implied: `trapping_probability`
+/// integrates the same samples up to v_cr).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Request {
     pub interval: u64,
@@ -36,11 +36,9 @@ impl Observed for HorizontalVelocity {
     type Fine = SampleRecorder;
 
     fn request(scene: &Scene, settings: &EngineSettings) -> Option<Request> {
-        (declares(scene, Self::KEYWORD) || declares(scene, "trapping_probability")).then_some(
-            Request {
-                interval: settings.sample_interval_steps,
-            },
-        )
+        declares(scene, Self::KEYWORD).then_some(Request {
+            interval: settings.sample_interval_steps,
+        })
     }
 
     fn recorder(request: &Request, index: u32) -> SampleRecorder {

@@ -206,10 +206,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 return e;
             };
             let fines = count as f64;
-            let recording = crate::measure::recording::Recording::of(
-                scene,
-                &crate::engine::percolation::EngineSettings::default(),
-            );
+            let recording = super::input::recording(scene);
             let snapshots = recording
                 .positions
                 .as_ref()

@@ -185,10 +185,35 @@ pub fn pair(scene: &Scene) -> StageInput {
     ))
 }
 
+/// The measurements that `trapping_probability` needs, at their registry defaults
+/// ([`crate::dsl::defaults::measure`]) when the file does not declare them.
+pub fn implied_measures(scene: &Scene) -> Vec<Measure> {
+    let mut measures = scene.measures.clone();
+    if measures.contains(&Measure::TrappingProbability) {
+        for needed in ["collisions", "horizontal_velocity", "trap_depth"] {
+            if !measures.iter().any(|m| m.keyword() == needed) {
+                measures.push(crate::dsl::defaults::measure(needed, &scene.scales));
+            }
+        }
+    }
+    // trapping_probability reads the other measurements' outputs, so it comes last.
+    measures.sort_by_key(|m| matches!(m, Measure::TrappingProbability));
+    measures
+}
+
+/// What the engine records for the scene's measurements, the implied ones included (those
+/// `trapping_probability` reads: `collisions`, `horizontal_velocity`), so that a measurement
+/// asks only for itself.
+pub fn recording(scene: &Scene) -> Recording {
+    let mut implied = scene.clone();
+    implied.measures = implied_measures(scene);
+    Recording::of(&implied, &EngineSettings::default())
+}
+
 /// The percolation engine stage.
 pub fn percolation(scene: &Scene) -> StageInput {
     StageInput::Percolation(Box::new(PercolationInput {
-        recording: Recording::of(scene, &EngineSettings::default()),
+        recording: recording(scene),
         settings: EngineSettings::default(),
         constants: EngineConstants::CURRENT,
         scene: reduced(

@@ -127,22 +127,6 @@ impl PlannedStage {
     }
 }
 
-/// The measurements that `trapping_probability` needs, at their registry defaults
-/// ([`crate::dsl::defaults::measure`]) when the file does not declare them.
-fn implied_measures(scene: &Scene) -> Vec<Measure> {
-    let mut measures = scene.measures.clone();
-    if measures.contains(&Measure::TrappingProbability) {
-        for needed in ["collisions", "horizontal_velocity", "trap_depth"] {
-            if !measures.iter().any(|m| m.keyword() == needed) {
-                measures.push(crate::dsl::defaults::measure(needed, &scene.scales));
-            }
-        }
-    }
-    // trapping_probability reads the other measurements' outputs, so it comes last.
-    measures.sort_by_key(|m| matches!(m, Measure::TrappingProbability));
-    measures
-}
-
 /// The plan of a scenario: every stage of every point in dependency order, stages with
 /// equal keys (e.g. one bed shared by every sweep point) planned once. Linear in the
 /// number of stages (a hash map finds shared stages).
@@ -235,7 +219,7 @@ impl Plan {
                     vec![bed],
                 );
                 let mut measured: Vec<usize> = Vec::new();
-                for measure in implied_measures(scene) {
+                for measure in input::implied_measures(scene) {
                     let inputs = if measure == Measure::TrappingProbability {
                         let v_cr = self.add(
                             point,

@@ -151,13 +151,16 @@ fn pair_tables_hold_no_nan() {
 fn until_too_short_for_the_comparison_fall_is_refused_by_check() {
     let dir = scratch("comparison-fall");
     // drop 0.25 d_f falls in 4.8 ms, the paper's 2 d_f in 15.3 ms; until = 0.5 t_g = 10.1 ms.
+    let check = |text: &str| {
+        std::fs::write(dir.0.join("case.scn"), text).unwrap();
+        Command::new(env!("CARGO_BIN_EXE_percolate"))
+            .args(["check", "case.scn"])
+            .current_dir(&dir.0)
+            .output()
+            .unwrap()
+    };
     let text = scenario(&[("until      = 40 t_g", "until      = 0.5 t_g")]);
-    std::fs::write(dir.0.join("case.scn"), &text).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_percolate"))
-        .args(["check", "case.scn"])
-        .current_dir(&dir.0)
-        .output()
-        .unwrap();
+    let o = check(&text);
     let e = stderr(&o);
     let line = text.lines().position(|l| l.contains("until")).unwrap() + 1;
     assert!(!o.status.success(), "accepted: {e}");
@@ -167,12 +170,9 @@ fn until_too_short_for_the_comparison_fall_is_refused_by_check() {
         "{e}"
     );
     // Long enough for both falls: accepted.
-    let text = scenario(&[("until      = 40 t_g", "until      = 0.8 t_g")]);
-    std::fs::write(dir.0.join("case.scn"), &text).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_percolate"))
-        .args(["check", "case.scn"])
-        .current_dir(&dir.0)
-        .output()
-        .unwrap();
+    let o = check(&scenario(&[(
+        "until      = 40 t_g",
+        "until      = 0.8 t_g",
+    )]));
     assert!(o.status.success(), "{}", stderr(&o));
 }
