@@ -23,6 +23,7 @@ polynomial; 2·10⁴ steps, agreeing with 4·10⁴ to 1e-14):
   boundary (no cut last step): what remains is the interior truncation error;
 * `modified` — the same with the Takahashi–Imada modified force F + h² F F'/(12 m), which
   makes a linear oscillator's frequency fourth order;
+* `yoshida`, `suzuki` — the engine's step composed to order 4 (3 and 5 stages per step);
 * `sundman`  — classical RK4 with uniform steps in s (u = δ^{1/4}), smooth at both ends.
 
 Measured (this machine, 2026-12-17): at 12–16 evaluations every rule errs by 2e-4–2e-3 at
@@ -30,7 +31,9 @@ e_n 0.8; `matched` shows the error of the engine's step is interior, A ≈ +0.05
 e_eff ≈ e + A (h/τ)² (a linear oscillator's Verlet frequency error predicts
 e ln(1/e) π²/24 = 0.073 at e = 0.8), not the cut at the contact end (which adds an
 oscillation of ± 0.05 around it); the modified force overcorrects (the Hertz stiffness is not
-constant); RK4 in the smooth variable needs ≈ 100 evaluations for 3e-4. Reaching 1e-4 at
+constant); RK4 in the smooth variable needs ≈ 100 evaluations for 3e-4; the order-4 compositions err by
+4e-4–6e-3 at 28–38 evaluations, where the engine's step errs by 2e-5–1.4e-4 (their error
+constants, and the non-smooth ends, outweigh the order until ≈ 60 evaluations). Reaching 1e-4 at
 ≈ 10 evaluations needs an A ten times smaller, i.e. a step of order ≥ 4 in the interior
 with ends treated to that order, for a force that is not smooth at them.
 """
@@ -136,6 +139,54 @@ def adaptive(v0, c, b, h, modified=False):
     return 0.0, n
 
 
+# Symmetric compositions of the engine's step to order 4 (triple jump, Yoshida 1990; the
+# 5-stage fractal, Suzuki 1990): stage weights of one step.
+_G = 1 / (2 - 2 ** (1 / 3))
+YOSHIDA = [_G, 1 - 2 * _G, _G]
+_S = 1 / (4 - 4 ** (1 / 3))
+SUZUKI = [_S, _S, 1 - 4 * _S, _S, _S]
+
+
+def composed(v0, c, b, h, gammas):
+    """The engine's step composed with stage weights `gammas` (each stage one force
+    evaluation), the contact end located on the composed step; (e_eff, evaluations)."""
+
+    def potential(d):
+        return 0.8 * c * max(d, 0.0) ** 1.25 / M
+
+    def eta(d):
+        return c * max(d, 0.0) ** 0.25 / M
+
+    def force(d):
+        return -K * max(d, 0.0) ** 1.5 / M + b
+
+    def stage(d, p, h):
+        half = p + h / 2 * force(d)
+        d1 = d + h * (half - potential(d))
+        for _ in range(30):
+            r = d1 - d - h * (half - (potential(d) + potential(d1)) / 2)
+            d1 -= r / (1 + h / 2 * eta(d1))
+        return d1, half + h / 2 * force(d1)
+
+    def step(d, p, h):
+        for g in gammas:
+            d, p = stage(d, p, g * h)
+        return d, p
+
+    d, p, n = 0.0, v0, 0
+    while n < 10**6:
+        d1, p1 = step(d, p, h)
+        if d1 < 0:
+            lo, hi = 0.0, h
+            for _ in range(60):
+                mid = (lo + hi) / 2
+                lo, hi = (mid, hi) if step(d, p, mid)[0] > 0 else (lo, mid)
+            d1, p1 = step(d, p, hi)
+            return -(p1 - potential(d1)) / v0, (n + hi / h) * len(gammas)
+        d, p, n = d1, p1, n + 1
+    return 0.0, n
+
+
 def matched(v0, c, b, n):
     """`adaptive` with h adjusted until the contact ends on a step boundary."""
     h = tau(v0) / n
@@ -164,6 +215,13 @@ def main():
             for n in [8, 12, 16, 24, 32, 48]:
                 e, steps = rule(n)
                 row.append(f"{e - reference:+.1e} ({math.ceil(steps)})")
+            print(f"  {name:9}", "  ".join(row))
+        for name, gammas in [("yoshida", YOSHIDA), ("suzuki", SUZUKI)]:
+            row = []
+            for evaluations in [12, 16, 24, 32, 48, 64]:
+                n = evaluations / len(gammas)
+                e, used = composed(v0, c, b, tau(v0) / n, gammas)
+                row.append(f"{e - reference:+.1e} ({math.ceil(used)})")
             print(f"  {name:9}", "  ".join(row))
         row = []
         for n in [4, 8, 16, 24, 32]:
