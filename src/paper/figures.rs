@@ -129,35 +129,93 @@ fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
         _ => vec![String::new(); point.len()],
     };
     let laws = run.strs("law");
-    let mut fig = base(
-        "Normal force against overlap, σ = 0.003 J/m²",
-        "overlap δ / d_f",
-        "F_n / m_f g",
-    );
-    for (p, law) in laws.iter().enumerate() {
-        for (b, style) in [("loading", Style::Line), ("unloading", Style::Dashed)] {
-            let pts: Vec<(f64, f64)> = (0..point.len())
-                .filter(|&k| point[k] as usize == p && branch[k] == b)
-                .map(|k| (x[k], f[k]))
-                .collect();
-            if !pts.is_empty() {
-                let mut s = Series::new(format!("{law} ({b})"), pts, style);
-                s.colour = Some(p);
-                fig.series.push(s);
+    // Each law's exact ends (DMT's jump at δ = 0⁺, JKR's separation at −δ_c), which fall
+    // between the samples, and its pull-off force in m_f g.
+    type Ends = (Vec<crate::physics::collision::ForceSample>, f64, f64, f64);
+    let ends: Vec<Ends> = (0..laws.len())
+        .map(|p| {
+            let scene = &run.scenario.points[p];
+            let (ends, pull_off) = crate::physics::collision::force_law_ends(scene);
+            let weight = scene.fine.mass() * scene.scales.g;
+            (ends, pull_off / weight, scene.scales.d_f, weight)
+        })
+        .collect();
+    let curve = |p: usize, b: &str| {
+        let mut pts: Vec<(f64, f64)> = (0..point.len())
+            .filter(|&k| point[k] as usize == p && branch[k] == b)
+            .map(|k| (x[k], f[k]))
+            .collect();
+        for e in ends[p].0.iter().filter(|e| e.branch == b) {
+            let at = e.overlap / ends[p].2;
+            let k = pts.partition_point(|q| q.0 <= at);
+            pts.insert(k, (at, e.force / ends[p].3));
+        }
+        pts
+    };
+    let tension = ends.iter().map(|e| e.1).fold(0.0f64, f64::max);
+    // The zoom: where the laws differ, up to the overlap at which the force reaches 4× the
+    // largest pull-off, from a little before JKR's separation.
+    let zoom_end = (0..point.len())
+        .filter(|&k| f[k] <= 4.0 * tension.max(1.0))
+        .map(|k| x[k])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let zoom_start = ends
+        .iter()
+        .flat_map(|e| e.0.iter().map(move |s| s.overlap / e.2))
+        .fold(0.0f64, f64::min)
+        * 3.0;
+    let zoom_start = zoom_start.min(-0.1 * zoom_end.max(0.0));
+    let mut figs = Vec::new();
+    for (title, lo, hi) in [
+        (
+            "Normal force against overlap, σ = 0.003 J/m²",
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+        ),
+        (
+            "The same near contact (cohesive range)",
+            zoom_start,
+            zoom_end,
+        ),
+    ] {
+        let mut fig = base(title, "overlap δ / d_f", "F_n / m_f g");
+        for (p, law) in laws.iter().enumerate() {
+            for (b, style) in [("loading", Style::Line), ("unloading", Style::Dashed)] {
+                let pts: Vec<(f64, f64)> = curve(p, b)
+                    .into_iter()
+                    .filter(|q| q.0 >= lo && q.0 <= hi)
+                    .collect();
+                if !pts.is_empty() {
+                    let mut s = Series::new(format!("{law} ({b})"), pts, style);
+                    s.colour = Some(p);
+                    fig.series.push(s);
+                }
             }
         }
+        fig.markers.push(Marker::horizontal(0.0, "F = 0"));
+        if lo.is_finite() {
+            let mut pulls: Vec<f64> = ends.iter().map(|e| e.1).filter(|f| *f > 0.0).collect();
+            pulls.sort_by(f64::total_cmp);
+            pulls.dedup_by(|a, b| (*a - *b).abs() < 1e-9 * b.abs());
+            for pull in pulls {
+                fig.markers
+                    .push(Marker::horizontal(-pull, format!("−{} m_f g", fmt(pull))));
+            }
+        }
+        figs.push(fig);
     }
-    fig.markers.push(Marker::horizontal(0.0, "F = 0"));
-    let min_force = f.iter().copied().fold(f64::INFINITY, f64::min);
-    out.heading(1, "Normal force against overlap for Hertz, DMT and JKR at σ = 0.003 J/m² (docs/physics.md §2).");
-    out.figure("fig01-force-overlap.svg", &fig)?;
+    out.heading(1, "Normal force against overlap for Hertz, DMT and JKR at σ = 0.003 J/m² (docs/physics.md §2), whole range and near contact.");
+    out.figure("fig01-force-overlap.svg", &figs[0])?;
+    out.figure("fig01-force-overlap-contact.svg", &figs[1])?;
     out.text(&format!(
         "DMT is Hertz shifted down by the constant pull-off 4πσ r_eff; JKR is attractive \
-         already at negative overlap and has a separate unloading branch. The most tensile \
-         force on the sampled grid is {} m_f g; the laws' pull-off forces themselves (DMT's \
-         jump at δ = 0⁺ and JKR's separation at −δ_c fall between samples) are in the \
-         scenario's own report, and its figures draw them.",
-        fmt(min_force)
+         already at negative overlap and has a separate unloading branch. Pull-off forces: {}; \
+         the second panel shows them (on the first, the Hertz range hides them).",
+        laws.iter()
+            .zip(&ends)
+            .map(|(l, e)| format!("{l}: {} m_f g", fmt(-e.1)))
+            .collect::<Vec<_>>()
+            .join(", ")
     ));
     Ok(true)
 }
@@ -223,6 +281,13 @@ fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
                 .count();
         }
         fig.markers.push(Marker::horizontal(-2.0, "z0"));
+        // Each panel's time, on a line in the gap to its left.
+        for (i, t) in times.iter().enumerate() {
+            fig.markers.push(Marker::vertical(
+                18.0 * i as f64 - 1.0,
+                format!("t = {} t_g", fmt(*t)),
+            ));
+        }
         out.figure(&format!("fig02-snapshots-{p}.svg"), &fig)?;
         sentence.push(format!(
             "{}: panels at t = {} t_g; {} of {} fines trapped at the last",
@@ -264,15 +329,22 @@ fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
     trapped.colour = Some(1);
     let mut lines = Series::new("z0, z0 − λ, z0 − 3λ", Vec::new(), Style::Line);
     lines.colour = Some(3);
+    let mut drawn = Vec::new();
     for p in 0..n {
         let off = 18.0 * p as f64;
+        // At most 2000 of the released fines' worth per panel: every k-th trapped fine.
         let stride = (run.count(p) / 2000.0).ceil().max(1.0) as usize;
-        trapped.points.extend(
-            (0..point.len())
-                .filter(|&k| point[k] as usize == p && state[k] == "trapped")
-                .step_by(stride)
-                .map(|k| (x[k] + off, z[k])),
-        );
+        let panel: Vec<(f64, f64)> = (0..point.len())
+            .filter(|&k| point[k] as usize == p && state[k] == "trapped")
+            .step_by(stride)
+            .map(|k| (x[k] + off, z[k]))
+            .collect();
+        let all = (0..point.len())
+            .filter(|&k| point[k] as usize == p && state[k] == "trapped")
+            .count();
+        drawn.push(format!("{}: {} of {all}", label(run, p), panel.len()));
+        trapped.points.extend(panel);
+        fig.markers.push(Marker::vertical(off - 1.0, label(run, p)));
         for depth in [0.0, lambda[p], 3.0 * lambda[p]] {
             let zz = -2.0 - depth;
             if zz.is_finite() && zz > -40.0 {
@@ -286,10 +358,14 @@ fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
     fig.series.push(lines);
     out.heading(
         3,
-        "Where the fines end up trapped, μ = 0.01, Bo increasing from left to right, with z0, \
-         z0 − λ and z0 − 3λ marked in each panel (at most 2000 fines drawn per panel).",
+        "Where the fines end up trapped, μ = 0.01, one panel per Bo, with z0, z0 − λ and \
+         z0 − 3λ marked in each panel (every k-th trapped fine drawn, k = ⌈fines/2000⌉).",
     );
     out.figure("fig03-trapped-positions.svg", &fig)?;
+    out.text(&format!(
+        "Trapped fines drawn, of all trapped: {}.",
+        drawn.join("; ")
+    ));
     out.text(&format!(
         "The horizontal lines in each panel mark z0 and the depths λ and 3λ below it (censored MLE): λ = {} d_l for {}, in that order; where fewer than 100 fines are trapped below z0, λ rests on few fines (n in the λ table).",
         (0..n)
@@ -374,12 +450,106 @@ fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
     let last = run.summary.len().saturating_sub(1);
     out.text(&format!(
         "An exponential is a straight line on this log scale; at {} our MLE gives λ = {} d_l \
-         and the LS fit {} d_l (row 2 of the agreement table).",
+         and the LS fit {} d_l (statement 2 of the agreement table).",
         label(run, last),
         fmt(lambda[last]),
         fmt(ls[last].unwrap_or(f64::NAN))
     ));
+    if let Some(table) = goodness_of_fit(run) {
+        out.text(&table);
+    }
     Ok(true)
+}
+
+/// Whether the trap depths are exponential, per point of `run`, from its `fines.parquet`:
+/// the Kolmogorov–Smirnov distance of the depths below z0 from the exponential truncated at
+/// the bed bottom (λ its own maximum-likelihood fit, §11.2), against Lilliefors' 5 %
+/// critical value for an exponential with a fitted mean (≈ 1.094/√n for large n, Lilliefors
+/// 1969); the censored λ from deeper fit windows (an exponential forgets where it starts, so
+/// λ must not move with z0); and the depths by which 63 % and 95 % of the fines past z0 are
+/// trapped, model-free, beside λ and 3λ. None without `fines.parquet`.
+fn goodness_of_fit(run: &Run) -> Option<String> {
+    let t = run.table("fines.parquet")?;
+    let (point, z) = (numeric(&t, "point")?, numeric(&t, "z_dl")?);
+    let state = match t.column("state").map(|c| &c.data) {
+        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
+        _ => return None,
+    };
+    let height = run.col("bed_height_dl");
+    let mut md = String::from(
+        "Goodness of fit, from the final positions of every fine (`fines.parquet`):\n\n\
+         | point | n below z0 | KS distance (5 % critical) | censored λ from z0 = −2 / −4 / −8 d_l | 63 % depth (λ) | 95 % depth (3λ) |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for p in 0..run.summary.len() {
+        let bottom = -height[p];
+        let rows: Vec<usize> = (0..point.len())
+            .filter(|&k| point[k] as usize == p)
+            .collect();
+        let exited = rows.iter().filter(|&&k| state[k] == "exited").count() as f64;
+        let depths_below = |z0: f64| -> Vec<f64> {
+            let mut v: Vec<f64> = rows
+                .iter()
+                .filter(|&&k| state[k] == "trapped" && z[k] < z0)
+                .map(|&k| z0 - z[k])
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        // Censored MLE (Σ s + N_ex L)/n below a window start z0 (§11.2).
+        let censored = |z0: f64| {
+            let s = depths_below(z0);
+            let l = z0 - bottom;
+            (s.iter().sum::<f64>() + exited * l) / s.len() as f64
+        };
+        let s = depths_below(-2.0);
+        let n = s.len();
+        if n < 20 {
+            let _ = writeln!(md, "| {} | {n} | — (too few) | — | — | — |", label(run, p));
+            continue;
+        }
+        let l = -2.0 - bottom;
+        let lambda = crate::measure::trap_depth::truncated_lambda(&s, l);
+        let cdf = |x: f64| (1.0 - (-x / lambda).exp()) / (1.0 - (-l / lambda).exp());
+        let ks = s
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| {
+                let f = cdf(x);
+                (f - i as f64 / n as f64)
+                    .abs()
+                    .max(((i + 1) as f64 / n as f64 - f).abs())
+            })
+            .fold(0.0, f64::max);
+        let critical = 1.094 / (n as f64).sqrt();
+        // Model-free: the depth by which a share f of the fines past z0 is trapped.
+        let passed = n as f64 + exited;
+        let q = |f: f64| {
+            let i = (f * passed).ceil() as usize;
+            if i >= 1 && i <= n { s[i - 1] } else { f64::NAN }
+        };
+        let lam = run.col("lambda_dl")[p];
+        let _ = writeln!(
+            md,
+            "| {} | {n} | {} ({}){} | {} / {} / {} | {} ({}) | {} ({}) |",
+            label(run, p),
+            fmt(ks),
+            fmt(critical),
+            if ks > critical {
+                " not exponential"
+            } else {
+                ""
+            },
+            fmt(censored(-2.0)),
+            fmt(censored(-4.0)),
+            fmt(censored(-8.0)),
+            fmt(q(0.63)),
+            fmt(lam),
+            fmt(q(0.95)),
+            fmt(3.0 * lam)
+        );
+    }
+    Some(md)
 }
 
 /// d_l/λ against `x` per `group`, the study's scheme solid, the adaptive one dashed.
@@ -477,7 +647,7 @@ fn fig05(data: &Data, out: &mut Out) -> Result<bool, String> {
     );
     out.figure("fig05-inverse-lambda-vs-bond.svg", &fig)?;
     out.text(&format!(
-        "Row 3 of the agreement table tests the monotonicity, the linearity above Bo = 6 and \
+        "Statement 3 of the agreement table tests the monotonicity, the linearity above Bo = 6 and \
          the slopes.{}",
         scheme_sentence(&all)
     ));
@@ -488,13 +658,17 @@ fn fig06(data: &Data, out: &mut Out) -> Result<bool, String> {
     let Some(run) = data.fig(6, false) else {
         return Ok(false);
     };
+    // A linear μ axis, as the study draws it: the kink at low μ and the plateau the study
+    // reports above μ ≈ 0.3 are read on it (a log axis stretches the first and hides the second).
     let mut fig = base("d_l/λ against μ", "μ", "d_l / λ");
-    fig.log_x = true;
     let groups = grouped(run, "Bo", "mu", "inv_lambda", "inv_lambda_err");
     add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
-    out.heading(6, "Inverse trapping distance d_l/λ against the sliding friction μ for 4 ≤ Bo ≤ 24 (±1 SE; log μ axis).");
+    out.heading(
+        6,
+        "Inverse trapping distance d_l/λ against the sliding friction μ for 4 ≤ Bo ≤ 24 (±1 SE).",
+    );
     out.figure("fig06-inverse-lambda-vs-friction.svg", &fig)?;
-    out.text("Row 4 of the agreement table locates the kink of each curve and tests the saturation above μ = 0.3.");
+    out.text("Statement 4 of the agreement table locates the kink of each curve and tests the saturation above μ = 0.3.");
     Ok(true)
 }
 
@@ -575,7 +749,7 @@ fn fig08(data: &Data, out: &mut Out) -> Result<bool, String> {
     add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
     out.heading(8, "d_l/λ against Young's modulus E for Bo = 0, 4, 8, 12, 16, μ = 0.1 (±1 SE; dt = 0.1 t_c follows E).");
     out.figure("fig08-stiffness.svg", &fig)?;
-    out.text("Row 5 of the agreement table tests the influence of E at Bo = 0, the ordering in E and the spread between Bo values; the study's softest modulus, 1 MPa, overlaps up to ≈ 5 % of d_f at its fastest impacts, a physical overlap past the study's own 1 % bound (see the stiffness scenario's caveats).");
+    out.text("Statement 5 of the agreement table tests the influence of E at Bo = 0, the ordering in E and the spread between Bo values; the study's softest modulus, 1 MPa, overlaps up to ≈ 5 % of d_f at its fastest impacts, a physical overlap past the study's own 1 % bound (see the stiffness scenario's caveats).");
     Ok(true)
 }
 
@@ -629,7 +803,7 @@ fn fig09(data: &Data, out: &mut Out) -> Result<bool, String> {
     out.heading(9, "DMT against JKR at μ = 0.1: d_l/λ against the DMT-equivalent Bond number (same surface energy), and, second, against the pull-off Bond number (±1 SE).");
     out.figure("fig09-dmt-vs-jkr.svg", &main)?;
     out.figure("fig09-dmt-vs-jkr-pull-off.svg", &inset)?;
-    out.text("At equal pull-off force JKR has 4/3 the surface energy of DMT; row 6 of the agreement table gives the differences in SE.");
+    out.text("At equal pull-off force JKR has 4/3 the surface energy of DMT; statement 6 of the agreement table gives the differences in SE.");
     Ok(true)
 }
 
@@ -659,6 +833,7 @@ fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
     fig.series.push(target);
     let outcomes = run.strs("outcome");
     let paper = run.strs("outcome_paper_drop");
+    let mut ends = Vec::new();
     for p in 0..run.summary.len() {
         let mut s = Series::new(
             format!("{}: {}", label(run, p), outcomes[p]),
@@ -669,8 +844,15 @@ fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
             Style::Line,
         );
         s.colour = Some(p);
+        // Where the path ends, as a dot drawn over every path: a fine that sticks where it
+        // lands has a path too short to see.
+        let end: Vec<(f64, f64)> = s.points.last().copied().into_iter().collect();
         fig.series.push(s);
+        let mut e = Series::new(format!("{}: end", label(run, p)), end, Style::Points);
+        e.colour = Some(p);
+        ends.push(e);
     }
+    fig.series.extend(ends);
     out.heading(10, "The four post-impact behaviours of one fine dropped 0.25 d_f onto one fixed sphere with a 0.5 d_l offset (paths of the fine's centre; docs/physics.md §10).");
     out.figure("fig10-two-particle.svg", &fig)?;
     let mut table = String::from(
@@ -727,7 +909,7 @@ fn fig11(data: &Data, out: &mut Out) -> Result<bool, String> {
     fig.markers.push(Marker::horizontal(0.8, "e_n"));
     out.heading(11, "Effective restitution e_eff against the impact speed v0/v_g for several Bo at e_n = 0.8, with v_cr (the smallest speed that rebounds) marked; the 1-D normal-collision equation.");
     out.figure("fig11-effective-restitution.svg", &fig)?;
-    out.text("Below v_cr the fine sticks (e_eff = 0); row 7 of the agreement table gives e_eff at Bo = 0 and at the highest speed.");
+    out.text("Below v_cr the fine sticks (e_eff = 0); statement 7 of the agreement table gives e_eff at Bo = 0 and at the highest speed.");
     Ok(true)
 }
 
@@ -783,7 +965,7 @@ fn fig12(data: &Data, out: &mut Out) -> Result<bool, String> {
     out.heading(12, "Critical velocity v_cr against Bo for e_n = 0.2, 0.4, 0.6, 0.8 (E = 10 MPa), and, second, against E at Bo = 8.");
     out.figure("fig12-critical-velocity.svg", &main)?;
     out.figure("fig12-critical-velocity-vs-e.svg", &inset)?;
-    out.text("Row 7 of the agreement table checks the ordering of v_cr in Bo, e_n and E at every grid step.");
+    out.text("Statement 7 of the agreement table checks the ordering of v_cr in Bo, e_n and E at every grid step.");
     Ok(true)
 }
 
@@ -831,7 +1013,7 @@ fn fig13(data: &Data, out: &mut Out) -> Result<bool, String> {
     out.heading(13, "PDF of the horizontal speed v_hor of free fines below z0 (untrapped, touching nothing), μ = 0.05, for Bo = 2, 8, 24 at e_n = 0.4, 0.6, 0.8.");
     out.figure("fig13-horizontal-velocity.svg", &fig)?;
     out.text(&format!(
-        "The distributions peak at v_hor = {} … {} v_g over the {} points (row 9 of the agreement table).",
+        "The distributions peak at v_hor = {} … {} v_g over the {} points (statement 9 of the agreement table).",
         fmt(finite.iter().copied().fold(f64::INFINITY, f64::min)),
         fmt(finite.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
         finite.len()
@@ -965,6 +1147,6 @@ fn fig18(data: &Data, out: &mut Out) -> Result<bool, String> {
     .map_err(|e| e.to_string())?;
     out.heading(18, "Share of trapped fines resting on exactly one bed sphere over the (Bo, μ) plane, with the static-equilibrium curve μ√(4Bo² − 1) = 1; hatched: fewer than 100 fines trapped.");
     out.svg("fig18-single-contact-map.svg", "single-contact share", svg)?;
-    out.text("Above the curve a fine can rest on one sphere; below it a resting fine needs a second contact (docs/physics.md §11.5). Row 13 of the agreement table counts the cells on the predicted side.");
+    out.text("Above the curve a fine can rest on one sphere; below it a resting fine needs a second contact (docs/physics.md §11.5). Statement 13 of the agreement table counts the cells on the predicted side.");
     Ok(true)
 }

@@ -15,6 +15,7 @@ mod agreement;
 mod figures;
 pub mod fit;
 mod out;
+mod parameters;
 mod supplementary;
 
 use std::collections::BTreeMap;
@@ -164,10 +165,17 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
             run,
             data.runs.iter().any(|r| r.supplement.is_some()),
         );
+        // The summary opens the report, right under its title.
+        let rows = agreement::rows(&data);
+        let title_end = md.find("\n\n").map_or(md.len(), |i| i + 2);
+        md.insert_str(title_end, &agreement::summary(&rows, &data));
         let figs = figures::write_all(&data, run.root, &mut md)?;
-        lambda_fit_section(&data, &mut md);
-        agreement::section(&data, &mut md);
+        let mut appendix = String::new();
+        lambda_fit_section(&data, &mut md, &mut appendix);
+        agreement::section(&rows, &data, &mut md);
+        parameters::section(&data, &mut md);
         timing_section(&data, run, &figs, &mut md);
+        md.push_str(&appendix);
     }
     let path = run.root.join("report.md");
     crate::tables::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
@@ -279,15 +287,21 @@ pub(crate) fn ls_lambda(run: &Run) -> Vec<Option<f64>> {
 }
 
 /// The study's λ fit beside ours for every distinct percolation point of the set.
-fn lambda_fit_section(data: &Data, md: &mut String) {
-    md.push_str(
+/// The λ fit comparison: its summary (main text) and its per-point table (appendix).
+fn lambda_fit_section(data: &Data, main: &mut String, appendix: &mut String) {
+    main.push_str(
         "## λ: the study's fit against the censored maximum likelihood\n\n\
          The study fits an exponential to the PDF of trap depths below z0. We fit \
          `A e^{−s/λ}` to the same histogram (`trap_depth.parquet`, 40 bins from z0 to the bed \
          bottom, equal weights, least squares; `src/paper/fit.rs`) and compare with our \
          primary estimator, the censored maximum likelihood, which also counts the fines that \
          left through the bottom or were still moving. Δ = d_l/λ_fit − d_l/λ_MLE, in units of \
-         the MLE's SE. A point shared by several figures is listed once.\n\n\
+         the MLE's SE. Every point is listed in the appendix (a point shared by several \
+         figures once).\n",
+    );
+    let md = appendix;
+    md.push_str(
+        "## Appendix: λ of every point, the study's fit beside the censored MLE\n\n\
          | figure | point | scheme | n | d_l/λ (MLE) ± SE | d_l/λ (LS fit) | Δ | Δ/SE |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
@@ -341,7 +355,7 @@ fn lambda_fit_section(data: &Data, md: &mut String) {
         let mut arel: Vec<f64> = rel.iter().map(|r| r.abs()).collect();
         arel.sort_by(f64::total_cmp);
         let _ = writeln!(
-            md,
+            main,
             "\nOver the {} points with n ≥ 100: the median |Δ| is {} SE ({} % of d_l/λ), the \
              largest {} SE ({} %); the fit is higher at {} of them. The choice of estimator \
              moves d_l/λ by more than 2 SE at {} points.\n",
@@ -367,13 +381,16 @@ fn point_identity(run: &Run, p: usize) -> String {
         .join(" ")
 }
 
-/// Stage seconds of a scenario's `run.json`: (computed in this run, cache hits, stages).
-fn stage_seconds(dir: &Path) -> (f64, usize, usize) {
+/// From a scenario's `run.json`: seconds computed in this run, cache hits, stages, and the
+/// recorded compute cost of every stage by key (this run's on a miss, the cache entry's on a
+/// hit), so that shared stages count once across the set.
+fn stage_seconds(dir: &Path) -> (f64, usize, usize, BTreeMap<String, f64>) {
+    let mut costs = BTreeMap::new();
     let Ok(text) = std::fs::read_to_string(dir.join("run.json")) else {
-        return (0.0, 0, 0);
+        return (0.0, 0, 0, costs);
     };
     let Ok(json) = serde_json::from_str::<serde_json::Value>(&text) else {
-        return (0.0, 0, 0);
+        return (0.0, 0, 0, costs);
     };
     let stages = json["stages"].as_array().cloned().unwrap_or_default();
     // `+ 0.0`: an empty f64 sum is −0.0, printed "-0.0".
@@ -384,7 +401,12 @@ fn stage_seconds(dir: &Path) -> (f64, usize, usize) {
         .sum::<f64>()
         + 0.0;
     let hits = stages.iter().filter(|s| s["hit"] == true).count();
-    (computed, hits, stages.len())
+    for s in &stages {
+        if let (Some(key), Some(cost)) = (s["key"].as_str(), s["compute_seconds"].as_f64()) {
+            costs.insert(key.to_string(), cost);
+        }
+    }
+    (computed, hits, stages.len(), costs)
 }
 
 /// Peak resident memory of this process (VmHWM of /proc/self/status), bytes.
@@ -401,7 +423,7 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
         "## Run time and versions\n\n\
          This report: {} scenarios, {} figure files, written by `{}` in {:.0} s of wall time on \
          {} thread(s){}; peak resident memory {}.\n\n\
-         | scenario | points | stages | cache hits | computed in this run (s) |\n|---|---|---|---|---|\n",
+         | scenario | blake3 of the file (first 12) | points | stages | cache hits | computed in this run (s) |\n|---|---|---|---|---|---|\n",
         data.runs.len(),
         figs.len(),
         run.command
@@ -416,13 +438,16 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
         peak_memory().map_or("—".into(), crate::pipeline::estimate::human_bytes),
     );
     let mut total = 0.0;
+    let mut costs: BTreeMap<String, f64> = BTreeMap::new();
     for r in &data.runs {
-        let (s, hits, n) = stage_seconds(&r.dir);
+        let (s, hits, n, c) = stage_seconds(&r.dir);
         total += s;
+        costs.extend(c);
         let _ = writeln!(
             md,
-            "| {} | {} | {n} | {hits} | {s:.1} |",
+            "| {} | `{}` | {} | {n} | {hits} | {s:.1} |",
             r.scenario.name,
+            &blake3::hash(r.scenario.source.as_bytes()).to_hex()[..12],
             r.summary.len()
         );
     }
@@ -433,6 +458,18 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
          others; a rerun after editing one scenario recomputes only that scenario's new \
          stages).\n"
     );
+    if !costs.is_empty() {
+        let cost: f64 = costs.values().sum();
+        let _ = writeln!(
+            md,
+            "What the results cost: {cost:.0} s ({:.1} h) of stage time over the {} distinct \
+             stages of the set, each counted once, as recorded when it was computed (in this \
+             run or in the earlier one that filled the cache; the wall time of each stage on \
+             that run's threads).\n",
+            cost / 3600.0,
+            costs.len(),
+        );
+    }
     let mut schemes: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
     for r in &data.runs {
         schemes

@@ -6,7 +6,7 @@
 //! the points the statements rest on: d_l/λ against Bo at μ = 0.1 (Bo 0, 8, 24; figure 5,
 //! row 3) and λ at Bo 24, μ = 0.01 (figure 7, row 2). Its default variant is the set's own
 //! scene, so those points are figure 5's and figure 7's cache entries. The sentences and the
-//! notes in rows 2 and 3 say how far each statement moves across the parameter's range, in
+//! notes of statements 2 and 3 say how far each statement moves across the parameter's range, in
 //! units of its SE.
 
 // Points are indexed across parallel summary columns; iterators over one of them would hide that.
@@ -493,7 +493,7 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
             said.push(format!("d_l/λ at Bo 0, μ 0.1 {}", shift_text(&sh, "")));
         }
         out.text(&format!(
-            "Across {} ({}): {}. Rows 2 and 3 of the agreement table quote these numbers.",
+            "Across {} ({}): {}. Statements 2 and 3 of the agreement table quote these numbers.",
             s.parameter,
             named.join("; "),
             if said.is_empty() {

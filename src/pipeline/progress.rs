@@ -16,6 +16,9 @@ pub struct StageRecord {
     pub hit: bool,
     /// Seconds spent in this run (reading the cache on a hit, computing on a miss).
     pub seconds: f64,
+    /// Seconds the stage took when it was computed: this run's on a miss, the cache entry's
+    /// record on a hit (what the result cost, wherever it was made).
+    pub compute_seconds: f64,
 }
 
 pub struct Progress {

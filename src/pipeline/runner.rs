@@ -66,8 +66,9 @@ impl<'a> Runner<'a> {
         let problem = match self.store.get(&key) {
             Lookup::Hit(artifacts) => match decode(&artifacts) {
                 Ok(value) => {
-                    self.finish(stage, point, key, true, started);
-                    return Ok((value, artifacts.compute_seconds));
+                    let cost = artifacts.compute_seconds;
+                    self.finish(stage, point, key, true, started, cost);
+                    return Ok((value, cost));
                 }
                 Err(why) => Some(format!("unreadable content ({why})")),
             },
@@ -94,7 +95,7 @@ impl<'a> Runner<'a> {
             self.progress.warn(&message);
             self.warnings.push(message);
         }
-        self.finish(stage, point, key, false, started);
+        self.finish(stage, point, key, false, started, artifacts.compute_seconds);
         Ok((value, artifacts.compute_seconds))
     }
 
@@ -105,6 +106,7 @@ impl<'a> Runner<'a> {
         key: StageKey,
         hit: bool,
         started: Instant,
+        compute_seconds: f64,
     ) {
         let record = StageRecord {
             stage: stage.to_string(),
@@ -112,6 +114,7 @@ impl<'a> Runner<'a> {
             key: key.hex(),
             hit,
             seconds: started.elapsed().as_secs_f64(),
+            compute_seconds,
         };
         self.progress.stage_finished(&record);
         self.records.push(record);

@@ -45,7 +45,13 @@ const ALLOWED: &[(&str, &[&str])] = &[
         "report",
         &["measure", "physics", "pipeline", "scene", "tables"],
     ),
-    ("paper", &["pipeline", "report", "scene", "tables"]),
+    // The study's report reads published tables, and, like a run's report, the laws' exact
+    // values from the scene (a force law's ends, the parameter table: `physics`) and the
+    // estimators its measurements define (`measure::trap_depth::truncated_lambda`).
+    (
+        "paper",
+        &["measure", "physics", "pipeline", "report", "scene", "tables"],
+    ),
     // The benchmark publishes its output folder as a unit, as a run does
     // (`pipeline::publish`).
     (

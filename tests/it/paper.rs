@@ -159,45 +159,91 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         );
     }
 
-    // The agreement table: 13 rows, each with a verdict computed from the tables.
+    // The agreement table: 13 statements, each split into clauses with a verdict computed
+    // from the tables; a statement's verdict follows from its tested clauses.
     let table_at = report
         .find("## Agreement with the study")
         .expect("agreement table");
-    let rows: Vec<&str> = report[table_at..]
+    let table = &report[table_at..];
+    let statements: Vec<&str> = table
         .lines()
         .filter(|l| {
-            l.starts_with("| ")
-                && l[2..]
-                    .split(' ')
-                    .next()
-                    .is_some_and(|n| n.parse::<u32>().is_ok())
+            l.strip_prefix("| **")
+                .and_then(|r| r.split("** |").next())
+                .is_some_and(|n| n.parse::<u32>().is_ok())
         })
         .collect();
-    assert_eq!(rows.len(), 13, "agreement rows:\n{}", rows.join("\n"));
-    // Rows 2 and 3 name the unstated parameters as candidates: where they disagree, the
-    // measured sensitivity of figures S1–S4 is given.
-    for r in [1, 2] {
-        if rows[r].contains("| **no** (") {
+    assert_eq!(
+        statements.len(),
+        13,
+        "statements:\n{}",
+        statements.join("\n")
+    );
+    for (i, row) in statements.iter().enumerate() {
+        let n = i + 1;
+        assert!(
+            row.starts_with(&format!("| **{n}** |")),
+            "statement {n}: {row}"
+        );
+        let clauses: Vec<&str> = table
+            .lines()
+            .filter(|l| {
+                l.strip_prefix(&format!("| {n}"))
+                    .and_then(|r| r.chars().next())
+                    .is_some_and(|c| c.is_ascii_lowercase())
+            })
+            .collect();
+        assert!(!clauses.is_empty(), "statement {n} has no clauses");
+        let verdicts: Vec<&str> = clauses
+            .iter()
+            .map(|c| c.trim_end_matches(" |").rsplit("| ").next().unwrap())
+            .collect();
+        assert!(
+            verdicts
+                .iter()
+                .all(|v| ["yes", "no", "untested"].contains(v)),
+            "statement {n}: {verdicts:?}"
+        );
+        let (yes, no) = (
+            verdicts.iter().filter(|v| **v == "yes").count(),
+            verdicts.iter().filter(|v| **v == "no").count(),
+        );
+        assert!(yes + no > 0, "statement {n} has no tested clause: {row}");
+        let expected = if no == 0 { "| **yes** (" } else { "| **no** (" };
+        assert!(
+            row.contains(expected) && row.contains(&format!("{yes} of {} tested", yes + no)),
+            "statement {n}'s verdict does not follow from its clauses {verdicts:?}: {row}"
+        );
+    }
+    // Clauses beyond the grid are untested, not failed (μ > 0.5 and Bo > 24 of statement 4).
+    assert!(table.contains("| 4d | above μ = 0.5 constant for Bo ≳ 1 |"));
+    assert!(
+        table
+            .lines()
+            .any(|l| l.starts_with("| 4d |") && l.ends_with("| untested |"))
+    );
+    // Statements 2 and 3 name the unstated parameters as candidates: where they disagree,
+    // the measured sensitivity of figures S1–S4 is given.
+    for n in [2, 3] {
+        if statements[n - 1].contains("| **no** (") {
+            let note = table
+                .lines()
+                .find(|l| l.starts_with(&format!("- **{n}.** ")))
+                .unwrap_or_else(|| panic!("statement {n} disagrees without a note"));
             assert!(
-                rows[r].contains("measured sensitivity") && rows[r].contains("(figure S1)"),
-                "row {}: {}",
-                r + 1,
-                rows[r]
+                note.contains("measured sensitivity") && note.contains("(figure S1)"),
+                "statement {n}: {note}"
             );
         }
     }
-    for (i, row) in rows.iter().enumerate() {
-        assert!(
-            row.starts_with(&format!("| {} |", i + 1)),
-            "row {}: {row}",
-            i + 1
-        );
-        assert!(
-            row.contains("| **yes** (") || row.contains("| **no** ("),
-            "row {} has no computed verdict: {row}",
-            i + 1
-        );
-    }
+    // The comparison with the study's λ carries the realisation spread of the replicated
+    // run of the set.
+    assert!(
+        table.lines().any(|l| l.starts_with("| 2a |")
+            && l.contains("realisation")
+            && l.contains("(5 beds)")),
+        "statement 2a without the realisation spread"
+    );
     // The study's λ fit beside ours, the run time and the schemes.
     assert!(report.contains("## λ: the study's fit against the censored maximum likelihood"));
     assert!(report.contains("d_l/λ (LS fit)"));
@@ -246,12 +292,13 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     let (listed, distinct, hits) = (numbers[1], numbers[2], numbers[3]);
     assert!(distinct < listed / 2, "{summary_line}");
     assert_eq!(hits, distinct, "{summary_line}");
-    // fig18 asks for exactly fig07's points: every one of its stages is shared.
+    // fig18 asks for exactly fig07's points: every one of its stages is shared (with
+    // fig07, or with the replicated anchors, whose replicate 0 is fig07's point).
     assert!(
         stdout
             .lines()
             .filter(|l| l.starts_with("fig18-single-contact-map "))
-            .all(|l| l.contains(" =fig")),
+            .all(|l| l.contains(" =fig") || l.contains(" =anchors-replicated")),
         "fig18 has a stage of its own"
     );
     // The supplementary figures' default points are the study figures' own entries.
@@ -259,7 +306,9 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         stdout
             .lines()
             .filter(|l| l.starts_with("figS1-rolling-stiffness ") && l.contains("percolation"))
-            .filter(|l| l.contains(" =fig05-") || l.contains(" =fig03-"))
+            .filter(|l| {
+                l.contains(" =fig05-") || l.contains(" =fig03-") || l.contains(" =anchors-")
+            })
             .count()
             == 4,
         "figS1 does not share its four default points"
