@@ -110,6 +110,11 @@ pub enum Case {
     ElasticDrift,
     /// Spread (max − min) of the head-on e_eff over the onset phases.
     Scatter { bond: f64, e_n: f64, v_vg: f64 },
+    /// Phase-averaged head-on e_eff of the scenario's own normal law and dashpot at `speed`
+    /// × its v_cr (`of_v_cr`), or × v_g for a law without a sticking threshold; error signed.
+    OwnHeadOn { speed: f64, of_v_cr: bool },
+    /// Sticking threshold of the scenario's own law over its v_cr, minus 1.
+    OwnThreshold,
 }
 
 impl Case {
@@ -120,6 +125,13 @@ impl Case {
             Case::Threshold { bond, e_n } => format!("threshold Bo{bond} e_n{e_n}"),
             Case::ElasticDrift => format!("elastic drift {}", kernel::ELASTIC_BOUNCES),
             Case::Scatter { bond, e_n, v_vg } => format!("scatter Bo{bond} e_n{e_n} v{v_vg}"),
+            Case::OwnHeadOn { speed, of_v_cr } => {
+                format!(
+                    "e_eff own law {speed} {}",
+                    if of_v_cr { "v_cr" } else { "v_g" }
+                )
+            }
+            Case::OwnThreshold => "threshold own law".to_string(),
         }
     }
     /// The heading of the case in the report and the figure.
@@ -135,8 +147,62 @@ impl Case {
             Case::Scatter { bond, e_n, v_vg } => {
                 format!("onset-phase scatter of e_eff, Bo {bond}, e_n {e_n}, {v_vg} v_g")
             }
+            Case::OwnHeadOn { speed, of_v_cr } => format!(
+                "e_eff, the scene's law, {speed} {}",
+                if of_v_cr { "v_cr" } else { "v_g" }
+            ),
+            Case::OwnThreshold => "v_stick / v_cr − 1, the scene's law".to_string(),
         }
     }
+}
+
+/// The scene's own normal law and dashpot, head-on (no tangential, rolling or twisting
+/// model: a head-on drop does not load them).
+pub fn own_scene(base: &Scene) -> Scene {
+    let mut s = base.clone();
+    s.contact.tangential = None;
+    s.contact.rolling = None;
+    s.contact.twisting = None;
+    s
+}
+
+/// Speeds of the own-law head-on cases, in v_cr: just above the threshold, where e_eff ∝
+/// √(v − v_cr) magnifies every error and trapping is decided, and well above it.
+pub const OWN_SPEEDS: [f64; 3] = [1.01, 1.1, 3.0];
+
+/// The hard cases made from the scenario's own contact law: head-on at [`OWN_SPEEDS`] ×
+/// v_cr and its sticking threshold; without a threshold (no cohesion, or none that a falling
+/// fine can meet) at 0.3, 1 and 3 v_g and no threshold case.
+pub fn own_cases(base: &Scene) -> Vec<Case> {
+    let v_cr = kernel::head_on_reference(&own_scene(base))
+        .critical_velocity()
+        .v_cr;
+    if v_cr > 0.0 {
+        let mut c: Vec<Case> = OWN_SPEEDS
+            .iter()
+            .map(|&speed| Case::OwnHeadOn {
+                speed,
+                of_v_cr: true,
+            })
+            .collect();
+        c.push(Case::OwnThreshold);
+        c
+    } else {
+        [0.3, 1.0, 3.0]
+            .iter()
+            .map(|&speed| Case::OwnHeadOn {
+                speed,
+                of_v_cr: false,
+            })
+            .collect()
+    }
+}
+
+/// The fixed hard cases ([`cases`]) and the scenario's own ([`own_cases`]).
+pub fn cases_for(base: &Scene) -> Vec<Case> {
+    let mut c = cases();
+    c.extend(own_cases(base));
+    c
 }
 
 /// The hard cases, in the order of the table.
@@ -331,6 +397,10 @@ fn case_table(base: &Scene, setting: &SchemeSetting, case: &Case) -> ImpactSteps
         | Case::Scatter { bond, e_n, .. }
         | Case::Threshold { bond, e_n } => (bond, e_n),
         Case::ElasticDrift => return ImpactSteps::uniform(0.0),
+        Case::OwnHeadOn { .. } | Case::OwnThreshold => {
+            let s = own_scene(base);
+            return kernel::impact_steps(&s, setting.dt_tc * base.scales.t_c, setting.integrator);
+        }
     };
     let s = case_scene(base, bond, e_n);
     kernel::impact_steps(&s, setting.dt_tc * base.scales.t_c, setting.integrator)
@@ -353,10 +423,25 @@ fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case, table: ImpactSte
         wall_s: 0.0,
         repetitions: 0,
     };
-    match *case {
+    // The scene and impact speed of a head-on case; the scene of a threshold case.
+    let head_on = match *case {
         Case::HeadOn { bond, e_n, v_vg } | Case::Scatter { bond, e_n, v_vg } => {
-            let s = case_scene(base, bond, e_n);
-            let v0 = v_vg * v_g;
+            Some((case_scene(base, bond, e_n), v_vg * v_g))
+        }
+        Case::OwnHeadOn { speed, of_v_cr } => {
+            let s = own_scene(base);
+            let unit = if of_v_cr {
+                kernel::head_on_reference(&s).critical_velocity().v_cr
+            } else {
+                v_g
+            };
+            Some((s, speed * unit))
+        }
+        _ => None,
+    };
+    match *case {
+        Case::HeadOn { .. } | Case::Scatter { .. } | Case::OwnHeadOn { .. } => {
+            let (s, v0) = head_on.expect("a head-on case");
             let reference = kernel::head_on_reference(&s).solve(v0).e_eff;
             let probe = HeadOnProbe::with_table(&s, dt, integrator, table);
             let (e, evaluations) = head_on_phases(&probe, v0);
@@ -371,8 +456,11 @@ fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case, table: ImpactSte
                 row(mean, reference, mean - reference, worst, n, evaluations)
             }
         }
-        Case::Threshold { bond, e_n } => {
-            let s = case_scene(base, bond, e_n);
+        Case::Threshold { .. } | Case::OwnThreshold => {
+            let s = match *case {
+                Case::Threshold { bond, e_n } => case_scene(base, bond, e_n),
+                _ => own_scene(base),
+            };
             let v_cr = kernel::head_on_reference(&s).critical_velocity().v_cr;
             let probe = HeadOnProbe::with_table(&s, dt, integrator, table);
             let (mut sum, mut worst, mut evaluations, mut drops) = (0.0, 0.0f64, 0, 0);
@@ -406,7 +494,13 @@ fn evaluate(base: &Scene, setting: &SchemeSetting, case: &Case, table: ImpactSte
 /// [`MIN_TIMED_S`]). The numbers do not depend on the timing. `progress` gets a line per
 /// setting.
 pub fn measure(base: &Scene, progress: &dyn Fn(&str)) -> SchemeBench {
-    measure_subset(base, &scheme_settings(), &cases(), MIN_TIMED_S, progress)
+    measure_subset(
+        base,
+        &scheme_settings(),
+        &cases_for(base),
+        MIN_TIMED_S,
+        progress,
+    )
 }
 
 /// [`measure`] over chosen settings and cases (the first setting is the speed baseline),

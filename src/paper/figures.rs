@@ -458,7 +458,69 @@ fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
     if let Some(table) = goodness_of_fit(run) {
         out.text(&table);
     }
+    if let Some(fig) = survival(run) {
+        out.figure("fig04-survival.svg", &fig)?;
+        out.text(
+            "Survival of the fines that passed z0: the share not yet trapped by depth s (solid; \
+             the exits never are), against the censored MLE's exponential e^{−s/λ} (dashed). An \
+             exponential is a straight line here; a curve that bends shows where it does not hold.",
+        );
+    }
     Ok(true)
+}
+
+/// Empirical survival of the fines past z0 against depth below it, per point of `run`, and
+/// the exponential of the censored MLE; None without `fines.parquet`.
+fn survival(run: &Run) -> Option<Figure> {
+    let t = run.table("fines.parquet")?;
+    let (point, z) = (numeric(&t, "point")?, numeric(&t, "z_dl")?);
+    let state = match t.column("state").map(|c| &c.data) {
+        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
+        _ => return None,
+    };
+    let (height, lambda) = (run.col("bed_height_dl"), run.col("lambda_dl"));
+    let mut fig = base(
+        "Survival below z0: share of the fines past z0 not trapped by depth s",
+        "depth below z0, s / d_l",
+        "survival",
+    );
+    fig.log_y = true;
+    for p in 0..run.summary.len() {
+        let rows: Vec<usize> = (0..point.len())
+            .filter(|&k| point[k] as usize == p && z[k] < -2.0)
+            .collect();
+        let passed = rows.len() as f64;
+        let mut depths: Vec<f64> = rows
+            .iter()
+            .filter(|&&k| state[k] == "trapped")
+            .map(|&k| -2.0 - z[k])
+            .collect();
+        if passed < 20.0 {
+            continue;
+        }
+        depths.sort_by(f64::total_cmp);
+        let bottom = height[p] - 2.0;
+        let grid: Vec<f64> = (0..=60).map(|i| bottom * i as f64 / 60.0).collect();
+        let empirical: Vec<(f64, f64)> = grid
+            .iter()
+            .map(|&s| (s, 1.0 - depths.partition_point(|d| *d <= s) as f64 / passed))
+            .filter(|q| q.1 > 0.0)
+            .collect();
+        let mut e = Series::new(label(run, p), empirical, Style::Line);
+        e.colour = Some(p);
+        fig.series.push(e);
+        let mut m = Series::new(
+            format!("e^(−s/λ), λ = {}", fmt(lambda[p])),
+            grid.iter()
+                .map(|&s| (s, (-s / lambda[p]).exp()))
+                .filter(|q| q.1 > 1e-4)
+                .collect(),
+            Style::Dashed,
+        );
+        m.colour = Some(p);
+        fig.series.push(m);
+    }
+    (!fig.series.is_empty()).then_some(fig)
 }
 
 /// Whether the trap depths are exponential, per point of `run`, from its `fines.parquet`:
@@ -909,7 +971,7 @@ fn fig11(data: &Data, out: &mut Out) -> Result<bool, String> {
     fig.markers.push(Marker::horizontal(0.8, "e_n"));
     out.heading(11, "Effective restitution e_eff against the impact speed v0/v_g for several Bo at e_n = 0.8, with v_cr (the smallest speed that rebounds) marked; the 1-D normal-collision equation.");
     out.figure("fig11-effective-restitution.svg", &fig)?;
-    out.text("Below v_cr the fine sticks (e_eff = 0); statement 7 of the agreement table gives e_eff at Bo = 0 and at the highest speed.");
+    out.text("Below v_cr the fine sticks (e_eff = 0); statement 7 of the agreement table gives e_eff at Bo = 0 and at the highest speed. These curves solve the study's collision equation with the two-body mass m_eff = m_l m_f/(m_l + m_f); the pair and percolation runs move the fine alone against fixed spheres, with m_f (docs/physics.md §14.2), so their v_cr (the two-particle figure's) is 0.14 % lower: 0.005756 against 0.005764 m/s at Bo 8, e_n 0.8.");
     Ok(true)
 }
 

@@ -7,7 +7,7 @@ use glam::DVec3;
 use percolate::bench::report::{SCHEMES_CSV, SCHEMES_PARQUET, write_schemes};
 use percolate::bench::schemes::{
     ADAPTIVE_TOLERANCES, BASELINE, Case, CaseRow, FIXED_DT_TC, SchemeBench, SchemeSetting,
-    case_scene, cases, measure_subset, scheme_settings,
+    case_scene, cases, measure_subset, own_cases, own_scene, scheme_settings,
 };
 use percolate::bench::{default_scene, pareto::PARETO_FIGURE};
 use percolate::engine::fine::{ActiveContacts, FineState};
@@ -211,6 +211,9 @@ fn paper_scheme_is_first_order_in_dt_in_the_table() {
             "{key}: {cost:?}"
         );
         match t.cases[c] {
+            Case::OwnHeadOn { .. } | Case::OwnThreshold => {
+                unreachable!("the full table holds the fixed cases only")
+            }
             Case::Scatter { .. } => assert!(adaptive.iter().all(|&e| e < 1e-12), "{adaptive:?}"),
             // The tolerance is the e_eff error of one impact.
             Case::HeadOn { .. } => {
@@ -314,4 +317,58 @@ fn pareto_table_has_every_row() {
         assert!(svg.contains(&c.title()), "{} missing", c.title());
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The bench's own-law cases follow the scenario's law: a cohesive law gets head-on drops
+/// just above, above and far above its own v_cr and its sticking threshold, each against the
+/// 1-D reference of that law; a law without cohesion gets drops at fixed v_g multiples and no
+/// threshold. On a hard law off the accuracy grid (DMT Bo 2, e_n 0.95, where e_eff rises
+/// steeply above v_cr) the default meets the integrator's targets there: every onset phase's
+/// e_eff within 1e-4 of the reference at 1.01, 1.1 and 3 v_cr, and the threshold within
+/// 0.1 % of v_cr (tolerances from the targets themselves; the near-threshold test checks
+/// the same bound per phase on 51 laws).
+#[test]
+fn own_law_cases_follow_the_scenario_and_the_default_meets_its_targets() {
+    let base = default_scene();
+    let law = case_scene(&base, 2.0, 0.95);
+    let own = own_cases(&law);
+    assert_eq!(own.len(), 4, "{own:?}");
+    assert_eq!(own[3], Case::OwnThreshold);
+    let default = SchemeSetting {
+        integrator: Integrator::Adaptive {
+            tolerance: Integrator::DEFAULT_TOLERANCE,
+        },
+        dt_tc: 0.1,
+    };
+    let t = measure_subset(&law, &[default], &own, 0.0, &quiet);
+    let v_cr = NormalCollision::with_mass(
+        &own_scene(&law),
+        PairConstants::new(&law.large, &law.fine).fine_mass,
+    )
+    .with_external_force(PairConstants::new(&law.large, &law.fine).fine_mass * law.scales.g)
+    .critical_velocity()
+    .v_cr;
+    for (c, case) in own.iter().enumerate() {
+        let row = t.row(0, c);
+        match case {
+            Case::OwnHeadOn { .. } => {
+                assert!(
+                    row.worst_error <= 1e-4,
+                    "{}: {}",
+                    case.key(),
+                    row.worst_error
+                )
+            }
+            _ => {
+                assert!(
+                    (row.reference / v_cr - 1.0).abs() < 1e-12,
+                    "{} vs {v_cr}",
+                    row.reference
+                );
+                assert!(row.worst_error <= 1e-3, "threshold: {}", row.worst_error);
+            }
+        }
+    }
+    // Without cohesion: three drops at v_g multiples, no threshold.
+    assert_eq!(own_cases(&case_scene(&base, 0.0, 0.8)).len(), 3);
 }

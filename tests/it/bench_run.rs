@@ -124,7 +124,23 @@ fn bench_of_a_tiny_scene_writes_one_finite_row_per_setting() {
     );
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("## Recommended default"), "{report}");
+    // The ladder's recommendation is of the study's scheme, and says it is not the default.
+    assert!(
+        report.contains("## Recommended time step of the study's scheme"),
+        "{report}"
+    );
+    let section = &report[report.find("## Recommended time step").unwrap()..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |i| i + 3)];
+    let flat = section.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        flat.contains("not percolate's default") && flat.contains("adaptive(tolerance = 1e-4)"),
+        "{section}"
+    );
+    if let Some(line) = section.lines().find(|l| l.starts_with("**dt=")) {
+        assert!(line.contains("(synchronized, not the default)"), "{line}");
+    }
+    // The scheme table carries the scenario's own law.
+    assert!(report.contains("the scene's law"), "{report}");
     assert!(report.contains("dt=0.4 t_c"));
     for figure in ["speed_vs_error.svg", "speed_vs_e_eff_error.svg"] {
         let svg = std::fs::read_to_string(out.join(figure)).unwrap();

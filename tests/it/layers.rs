@@ -50,7 +50,9 @@ const ALLOWED: &[(&str, &[&str])] = &[
     // estimators its measurements define (`measure::trap_depth::truncated_lambda`).
     (
         "paper",
-        &["measure", "physics", "pipeline", "report", "scene", "tables"],
+        &[
+            "measure", "physics", "pipeline", "report", "scene", "tables",
+        ],
     ),
     // The benchmark publishes its output folder as a unit, as a run does
     // (`pipeline::publish`).
