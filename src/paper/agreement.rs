@@ -124,7 +124,7 @@ fn normal_quantile(p: f64) -> f64 {
 /// replicated run of the set (`replicates = N`): the realisation SD √max(0, SD² − mean
 /// within²), the SD between replicates less the part their own errors explain, with the
 /// number of replicates. `err(run, p)` is a point's within-run SE. None without such a run.
-fn realisation(
+pub(super) fn realisation(
     data: &Data,
     bo: f64,
     mu: f64,

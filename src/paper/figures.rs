@@ -525,9 +525,10 @@ fn survival(run: &Run) -> Option<Figure> {
 
 /// Whether the trap depths are exponential, per point of `run`, from its `fines.parquet`:
 /// the Kolmogorov–Smirnov distance of the depths below z0 from the exponential truncated at
-/// the bed bottom (λ its own maximum-likelihood fit, §11.2), against Lilliefors' 5 %
-/// critical value for an exponential with a fitted mean (≈ 1.094/√n for large n, Lilliefors
-/// 1969); the censored λ from deeper fit windows (an exponential forgets where it starts, so
+/// the bed bottom (λ its own maximum-likelihood fit, §11.2), against the 5 % critical value
+/// of the Kolmogorov–Smirnov test, 1.36/√n: with λ fitted to the same depths the true
+/// critical value is smaller (Lilliefors 1969; Stephens 1974: ≈ 1.094/√n for an
+/// exponential), so a rejection here is conservative; the censored λ from deeper fit windows (an exponential forgets where it starts, so
 /// λ must not move with z0); and the depths by which 63 % and 95 % of the fines past z0 are
 /// trapped, model-free, beside λ and 3λ. None without `fines.parquet`.
 fn goodness_of_fit(run: &Run) -> Option<String> {
@@ -583,7 +584,7 @@ fn goodness_of_fit(run: &Run) -> Option<String> {
                     .max(((i + 1) as f64 / n as f64 - f).abs())
             })
             .fold(0.0, f64::max);
-        let critical = 1.094 / (n as f64).sqrt();
+        let critical = 1.36 / (n as f64).sqrt();
         // Model-free: the depth by which a share f of the fines past z0 is trapped.
         let passed = n as f64 + exited;
         let q = |f: f64| {

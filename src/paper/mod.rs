@@ -174,6 +174,13 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
         lambda_fit_section(&data, &mut md, &mut appendix);
         agreement::section(&rows, &data, &mut md);
         parameters::section(&data, &mut md);
+        let bed_lambda = fig07_lambda_within(&data).and_then(|within| {
+            agreement::realisation(&data, 24.0, 0.01, "lambda_dl", |r, q| {
+                r.col("lambda_dl")[q] / r.col("trapped_below")[q].sqrt()
+            })
+            .map(|(sd, _)| (sd, within))
+        });
+        md.push_str(&supplementary::chart(&data, bed_lambda));
         timing_section(&data, run, &figs, &mut md);
         md.push_str(&appendix);
     }
@@ -228,6 +235,14 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
             run.failed
         );
     }
+}
+
+/// The within-run SE of λ at Bo 24, μ 0.01 in figure 7's run (the point of statement 2).
+fn fig07_lambda_within(data: &Data) -> Option<f64> {
+    let run = data.fig(7, false)?;
+    let (bo, mu) = (run.col("Bo"), run.col("mu"));
+    let p = (0..bo.len()).find(|&p| bo[p] == 24.0 && mu[p] == 0.01)?;
+    Some(run.col("lambda_dl")[p] / run.col("trapped_below")[p].sqrt())
 }
 
 /// A short label of a percolation point, e.g. `Bo 8, μ 0.1`.

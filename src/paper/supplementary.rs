@@ -506,6 +506,59 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
+/// The sensitivity chart: how far each headline number moves, in the SE of the change, for
+/// each choice the study leaves open and that the set varies (figures S1–S4), and for the
+/// bed and release (the realisation spread of the replicated anchors, in within-run SE).
+/// `bed_lambda`: the realisation SD of λ at Bo 24, μ 0.01 with its within-run SE, if the
+/// set has a replicated run there. Empty without supplementary runs.
+pub(crate) fn chart(data: &Data, bed_lambda: Option<(f64, f64)>) -> String {
+    let rows: Vec<String> = sensitivities(data)
+        .iter()
+        .filter_map(|sens| {
+            let d = sens.default?;
+            let cell = |values: &[Value]| {
+                shift(values, d).map_or("—".to_string(), |sh| {
+                    format!("{} ({} SE)", fmt(sh.change), fmt(sh.change_se))
+                })
+            };
+            Some(format!(
+                "| {} | S{} | {} | {} |",
+                sens.s.parameter,
+                sens.s.n,
+                cell(&sens.lambda),
+                cell(&sens.slope)
+            ))
+        })
+        .collect();
+    if rows.is_empty() {
+        return String::new();
+    }
+    let mut md = String::from(
+        "## Sensitivity to the choices the study leaves open\n\n\
+         The largest change from percolate's default of the two headline numbers the \
+         supplementary figures follow, over each varied choice, and in the SE of that change; \
+         the bed and release row is the realisation spread of λ over independent beds and \
+         releases, in the within-run SE. A shift of several SE means the choice matters at the \
+         study's resolution.\n\n\
+         | choice | figure | λ at Bo 24, μ 0.01 (d_l) | slope of d_l/λ, Bo 8–24, μ 0.1 |\n\
+         |---|---|---|---|\n",
+    );
+    for r in rows {
+        md.push_str(&r);
+        md.push('\n');
+    }
+    if let Some((sd, within)) = bed_lambda {
+        let _ = writeln!(
+            md,
+            "| bed and release | replicates | {} ({} within-run SE) | — |",
+            fmt(sd),
+            fmt(sd / within)
+        );
+    }
+    md.push('\n');
+    md
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
