@@ -100,9 +100,10 @@ def sundman(v0, c, b, steps):
     return 0.0, evaluations
 
 
-def adaptive(v0, c, b, h, modified=False):
-    """The engine's impact step at fixed h; (e_eff, steps as a real number: the last one
-    cut at the located end counts its fraction)."""
+def adaptive(v0, c, b, h, modified=False, gammas=(1.0,)):
+    """The engine's impact step at fixed h (composed of stages γ h for each γ in `gammas`);
+    (e_eff, steps as a real number: the last one cut at the located end counts its
+    fraction)."""
 
     def potential(d):  # ∫_0^δ η / m
         return 0.8 * c * max(d, 0.0) ** 1.25 / M
@@ -117,13 +118,18 @@ def adaptive(v0, c, b, h, modified=False):
             f += h * h / 12 * f * (-1.5 * K * dp**0.5 / M)
         return f
 
-    def step(d, p, h):
+    def stage(d, p, h):
         half = p + h / 2 * force(d, h)
         d1 = d + h * (half - potential(d))
         for _ in range(30):  # the trapezoidal drift, solved to round-off
             r = d1 - d - h * (half - (potential(d) + potential(d1)) / 2)
             d1 -= r / (1 + h / 2 * eta(d1))
         return d1, half + h / 2 * force(d1, h)
+
+    def step(d, p, h):
+        for g in gammas:
+            d, p = stage(d, p, g * h)
+        return d, p
 
     d, p, n = 0.0, v0, 0
     while n < 10**6:
@@ -150,41 +156,8 @@ SUZUKI = [_S, _S, 1 - 4 * _S, _S, _S]
 def composed(v0, c, b, h, gammas):
     """The engine's step composed with stage weights `gammas` (each stage one force
     evaluation), the contact end located on the composed step; (e_eff, evaluations)."""
-
-    def potential(d):
-        return 0.8 * c * max(d, 0.0) ** 1.25 / M
-
-    def eta(d):
-        return c * max(d, 0.0) ** 0.25 / M
-
-    def force(d):
-        return -K * max(d, 0.0) ** 1.5 / M + b
-
-    def stage(d, p, h):
-        half = p + h / 2 * force(d)
-        d1 = d + h * (half - potential(d))
-        for _ in range(30):
-            r = d1 - d - h * (half - (potential(d) + potential(d1)) / 2)
-            d1 -= r / (1 + h / 2 * eta(d1))
-        return d1, half + h / 2 * force(d1)
-
-    def step(d, p, h):
-        for g in gammas:
-            d, p = stage(d, p, g * h)
-        return d, p
-
-    d, p, n = 0.0, v0, 0
-    while n < 10**6:
-        d1, p1 = step(d, p, h)
-        if d1 < 0:
-            lo, hi = 0.0, h
-            for _ in range(60):
-                mid = (lo + hi) / 2
-                lo, hi = (mid, hi) if step(d, p, mid)[0] > 0 else (lo, mid)
-            d1, p1 = step(d, p, hi)
-            return -(p1 - potential(d1)) / v0, (n + hi / h) * len(gammas)
-        d, p, n = d1, p1, n + 1
-    return 0.0, n
+    e, steps = adaptive(v0, c, b, h, gammas=gammas)
+    return e, steps * len(gammas)
 
 
 def matched(v0, c, b, n):

@@ -525,10 +525,7 @@ fn row2(data: &Data) -> Row {
             numeric(&t, "point").unwrap_or_default(),
             numeric(&t, "z_dl").unwrap_or_default(),
         );
-        let state = match t.column("state").map(|c| &c.data) {
-            Some(crate::tables::ColumnData::Str(v)) => v.clone(),
-            _ => Vec::new(),
-        };
+        let state = t.column_string("state").unwrap_or_default();
         let mut depths: Vec<f64> = Vec::new();
         let mut passed = 0usize;
         for k in 0..point.len() {

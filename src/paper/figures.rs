@@ -11,6 +11,7 @@ use std::path::Path;
 use super::out::Out;
 use super::{Data, Run, fmt, label, ls_lambda, numeric};
 use crate::report::plot::{self, ErrorBars, Figure, MapCurve, Marker, Series, Style};
+use crate::tables::Table;
 
 /// (x, y, SE of y) along one curve.
 type Curve = Vec<(f64, f64, f64)>;
@@ -229,10 +230,10 @@ fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
     };
     let g = |c| numeric(&t, c).unwrap_or_default();
     let (point, time, fine, x, z) = (g("point"), g("time_tg"), g("fine"), g("x_dl"), g("z_dl"));
-    let state = match t.column("state").map(|c| &c.data) {
-        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
-        _ => vec![String::new(); point.len()],
-    };
+    let state = t
+        .column_string("state")
+        .map(<[String]>::to_vec)
+        .unwrap_or_else(|| vec![String::new(); point.len()]);
     out.heading(
         2,
         "Snapshots of the fines (side view, x against z) at successive times, μ = 0.01: \
@@ -313,10 +314,10 @@ fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
     };
     let g = |c| numeric(&t, c).unwrap_or_default();
     let (point, x, z) = (g("point"), g("x_dl"), g("z_dl"));
-    let state = match t.column("state").map(|c| &c.data) {
-        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
-        _ => vec![String::new(); point.len()],
-    };
+    let state = t
+        .column_string("state")
+        .map(<[String]>::to_vec)
+        .unwrap_or_else(|| vec![String::new(); point.len()]);
     let lambda = run.col("lambda_dl");
     let mut fig = base(
         "Final positions of trapped fines, μ = 0.01 (one panel per Bo)",
@@ -455,10 +456,11 @@ fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
         fmt(lambda[last]),
         fmt(ls[last].unwrap_or(f64::NAN))
     ));
-    if let Some(table) = goodness_of_fit(run) {
+    let fines = run.table("fines.parquet");
+    if let Some(table) = fines.as_ref().and_then(|t| goodness_of_fit(run, t)) {
         out.text(&table);
     }
-    if let Some(fig) = survival(run) {
+    if let Some(fig) = fines.as_ref().and_then(|t| survival(run, t)) {
         out.figure("fig04-survival.svg", &fig)?;
         out.text(
             "Survival of the fines that passed z0: the share not yet trapped by depth s (solid; \
@@ -470,14 +472,10 @@ fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
 }
 
 /// Empirical survival of the fines past z0 against depth below it, per point of `run`, and
-/// the exponential of the censored MLE; None without `fines.parquet`.
-fn survival(run: &Run) -> Option<Figure> {
-    let t = run.table("fines.parquet")?;
-    let (point, z) = (numeric(&t, "point")?, numeric(&t, "z_dl")?);
-    let state = match t.column("state").map(|c| &c.data) {
-        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
-        _ => return None,
-    };
+/// the exponential of the censored MLE, from the run's `fines.parquet` `t`.
+fn survival(run: &Run, t: &Table) -> Option<Figure> {
+    let (point, z) = (numeric(t, "point")?, numeric(t, "z_dl")?);
+    let state = t.column_string("state")?;
     let (height, lambda) = (run.col("bed_height_dl"), run.col("lambda_dl"));
     let mut fig = base(
         "Survival below z0: share of the fines past z0 not trapped by depth s",
@@ -530,14 +528,10 @@ fn survival(run: &Run) -> Option<Figure> {
 /// critical value is smaller (Lilliefors 1969; Stephens 1974: ≈ 1.094/√n for an
 /// exponential), so a rejection here is conservative; the censored λ from deeper fit windows (an exponential forgets where it starts, so
 /// λ must not move with z0); and the depths by which 63 % and 95 % of the fines past z0 are
-/// trapped, model-free, beside λ and 3λ. None without `fines.parquet`.
-fn goodness_of_fit(run: &Run) -> Option<String> {
-    let t = run.table("fines.parquet")?;
-    let (point, z) = (numeric(&t, "point")?, numeric(&t, "z_dl")?);
-    let state = match t.column("state").map(|c| &c.data) {
-        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
-        _ => return None,
-    };
+/// trapped, model-free, beside λ and 3λ. `t`: the run's `fines.parquet`.
+fn goodness_of_fit(run: &Run, t: &Table) -> Option<String> {
+    let (point, z) = (numeric(t, "point")?, numeric(t, "z_dl")?);
+    let state = t.column_string("state")?;
     let height = run.col("bed_height_dl");
     let mut md = String::from(
         "Goodness of fit, from the final positions of every fine (`fines.parquet`):\n\n\
