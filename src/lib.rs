@@ -54,5 +54,6 @@ pub mod physics;
 pub mod pipeline;
 pub mod report;
 pub mod scene;
+pub mod spec;
 pub mod tables;
 pub mod units;

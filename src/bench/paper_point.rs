@@ -10,7 +10,7 @@ use crate::bed::Bed;
 use crate::engine::percolation::{EngineSettings, EngineStats};
 use crate::measure::collisions::collisions_per_dl;
 use crate::measure::recording::{Recording, run_percolation};
-use crate::scene::{Experiment, Integrator, Measure, Scene};
+use crate::scene::{Experiment, Integrator, Scene};
 
 /// Standard errors of the difference within which two settings agree.
 pub const AGREEMENT_SE: f64 = 2.0;
@@ -76,7 +76,7 @@ pub fn run_one(scene: &Scene, bed: &Bed, integrator: Integrator) -> Result<Point
     *dt = super::DEFAULT_DT_TC * s.scales.t_c;
     let dt = *dt;
     // Only the collision events are recorded.
-    s.measures = vec![Measure::Collisions];
+    s.measures = vec![crate::dsl::defaults::measure("collisions", &s.scales)];
     let settings = EngineSettings::default();
     let recording = Recording::of(&s, &settings);
     let run =

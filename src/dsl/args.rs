@@ -8,20 +8,8 @@
 
 use crate::scene::Export;
 
-/// One checked argument.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Arg {
-    /// A quantity, SI.
-    Number(f64),
-    /// A list of quantities, SI.
-    Numbers(Vec<f64>),
-    /// A whole number.
-    Count(u64),
-    /// `true` / `false`.
-    Flag(bool),
-    /// Particle files to write.
-    Exports(Vec<Export>),
-}
+/// One checked argument: the scene's parameter value.
+pub use crate::scene::Param as Arg;
 
 /// The fine–large pair a normal model's Bond number refers to (docs/physics.md §2.3, §2.4).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,6 +31,11 @@ pub struct Args {
 impl Args {
     pub fn new(values: Vec<(&'static str, Arg)>, pair: Option<PairScale>) -> Self {
         Args { values, pair }
+    }
+
+    /// The checked values, in row order (a measurement keeps them as its parameters).
+    pub fn into_values(self) -> Vec<(&'static str, Arg)> {
+        self.values
     }
 
     fn get(&self, name: &str) -> Option<&Arg> {

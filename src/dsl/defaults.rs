@@ -33,7 +33,7 @@ pub fn measure(keyword: &str, scales: &Scales) -> Measure {
         r.args(&mut ev, None)
     };
     match args {
-        Some(args) => (spec.build)(&args),
+        Some(args) => Measure::new(spec.name, args.into_values()),
         None => panic!(
             "registry bug: the defaults of measurement `{keyword}` do not build: {:?}",
             d.items.iter().map(|i| i.one_line()).collect::<Vec<_>>()

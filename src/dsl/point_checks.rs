@@ -183,31 +183,19 @@ pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics)
                     ),
                 );
             }
+            // What a measurement checks against its scene is its own file's
+            // (`Observed::check`); the error sits at the parameter it names.
             for measure in &scene.measures {
-                let Measure::Positions { at, .. } = measure else {
+                let Some((param, message)) = crate::measure::check(measure, scene) else {
                     continue;
                 };
                 let span = c
                     .measures
                     .iter()
-                    .find(|(name, _)| name.name == "positions")
-                    .and_then(|(_, body)| body.iter().find(|s| s.key.name == "at"))
+                    .find(|(name, _)| name.name == measure.keyword())
+                    .and_then(|(_, body)| body.iter().find(|s| s.key.name == param))
                     .map_or(0..0, |s| s.value.span.clone());
-                // A little above `until` is its last step (until/dt rounded up).
-                if let Some(&late) = at.iter().find(|&&t| t > until + dt) {
-                    let t_g = scene.scales.t_g;
-                    d.error(
-                        &path,
-                        span,
-                        format!(
-                            "a snapshot at {:.4} t_g is after `until` = {:.4} t_g: it would \
-                             only repeat the final state under a later time; snapshots must \
-                             be within the run (the one at `until` is the final state)",
-                            late / t_g,
-                            until / t_g
-                        ),
-                    );
-                }
+                d.error(&path, span, message);
             }
         }
         Experiment::Collision { .. } => {}

@@ -290,7 +290,10 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
                 settings: body,
                 head: name.span.clone(),
             };
-            measures.extend(r.args(ev, None).map(|args| (spec.build)(&args)));
+            measures.extend(
+                r.args(ev, None)
+                    .map(|args| crate::scene::Measure::new(spec.name, args.into_values())),
+            );
         }
     }
     let scene = Scene {
@@ -387,7 +390,7 @@ fn slot_model(
                 s.value.span.clone(),
                 format!(
                     "expected {} for `{}`, found {found}",
-                    registry::Kind::Model(slot).describe(),
+                    registry::Describe::describe(registry::Kind::Model(slot)),
                     slot.keyword()
                 ),
             );
@@ -471,7 +474,7 @@ fn model_args(ev: &mut Evaluator, m: &ModelValue, scale: PairScale) -> Option<Ar
                 "registry bug: `{}` of `{}` is {} but holds {}",
                 key.name,
                 m.name,
-                kind.describe(),
+                registry::Describe::describe(kind),
                 v.describe()
             ),
         };

@@ -4,7 +4,7 @@
 use super::args::{Arg, Args, PairScale};
 use super::eval::Evaluator;
 use super::program::FileId;
-use super::registry::{self, Kind};
+use super::registry::{self, Describe, Kind};
 use super::syntax::*;
 use super::value::Value;
 use crate::diag::did_you_mean;

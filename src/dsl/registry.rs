@@ -1,44 +1,26 @@
 //! The one registry of the language: blocks and their keys, contact models and their
-//! parameters, measurements and the experiment each belongs to. The checker, the
-//! "did you mean" hints and `percolate check`'s listing all read it.
+//! parameters, and the measurements' rows (each declared in its own file under
+//! `src/measure/`, listed in [`crate::measure::ROWS`]). The checker, the "did you mean"
+//! hints and `percolate check`'s listing all read it.
 
 use super::args::Args;
-use crate::scene::{
-    self, DampingSpec, NormalSpec, RollingSpec, TangentialSpec, TwistingSpec, default_z0_dl_literal,
+use crate::scene::{DampingSpec, NormalSpec, RollingSpec, TangentialSpec, TwistingSpec};
+pub use crate::spec::{
+    BINS, EXPORT, HEIGHT, Key, Kind, MeasureRow, OVERLAP, Range, SNAPSHOT_TIME, Slot, key,
+    number_text, optional, with_default,
 };
 use crate::units::*;
 use std::f64::consts::PI;
 
-/// What a key's value must be.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Kind {
-    /// One quantity of this dimension.
-    Quantity(Dim),
-    /// A list of quantities of this dimension (one quantity is a list of one).
-    Quantities(Dim),
-    /// A list of exactly three quantities of this dimension.
-    Vector3(Dim),
-    /// A whole number.
-    Integer,
-    /// A string.
-    Text,
-    /// The name of a `particle` block.
-    Particle,
-    /// The name of a `material` block.
-    Material,
-    /// One of these bare words.
-    Choice(&'static [&'static str]),
-    /// A list of these bare words (one word is a list of one).
-    Words(&'static [&'static str]),
-    /// A model value of this contact slot.
-    Model(Slot),
-    /// `true` or `false`.
-    Bool,
+/// A kind's words for messages and the listing (the model slots name their models from
+/// this registry).
+pub trait Describe {
+    fn describe(self) -> String;
 }
 
-impl Kind {
+impl Describe for Kind {
     /// Words for messages and the listing.
-    pub fn describe(self) -> String {
+    fn describe(self) -> String {
         match self {
             Kind::Quantity(d) => d.describe(),
             Kind::Quantities(d) => format!("a list of {}", plural(d)),
@@ -49,7 +31,7 @@ impl Kind {
             Kind::Material => "the name of a material".into(),
             Kind::Choice(c) => format!("one of {}", quoted(c)),
             Kind::Words(c) => format!("a list of {}", quoted(c)),
-            Kind::Model(s) => format!("a {} model ({})", s.keyword(), quoted(&s.models())),
+            Kind::Model(s) => format!("a {} model ({})", s.keyword(), quoted(&slot_models(s))),
             Kind::Bool => "`true` or `false`".into(),
         }
     }
@@ -77,155 +59,6 @@ fn quoted(words: &[&str]) -> String {
         .map(|w| format!("`{w}`"))
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// An interval a value must lie in; `None` ends are open to infinity.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Range {
-    /// Lower bound and whether it is included.
-    pub lo: Option<(f64, bool)>,
-    /// Upper bound and whether it is included.
-    pub hi: Option<(f64, bool)>,
-}
-
-impl Range {
-    /// For keys that are no number (texts, names, models, words).
-    pub const ANY: Range = Range { lo: None, hi: None };
-
-    /// `lo ≤ x ≤ hi`.
-    pub const fn closed(lo: f64, hi: f64) -> Range {
-        Range {
-            lo: Some((lo, true)),
-            hi: Some((hi, true)),
-        }
-    }
-    /// `lo < x ≤ hi`.
-    pub const fn above(lo: f64, hi: f64) -> Range {
-        Range {
-            lo: Some((lo, false)),
-            hi: Some((hi, true)),
-        }
-    }
-    /// Whether both ends are finite numbers (what every numeric key must have).
-    pub fn is_bounded(&self) -> bool {
-        matches!((self.lo, self.hi), (Some((l, _)), Some((h, _))) if l.is_finite() && h.is_finite() && l <= h)
-    }
-
-    pub fn contains(&self, x: f64) -> bool {
-        let lo_ok = self
-            .lo
-            .is_none_or(|(l, inc)| if inc { x >= l } else { x > l });
-        let hi_ok = self
-            .hi
-            .is_none_or(|(h, inc)| if inc { x <= h } else { x < h });
-        lo_ok && hi_ok && x.is_finite()
-    }
-
-    /// `0 < e ≤ 1`, `1e-9 m ≤ diameter ≤ 10 m`: bounds in SI, each followed by `unit`
-    /// (empty for plain numbers).
-    pub fn describe(&self, symbol: &str, unit: &str) -> String {
-        let op = |inc: bool| if inc { "≤" } else { "<" };
-        let at = |x: f64| {
-            if unit.is_empty() {
-                number_text(x)
-            } else {
-                format!("{} {unit}", number_text(x))
-            }
-        };
-        match (self.lo, self.hi) {
-            (Some((l, li)), Some((h, hi))) => {
-                format!("{} {} {symbol} {} {}", at(l), op(li), op(hi), at(h))
-            }
-            (Some((l, li)), None) => format!("{symbol} {} {}", if li { "≥" } else { ">" }, at(l)),
-            (None, Some((h, hi))) => format!("{symbol} {} {}", op(hi), at(h)),
-            (None, None) => format!("{symbol} finite"),
-        }
-    }
-}
-
-/// A number for messages: whole numbers below 10^11 in full (`4294967295`), very large or
-/// small ones in exponent form (`1e300`, `1e-9`), others as written (`0.17`).
-pub fn number_text(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 || !x.is_finite() || (x.fract() == 0.0 && a < 1e11) {
-        format!("{x}")
-    } else if !(1e-3..1e5).contains(&a) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
-}
-
-/// A key of a block, a model parameter or a measurement parameter.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Key {
-    pub name: &'static str,
-    pub kind: Kind,
-    pub required: bool,
-    /// Default, as text in the language (evaluated at each sweep point).
-    pub default: Option<&'static str>,
-    pub range: Range,
-    pub doc: &'static str,
-}
-
-impl Key {
-    /// The SI unit of the key's numbers (empty for plain numbers and non-numeric keys).
-    pub fn unit(&self) -> String {
-        match self.kind {
-            Kind::Quantity(d) | Kind::Quantities(d) | Kind::Vector3(d) if !d.is_dimensionless() => {
-                d.si_unit()
-            }
-            _ => String::new(),
-        }
-    }
-    /// Whether the key holds numbers, which must then have a bounded [`Range`].
-    pub fn is_numeric(&self) -> bool {
-        matches!(
-            self.kind,
-            Kind::Quantity(_) | Kind::Quantities(_) | Kind::Vector3(_) | Kind::Integer
-        )
-    }
-    /// `1e-9 m ≤ diameter ≤ 10 m`.
-    pub fn range_text(&self) -> String {
-        self.range.describe(self.name, &self.unit())
-    }
-}
-
-const fn key(name: &'static str, kind: Kind, range: Range, doc: &'static str) -> Key {
-    Key {
-        name,
-        kind,
-        required: true,
-        default: None,
-        range,
-        doc,
-    }
-}
-const fn optional(name: &'static str, kind: Kind, range: Range, doc: &'static str) -> Key {
-    Key {
-        name,
-        kind,
-        required: false,
-        default: None,
-        range,
-        doc,
-    }
-}
-const fn with_default(
-    name: &'static str,
-    kind: Kind,
-    default: &'static str,
-    range: Range,
-    doc: &'static str,
-) -> Key {
-    Key {
-        name,
-        kind,
-        required: false,
-        default: Some(default),
-        range,
-        doc,
-    }
 }
 
 /// A block of the file.
@@ -270,7 +103,6 @@ const INTEGRATOR: Key = with_default(
 /// Time steps and durations (`dt`, `until`, snapshot times): up to ~4 months simulated.
 const TIME_STEP: Range = Range::above(0.0, 1e7);
 const DURATION: Range = Range::above(0.0, 1e7);
-const SNAPSHOT_TIME: Range = Range::closed(0.0, 1e7);
 /// Seeds are `u64`.
 const SEED: Range = Range::closed(0.0, u64::MAX as f64);
 /// Realisations per sweep point: 1000 replicates already resolve a spread to 2 %, and the
@@ -294,9 +126,6 @@ const SPEED: Range = Range::closed(1e-9, 1e4);
 const DROP: Range = Range::closed(0.0, 1e4);
 const OFFSET: Range = Range::closed(-1e4, 1e4);
 const RELEASE: Range = Range::closed(-1e4, 1e4);
-const HEIGHT: Range = Range::closed(-1e4, 1e4);
-/// Sampled overlaps of a force curve, up to 10 m either way.
-const OVERLAP: Range = Range::closed(-10.0, 10.0);
 /// Bond numbers F_c/W: fine powders reach 10⁶–10⁸; 10¹² leaves room.
 const BOND_NUMBER: Range = Range::closed(0.0, 1e12);
 /// Surface energies of solids are 10⁻³–10 J/m².
@@ -530,33 +359,13 @@ pub fn block(keyword: &str) -> Option<&'static Block> {
     BLOCKS.iter().find(|b| b.keyword == keyword)
 }
 
-/// The slots of a contact model (LAMMPS `pair_style granular`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Slot {
-    Normal,
-    Damping,
-    Tangential,
-    Rolling,
-    Twisting,
-}
-
-impl Slot {
-    pub fn keyword(self) -> &'static str {
-        match self {
-            Slot::Normal => "normal",
-            Slot::Damping => "damping",
-            Slot::Tangential => "tangential",
-            Slot::Rolling => "rolling",
-            Slot::Twisting => "twisting",
-        }
-    }
-    pub fn models(self) -> Vec<&'static str> {
-        MODELS
-            .iter()
-            .filter(|m| m.slot() == self)
-            .map(|m| m.name)
-            .collect()
-    }
+/// The models of `slot`, in registry order.
+pub fn slot_models(slot: Slot) -> Vec<&'static str> {
+    MODELS
+        .iter()
+        .filter(|m| m.slot() == slot)
+        .map(|m| m.name)
+        .collect()
 }
 
 /// The constructor of a contact sub-model: checked arguments → the scene's spec of its slot.
@@ -785,175 +594,12 @@ pub fn model(name: &str) -> Option<&'static Model> {
     MODELS.iter().find(|m| m.name == name)
 }
 
-/// A measurement.
-#[derive(Clone, Copy, Debug)]
-pub struct Measure {
-    pub name: &'static str,
-    /// The experiment block it belongs to.
-    pub experiment: &'static str,
-    pub params: &'static [Key],
-    /// Checked parameters → the scene's measurement.
-    pub build: fn(&Args) -> scene::Measure,
-    pub doc: &'static str,
-}
+/// Every measurement's row, in listing order (each declared in its own file).
+pub const MEASURES: &[&MeasureRow] = crate::measure::ROWS;
 
-impl Measure {
-    pub fn param(&self, name: &str) -> Option<&'static Key> {
-        self.params.iter().find(|k| k.name == name)
-    }
-}
-
-/// Histogram bins: more than a million bins would be emptier than any sampled PDF and
-/// write tens of megabytes per table.
-const BINS: Range = Range::closed(1.0, 1e6);
-
-/// Particle files written beside the Parquet tables: `vtk` (ParaView: one `.vtp` per frame
-/// and a `.pvd` collection, the bed as its own `.vtp`), `xyz` (OVITO, ASE: extended XYZ).
-const EXPORT: Key = with_default(
-    "export",
-    Kind::Words(&["vtk", "xyz"]),
-    "[]",
-    Range::ANY,
-    "particle files for ParaView (`vtk`) and OVITO (`xyz`)",
-);
-
-pub const MEASURES: &[Measure] = &[
-    Measure {
-        name: "restitution",
-        experiment: "collision",
-        build: |_| scene::Measure::Restitution,
-        params: &[],
-        doc: "e_eff against impact speed",
-    },
-    Measure {
-        name: "critical_velocity",
-        experiment: "collision",
-        build: |_| scene::Measure::CriticalVelocity,
-        params: &[],
-        doc: "v_cr, the smallest speed that rebounds",
-    },
-    Measure {
-        name: "force_curve",
-        experiment: "collision",
-        build: |a| scene::Measure::ForceCurve {
-            overlaps: a.numbers("overlap"),
-        },
-        params: &[with_default(
-            "overlap",
-            Kind::Quantities(LENGTH),
-            "linspace(-0.002, 0.01, 241) * d_f",
-            OVERLAP,
-            "overlaps to sample",
-        )],
-        doc: "static normal force against overlap",
-    },
-    Measure {
-        name: "trajectory",
-        experiment: "pair",
-        build: |a| scene::Measure::Trajectory {
-            export: a.exports("export"),
-        },
-        params: &[EXPORT],
-        doc: "sampled motion of the fine",
-    },
-    Measure {
-        name: "outcome",
-        experiment: "pair",
-        build: |_| scene::Measure::Outcome,
-        params: &[],
-        doc: "rebound, stick, slide_trap or slide_detach",
-    },
-    Measure {
-        name: "trap_depth",
-        experiment: "percolation",
-        build: |a| scene::Measure::TrapDepth {
-            below: a.number("below"),
-            bins: a.count("bins") as usize,
-        },
-        params: &[
-            with_default(
-                "below",
-                Kind::Quantity(LENGTH),
-                concat!(default_z0_dl_literal!(), " d_l"),
-                HEIGHT,
-                "z0",
-            ),
-            with_default("bins", Kind::Integer, "40", BINS, "histogram bins"),
-        ],
-        doc: "PDF of trap depths below z0 and λ",
-    },
-    Measure {
-        name: "collisions",
-        experiment: "percolation",
-        build: |_| scene::Measure::Collisions,
-        params: &[],
-        doc: "collisions per d_l",
-    },
-    Measure {
-        name: "contact_fraction",
-        experiment: "percolation",
-        build: |_| scene::Measure::ContactFraction,
-        params: &[],
-        doc: "share of trapped fines on one sphere",
-    },
-    Measure {
-        name: "horizontal_velocity",
-        experiment: "percolation",
-        build: |a| scene::Measure::HorizontalVelocity {
-            bins: a.count("bins") as usize,
-        },
-        params: &[with_default(
-            "bins",
-            Kind::Integer,
-            "60",
-            BINS,
-            "histogram bins",
-        )],
-        doc: "PDF of the horizontal speed of free fines",
-    },
-    Measure {
-        name: "trapping_probability",
-        experiment: "percolation",
-        build: |_| scene::Measure::TrappingProbability,
-        params: &[],
-        doc: "P_t and the collisional prediction of 1/λ",
-    },
-    Measure {
-        name: "positions",
-        experiment: "percolation",
-        build: |a| scene::Measure::Positions {
-            at: a.numbers("at"),
-            export: a.exports("export"),
-        },
-        params: &[
-            key(
-                "at",
-                Kind::Quantities(TIME),
-                SNAPSHOT_TIME,
-                "snapshot times",
-            ),
-            EXPORT,
-        ],
-        doc: "positions of all fines at given times",
-    },
-    Measure {
-        name: "energy",
-        experiment: "percolation",
-        build: |_| scene::Measure::Energy,
-        params: &[],
-        doc: "worst energy imbalance and excess per fine",
-    },
-    Measure {
-        name: "residence",
-        experiment: "percolation",
-        build: |_| scene::Measure::Residence,
-        params: &[],
-        doc: "time below z0 until trapped, exited or the end, per fine (§11.7)",
-    },
-];
-
-pub fn measure(name: &str) -> Option<&'static Measure> {
-    MEASURES.iter().find(|m| m.name == name)
+/// The measurement `name`'s row (each measurement's file declares its row).
+pub fn measure(name: &str) -> Option<&'static MeasureRow> {
+    MEASURES.iter().copied().find(|m| m.name == name)
 }
 
 /// Scales every scenario may use (docs/physics.md §14.1).

@@ -3,7 +3,7 @@
 //! ([`super::points`]).
 
 use super::program::{BlockDef, LetDef, Program, SweepDef};
-use super::registry::{self, Kind};
+use super::registry::{self, Describe, Kind};
 use super::syntax::*;
 use crate::diag::{Diagnostics, did_you_mean};
 use std::path::{Path, PathBuf};

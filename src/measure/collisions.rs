@@ -6,6 +6,7 @@
 //! an exited fine ends at the bed bottom). The debounced count ignores contacts after a
 //! free interval shorter than 10 Δt (≈ t_c), i.e. micro-rebounds.
 
+use crate::spec::{MeasureRow};
 use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{ContactStart, FineHooks, Frame};
@@ -31,12 +32,17 @@ const EVENTS_PER_DL: f64 = 2.0;
 pub struct Request;
 
 impl Observed for Collisions {
-    const KEYWORD: &'static str = "collisions";
+    const ROW: MeasureRow = MeasureRow {
+        name: "collisions",
+        experiment: "percolation",
+        params: &[],
+        doc: "collisions per d_l",
+    };
     type Request = Request;
     type Fine = CollisionRecorder;
 
     fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
-        declares(scene, Self::KEYWORD).then_some(Request)
+        declares(scene, Self::ROW.name).then_some(Request)
     }
 
     fn recorder(_request: &Request, index: u32) -> CollisionRecorder {

@@ -1,6 +1,7 @@
 //! `measure contact_fraction`: the share of trapped fines that rest on exactly one bed
 //! sphere (docs/physics.md §11.6; all trapped fines, not only those below z0).
 
+use crate::spec::{MeasureRow};
 use super::{MeasureOutput, Observed, Scalar, StageReads};
 use crate::scene::Measure;
 use crate::tables::schema;
@@ -10,7 +11,12 @@ use crate::tables::schema;
 pub struct ContactFraction;
 
 impl Observed for ContactFraction {
-    const KEYWORD: &'static str = "contact_fraction";
+    const ROW: MeasureRow = MeasureRow {
+        name: "contact_fraction",
+        experiment: "percolation",
+        params: &[],
+        doc: "share of trapped fines on one sphere",
+    };
     records_nothing!();
 
     const SUMMARY: &'static [&'static str] = &[schema::summary::SINGLE_CONTACT_FRACTION];

@@ -23,6 +23,7 @@
 //! skipped), so it is opt-in: only `measure energy` turns the recorder and the engine's
 //! accumulator on.
 
+use crate::spec::{MeasureRow};
 use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
@@ -50,12 +51,17 @@ const EXCESS: &str = "excess_mgdl";
 const IMBALANCE: &str = "imbalance_mgdl";
 
 impl Observed for Energy {
-    const KEYWORD: &'static str = "energy";
+    const ROW: MeasureRow = MeasureRow {
+        name: "energy",
+        experiment: "percolation",
+        params: &[],
+        doc: "worst energy imbalance and excess per fine",
+    };
     type Request = Request;
     type Fine = EnergyRecorder;
 
     fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
-        declares(scene, Self::KEYWORD).then(|| Request {
+        declares(scene, Self::ROW.name).then(|| Request {
             scales: EnergyScales::of(scene),
         })
     }

@@ -2,6 +2,7 @@
 //! `v_hor = √(v_x² + v_y²)` of free fines below z0 (docs/physics.md §11.4, §14.7), sampled every
 //! 100 Δt by the engine; the variant that keeps in-contact samples is reported beside it.
 
+use crate::spec::{BINS, Kind, MeasureRow, with_default};
 use super::{BIN_BYTES, MeasureOutput, Observed, Scalar, StageBytes, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
@@ -10,6 +11,11 @@ use crate::engine::percolation::{EngineSettings, FineRecord};
 use crate::scene::{Measure, Scene};
 use crate::tables::Table;
 use crate::tables::schema::{self, horizontal_velocity as hv, raw_horizontal_samples as raw};
+
+/// The histogram's bins of `measure horizontal_velocity { bins }`.
+pub fn bins(measure: &Measure) -> usize {
+    measure.count("bins") as usize
+}
 
 /// The measurement (its [`Observed`] implementation).
 pub struct HorizontalVelocity;
@@ -31,12 +37,17 @@ pub struct Request {
 }
 
 impl Observed for HorizontalVelocity {
-    const KEYWORD: &'static str = "horizontal_velocity";
+    const ROW: MeasureRow = MeasureRow {
+        name: "horizontal_velocity",
+        experiment: "percolation",
+        params: &[with_default("bins", Kind::Integer, "60", BINS, "histogram bins")],
+        doc: "PDF of the horizontal speed of free fines",
+    };
     type Request = Request;
     type Fine = SampleRecorder;
 
     fn request(scene: &Scene, settings: &EngineSettings) -> Option<Request> {
-        declares(scene, Self::KEYWORD).then_some(Request {
+        declares(scene, Self::ROW.name).then_some(Request {
             interval: settings.sample_interval_steps,
         })
     }
@@ -65,9 +76,7 @@ impl Observed for HorizontalVelocity {
     const SUMMARY: &'static [&'static str] = &[schema::summary::V_HOR_PEAK_VG];
 
     fn measure(measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
-        let &Measure::HorizontalVelocity { bins } = measure else {
-            return Err(format!("not `{}`", Self::KEYWORD));
-        };
+        let bins = bins(measure);
         let samples = reads.run_table(raw::TABLE)?;
         let (centres, free, all) = pdf(
             super::f64s(samples, raw::V_HOR_VG)?,
@@ -82,9 +91,7 @@ impl Observed for HorizontalVelocity {
     }
 
     fn stage_bytes(measure: &Measure, _fines: f64) -> Option<StageBytes> {
-        let &Measure::HorizontalVelocity { bins } = measure else {
-            return None;
-        };
+        let bins = bins(measure);
         Some(StageBytes {
             bytes: bins as f64 * BIN_BYTES,
             drivers: format!("bins = {bins}"),

@@ -1,27 +1,24 @@
 //! Measurements: each turns physics or engine output into tables and summary scalars.
 //! One file per measurement; every one returns a plain [`MeasureOutput`].
 
-pub mod critical_velocity;
-pub mod force_curve;
 pub mod recording;
-pub mod restitution;
-pub mod trapping_probability;
 
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{ContactStart, FineHooks, Flight, Frame, Step};
 use crate::engine::percolation::{EngineSettings, FinalState, FineRecord};
 use crate::scene::{Measure, Scene};
+use crate::spec::MeasureRow;
 use crate::tables::Table;
 
 /// A percolation measurement: its file implements this trait, and its line in
-/// [`observed_measurements!`] wires it into the engine run ([`recording`]), the engine
+/// [`measurements!`] wires it into the engine run ([`recording`]), the engine
 /// stage's tables, its own measurement stage and the work estimate, so none of those names
 /// it. What it records is optional: a measurement that reads only the engine's `fines`
 /// table asks for nothing ([`Observed::request`] is `None`), and a scene that does not
 /// declare a recording measurement builds no recorder and keeps its stage keys.
 pub trait Observed {
-    /// `measure KEYWORD`, as in its registry row.
-    const KEYWORD: &'static str;
+    /// Its row in the language: `measure NAME { PARAMS }` in a percolation block.
+    const ROW: MeasureRow;
     /// What the engine must record for it (hashed into the percolation stage's key).
     type Request: Clone + std::fmt::Debug + PartialEq + serde::Serialize;
     /// One fine's recorder (`()` for a measurement that records nothing).
@@ -51,6 +48,11 @@ pub trait Observed {
     const SUMMARY: &'static [&'static str];
     /// The measurement stage: published tables and summary scalars from what it reads.
     fn measure(measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String>;
+    /// What is wrong with `measure` in `scene` that its row's ranges cannot say (the
+    /// checker reports it before any work, at the parameter named): `None` when nothing is.
+    fn check(_measure: &Measure, _scene: &Scene) -> Option<(&'static str, String)> {
+        None
+    }
     /// The measurement stage's own output for `fines` fines, for the work estimate: bytes,
     /// what drives them and the keys that set them (`None`: a few scalars).
     fn stage_bytes(_measure: &Measure, _fines: f64) -> Option<StageBytes> {
@@ -160,14 +162,29 @@ macro_rules! records_nothing {
     };
 }
 
-/// The percolation measurements, one line each: `module::Type` (the type implements
-/// [`Observed`]). A line declares the file and generates the plumbing:
+/// The measurements, one line each. A line declares the file and its row in the language
+/// ([`ROWS`]: the checker, `percolate list` and the did-you-mean hints read it).
+///
+/// `experiment:` lists the measurements that their experiment's stages compute (collision,
+/// pair) or that combine other measurements (`trapping_probability`); each file holds its
+/// `ROW`. `observed:` lists the percolation measurements, `module::Type` with the type
+/// implementing [`Observed`], and a line there also generates the plumbing:
 /// [`ObservedRequests`] (what to record; left out of the engine stage's key when empty),
 /// [`ObservedFine`] (the per-fine recorders as one hook), [`observed_measure`] (the
 /// measurement stage's dispatch) and the estimate's questions.
-macro_rules! observed_measurements {
-    ($($module:ident :: $ty:ident),* $(,)?) => {
+macro_rules! measurements {
+    (
+        experiment: [$($plain:ident),* $(,)?],
+        observed: [$($module:ident :: $ty:ident),* $(,)?] $(,)?
+    ) => {
+        $(pub mod $plain;)*
         $(pub mod $module;)*
+
+        /// Every measurement's row, in listing order.
+        pub const ROWS: &[&MeasureRow] = &[
+            $(&$plain::ROW,)*
+            $(&<$module::$ty as Observed>::ROW,)*
+        ];
 
         /// What the declared percolation measurements ask the engine to record. Serialized
         /// into the engine stage's key with only the fields that record something.
@@ -259,13 +276,13 @@ macro_rules! observed_measurements {
             measure: &Measure,
             reads: &StageReads,
         ) -> Option<Result<MeasureOutput, String>> {
-            $(if measure.keyword() == <$module::$ty as Observed>::KEYWORD {
+            $(if measure.keyword() == <$module::$ty as Observed>::ROW.name {
                 let summary = <$module::$ty as Observed>::SUMMARY;
                 let out = <$module::$ty as Observed>::measure(measure, reads).and_then(|out| {
                     match out.scalars.iter().find(|(n, _)| !summary.contains(&n.as_str())) {
                         Some((n, _)) => Err(format!(
                             "measure {}: summary column `{n}` is not in its SUMMARY list",
-                            <$module::$ty as Observed>::KEYWORD
+                            <$module::$ty as Observed>::ROW.name
                         )),
                         None => Ok(out),
                     }
@@ -275,10 +292,20 @@ macro_rules! observed_measurements {
             None
         }
 
+        /// What is wrong with `measure` in `scene` ([`Observed::check`]): the parameter to
+        /// blame and the message.
+        #[allow(unused_variables)]
+        pub fn check(measure: &Measure, scene: &Scene) -> Option<(&'static str, String)> {
+            $(if measure.is(<$module::$ty as Observed>::ROW.name) {
+                return <$module::$ty as Observed>::check(measure, scene);
+            })*
+            None
+        }
+
         /// The measurement stage's own output size of a percolation measurement.
         #[allow(unused_variables)]
         pub fn observed_stage_bytes(measure: &Measure, fines: f64) -> Option<StageBytes> {
-            $(if measure.keyword() == <$module::$ty as Observed>::KEYWORD {
+            $(if measure.keyword() == <$module::$ty as Observed>::ROW.name {
                 return <$module::$ty as Observed>::stage_bytes(measure, fines);
             })*
             None
@@ -331,15 +358,25 @@ macro_rules! observed_measurements {
     };
 }
 
-// The order is the engine stage's table order.
-observed_measurements! {
-    trap_depth::TrapDepthMeasure,
-    collisions::Collisions,
-    contact_fraction::ContactFraction,
-    horizontal_velocity::HorizontalVelocity,
-    positions::Positions,
-    energy::Energy,
-    residence::Residence,
+measurements! {
+    experiment: [
+        restitution,
+        critical_velocity,
+        force_curve,
+        trajectory,
+        outcome,
+        trapping_probability,
+    ],
+    // The order is the engine stage's table order.
+    observed: [
+        trap_depth::TrapDepthMeasure,
+        collisions::Collisions,
+        contact_fraction::ContactFraction,
+        horizontal_velocity::HorizontalVelocity,
+        positions::Positions,
+        energy::Energy,
+        residence::Residence,
+    ],
 }
 
 /// A scalar result for `summary.parquet` (one column per name).

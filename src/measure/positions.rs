@@ -1,6 +1,8 @@
 //! `measure positions { at }`: every fine's position, velocity and state at the requested
 //! times (docs/physics.md §14.7), recorded by an engine hook at the nearest step.
 
+use crate::spec::{EXPORT, Kind, MeasureRow, SNAPSHOT_TIME, key};
+use crate::units::{TIME};
 use super::{MeasureOutput, Observed, StageBytes, StageReads};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
@@ -10,6 +12,16 @@ use crate::scene::{Experiment, Measure, Scene};
 use crate::tables::{Table, schema};
 use glam::DVec3;
 use std::sync::Arc;
+
+/// The snapshot times of `measure positions { at }`, s.
+pub fn times(measure: &Measure) -> &[f64] {
+    measure.numbers("at")
+}
+
+/// The particle files of `measure positions { export }`.
+pub fn exports(measure: &Measure) -> &[crate::scene::Export] {
+    measure.exports("export")
+}
 
 /// The measurement (its [`Observed`] implementation).
 pub struct Positions;
@@ -35,7 +47,15 @@ pub struct Request {
 }
 
 impl Observed for Positions {
-    const KEYWORD: &'static str = "positions";
+    const ROW: MeasureRow = MeasureRow {
+        name: "positions",
+        experiment: "percolation",
+        params: &[
+            key("at", Kind::Quantities(TIME), SNAPSHOT_TIME, "snapshot times"),
+            EXPORT,
+        ],
+        doc: "positions of all fines at given times",
+    };
     type Request = Request;
     type Fine = SnapshotRecorder;
 
@@ -43,11 +63,8 @@ impl Observed for Positions {
         let times: Vec<f64> = scene
             .measures
             .iter()
-            .filter_map(|m| match m {
-                Measure::Positions { at, .. } => Some(at.iter().copied()),
-                _ => None,
-            })
-            .flatten()
+            .filter(|m| m.is(Self::ROW.name))
+            .flat_map(|m| times(m).iter().copied())
             .collect();
         let Experiment::Percolation { dt, until, .. } = scene.experiment else {
             return None;
@@ -101,10 +118,28 @@ impl Observed for Positions {
         })
     }
 
-    fn stage_bytes(measure: &Measure, fines: f64) -> Option<StageBytes> {
-        let Measure::Positions { at, .. } = measure else {
+    /// A snapshot after `until` would only repeat the final state under a later time.
+    fn check(measure: &Measure, scene: &Scene) -> Option<(&'static str, String)> {
+        let Experiment::Percolation { dt, until, .. } = scene.experiment else {
             return None;
         };
+        // A little above `until` is its last step (until/dt rounded up).
+        let late = *times(measure).iter().find(|&&t| t > until + dt)?;
+        let t_g = scene.scales.t_g;
+        Some((
+            "at",
+            format!(
+                "a snapshot at {:.4} t_g is after `until` = {:.4} t_g: it would only repeat \
+                 the final state under a later time; snapshots must be within the run (the one \
+                 at `until` is the final state)",
+                late / t_g,
+                until / t_g
+            ),
+        ))
+    }
+
+    fn stage_bytes(measure: &Measure, fines: f64) -> Option<StageBytes> {
+        let at = times(measure);
         Some(StageBytes {
             bytes: fines * at.len() as f64 * SNAPSHOT_BYTES,
             drivers: format!("{} snapshots × {fines} fines", at.len()),

@@ -2,8 +2,9 @@
 //! from its first passage of z0 until it is trapped, exits the bed bottom, or the run ends
 //! (then it is censored, state `free`). The worked example of "adding a measurement"
 //! (docs/extending.md): this file holds the recorder, its tables' schema and its summary scalars; one
-//! line in `measure/mod.rs` (`observed_measurements!`) wires it in.
+//! line in `measure/mod.rs` (`measurements!`) wires it in.
 
+use crate::spec::{MeasureRow};
 use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
@@ -144,12 +145,17 @@ pub fn median(mut values: Vec<f64>) -> f64 {
 }
 
 impl Observed for Residence {
-    const KEYWORD: &'static str = "residence";
+    const ROW: MeasureRow = MeasureRow {
+        name: "residence",
+        experiment: "percolation",
+        params: &[],
+        doc: "time below z0 until trapped, exited or the end, per fine (§11.7)",
+    };
     type Request = Request;
     type Fine = ResidenceRecorder;
 
     fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
-        declares(scene, Self::KEYWORD).then(|| Request { z0: scene.z0() })
+        declares(scene, Self::ROW.name).then(|| Request { z0: scene.z0() })
     }
 
     fn recorder(request: &Request, _index: u32) -> ResidenceRecorder {

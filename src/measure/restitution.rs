@@ -1,6 +1,7 @@
 //! `measure restitution`: effective restitution e_eff(v0) of the head-on normal collision
 //! (docs/physics.md §3, §12), solved with the two-body reduced mass (§14.2).
 
+use crate::spec::{MeasureRow};
 use rayon::prelude::*;
 
 use super::MeasureOutput;
@@ -8,6 +9,14 @@ use crate::physics::collision::NormalCollision;
 use crate::scene::{Experiment, Scene};
 use crate::tables::Table;
 use crate::tables::schema::restitution as rest;
+
+/// Its row in the language (`percolate list`).
+pub const ROW: MeasureRow = MeasureRow {
+    name: "restitution",
+    experiment: "collision",
+    params: &[],
+    doc: "e_eff against impact speed",
+};
 
 pub fn restitution(scene: &Scene) -> MeasureOutput {
     let speeds: &[f64] = match &scene.experiment {

@@ -8,17 +8,44 @@
 //! `1/λ̂ = n/S` with `SE(1/λ̂) = √n/S` (Poisson count n over the exposure S), which stays
 //! finite when nothing traps.
 
+use crate::spec::{BINS, HEIGHT, Kind, MeasureRow, with_default};
+use crate::units::{LENGTH};
+use crate::scene::default_z0_dl_literal;
 use super::{BIN_BYTES, MeasureOutput, Observed, Scalar, StageBytes, StageReads};
 use crate::scene::Measure;
 use crate::tables::Table;
 use crate::tables::schema::{fines, summary as sum, trap_depth as td};
+
+/// z0 of `measure trap_depth { below }`, m (z = 0 at the bed top).
+pub fn below(measure: &Measure) -> f64 {
+    measure.number("below")
+}
+
+/// The histogram's bins of `measure trap_depth { bins }`.
+pub fn bins(measure: &Measure) -> usize {
+    measure.count("bins") as usize
+}
 
 /// The measurement (its [`Observed`] implementation): it reads the engine's `fines` table and
 /// records nothing.
 pub struct TrapDepthMeasure;
 
 impl Observed for TrapDepthMeasure {
-    const KEYWORD: &'static str = "trap_depth";
+    const ROW: MeasureRow = MeasureRow {
+        name: "trap_depth",
+        experiment: "percolation",
+        params: &[
+            with_default(
+                "below",
+                Kind::Quantity(LENGTH),
+                concat!(default_z0_dl_literal!(), " d_l"),
+                HEIGHT,
+                "z0",
+            ),
+            with_default("bins", Kind::Integer, "40", BINS, "histogram bins"),
+        ],
+        doc: "PDF of trap depths below z0 and λ",
+    };
     records_nothing!();
 
     const SUMMARY: &'static [&'static str] = &[
@@ -33,9 +60,7 @@ impl Observed for TrapDepthMeasure {
     ];
 
     fn measure(measure: &Measure, reads: &StageReads) -> Result<MeasureOutput, String> {
-        let &Measure::TrapDepth { below, bins } = measure else {
-            return Err(format!("not `{}`", Self::KEYWORD));
-        };
+        let (below, bins) = (below(measure), bins(measure));
         let table = reads.run_table(fines::TABLE)?;
         let z = super::f64s(table, fines::Z_DL)?;
         let state = table
@@ -46,9 +71,7 @@ impl Observed for TrapDepthMeasure {
     }
 
     fn stage_bytes(measure: &Measure, _fines: f64) -> Option<StageBytes> {
-        let &Measure::TrapDepth { bins, .. } = measure else {
-            return None;
-        };
+        let bins = bins(measure);
         Some(StageBytes {
             bytes: bins as f64 * BIN_BYTES,
             drivers: format!("bins = {bins}"),

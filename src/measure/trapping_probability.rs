@@ -2,8 +2,17 @@
 //! normal-collision stage of the same contact law, and the collisional prediction of the
 //! inverse trapping length `d_l/λ = −k d_l ln(1 − P_t)` (docs/physics.md §11.4).
 
+use crate::spec::{MeasureRow};
 use super::{MeasureOutput, Scalar};
 use crate::tables::schema;
+
+/// Its row in the language (`percolate list`).
+pub const ROW: MeasureRow = MeasureRow {
+    name: "trapping_probability",
+    experiment: "percolation",
+    params: &[],
+    doc: "P_t and the collisional prediction of 1/λ",
+};
 
 pub fn collision_prediction(k_dl: f64, p_t: f64) -> f64 {
     -k_dl * (1.0 - p_t).ln()

@@ -518,7 +518,7 @@ fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String
     let _ = writeln!(
         md,
         "\nStage code versions: {versions}, measurements v{}, adaptive scheme r{}. percolate {}{}.\n",
-        K::PercolationMeasure(crate::scene::Measure::Collisions).version(),
+        K::PercolationMeasure(crate::scene::Measure::new("collisions", Vec::new())).version(),
         crate::pipeline::ADAPTIVE_REVISION,
         crate::report::provenance::version(),
         crate::report::provenance::git_commit().map_or(String::new(), |c| format!(", commit {c}"))

@@ -14,7 +14,8 @@
 //! retirement of fines skip most of the percolation steps).
 
 use crate::bed::checks::generated_count;
-use crate::scene::{BedSpec, Experiment, Integrator, Measure, Scenario, Scene};
+use crate::measure;
+use crate::scene::{BedSpec, Experiment, Integrator, Scenario, Scene};
 
 use super::stage::{PlannedStage, StageKind};
 
@@ -278,7 +279,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 let rows = if scene
                     .measures
                     .iter()
-                    .any(|m| matches!(m, Measure::Trajectory { .. }))
+                    .any(|m| m.is(measure::trajectory::ROW.name))
                 {
                     2.0 * steps / TRAJECTORY_STEPS_PER_ROW
                 } else {
@@ -307,11 +308,8 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
             let n = scene
                 .measures
                 .iter()
-                .find_map(|m| match m {
-                    Measure::ForceCurve { overlaps } => Some(overlaps.len() as f64),
-                    _ => None,
-                })
-                .unwrap_or(0.0);
+                .find(|m| m.is(measure::force_curve::ROW.name))
+                .map_or(0.0, |m| measure::force_curve::overlaps(m).len() as f64);
             e.output_bytes += 2.0 * n * CURVE_SAMPLE_BYTES;
             e.bytes = 2.0 * e.output_bytes;
             e.work = 2.0 * n;

@@ -12,7 +12,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::scene::{Export, Measure, Scenario};
+use crate::scene::{Export, Scenario};
 use crate::tables::Table;
 use crate::tables::particles::{self, Frame, Particle};
 
@@ -23,12 +23,8 @@ fn exports_of(scenario: &Scenario, keyword: &str) -> Vec<Export> {
         scene
             .measures
             .iter()
-            .find_map(|m| match m {
-                Measure::Positions { export, .. } if keyword == "positions" => Some(export.clone()),
-                Measure::Trajectory { export } if keyword == "trajectory" => Some(export.clone()),
-                _ => None,
-            })
-            .unwrap_or_default()
+            .find(|m| m.is(keyword))
+            .map_or(Vec::new(), |m| m.exports("export").to_vec())
     })
 }
 

@@ -140,15 +140,16 @@ pub fn solver_accuracy(scene: &Scene) -> StageInput {
     ))
 }
 
-/// `force_curve`: the undamped law at the requested overlaps.
-pub fn force_curve(scene: &Scene, overlaps: Vec<f64>) -> StageInput {
+/// `force_curve`: the undamped law at the requested overlaps (`measure` is the scene's
+/// `force_curve`).
+pub fn force_curve(scene: &Scene, measure: &Measure) -> StageInput {
     StageInput::Collision(reduced(
         scene,
         normal_only(scene, false),
         Experiment::Collision { speeds: Vec::new() },
         None,
         0,
-        vec![Measure::ForceCurve { overlaps }],
+        vec![measure.clone()],
     ))
 }
 
@@ -164,17 +165,14 @@ pub fn bed(scene: &Scene) -> Option<StageInput> {
 /// The pair stage: the scene's physics and which of `trajectory` / `outcome` it records.
 pub fn pair(scene: &Scene) -> StageInput {
     // Which of them is recorded, not how it is exported (files written on assembly).
-    let mut measures = Vec::new();
-    if scene
+    let measures = scene
         .measures
         .iter()
-        .any(|m| matches!(m, Measure::Trajectory { .. }))
-    {
-        measures.push(Measure::Trajectory { export: Vec::new() });
-    }
-    if scene.measures.contains(&Measure::Outcome) {
-        measures.push(Measure::Outcome);
-    }
+        .filter(|m| {
+            m.is(crate::measure::trajectory::ROW.name) || m.is(crate::measure::outcome::ROW.name)
+        })
+        .map(Measure::without_exports)
+        .collect();
     StageInput::Pair(reduced(
         scene,
         scene.contact.clone(),
@@ -189,7 +187,8 @@ pub fn pair(scene: &Scene) -> StageInput {
 /// ([`crate::dsl::defaults::measure`]) when the file does not declare them.
 pub fn implied_measures(scene: &Scene) -> Vec<Measure> {
     let mut measures = scene.measures.clone();
-    if measures.contains(&Measure::TrappingProbability) {
+    let trapping_probability = crate::measure::trapping_probability::ROW.name;
+    if measures.iter().any(|m| m.is(trapping_probability)) {
         for needed in ["collisions", "horizontal_velocity", "trap_depth"] {
             if !measures.iter().any(|m| m.keyword() == needed) {
                 measures.push(crate::dsl::defaults::measure(needed, &scene.scales));
@@ -197,7 +196,7 @@ pub fn implied_measures(scene: &Scene) -> Vec<Measure> {
         }
     }
     // trapping_probability reads the other measurements' outputs, so it comes last.
-    measures.sort_by_key(|m| matches!(m, Measure::TrappingProbability));
+    measures.sort_by_key(|m| m.is(trapping_probability));
     measures
 }
 
@@ -239,13 +238,7 @@ pub fn measure(scene: &Scene, measure: Measure) -> StageInput {
         Experiment::Collision { .. } => 0.0,
     };
     // Exports are written on assembly: not part of the measurement's input.
-    let measure = match measure {
-        Measure::Positions { at, .. } => Measure::Positions {
-            at,
-            export: Vec::new(),
-        },
-        other => other,
-    };
+    let measure = measure.without_exports();
     StageInput::Measure(MeasureInput {
         measure,
         d_l: scene.scales.d_l,

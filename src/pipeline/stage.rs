@@ -181,22 +181,18 @@ impl Plan {
             Experiment::Collision { speeds } => {
                 let mut solver = false;
                 for measure in &scene.measures {
-                    match measure {
-                        Measure::Restitution => {
-                            let input = input::collision(scene, speeds.clone());
-                            self.add(point, StageKind::Restitution, input, vec![]);
-                            solver = true;
-                        }
-                        Measure::CriticalVelocity => {
-                            let input = input::collision(scene, Vec::new());
-                            self.add(point, StageKind::CriticalVelocity, input, vec![]);
-                            solver = true;
-                        }
-                        Measure::ForceCurve { overlaps } => {
-                            let input = input::force_curve(scene, overlaps.clone());
-                            self.add(point, StageKind::ForceCurve, input, vec![]);
-                        }
-                        _ => {}
+                    // The collision experiment's measurements, each its own stage.
+                    if measure.is(crate::measure::restitution::ROW.name) {
+                        let input = input::collision(scene, speeds.clone());
+                        self.add(point, StageKind::Restitution, input, vec![]);
+                        solver = true;
+                    } else if measure.is(crate::measure::critical_velocity::ROW.name) {
+                        let input = input::collision(scene, Vec::new());
+                        self.add(point, StageKind::CriticalVelocity, input, vec![]);
+                        solver = true;
+                    } else if measure.is(crate::measure::force_curve::ROW.name) {
+                        let input = input::force_curve(scene, measure);
+                        self.add(point, StageKind::ForceCurve, input, vec![]);
                     }
                 }
                 if solver {
@@ -220,7 +216,7 @@ impl Plan {
                 );
                 let mut measured: Vec<usize> = Vec::new();
                 for measure in input::implied_measures(scene) {
-                    let inputs = if measure == Measure::TrappingProbability {
+                    let inputs = if measure.is(crate::measure::trapping_probability::ROW.name) {
                         let v_cr = self.add(
                             point,
                             StageKind::CriticalVelocity,

@@ -3,7 +3,7 @@
 
 use crate::engine::pair::TrajectoryRow;
 use crate::measure::{self, MeasureOutput, Scalar, f64s, scalar, table};
-use crate::scene::{BedSpec, Experiment, Measure, Scene};
+use crate::scene::{BedSpec, Experiment, Scene};
 use crate::tables::{Table, schema};
 
 use super::input::{BedInput, MeasureInput, PercolationInput};
@@ -193,7 +193,7 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
     if scene
         .measures
         .iter()
-        .any(|m| matches!(m, Measure::Trajectory { .. }))
+        .any(|m| m.is(measure::trajectory::ROW.name))
     {
         output.tables.push((
             schema::trajectory::TABLE.into(),
@@ -204,7 +204,11 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
             trajectory_table(&paper.trajectory),
         ));
     }
-    if scene.measures.contains(&Measure::Outcome) {
+    if scene
+        .measures
+        .iter()
+        .any(|m| m.is(measure::outcome::ROW.name))
+    {
         output.scalars = vec![
             (
                 schema::summary::OUTCOME.into(),
@@ -359,7 +363,7 @@ pub fn percolation_measure(
     inputs: &[&MeasureOutput],
 ) -> Result<MeasureOutput, String> {
     let (d_l, z0_dl, dt) = (input.d_l, input.z0_dl, input.dt);
-    if let Measure::TrappingProbability = input.measure {
+    if input.measure.is(measure::trapping_probability::ROW.name) {
         let run = inputs[0];
         let v_cr_vg = scalar(&inputs[1..2], schema::summary::V_CR_VG)?;
         let k_dl = scalar(&inputs[2..], schema::summary::K_DL)?;

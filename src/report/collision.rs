@@ -5,7 +5,6 @@
 use super::context::{self, Parts, Section, new_figure};
 use super::plot::{Series, Style};
 use crate::pipeline::RunOutputs;
-use crate::scene::Measure;
 use crate::tables::schema::{self, force_curve as fc, restitution as rest, solver_accuracy as acc};
 use crate::tables::{self, Table};
 
@@ -23,8 +22,8 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let labels = context::point_labels(scenario);
     let f = |x: f64| context::fmt_number(x, 3);
 
-    let declared = |m: &dyn Fn(&Measure) -> bool| scenario.points[0].measures.iter().any(m);
-    if declared(&|m| matches!(m, Measure::Restitution)) {
+    let declared = |keyword: &str| scenario.points[0].measures.iter().any(|m| m.is(keyword));
+    if declared("restitution") {
         let table = context::required_table(outputs, rest::TABLE)?;
         for (figure_label, series_points) in &groups.by_figure {
             let mut figure = new_figure(
@@ -78,7 +77,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         }
     }
 
-    let v_cr = if declared(&|m| matches!(m, Measure::CriticalVelocity)) {
+    let v_cr = if declared("critical_velocity") {
         Some(context::column(
             &outputs.summary,
             schema::summary::TABLE,
@@ -111,7 +110,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     }
 
     let mut pull_off = Vec::new();
-    if declared(&|m| matches!(m, Measure::ForceCurve { .. })) {
+    if declared("force_curve") {
         let table = context::required_table(outputs, fc::TABLE)?;
         force_curve_figures(outputs, table, &mut parts, &mut pull_off)?;
     }
@@ -215,26 +214,26 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     ];
 
     for m in &scenario.points[0].measures {
-        let (title, body) = match m {
-            Measure::Restitution => (
+        let (title, body) = match m.keyword() {
+            "restitution" => (
                 "Measurement `restitution`",
                 "e_eff of a head-on impact at every speed of `speeds`, per point (`restitution.parquet`: also whether \
                  the fine stuck, the contact time, the largest overlap and the solver's step count), drawn above \
                  against v0/v_g; e_eff = 0 where the fine sticks."
                     .to_string(),
             ),
-            Measure::CriticalVelocity => (
+            "critical_velocity" => (
                 "Measurement `critical_velocity`",
                 "v_cr: the impact speed separating sticking from rebound, bracketed and bisected on the 1-D equation \
                  (`v_cr_ms`, `v_cr_vg` in `summary.parquet`; the results table above)."
                     .to_string(),
             ),
-            Measure::ForceCurve { overlaps } => (
+            "force_curve" => (
                 "Measurement `force_curve`",
                 format!(
                     "The static normal force at {} overlaps per point (`force_curve.parquet`, with the JKR loading and \
                      unloading branches), drawn above in full and near contact. {}",
-                    overlaps.len(),
+                    crate::measure::force_curve::overlaps(m).len(),
                     if pull_off.is_empty() {
                         String::new()
                     } else {

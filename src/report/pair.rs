@@ -10,7 +10,7 @@ use serde_json::json;
 use super::context::{self, Parts};
 use super::plot::{self, Figure, Series, Style};
 use crate::pipeline::RunOutputs;
-use crate::scene::{Measure, Scenario};
+use crate::scene::Scenario;
 use crate::tables::schema::{pair_outcomes as po, trajectory as tr};
 use crate::tables::{self, Table};
 
@@ -53,7 +53,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let trajectories = scenario.points[0]
         .measures
         .iter()
-        .any(|m| matches!(m, Measure::Trajectory { .. }));
+        .any(|m| m.is("trajectory"));
     for (table_name, geometry, stem) in GEOMETRIES {
         let table = match context::table_or_raw(outputs, table_name) {
             Some(table) => table,
@@ -105,14 +105,14 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let outcome_table = outcome_table(scenario, &labels, &rows);
     let explanation = explanation(scenario, &labels, &rows);
     for m in &scenario.points[0].measures {
-        let (title, body) = match m {
-            Measure::Outcome => (
+        let (title, body) = match m.keyword() {
+            "outcome" => (
                 "Measurement `outcome`",
                 "How each case ends (`rebound`, `stick`, `slide_trap`, `slide_detach`; conventions above), with the \
                  last contact time and the angles swept and at rest, for the scenario's fall (`summary.parquet`) and \
                  the paper's fall of 2 d_f (`pair_outcomes.parquet`, both geometries): the results table above.",
             ),
-            Measure::Trajectory { .. } => (
+            "trajectory" => (
                 "Measurement `trajectory`",
                 "The fine's position, velocity, spin and overlap over time relative to the target's centre \
                  (`trajectory.parquet`; `trajectory_paper.parquet` at the paper's fall), drawn above in the x–z plane.",

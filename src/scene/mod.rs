@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// A checked scenario file: its source and its sweep points, in sweep order.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Scenario {
     /// `name = "…"` of the file.
     pub name: String,
@@ -27,7 +27,6 @@ pub struct Scenario {
     pub points: Vec<Scene>,
     /// Warnings of the checker, one line each (`file:line:col: warning: …`): declared parts
     /// that have no effect. Printed by the CLI and listed in the report.
-    #[serde(default)]
     pub warnings: Vec<String>,
 }
 
@@ -45,7 +44,7 @@ pub fn serialize_not_keyed<T: Serialize, S: serde::Serializer>(
 }
 
 /// One sweep point, fully resolved, SI units.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Scene {
     /// Index of this point in [`Scenario::points`].
     pub point: usize,
@@ -98,10 +97,11 @@ impl Scene {
     }
 
     fn declared_z0(&self) -> Option<f64> {
-        self.measures.iter().find_map(|m| match m {
-            Measure::TrapDepth { below, .. } => Some(*below),
-            _ => None,
-        })
+        // z0 is declared by `measure trap_depth { below }` (its row: src/measure/trap_depth.rs).
+        self.measures
+            .iter()
+            .find(|m| m.is("trap_depth"))
+            .map(|m| m.number("below"))
     }
 }
 
@@ -337,55 +337,101 @@ pub const PAPER_DROP_DF: f64 = 2.0;
 /// points of one sweep point are consecutive).
 pub const REPLICATE: &str = "replicate";
 
-/// A `measure NAME {…}` line, resolved.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub enum Measure {
-    /// e_eff against impact speed (collision).
-    Restitution,
-    /// v_cr by bracketing and bisection (collision).
-    CriticalVelocity,
-    /// Static normal force law sampled at the given overlaps, m (collision).
-    ForceCurve { overlaps: Vec<f64> },
-    /// Sampled motion of the fine (pair); `export`: particle files written with it.
-    Trajectory { export: Vec<Export> },
-    /// rebound / stick / slide_trap / slide_detach (pair).
-    Outcome,
-    /// PDF of trap heights below `below` (m, z = 0 at the bed top) and λ.
-    TrapDepth { below: f64, bins: usize },
-    /// Collisions per d_l of descent.
-    Collisions,
-    /// Share of trapped fines resting on exactly one bed sphere.
-    ContactFraction,
-    /// PDF of the horizontal speed of free fines below z0.
-    HorizontalVelocity { bins: usize },
-    /// P_t = ∫₀^{v_cr} PDF(v_hor) and the collisional prediction of 1/λ.
-    TrappingProbability,
-    /// Snapshots of all fines at the given times, s; `export`: particle files written with
-    /// them.
-    Positions { at: Vec<f64>, export: Vec<Export> },
-    /// The per-fine energy account (kinetic + potential + dissipated work against the release energy): worst imbalance and excess, m_f g d_l.
-    Energy,
-    /// Residence time below z0 per fine, until trapped, exited or `until` (docs/physics.md
-    /// §11.7).
-    Residence,
+/// A checked parameter value (SI), of a measurement or a contact model.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub enum Param {
+    /// A quantity, SI.
+    Number(f64),
+    /// A list of quantities, SI.
+    Numbers(Vec<f64>),
+    /// A whole number.
+    Count(u64),
+    /// `true` / `false`.
+    Flag(bool),
+    /// Particle files to write.
+    Exports(Vec<Export>),
+}
+
+/// A `measure NAME {…}` line, resolved: the measurement's keyword and every parameter of its
+/// row (given, else its default), in row order. What the parameters mean is the measurement
+/// file's business (`src/measure/<name>.rs`); the scene only carries them, and its serde
+/// form (keyword, then the parameters by name) is what stage keys hash.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Measure {
+    keyword: &'static str,
+    params: Vec<(&'static str, Param)>,
 }
 
 impl Measure {
+    /// `measure keyword` with these checked parameters (all of its row's, in row order).
+    pub fn new(keyword: &'static str, params: Vec<(&'static str, Param)>) -> Self {
+        Measure { keyword, params }
+    }
+
+    /// `measure keyword`, as in its row.
     pub fn keyword(&self) -> &'static str {
-        match self {
-            Measure::Restitution => "restitution",
-            Measure::CriticalVelocity => "critical_velocity",
-            Measure::ForceCurve { .. } => "force_curve",
-            Measure::Trajectory { .. } => "trajectory",
-            Measure::Outcome => "outcome",
-            Measure::TrapDepth { .. } => "trap_depth",
-            Measure::Collisions => "collisions",
-            Measure::ContactFraction => "contact_fraction",
-            Measure::HorizontalVelocity { .. } => "horizontal_velocity",
-            Measure::TrappingProbability => "trapping_probability",
-            Measure::Positions { .. } => "positions",
-            Measure::Energy => "energy",
-            Measure::Residence => "residence",
+        self.keyword
+    }
+
+    /// Whether this is `measure keyword`.
+    pub fn is(&self, keyword: &str) -> bool {
+        self.keyword == keyword
+    }
+
+    fn param(&self, name: &str) -> Option<&Param> {
+        self.params.iter().find(|(n, _)| *n == name).map(|(_, p)| p)
+    }
+
+    fn missing(&self, name: &str, what: &str) -> ! {
+        panic!(
+            "measure {}: {what} `{name}` was not checked (its row declares every parameter)",
+            self.keyword
+        )
+    }
+
+    /// Quantity parameter `name`, SI.
+    pub fn number(&self, name: &str) -> f64 {
+        match self.param(name) {
+            Some(Param::Number(x)) => *x,
+            _ => self.missing(name, "the quantity"),
+        }
+    }
+
+    /// List parameter `name`, SI.
+    pub fn numbers(&self, name: &str) -> &[f64] {
+        match self.param(name) {
+            Some(Param::Numbers(x)) => x,
+            _ => self.missing(name, "the list"),
+        }
+    }
+
+    /// Whole-number parameter `name`.
+    pub fn count(&self, name: &str) -> u64 {
+        match self.param(name) {
+            Some(Param::Count(x)) => *x,
+            _ => self.missing(name, "the whole number"),
+        }
+    }
+
+    /// The particle files of parameter `name` (empty when the row has no such parameter).
+    pub fn exports(&self, name: &str) -> &[Export] {
+        match self.param(name) {
+            Some(Param::Exports(x)) => x,
+            _ => &[],
+        }
+    }
+
+    /// The same measurement without the particle files it writes: they are written on
+    /// assembly, so they are no input of any stage.
+    pub fn without_exports(&self) -> Self {
+        Measure {
+            keyword: self.keyword,
+            params: self
+                .params
+                .iter()
+                .filter(|(_, p)| !matches!(p, Param::Exports(_)))
+                .cloned()
+                .collect(),
         }
     }
 }

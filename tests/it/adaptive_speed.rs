@@ -128,7 +128,6 @@ fn accumulator_cost() {
 #[test]
 fn only_measure_energy_turns_the_accumulator_on() {
     use percolate::measure::recording::{Recorders, Recording};
-    use percolate::scene::Measure;
     let mut s = scene(&Knobs {
         count: 4,
         ..Default::default()
@@ -139,8 +138,9 @@ fn only_measure_energy_turns_the_accumulator_on() {
             .fine(0)
             .nonconservative_work()
     };
-    s.measures.retain(|m| *m != Measure::Energy);
+    s.measures.retain(|m| !m.is("energy"));
     assert!(!asks(&s), "{:?}", s.measures);
-    s.measures.push(Measure::Energy);
+    s.measures
+        .push(percolate::dsl::defaults::measure("energy", &s.scales));
     assert!(asks(&s));
 }

@@ -212,7 +212,10 @@ impl Generator<'_> {
                     };
                     let mut candidates: Vec<String> = perturbations(key.kind, default, &self.names);
                     if let Kind::Model(slot) = key.kind {
-                        candidates = slot.models().iter().map(|m| m.to_string()).collect();
+                        candidates = registry::slot_models(slot)
+                            .iter()
+                            .map(|m| m.to_string())
+                            .collect();
                     }
                     let candidates = candidates
                         .into_iter()
@@ -331,7 +334,7 @@ impl Generator<'_> {
                 .collect();
             self.try_edit(what, new_arg);
         }
-        for other in slot.models() {
+        for other in registry::slot_models(slot) {
             if other == model.name {
                 continue;
             }

@@ -209,12 +209,15 @@ fn quickstart_resolved_values() {
     assert_eq!(
         p.measures,
         [
-            Measure::TrapDepth {
-                below: -2.0 * 4e-3,
-                bins: 40
-            },
-            Measure::Collisions,
-            Measure::ContactFraction
+            Measure::new(
+                "trap_depth",
+                vec![
+                    ("below", Param::Number(-2.0 * 4e-3)),
+                    ("bins", Param::Count(40))
+                ]
+            ),
+            Measure::new("collisions", Vec::new()),
+            Measure::new("contact_fraction", Vec::new()),
         ]
     );
     assert_eq!(*var(p, "Bo"), VariableValue::Number(8.0));
@@ -286,7 +289,8 @@ fn critical_velocity_speeds_are_logspaced_in_v_g() {
     assert!(close(speeds[39], 3.0 * v_g, 1e-15));
     let ratio = (3.0f64 / 0.01).powf(1.0 / 39.0);
     assert!(close(speeds[1] / speeds[0], ratio, 1e-12));
-    assert!(p.measures == [Measure::Restitution, Measure::CriticalVelocity]);
+    let keywords: Vec<&str> = p.measures.iter().map(|m| m.keyword()).collect();
+    assert_eq!(keywords, ["restitution", "critical_velocity"]);
 }
 
 #[test]
@@ -308,9 +312,9 @@ fn contact_laws_models_and_force_curve() {
             surface_energy: 0.003
         }
     );
-    let Measure::ForceCurve { overlaps } = &s.points[0].measures[0] else {
-        panic!()
-    };
+    let measure = &s.points[0].measures[0];
+    assert!(measure.is("force_curve"));
+    let overlaps = percolate::measure::force_curve::overlaps(measure);
     assert_eq!(overlaps.len(), 241);
     assert!(close(overlaps[0], -0.002 * 4e-3 / 7.0, 1e-15));
     let Experiment::Collision { speeds } = &s.points[0].experiment else {

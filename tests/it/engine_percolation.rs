@@ -7,21 +7,21 @@ use engine_support::*;
 use percolate::bed::Bed;
 use percolate::engine::percolation::*;
 use percolate::measure::recording::{PercolationRun, Recording, run_percolation};
-use percolate::scene::{Experiment, Measure, Scene};
+use percolate::scene::{Experiment, Measure, Param, Scene};
 
 /// The collision events and v_hor samples, and the snapshots at `snapshots` (s), as the
 /// measurements that record them ask for them.
 fn all_records(scene: &Scene, snapshots: &[f64]) -> Recording {
     let mut s = scene.clone();
     s.measures = vec![
-        Measure::Collisions,
-        Measure::HorizontalVelocity { bins: 60 },
+        Measure::new("collisions", Vec::new()),
+        Measure::new("horizontal_velocity", vec![("bins", Param::Count(60))]),
     ];
     if !snapshots.is_empty() {
-        s.measures.push(Measure::Positions {
-            at: snapshots.to_vec(),
-            export: Vec::new(),
-        });
+        s.measures.push(Measure::new(
+            "positions",
+            vec![("at", Param::Numbers(snapshots.to_vec()))],
+        ));
     }
     Recording::of(&s, &EngineSettings::default())
 }

@@ -921,7 +921,7 @@ fn per_fine(s: &Scene, bed: &Bed, integrator: percolate::scene::Integrator) -> P
         *i = integrator;
         *dt = percolate::bench::DEFAULT_DT_TC * s.scales.t_c;
     }
-    s.measures = vec![percolate::scene::Measure::Collisions];
+    s.measures = vec![percolate::scene::Measure::new("collisions", Vec::new())];
     let recording = Recording::of(&s, &EngineSettings::default());
     let run = recorded(&s, bed, &recording, &EngineSettings::default(), &|_| {})
         .unwrap_or_else(|e| panic!("{integrator:?}: {e}"));

@@ -20,16 +20,25 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("tables", &["diag"]),
     ("units", &[]),
     ("scene", &[]),
+    // What the language accepts (key kinds, ranges, rows), as plain data: the checker reads
+    // the rows that the measurements declare in their own files.
+    ("spec", &["units"]),
     ("physics", &["scene"]),
     ("engine", &["bed", "physics", "scene"]),
-    ("measure", &["bed", "engine", "physics", "scene", "tables"]),
+    // A measurement declares its row in the language (`spec`, with its keys' dimensions).
+    (
+        "measure",
+        &[
+            "bed", "engine", "physics", "scene", "spec", "tables", "units",
+        ],
+    ),
     (
         // `let` names that would collide with output columns are read from the schema and
         // from the measurements' own summary lists. The checker knows no engine: the limits
         // it shares with it (stable time step, grid margin, the pair's start) are physics.
         "dsl",
         &[
-            "bed", "diag", "measure", "physics", "scene", "tables", "units",
+            "bed", "diag", "measure", "physics", "scene", "spec", "tables", "units",
         ],
     ),
     // Progress and warning lines reach the terminal through its escaper (`diag`).

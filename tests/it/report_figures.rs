@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use percolate::pipeline::{self, Progress, Store};
 use percolate::report::plot::series_colour;
-use percolate::scene::{Measure, NormalSpec, Scenario};
+use percolate::scene::{NormalSpec, Scenario};
 use percolate::tables::{Table, read_parquet};
 
 use resvg::{tiny_skia, usvg};
@@ -123,8 +123,8 @@ fn promised(scenario: &Scenario) -> Vec<String> {
         stems.push("trapped_positions");
     }
     for m in &scene.measures {
-        match m {
-            Measure::TrapDepth { .. } => {
+        match m.keyword() {
+            "trap_depth" => {
                 stems.push("trap_depth");
                 if sweep {
                     stems.push("inv_lambda_x");
@@ -140,28 +140,28 @@ fn promised(scenario: &Scenario) -> Vec<String> {
                     stems.push("inv_lambda_pull_off");
                 }
             }
-            Measure::Collisions => {
+            "collisions" => {
                 stems.push("impact_speed");
                 if sweep {
                     stems.push("k_dl");
                 }
             }
-            Measure::ContactFraction if sweep => {
+            "contact_fraction" if sweep => {
                 stems.push(if swept("Bo") && swept("mu") {
                     "single_contact_map"
                 } else {
                     "single_contact"
                 });
             }
-            Measure::HorizontalVelocity { .. } => stems.push("v_hor"),
-            Measure::TrappingProbability if sweep => {
+            "horizontal_velocity" => stems.push("v_hor"),
+            "trapping_probability" if sweep => {
                 stems.extend(["p_t", "collision_prediction"]);
             }
-            Measure::Positions { .. } => stems.push("snapshot"),
-            Measure::Restitution => stems.push("restitution"),
-            Measure::CriticalVelocity if sweep => stems.push("critical_velocity"),
-            Measure::ForceCurve { .. } => stems.extend(["force_curve", "force_curve_contact"]),
-            Measure::Trajectory { .. } => stems.extend(["pair_scenario", "pair_paper"]),
+            "positions" => stems.push("snapshot"),
+            "restitution" => stems.push("restitution"),
+            "critical_velocity" if sweep => stems.push("critical_velocity"),
+            "force_curve" => stems.extend(["force_curve", "force_curve_contact"]),
+            "trajectory" => stems.extend(["pair_scenario", "pair_paper"]),
             _ => {}
         }
     }

@@ -37,10 +37,18 @@ fn percolation(integrator: &str) -> String {
             &format!("dt      = 0.1 t_c  integrator = {integrator}"),
         );
     assert_ne!(text, quickstart);
-    format!(
-        "{text}\nmeasure horizontal_velocity {{ bins = 8 }}\nmeasure trapping_probability\n\
-         measure positions {{ at = [5 t_g, 20 t_g] }}\nmeasure energy\nmeasure residence\n"
-    )
+    let mut text = format!(
+        "{text}\nmeasure horizontal_velocity {{ bins = 8 }}\n\
+         measure positions {{ at = [5 t_g, 20 t_g] }}\n"
+    );
+    // Every other percolation measurement of the language at its defaults, so that a new one
+    // is covered here without being named.
+    for row in percolate::dsl::registry::MEASURES {
+        if row.experiment == "percolation" && !text.contains(&format!("measure {}", row.name)) {
+            text += &format!("measure {}\n", row.name);
+        }
+    }
+    text
 }
 
 const COLLISION: &str = r#"

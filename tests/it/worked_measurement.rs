@@ -10,7 +10,7 @@ use percolate::measure::recording::Recording;
 use percolate::measure::residence::{self, schema as rt};
 use percolate::pipeline::{self, Progress, StageKind, Store};
 use percolate::report::plot::series_colour;
-use percolate::scene::{Measure, Scenario};
+use percolate::scene::Scenario;
 use percolate::tables::{Table, read_parquet, schema};
 
 fn temp_dir(tag: &str) -> PathBuf {
@@ -251,7 +251,7 @@ fn a_scene_without_residence_builds_no_recorder() {
     let without = with.replace("measure residence\n", "measure trap_depth\n");
     let (with, without) = (load(&dir, &with), load(&dir, &without));
     let (w, wo) = (&with.points[0], &without.points[0]);
-    assert!(w.measures.contains(&Measure::Residence));
+    assert!(w.measures.iter().any(|m| m.is("residence")));
     let settings = percolate::engine::percolation::EngineSettings::default();
     let requests = ObservedRequests::of(wo, &settings);
     assert!(requests.residence.is_none());
@@ -279,7 +279,7 @@ fn a_scene_without_residence_builds_no_recorder() {
     assert!(
         pipeline::plan_scene(w)
             .iter()
-            .any(|st| st.kind == StageKind::PercolationMeasure(Measure::Residence))
+            .any(|st| matches!(&st.kind, StageKind::PercolationMeasure(m) if m.is("residence")))
     );
 }
 

@@ -12,7 +12,7 @@ use percolate::physics::contact::visit_contact_law;
 use percolate::physics::contact::{ContactLaw, ContactOutput, ContactVisitor, Kinematics};
 use percolate::physics::params::PairConstants;
 use percolate::report::context::{fmt_number, normal_label};
-use percolate::scene::{DEFAULT_Z0_DL, Measure, RollingSpec, Scene};
+use percolate::scene::{DEFAULT_Z0_DL, RollingSpec, Scene};
 use std::path::Path;
 
 /// A pair scene whose contact block is `contact` (one fine of d_l/7 on a 4 mm sphere).
@@ -465,9 +465,7 @@ fn every_registered_measurement_builds_from_its_defaults() {
         let built = dsl::defaults::measure(m.name, &scene.scales);
         assert_eq!(built.keyword(), m.name);
     }
-    let Measure::TrapDepth { below, .. } = dsl::defaults::measure("trap_depth", &scene.scales)
-    else {
-        panic!("trap_depth")
-    };
+    let below =
+        percolate::measure::trap_depth::below(&dsl::defaults::measure("trap_depth", &scene.scales));
     assert_eq!(below, DEFAULT_Z0_DL * scene.scales.d_l);
 }

@@ -70,7 +70,7 @@ pub(super) fn impact_speeds(outputs: &RunOutputs) -> Result<Vec<(usize, Vec<f64>
 pub(super) fn impact_speed_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     let speeds = impact_speeds(outputs)?;
     if speeds.is_empty() {
-        if declares(outputs.scenario, |m| matches!(m, Measure::Collisions)) {
+        if declares(outputs.scenario, "collisions") {
             return Err(format!(
                 "the report needs table `{}` (measure collisions), which the run did not produce",
                 schema::collisions::TABLE

@@ -10,9 +10,7 @@ pub(super) fn horizontal_velocity_figures(
     parts: &mut Parts,
 ) -> Result<(), String> {
     use schema::horizontal_velocity as hv;
-    if !declares(outputs.scenario, |m| {
-        matches!(m, Measure::HorizontalVelocity { .. })
-    }) {
+    if !declares(outputs.scenario, "horizontal_velocity") {
         return Ok(());
     }
     let table = context::required_table(outputs, hv::TABLE)?;

@@ -41,7 +41,7 @@ use serde_json::json;
 use super::context::{self, Parts};
 use super::plot::{self, ErrorBars, Figure, MapCurve, Marker, Series, Style};
 use crate::pipeline::RunOutputs;
-use crate::scene::{Measure, Scenario};
+use crate::scene::Scenario;
 use crate::tables::Table;
 use crate::tables::schema::{self, summary as sum};
 
@@ -124,7 +124,7 @@ pub(super) fn fines_count(scenario: &Scenario) -> usize {
     }
 }
 
-/// z0 of point `point` in units of d_l: `Measure::TrapDepth { below }` (default −2 d_l).
+/// z0 of point `point` in units of d_l: `measure trap_depth { below }` (default −2 d_l).
 pub(super) fn z0_dl(scenario: &Scenario, point: usize) -> f64 {
     let scene = &scenario.points[point];
     scene.z0() / scene.scales.d_l
@@ -135,9 +135,9 @@ pub(super) fn summary_column(outputs: &RunOutputs, name: &str) -> Option<Vec<f64
     context::numbers(&outputs.summary, name).filter(|v| v.iter().any(|x| x.is_finite()))
 }
 
-/// Whether the scenario declares a measurement that `is` accepts.
-pub(super) fn declares(scenario: &Scenario, is: impl Fn(&Measure) -> bool) -> bool {
-    scenario.points[0].measures.iter().any(is)
+/// Whether the scenario declares `measure keyword`.
+pub(super) fn declares(scenario: &Scenario, keyword: &str) -> bool {
+    scenario.points[0].measures.iter().any(|m| m.is(keyword))
 }
 
 /// Summary column `name` of a declared measurement (`declared`): None when the measurement

@@ -6,7 +6,7 @@ use super::*;
 /// Snapshots of the fines at the requested times, moving and trapped coloured apart.
 pub(super) fn snapshot_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     use schema::positions as pos;
-    if !declares(outputs.scenario, |m| matches!(m, Measure::Positions { .. })) {
+    if !declares(outputs.scenario, "positions") {
         return Ok(());
     }
     let table = context::required_table(outputs, pos::TABLE)?;

@@ -30,7 +30,7 @@ fn cdf(mut values: Vec<f64>) -> Vec<(f64, f64)> {
 /// Per point: the CDF of residence time below z0 per end state; and the section's text.
 pub(super) fn section(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     let scenario = outputs.scenario;
-    if !declares(scenario, |m| matches!(m, Measure::Residence)) {
+    if !declares(scenario, "residence") {
         return Ok(());
     }
     let table = context::required_table(outputs, rt::TABLE)?;

@@ -172,10 +172,10 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
     }
     let group = SWEEP_GROUP;
     let swept = context::numeric_swept(scenario);
-    let trap_depth = declares(scenario, |m| matches!(m, Measure::TrapDepth { .. }));
-    let collisions = declares(scenario, |m| matches!(m, Measure::Collisions));
-    let probability = declares(scenario, |m| matches!(m, Measure::TrappingProbability));
-    let contact_fraction = declares(scenario, |m| matches!(m, Measure::ContactFraction));
+    let trap_depth = declares(scenario, "trap_depth");
+    let collisions = declares(scenario, "collisions");
+    let probability = declares(scenario, "trapping_probability");
+    let contact_fraction = declares(scenario, "contact_fraction");
     let trapped_below = measured_mean(outputs, trap_depth, sum::TRAPPED_BELOW)?;
     let reliable = |p: usize| {
         trapped_below
@@ -420,7 +420,7 @@ pub(super) fn pull_off_figure(outputs: &RunOutputs, parts: &mut Parts) -> Result
     {
         return Ok(());
     }
-    let trap_depth = declares(scenario, |m| matches!(m, Measure::TrapDepth { .. }));
+    let trap_depth = declares(scenario, "trap_depth");
     let (Some(inv), inv_err) = inv_lambda_with_error(outputs, trap_depth)? else {
         return Ok(());
     };

@@ -5,6 +5,7 @@ use super::collisions::{impact_speeds, v_cr_fixed_vg};
 use super::sweep::map_axes;
 #[allow(unused_imports)]
 use super::*;
+use crate::measure::{horizontal_velocity, positions, trap_depth};
 use crate::scene::Integrator;
 
 /// The swept values of point `p` ("Bo = 8, mu = 0.1"), or the scenario name, as Markdown
@@ -512,17 +513,18 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
     };
     let mut out = Vec::new();
     for m in &scenario.points[0].measures {
-        let (title, body) = match m {
-            Measure::TrapDepth { below, bins } => (
+        let (title, body) = match m.keyword() {
+            "trap_depth" => (
                 "Measurement `trap_depth`",
                 format!(
                     "The PDF of the heights at which fines were trapped below z0 = {} d_l ({bins} bins down to the bed bottom; \
                      `trap_depth.parquet`, normalised by the fines that passed z0), and λ (conventions above). \
                      The figures show the PDF on a log axis with the fitted e^(−s/λ)/λ.",
-                    f(*below / scenario.points[0].scales.d_l)
+                    f(trap_depth::below(m) / scenario.points[0].scales.d_l),
+                    bins = trap_depth::bins(m)
                 ),
             ),
-            Measure::Collisions => (
+            "collisions" => (
                 "Measurement `collisions`",
                 format!(
                     "Collisions per d_l of descent below z0 (every event is a row of `collisions.parquet`, with the impact's \
@@ -549,7 +551,7 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
                     })
                 ),
             ),
-            Measure::ContactFraction => (
+            "contact_fraction" => (
                 "Measurement `contact_fraction`",
                 format!(
                     "The share of trapped fines whose final contact count is exactly one bed sphere (a fine held by \
@@ -561,7 +563,7 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
                     ))
                 ),
             ),
-            Measure::HorizontalVelocity { bins } => (
+            "horizontal_velocity" => (
                 "Measurement `horizontal_velocity`",
                 format!(
                     "The PDF of the horizontal speed of free fines below z0 ({bins} bins, `horizontal_velocity.parquet`); \
@@ -569,10 +571,11 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
                     per_point(&|p| format!(
                         "peak at {} v_g.",
                         context::fmt_number(v(sum::V_HOR_PEAK_VG, p), 3)
-                    ))
+                    )),
+                    bins = horizontal_velocity::bins(m),
                 ),
             ),
-            Measure::TrappingProbability => (
+            "trapping_probability" => (
                 "Measurement `trapping_probability`",
                 format!(
                     "P_t = ∫₀^v_cr PDF(v_hor): the probability that a collision is slower than the critical velocity, and the \
@@ -586,12 +589,16 @@ pub(super) fn measurement_sections(outputs: &RunOutputs) -> Result<Vec<context::
                     ))
                 ),
             ),
-            Measure::Positions { at, .. } => (
+            "positions" => (
                 "Measurement `positions`",
                 format!(
                     "Snapshots of every fine at {} requested time{} (`positions.parquet`), drawn above as x–z projections.",
-                    at.len(),
-                    if at.len() == 1 { "" } else { "s" }
+                    positions::times(m).len(),
+                    if positions::times(m).len() == 1 {
+                        ""
+                    } else {
+                        "s"
+                    }
                 ),
             ),
             _ => continue,

@@ -36,7 +36,7 @@ pub(super) fn depth_markers(z0: f64, lambda: f64, bottom: f64, vertical: bool) -
 /// Per point: the PDF of trap heights below z0 on a log axis, with the fit e^{−s/λ}/λ.
 pub(super) fn trap_depth_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     use schema::trap_depth as td;
-    if !declares(outputs.scenario, |m| matches!(m, Measure::TrapDepth { .. })) {
+    if !declares(outputs.scenario, "trap_depth") {
         return Ok(());
     }
     let table = context::required_table(outputs, td::TABLE)?;
