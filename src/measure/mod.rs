@@ -376,6 +376,7 @@ measurements! {
         positions::Positions,
         energy::Energy,
         residence::Residence,
+        impact_speed::ImpactSpeed,
     ],
 }
 

@@ -25,6 +25,7 @@ mod engine_percolation;
 mod engine_quickstart;
 mod fuzz;
 mod hard_cases;
+mod impact_speed;
 mod input_boundary;
 mod input_limits;
 mod layers;
