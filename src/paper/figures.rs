@@ -6,7 +6,6 @@
 #![allow(clippy::needless_range_loop)]
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use super::out::Out;
 use super::{Data, Run, fmt, label, ls_lambda, numeric};
@@ -20,7 +19,7 @@ type Groups = Vec<(f64, Curve)>;
 
 /// Points of `run` grouped by column `group` (in order of first appearance), each group
 /// holding (x, y, SE of y) from columns `x`, `y`, `err` (err may be absent: NaN).
-fn grouped(run: &Run, group: &str, x: &str, y: &str, err: &str) -> Groups {
+pub(super) fn grouped(run: &Run, group: &str, x: &str, y: &str, err: &str) -> Groups {
     let (g, xs, ys, es) = (run.col(group), run.col(x), run.col(y), run.col(err));
     let mut out: Groups = Vec::new();
     for p in 0..g.len() {
@@ -40,7 +39,7 @@ fn grouped(run: &Run, group: &str, x: &str, y: &str, err: &str) -> Groups {
 }
 
 /// Adds the groups as series (with error bars where the SE is finite).
-fn add_groups(
+pub(super) fn add_groups(
     fig: &mut Figure,
     groups: &[(f64, Curve)],
     name: &str,
@@ -66,7 +65,7 @@ fn add_groups(
     }
 }
 
-fn base(title: &str, x: &str, y: &str) -> Figure {
+pub(super) fn base(title: &str, x: &str, y: &str) -> Figure {
     Figure {
         title: title.into(),
         x_label: x.into(),
@@ -75,14 +74,9 @@ fn base(title: &str, x: &str, y: &str) -> Figure {
     }
 }
 
-/// Every figure; returns the files written.
-pub fn write_all(data: &Data, root: &Path, md: &mut String) -> Result<Vec<String>, String> {
-    md.push_str("## Figures\n\n");
-    let mut out = Out {
-        root,
-        md,
-        files: Vec::new(),
-    };
+/// The study's figures 1–18, in its order.
+pub(super) fn write_all(data: &Data, out: &mut Out) -> Result<(), String> {
+    out.md.push_str("## Figures\n\n");
     type Draw = fn(&Data, &mut Out) -> Result<bool, String>;
     let all: [(u32, Draw); 18] = [
         (1, fig01),
@@ -105,12 +99,11 @@ pub fn write_all(data: &Data, root: &Path, md: &mut String) -> Result<Vec<String
         (18, fig18),
     ];
     for (n, draw) in all {
-        if !draw(data, &mut out)? {
+        if !draw(data, out)? {
             out.missing(n);
         }
     }
-    super::supplementary::write_all(data, &mut out)?;
-    Ok(out.files)
+    Ok(())
 }
 
 fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {

@@ -14,6 +14,7 @@
 mod agreement;
 mod figures;
 pub mod fit;
+mod mechanism;
 mod out;
 mod parameters;
 mod supplementary;
@@ -169,7 +170,15 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
         let rows = agreement::rows(&data);
         let title_end = md.find("\n\n").map_or(md.len(), |i| i + 2);
         md.insert_str(title_end, &agreement::summary(&rows, &data));
-        let figs = figures::write_all(&data, run.root, &mut md)?;
+        let mut out = out::Out {
+            root: run.root,
+            md: &mut md,
+            files: Vec::new(),
+        };
+        figures::write_all(&data, &mut out)?;
+        mechanism::write(&data, &mut out)?;
+        supplementary::write_all(&data, &mut out)?;
+        let figs = out.files;
         let mut appendix = String::new();
         lambda_fit_section(&data, &mut md, &mut appendix);
         agreement::section(&rows, &data, &mut md);

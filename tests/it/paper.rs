@@ -245,6 +245,13 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         "statement 2a without the realisation spread"
     );
     // The study's λ fit beside ours, the run time and the schemes.
+    // The mechanism section's runs are figure 14's engine runs with another recorder: the
+    // recorder must not change a trajectory, so every trapped count agrees exactly.
+    assert!(report.contains("## The mechanism measured: impacts slower than v_cr"));
+    assert!(
+        report.contains("trapped below z0 agree at 21 of 21 points"),
+        "a recorder changed the engine runs"
+    );
     assert!(report.contains("## λ: the study's fit against the censored maximum likelihood"));
     assert!(report.contains("d_l/λ (LS fit)"));
     assert!(report.contains("## Run time and versions") && report.contains("synchronized:"));
