@@ -22,7 +22,7 @@ impl Evaluator<'_> {
         }
         let Some((_, usage)) = registry::FUNCTIONS.iter().find(|(f, _)| *f == callee.name) else {
             let mut candidates: Vec<&str> = registry::FUNCTIONS.iter().map(|(f, _)| *f).collect();
-            candidates.extend(registry::MODELS.iter().map(|m| m.name));
+            candidates.extend(registry::models().map(|m| m.name));
             let hints = did_you_mean(&callee.name, candidates).into_iter().collect();
             self.error_with(
                 file,

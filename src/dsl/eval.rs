@@ -535,7 +535,7 @@ impl<'a> Evaluator<'a> {
             .map(|l| l.name.name.as_str())
             .collect();
         candidates.extend(registry::SCALES.iter().map(|(s, _)| *s));
-        candidates.extend(registry::MODELS.iter().map(|m| m.name));
+        candidates.extend(registry::models().map(|m| m.name));
         candidates.extend(units::UNITS.iter().map(|u| u.symbol));
         let hints = did_you_mean(n, candidates).into_iter().collect();
         self.error_with(file, span, format!("undefined variable `{n}`"), hints);

@@ -5,7 +5,6 @@
 //! Keys, models and measurements, with their defaults and constructors, come from one
 //! [`registry`]; [`defaults`] builds a measurement from its defaults alone.
 
-pub mod args;
 mod arith;
 mod call;
 pub mod defaults;

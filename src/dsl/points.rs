@@ -2,7 +2,6 @@
 //! ranges) into one [`Scene`]; models and measurements are built by their registry rows'
 //! constructors.
 
-use super::args::{Arg, Args, PairScale};
 use super::eval::Evaluator;
 use super::point_checks::{BedFiles, bed_checks, experiment_checks, pair_checks};
 use super::program::BlockDef;
@@ -12,6 +11,7 @@ use super::structure::Checked;
 use super::sweep;
 use super::syntax::*;
 use super::value::{ModelValue, Value};
+use crate::spec::args::{Arg, Args, PairScale};
 
 /// Smallest non-zero Bond number (pull-off force over the fine's weight) a scene may have:
 /// below it the sticking speed (∝ Bo^{5/6}) and the contact's scales underflow in f64.

@@ -1,7 +1,6 @@
 //! Reading a block's (or a measurement's) keys as typed values at one sweep point, with
 //! the registry's dimensions, ranges and defaults.
 
-use super::args::{Arg, Args, PairScale};
 use super::eval::Evaluator;
 use super::program::FileId;
 use super::registry::{self, Describe, Kind};
@@ -9,6 +8,7 @@ use super::syntax::*;
 use super::value::Value;
 use crate::diag::did_you_mean;
 use crate::scene::Export;
+use crate::spec::args::{Arg, Args, PairScale};
 use crate::units::DIMENSIONLESS;
 
 /// Computed whole numbers must be below this, 2^53: from there on, f64 (53 significand

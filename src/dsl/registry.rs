@@ -3,14 +3,12 @@
 //! `src/measure/`, listed in [`crate::measure::ROWS`]). The checker, the "did you mean"
 //! hints and `percolate check`'s listing all read it.
 
-use super::args::Args;
-use crate::scene::{DampingSpec, NormalSpec, RollingSpec, TangentialSpec, TwistingSpec};
 pub use crate::spec::{
     BINS, EXPORT, HEIGHT, Key, Kind, MeasureRow, OVERLAP, Range, SNAPSHOT_TIME, Slot, key,
     number_text, optional, with_default,
 };
+pub use crate::spec::{Build, ModelRow as Model};
 use crate::units::*;
-use std::f64::consts::PI;
 
 /// A kind's words for messages and the listing (the model slots name their models from
 /// this registry).
@@ -126,17 +124,6 @@ const SPEED: Range = Range::closed(1e-9, 1e4);
 const DROP: Range = Range::closed(0.0, 1e4);
 const OFFSET: Range = Range::closed(-1e4, 1e4);
 const RELEASE: Range = Range::closed(-1e4, 1e4);
-/// Bond numbers F_c/W: fine powders reach 10⁶–10⁸; 10¹² leaves room.
-const BOND_NUMBER: Range = Range::closed(0.0, 1e12);
-/// Surface energies of solids are 10⁻³–10 J/m².
-const SURFACE_ENERGY_RANGE: Range = Range::closed(0.0, 1e3);
-/// Friction coefficients (sliding, rolling) are below ~2 for real surfaces.
-const FRICTION: Range = Range::closed(0.0, 100.0);
-/// Multiplier of the critical tangential damping.
-const DAMPING_MULTIPLIER: Range = Range::closed(0.0, 1e3);
-/// k_r, N/m, and γ_r, N s/m, of the rolling spring–dashpot.
-const ROLLING_STIFFNESS: Range = Range::above(0.0, 1e12);
-const ROLLING_DAMPING: Range = Range::closed(0.0, 1e6);
 /// The adaptive integrator's error per impact. Below 10⁻⁸ the step's position error bound
 /// (10⁻⁴ × tolerance × d_f, the engine's adaptive step) reaches the rounding of f64
 /// positions (≈ 10⁻¹⁶ of the box, 10⁻¹⁴ d_f), so the control cannot be met, and an impact
@@ -359,239 +346,32 @@ pub fn block(keyword: &str) -> Option<&'static Block> {
     BLOCKS.iter().find(|b| b.keyword == keyword)
 }
 
+/// Every contact sub-model's row, slot by slot in list order (each model's file declares its
+/// row; its slot's list in `src/physics/contact/<slot>/mod.rs` collects it).
+pub fn models() -> impl Iterator<Item = &'static Model> {
+    use crate::physics::contact::{damping, normal, rolling, tangential, twisting};
+    [
+        normal::ROWS,
+        damping::ROWS,
+        tangential::ROWS,
+        rolling::ROWS,
+        twisting::ROWS,
+    ]
+    .into_iter()
+    .flatten()
+    .copied()
+}
+
 /// The models of `slot`, in registry order.
 pub fn slot_models(slot: Slot) -> Vec<&'static str> {
-    MODELS
-        .iter()
+    models()
         .filter(|m| m.slot() == slot)
         .map(|m| m.name)
         .collect()
 }
 
-/// The constructor of a contact sub-model: checked arguments → the scene's spec of its slot.
-/// The variant is the model's slot, so a row cannot build a spec of another slot, and a row
-/// without a constructor does not compile.
-#[derive(Clone, Copy, Debug)]
-pub enum Build {
-    Normal(fn(&Args) -> NormalSpec),
-    Damping(fn(&Args) -> DampingSpec),
-    Tangential(fn(&Args) -> TangentialSpec),
-    Rolling(fn(&Args) -> RollingSpec),
-    Twisting(fn(&Args) -> TwistingSpec),
-}
-
-/// A contact sub-model.
-#[derive(Clone, Copy, Debug)]
-pub struct Model {
-    pub name: &'static str,
-    /// Its constructor, which also fixes its slot.
-    pub build: Build,
-    pub params: &'static [Key],
-    /// Parameters of which exactly one must be given (the ways to set the cohesion).
-    pub one_of: &'static [&'static str],
-    /// Whether the first parameter may be given without its name (`restitution(0.8)`).
-    pub positional: bool,
-    pub doc: &'static str,
-}
-
-impl Model {
-    pub fn slot(&self) -> Slot {
-        match self.build {
-            Build::Normal(_) => Slot::Normal,
-            Build::Damping(_) => Slot::Damping,
-            Build::Tangential(_) => Slot::Tangential,
-            Build::Rolling(_) => Slot::Rolling,
-            Build::Twisting(_) => Slot::Twisting,
-        }
-    }
-    pub fn param(&self, name: &str) -> Option<&'static Key> {
-        self.params.iter().find(|k| k.name == name)
-    }
-}
-
-const BOND: Key = optional("bond", Kind::Quantity(DIMENSIONLESS), BOND_NUMBER, "");
-const BOND_DMT: Key = optional("bond_dmt", Kind::Quantity(DIMENSIONLESS), BOND_NUMBER, "");
-const SURFACE_ENERGY_KEY: Key = optional(
-    "surface_energy",
-    Kind::Quantity(SURFACE_ENERGY),
-    SURFACE_ENERGY_RANGE,
-    "σ",
-);
-const COHESION: &[&str] = &["bond", "surface_energy", "bond_dmt"];
-
-/// σ of a cohesive normal model, J/m²: given, or from a Bond number through the pull-off
-/// force F_c = k π σ r_eff of the law (DMT k = 4, §2.3; JKR k = 3, §2.4); `bond_dmt` always
-/// uses the DMT relation. Exactly one of [`COHESION`] is given (checked before building).
-fn surface_energy(a: &Args, pull_off_factor: f64) -> f64 {
-    let pair = a.pair();
-    if let Some(s) = a.optional_number("surface_energy") {
-        s
-    } else if let Some(bo) = a.optional_number("bond_dmt") {
-        bo * pair.weight / (4.0 * PI * pair.effective_radius)
-    } else {
-        let bo = a.number("bond");
-        bo * pair.weight / (pull_off_factor * PI * pair.effective_radius)
-    }
-}
-
-pub const MODELS: &[Model] = &[
-    Model {
-        name: "hertz",
-        build: Build::Normal(|_| NormalSpec::Hertz),
-        params: &[],
-        one_of: &[],
-        positional: false,
-        doc: "Hertz, no cohesion (§2.1)",
-    },
-    Model {
-        name: "dmt",
-        build: Build::Normal(|a| NormalSpec::Dmt {
-            surface_energy: surface_energy(a, 4.0),
-        }),
-        params: &[
-            Key {
-                doc: "Bond number F_c/W: σ = Bo m_f g/(4π r_eff)",
-                ..BOND
-            },
-            SURFACE_ENERGY_KEY,
-            Key {
-                doc: "same as `bond` for DMT",
-                ..BOND_DMT
-            },
-        ],
-        one_of: COHESION,
-        positional: false,
-        doc: "Hertz plus constant pull-off 4πσ r_eff (§2.2)",
-    },
-    Model {
-        name: "jkr",
-        build: Build::Normal(|a| NormalSpec::Jkr {
-            surface_energy: surface_energy(a, 3.0),
-        }),
-        params: &[
-            Key {
-                doc: "pull-off Bond number: σ = Bo m_f g/(3π r_eff)",
-                ..BOND
-            },
-            SURFACE_ENERGY_KEY,
-            Key {
-                doc: "DMT-equivalent Bond number: σ = Bo m_f g/(4π r_eff)",
-                ..BOND_DMT
-            },
-        ],
-        one_of: COHESION,
-        positional: false,
-        doc: "JKR with hysteresis (§2.4)",
-    },
-    Model {
-        name: "restitution",
-        build: Build::Damping(|a| DampingSpec::Restitution {
-            restitution: a.number("e"),
-        }),
-        params: &[key(
-            "e",
-            Kind::Quantity(DIMENSIONLESS),
-            Range {
-                lo: Some((0.0, false)),
-                hi: Some((1.0, true)),
-            },
-            "normal restitution of a Hertz impact (§3)",
-        )],
-        one_of: &[],
-        positional: true,
-        doc: "constant-restitution damping η_n = C δ^{1/4} (§3.1)",
-    },
-    Model {
-        name: "mindlin",
-        build: Build::Tangential(|a| TangentialSpec::Mindlin {
-            friction: a.number("friction"),
-            damping: a.number("damping"),
-        }),
-        params: &[
-            key(
-                "friction",
-                Kind::Quantity(DIMENSIONLESS),
-                FRICTION,
-                "sliding friction μ",
-            ),
-            with_default(
-                "damping",
-                Kind::Quantity(DIMENSIONLESS),
-                "0",
-                DAMPING_MULTIPLIER,
-                "tangential damping multiplier x_γt",
-            ),
-        ],
-        one_of: &[],
-        positional: false,
-        doc: "Mindlin spring with history, k_t = 8 G_eff (§4)",
-    },
-    Model {
-        name: "sds",
-        build: Build::Rolling(|a| RollingSpec::Sds {
-            friction: a.number("friction"),
-            stiffness: a.optional_number("stiffness"),
-            damping: a.optional_number("damping"),
-        }),
-        params: &[
-            key(
-                "friction",
-                Kind::Quantity(DIMENSIONLESS),
-                FRICTION,
-                "rolling friction μ_r",
-            ),
-            optional(
-                "stiffness",
-                Kind::Quantity(SURFACE_ENERGY),
-                ROLLING_STIFFNESS,
-                "k_r in N/m (= J/m^2); default k_t a",
-            ),
-            optional(
-                "damping",
-                Kind::Quantity(DAMPING_COEFFICIENT),
-                ROLLING_DAMPING,
-                "γ_r in N s/m; default half of critical",
-            ),
-        ],
-        one_of: &[],
-        positional: false,
-        doc: "rolling spring–dashpot–slider (§5)",
-    },
-    Model {
-        name: "constant",
-        build: Build::Rolling(|a| RollingSpec::Constant {
-            friction: a.number("friction"),
-        }),
-        params: &[key(
-            "friction",
-            Kind::Quantity(DIMENSIONLESS),
-            FRICTION,
-            "rolling friction μ_r",
-        )],
-        one_of: &[],
-        positional: false,
-        doc: "constant directional torque μ_r r_eff F_n0 (Ai et al. 2011 model A, §5.1)",
-    },
-    Model {
-        name: "marshall",
-        build: Build::Twisting(|a| TwistingSpec::Marshall {
-            lammps_stiffness: a.flag("lammps_stiffness"),
-        }),
-        params: &[with_default(
-            "lammps_stiffness",
-            Kind::Bool,
-            "false",
-            Range::ANY,
-            "use LAMMPS's k_tw = 0.5·8G_eff·a² instead of 4 G_eff a³",
-        )],
-        one_of: &[],
-        positional: false,
-        doc: "Marshall twisting (§6)",
-    },
-];
-
 pub fn model(name: &str) -> Option<&'static Model> {
-    MODELS.iter().find(|m| m.name == name)
+    models().find(|m| m.name == name)
 }
 
 /// Every measurement's row, in listing order (each declared in its own file).
@@ -668,7 +448,7 @@ pub fn describe() -> String {
         describe_key(&mut out, k);
     }
     out.push_str("\nContact models:\n");
-    for m in MODELS {
+    for m in models() {
         out.push_str(&format!(
             "  {} [{}] — {}\n",
             m.name,
@@ -709,7 +489,7 @@ pub fn all_keys() -> impl Iterator<Item = (String, &'static Key)> {
             .iter()
             .map(move |k| (format!("block `{}`", b.keyword), k))
     });
-    let models = MODELS.iter().flat_map(|m| {
+    let models = models().flat_map(|m| {
         m.params
             .iter()
             .map(move |k| (format!("model `{}`", m.name), k))

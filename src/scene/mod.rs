@@ -185,47 +185,80 @@ pub struct ContactSpec {
     pub twisting: Option<TwistingSpec>,
 }
 
-/// Normal elastic/cohesive law (docs/physics.md §2). Cohesion is always stored as the
-/// surface energy σ (J/m²); Bond-number inputs are converted by the checker (§2.3, §2.4).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub enum NormalSpec {
-    Hertz,
-    Dmt { surface_energy: f64 },
-    Jkr { surface_energy: f64 },
+/// The contact sub-models of every slot, one line each: the spec variant with its fields and
+/// the model's type in `src/physics/contact/<slot>/`. A line makes the variant of the slot's
+/// spec (plain serde data, hashed into the stage keys; the order and the fields are the keys'
+/// format) and hands `Variant => module::Type` to the slot's list macro (`normal_list!` …),
+/// through which the physics slot declares the model's file, freezes the variant into the
+/// type and collects the model's row in the language. So a model is its file and this line.
+///
+/// (`$d` is a literal `$`, so that the generated list macros can have metavariables.)
+macro_rules! contact_models {
+    ($d:tt $(
+        $(#[$slot_attr:meta])*
+        $spec:ident, $list:ident {
+            $(
+                $(#[$attr:meta])*
+                $variant:ident $({ $($field:ident : $ty:ty),* $(,)? })? => $module:ident :: $model:ident
+            ),+ $(,)?
+        }
+    )+) => {
+        $(
+            $(#[$slot_attr])*
+            #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+            pub enum $spec {
+                $($(#[$attr])* $variant $({ $($field: $ty),* })?,)+
+            }
+
+            #[doc = concat!("`", stringify!($spec), "`'s models as `Variant => module::Type`, passed to `callback! { head; list }`.")]
+            macro_rules! $list {
+                ($d callback:ident ! { $d ($d head:tt)* }) => {
+                    $d callback! { $d ($d head)* ; $($variant => $module::$model),+ }
+                };
+            }
+            pub(crate) use $list;
+        )+
+    };
 }
 
-/// Normal damping (docs/physics.md §3).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub enum DampingSpec {
-    /// `restitution(e)`: η_n = C δ^{1/4} from the Hertz stiffness (§3.1, §14.3).
-    Restitution { restitution: f64 },
-}
+contact_models! { $
+    /// Normal elastic/cohesive law (docs/physics.md §2). Cohesion is always stored as the
+    /// surface energy σ (J/m²); Bond-number inputs are converted by the checker (§2.3, §2.4).
+    NormalSpec, normal_list {
+        Hertz => hertz::Hertz,
+        Dmt { surface_energy: f64 } => dmt::Dmt,
+        Jkr { surface_energy: f64 } => jkr::Jkr,
+    }
 
-/// Tangential model (docs/physics.md §4).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub enum TangentialSpec {
-    /// `mindlin(friction = μ, damping = x_γt)`; k_t = 8 G_eff (§14.4).
-    Mindlin { friction: f64, damping: f64 },
-}
+    /// Normal damping (docs/physics.md §3).
+    DampingSpec, damping_list {
+        /// `restitution(e)`: η_n = C δ^{1/4} from the Hertz stiffness (§3.1, §14.3).
+        Restitution { restitution: f64 } => restitution::Restitution,
+    }
 
-/// Rolling resistance (docs/physics.md §5).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub enum RollingSpec {
-    /// `sds(friction = μ_r, stiffness = k_r, damping = γ_r)`; `None` = the §14.4 defaults.
-    Sds {
-        friction: f64,
-        stiffness: Option<f64>,
-        damping: Option<f64>,
-    },
-    /// `constant(friction = μ_r)`: constant directional torque μ_r r_eff F_n0 (§5.1).
-    Constant { friction: f64 },
-}
+    /// Tangential model (docs/physics.md §4).
+    TangentialSpec, tangential_list {
+        /// `mindlin(friction = μ, damping = x_γt)`; k_t = 8 G_eff (§14.4).
+        Mindlin { friction: f64, damping: f64 } => mindlin::Mindlin,
+    }
 
-/// Twisting resistance (docs/physics.md §6).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub enum TwistingSpec {
-    /// `marshall`; `lammps_stiffness = true` selects k_tw = 0.5·8G_eff·a² instead of 4 G_eff a³.
-    Marshall { lammps_stiffness: bool },
+    /// Rolling resistance (docs/physics.md §5).
+    RollingSpec, rolling_list {
+        /// `sds(friction = μ_r, stiffness = k_r, damping = γ_r)`; `None` = the §14.4 defaults.
+        Sds {
+            friction: f64,
+            stiffness: Option<f64>,
+            damping: Option<f64>,
+        } => sds::Sds,
+        /// `constant(friction = μ_r)`: constant directional torque μ_r r_eff F_n0 (§5.1).
+        Constant { friction: f64 } => constant::Constant,
+    }
+
+    /// Twisting resistance (docs/physics.md §6).
+    TwistingSpec, twisting_list {
+        /// `marshall`; `lammps_stiffness = true` selects k_tw = 0.5·8G_eff·a² instead of 4 G_eff a³.
+        Marshall { lammps_stiffness: bool } => marshall::Marshall,
+    }
 }
 
 /// The static bed (percolation).

@@ -21,9 +21,11 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("units", &[]),
     ("scene", &[]),
     // What the language accepts (key kinds, ranges, rows), as plain data: the checker reads
-    // the rows that the measurements declare in their own files.
-    ("spec", &["units"]),
-    ("physics", &["scene"]),
+    // the rows that the measurements and the contact models declare in their own files; a
+    // model's row builds the scene's spec.
+    ("spec", &["scene", "units"]),
+    // A contact model's file declares its row in the language (`spec`).
+    ("physics", &["scene", "spec", "units"]),
     ("engine", &["bed", "physics", "scene"]),
     // A measurement declares its row in the language (`spec`, with its keys' dimensions).
     (

@@ -311,7 +311,7 @@ fn row_scene(m: &registry::Model) -> Scene {
 /// another model's spec, or fell back to Hertz, fails here).
 #[test]
 fn every_registered_model_builds_its_own_spec() {
-    for m in registry::MODELS {
+    for m in registry::models() {
         let spec = row_scene(m).contact;
         let built = match m.slot() {
             Slot::Normal => serde_json::to_value(&spec.normal),
@@ -346,7 +346,7 @@ fn report_number(x: f64) -> String {
 #[test]
 fn every_registered_model_describes_itself() {
     let mut names = Vec::new();
-    for m in registry::MODELS {
+    for m in registry::models() {
         let scene = row_scene(m);
         let c = PairConstants::new(&scene.large, &scene.fine);
         match m.slot() {

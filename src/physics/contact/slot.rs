@@ -15,10 +15,11 @@ pub trait FromSpec<Spec>: Sized {
 /// the physics layer does not format numbers, the report hands its formatter in.
 pub type NumberFormat<'a> = &'a dyn Fn(f64) -> String;
 
-/// A slot's models, one line each: `Spec variant => module::Type`. A line declares the
-/// model's file (`pub mod`, `pub use`) and the match arm that freezes that variant into the
-/// concrete type through [`FromSpec`], so the engine gets a monomorphised law; a variant
-/// without a line (or a line without a variant) does not compile.
+/// A slot's models, `Spec variant => module::Type`, as the scene's list hands them over
+/// (`contact_models!`: one line per model, with its variant's fields). Each declares the
+/// model's file (`pub mod`, `pub use`), collects its row in the language (`ROWS`, from the
+/// file's `ROW`) and makes the match arm that freezes that variant into the concrete type
+/// through [`FromSpec`], so the engine gets a monomorphised law.
 ///
 /// Generates the slot's visitor trait (`visit<M: Model>`), `freeze(spec, c, visitor)` and,
 /// for a slot that may be left out (`none NoModel`), `freeze_optional(Option<&Spec>, …)`.
@@ -31,6 +32,9 @@ macro_rules! slot_models {
             pub mod $module;
             pub use $module::$model;
         )+
+
+        /// The slot's rows in the language, in list order (each model's file declares its own).
+        pub const ROWS: &[&$crate::spec::ModelRow] = &[$(&$module::ROW),+];
 
         /// Receives this slot's frozen model as a concrete type.
         pub(crate) trait $visitor {

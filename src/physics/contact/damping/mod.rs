@@ -9,12 +9,13 @@ use super::slot::{NumberFormat, slot_models};
 use crate::physics::params::PairConstants;
 use crate::scene::DampingSpec;
 
-/// The slot's models, one line each: `DampingSpec` variant => module::Type. Passes the list
+/// The slot's models, `DampingSpec` variant => module::Type, from the scene's list
+/// (`contact_models!`, one line per model with its spec variant). Passes the list
 /// to [`slot_models!`](super::slot::slot_models) (`pub mod`, `DampingVisitor`, `freeze`,
 /// `freeze_optional`) and generates the `DampingSpec` methods that forward to each model's
 /// [`DescribeDamping`].
 macro_rules! damping_models {
-    ($($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
+    (; $($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
         slot_models! {
             DampingSpec => DampingModel, visitor DampingVisitor, none NoDamping;
             $($variant => $module::$model),+
@@ -54,9 +55,7 @@ macro_rules! damping_models {
     };
 }
 
-damping_models! {
-    Restitution => restitution::Restitution,
-}
+crate::scene::damping_list!(damping_models! {});
 
 /// What a damping law says about itself outside the contact law, from its declared spec:
 /// the reports' text and the dashpot of the 1-D two-body collision solve. One impl per

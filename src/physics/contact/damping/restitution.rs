@@ -1,6 +1,8 @@
 //! Constant-restitution damping `η_n = C δ^{1/4}` (docs/physics.md §3.1, §14.3): built from the
 //! Hertz stiffness for every normal law, so cohesion does not change the dashpot.
 
+use crate::spec::{Build, Kind, ModelRow, Range, key};
+use crate::units::{DIMENSIONLESS};
 use super::{DampingModel, DescribeDamping};
 use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::physics::params::PairConstants;
@@ -29,6 +31,26 @@ pub fn restitution_damping(coefficient: f64, overlap: f64) -> f64 {
         0.0
     }
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "restitution",
+    build: Build::Damping(|a| DampingSpec::Restitution {
+        restitution: a.number("e"),
+    }),
+    params: &[key(
+        "e",
+        Kind::Quantity(DIMENSIONLESS),
+        Range {
+            lo: Some((0.0, false)),
+            hi: Some((1.0, true)),
+        },
+        "normal restitution of a Hertz impact (§3)",
+    )],
+    one_of: &[],
+    positional: true,
+    doc: "constant-restitution damping η_n = C δ^{1/4} (§3.1)",
+};
 
 /// `restitution(e)`, frozen with its coefficient C.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,5 +1,7 @@
 //! DMT: Hertz plus a constant pull-off inside the contact (docs/physics.md §2.2).
 
+use crate::spec::{Build, Key, ModelRow};
+use super::{BOND, BOND_DMT, SURFACE_ENERGY_KEY, COHESION, declared_surface_energy};
 use super::{Cohesion, DescribeNormal, NormalModel};
 use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::scene::NormalSpec;
@@ -36,6 +38,28 @@ pub fn dmt_potential(stiffness: f64, pull_off: f64, overlap: f64) -> f64 {
         0.0
     }
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "dmt",
+    build: Build::Normal(|a| NormalSpec::Dmt {
+        surface_energy: declared_surface_energy(a, 4.0),
+    }),
+    params: &[
+        Key {
+            doc: "Bond number F_c/W: σ = Bo m_f g/(4π r_eff)",
+            ..BOND
+        },
+        SURFACE_ENERGY_KEY,
+        Key {
+            doc: "same as `bond` for DMT",
+            ..BOND_DMT
+        },
+    ],
+    one_of: COHESION,
+    positional: false,
+    doc: "Hertz plus constant pull-off 4πσ r_eff (§2.2)",
+};
 
 /// DMT with surface energy σ.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,5 +1,6 @@
 //! Hertz: `F_ne = K δ^{3/2}` (docs/physics.md §2.1).
 
+use crate::spec::{Build, ModelRow};
 use super::{Cohesion, DescribeNormal, NormalModel};
 use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::scene::NormalSpec;
@@ -30,6 +31,16 @@ pub fn hertz_potential(stiffness: f64, overlap: f64) -> f64 {
 pub fn hertz_contact_radius(effective_radius: f64, overlap: f64) -> f64 {
     (effective_radius * overlap.max(0.0)).sqrt()
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "hertz",
+    build: Build::Normal(|_| NormalSpec::Hertz),
+    params: &[],
+    one_of: &[],
+    positional: false,
+    doc: "Hertz, no cohesion (§2.1)",
+};
 
 /// Non-cohesive Hertz (`hertz/material` in LAMMPS).
 #[derive(Clone, Copy, Debug, PartialEq)]

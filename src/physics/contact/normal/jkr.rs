@@ -1,5 +1,7 @@
 //! JKR in the LAMMPS convention (docs/physics.md §2.4), E ≡ E_eff, R ≡ r_eff.
 
+use crate::spec::{Build, Key, ModelRow};
+use super::{BOND, BOND_DMT, SURFACE_ENERGY_KEY, COHESION, declared_surface_energy};
 use super::{Cohesion, DescribeNormal, NormalModel};
 use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::scene::NormalSpec;
@@ -83,6 +85,28 @@ pub fn jkr_pull_off_force(sigma: f64, r: f64) -> f64 {
 pub fn jkr_pull_off_distance(sigma: f64, r: f64, e: f64) -> f64 {
     (3.0 * PI * PI * sigma * sigma * r / (16.0 * e * e)).cbrt()
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "jkr",
+    build: Build::Normal(|a| NormalSpec::Jkr {
+        surface_energy: declared_surface_energy(a, 3.0),
+    }),
+    params: &[
+        Key {
+            doc: "pull-off Bond number: σ = Bo m_f g/(3π r_eff)",
+            ..BOND
+        },
+        SURFACE_ENERGY_KEY,
+        Key {
+            doc: "DMT-equivalent Bond number: σ = Bo m_f g/(4π r_eff)",
+            ..BOND_DMT
+        },
+    ],
+    one_of: COHESION,
+    positional: false,
+    doc: "JKR with hysteresis (§2.4)",
+};
 
 /// JKR with surface energy σ and its hysteresis (contact persists down to δ = −δ_c).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -10,13 +10,18 @@
 use super::slot::{FromSpec, NumberFormat, slot_models};
 use crate::physics::params::PairConstants;
 use crate::scene::NormalSpec;
+use crate::spec::args::Args;
+use crate::spec::{BOND_NUMBER, Key, Kind, SURFACE_ENERGY_RANGE, optional};
+use crate::units::{DIMENSIONLESS, SURFACE_ENERGY};
+use std::f64::consts::PI;
 
-/// The slot's models, one line each: `NormalSpec` variant => module::Type. Passes the list to
+/// The slot's models, `NormalSpec` variant => module::Type, from the scene's list
+/// (`contact_models!`, one line per model with its spec variant). Passes the list to
 /// [`slot_models!`](super::slot::slot_models) (`pub mod`, `NormalVisitor`, `freeze`) and
 /// builds [`AnyNormal`] from it, the runtime choice used outside the inner loop, and the
 /// `NormalSpec` methods that forward to each model's [`DescribeNormal`].
 macro_rules! normal_models {
-    ($($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
+    (; $($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
         slot_models! {
             NormalSpec => NormalModel, visitor NormalVisitor;
             $($variant => $module::$model),+
@@ -103,10 +108,34 @@ macro_rules! normal_models {
     };
 }
 
-normal_models! {
-    Hertz => hertz::Hertz,
-    Dmt => dmt::Dmt,
-    Jkr => jkr::Jkr,
+crate::scene::normal_list!(normal_models! {});
+
+// The cohesive laws' shared parameters (`dmt`, `jkr`): exactly one sets σ.
+
+pub(super) const BOND: Key = optional("bond", Kind::Quantity(DIMENSIONLESS), BOND_NUMBER, "");
+pub(super) const BOND_DMT: Key =
+    optional("bond_dmt", Kind::Quantity(DIMENSIONLESS), BOND_NUMBER, "");
+pub(super) const SURFACE_ENERGY_KEY: Key = optional(
+    "surface_energy",
+    Kind::Quantity(SURFACE_ENERGY),
+    SURFACE_ENERGY_RANGE,
+    "σ",
+);
+pub(super) const COHESION: &[&str] = &["bond", "surface_energy", "bond_dmt"];
+
+/// σ of a cohesive normal model, J/m²: given, or from a Bond number through the pull-off
+/// force F_c = k π σ r_eff of the law (DMT k = 4, §2.3; JKR k = 3, §2.4); `bond_dmt` always
+/// uses the DMT relation. Exactly one of [`COHESION`] is given (checked before building).
+pub(super) fn declared_surface_energy(a: &Args, pull_off_factor: f64) -> f64 {
+    let pair = a.pair();
+    if let Some(s) = a.optional_number("surface_energy") {
+        s
+    } else if let Some(bo) = a.optional_number("bond_dmt") {
+        bo * pair.weight / (4.0 * PI * pair.effective_radius)
+    } else {
+        let bo = a.number("bond");
+        bo * pair.weight / (pull_off_factor * PI * pair.effective_radius)
+    }
 }
 
 /// What a normal law says about itself outside the contact law, from its declared spec:

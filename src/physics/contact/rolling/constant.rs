@@ -1,5 +1,7 @@
 //! Constant directional torque rolling resistance (Ai et al. 2011, model A; docs/physics.md §5.1).
 
+use crate::spec::{Build, FRICTION, Kind, ModelRow, key};
+use crate::units::{DIMENSIONLESS};
 use super::RollingModel;
 use crate::physics::contact::slot::{FromSpec, SlotInput};
 use crate::physics::params::PairConstants;
@@ -30,6 +32,23 @@ pub fn constant_rolling_force(
     let magnitude = (friction * cap_force).min(stopping);
     -magnitude / speed * rolling_velocity
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "constant",
+    build: Build::Rolling(|a| RollingSpec::Constant {
+        friction: a.number("friction"),
+    }),
+    params: &[key(
+        "friction",
+        Kind::Quantity(DIMENSIONLESS),
+        FRICTION,
+        "rolling friction μ_r",
+    )],
+    one_of: &[],
+    positional: false,
+    doc: "constant directional torque μ_r r_eff F_n0 (Ai et al. 2011 model A, §5.1)",
+};
 
 /// `constant(friction = μ_r)`: constant directional rolling torque μ_r r_eff F_n0, no history.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,13 +4,12 @@ use super::slot::{SlotInput, slot_models};
 use crate::scene::RollingSpec;
 use glam::DVec3;
 
-// The slot's models, one line each: `RollingSpec` variant => module::Type (`slot_models!`
-// in slot.rs generates `pub mod`, `RollingVisitor`, `freeze` and `freeze_optional`).
-slot_models! {
-    RollingSpec => RollingModel, visitor RollingVisitor, none NoRolling;
-    Sds => sds::Sds,
-    Constant => constant::Constant,
-}
+// The slot's models are listed with their spec variants (`contact_models!` in the scene);
+// `slot_models!` in slot.rs generates `pub mod`, `ROWS`, `RollingVisitor`, `freeze` and
+// `freeze_optional`.
+crate::scene::rolling_list!(slot_models! {
+    RollingSpec => RollingModel, visitor RollingVisitor, none NoRolling
+});
 
 /// A rolling-resistance model: the pseudo-force F_r (torque `r_eff n × F_r`), with history.
 pub trait RollingModel: Copy + std::fmt::Debug + Send + Sync + 'static {

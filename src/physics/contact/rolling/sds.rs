@@ -1,5 +1,7 @@
 //! Spring–dashpot–slider rolling resistance (docs/physics.md §5, LAMMPS `rolling sds`).
 
+use crate::spec::{Build, FRICTION, Kind, ModelRow, ROLLING_DAMPING, ROLLING_STIFFNESS, key, optional};
+use crate::units::{DIMENSIONLESS, SURFACE_ENERGY, DAMPING_COEFFICIENT};
 use super::RollingModel;
 use crate::physics::params::PairConstants;
 use crate::scene::RollingSpec;
@@ -17,6 +19,39 @@ pub fn default_rolling_stiffness(tangential_stiffness: f64, contact_radius: f64)
 pub fn default_rolling_damping(stiffness: f64, inertia: f64, effective_radius: f64) -> f64 {
     (stiffness * inertia).sqrt() / effective_radius
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "sds",
+    build: Build::Rolling(|a| RollingSpec::Sds {
+        friction: a.number("friction"),
+        stiffness: a.optional_number("stiffness"),
+        damping: a.optional_number("damping"),
+    }),
+    params: &[
+        key(
+            "friction",
+            Kind::Quantity(DIMENSIONLESS),
+            FRICTION,
+            "rolling friction μ_r",
+        ),
+        optional(
+            "stiffness",
+            Kind::Quantity(SURFACE_ENERGY),
+            ROLLING_STIFFNESS,
+            "k_r in N/m (= J/m^2); default k_t a",
+        ),
+        optional(
+            "damping",
+            Kind::Quantity(DAMPING_COEFFICIENT),
+            ROLLING_DAMPING,
+            "γ_r in N s/m; default half of critical",
+        ),
+    ],
+    one_of: &[],
+    positional: false,
+    doc: "rolling spring–dashpot–slider (§5)",
+};
 
 /// `sds(friction = μ_r, stiffness = k_r, damping = γ_r)`: `F_r = −k_r ξ_r − γ_r v_roll`,
 /// `|F_r| ≤ μ_r F_n0`; torque `r_eff n × F_r`.

@@ -1,11 +1,40 @@
 //! Mindlin tangential spring with history and Coulomb cap (docs/physics.md §4, LAMMPS
 //! `tangential mindlin`), with the two-stage rotation of the synchronized Verlet (§7.2.4).
 
+use crate::spec::{Build, DAMPING_MULTIPLIER, FRICTION, Kind, ModelRow, key, with_default};
+use crate::units::{DIMENSIONLESS};
 use super::TangentialModel;
 use crate::physics::contact::slot::{FromSpec, SlotInput, coulomb_cap, rotate_into_tangent_plane};
 use crate::physics::params::PairConstants;
 use crate::scene::TangentialSpec;
 use glam::DVec3;
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "mindlin",
+    build: Build::Tangential(|a| TangentialSpec::Mindlin {
+        friction: a.number("friction"),
+        damping: a.number("damping"),
+    }),
+    params: &[
+        key(
+            "friction",
+            Kind::Quantity(DIMENSIONLESS),
+            FRICTION,
+            "sliding friction μ",
+        ),
+        with_default(
+            "damping",
+            Kind::Quantity(DIMENSIONLESS),
+            "0",
+            DAMPING_MULTIPLIER,
+            "tangential damping multiplier x_γt",
+        ),
+    ],
+    one_of: &[],
+    positional: false,
+    doc: "Mindlin spring with history, k_t = 8 G_eff (§4)",
+};
 
 /// `mindlin(friction = μ, damping = x_γt)`, k_t = 8 G_eff (§14.4); force `−k_t a ξ − η_t v_t,rel`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -3,13 +3,13 @@
 use super::slot::{SlotInput, slot_models};
 use crate::scene::TangentialSpec;
 
-// The slot's models, one line each: `TangentialSpec` variant => module::Type (`slot_models!`
-// in slot.rs generates `pub mod`, `TangentialVisitor` and `freeze`). No `none` line: the
-// frozen law handles a frictionless contact itself, as it also drops the twisting slot.
-slot_models! {
-    TangentialSpec => TangentialModel, visitor TangentialVisitor;
-    Mindlin => mindlin::Mindlin,
-}
+// The slot's models are listed with their spec variants (`contact_models!` in the scene);
+// `slot_models!` in slot.rs generates `pub mod`, `ROWS`, `TangentialVisitor` and `freeze`.
+// No `none`: the frozen law handles a frictionless contact itself, as it also drops the
+// twisting slot.
+crate::scene::tangential_list!(slot_models! {
+    TangentialSpec => TangentialModel, visitor TangentialVisitor
+});
 use glam::DVec3;
 
 /// A tangential model: force on the fine at the contact point, with its own history.

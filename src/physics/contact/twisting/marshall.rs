@@ -1,5 +1,6 @@
 //! Marshall twisting resistance (docs/physics.md §6, LAMMPS `twisting marshall`).
 
+use crate::spec::{Build, Kind, ModelRow, Range, with_default};
 use super::TwistingModel;
 use crate::physics::contact::slot::{FromSpec, SlotInput};
 use crate::physics::params::PairConstants;
@@ -15,6 +16,24 @@ pub fn twisting_stiffness(shear_modulus: f64, contact_radius: f64, lammps: bool)
         4.0 * shear_modulus * contact_radius.powi(3)
     }
 }
+
+/// Its row in the language (`percolate list`): keyword, parameters and constructor.
+pub const ROW: ModelRow = ModelRow {
+    name: "marshall",
+    build: Build::Twisting(|a| TwistingSpec::Marshall {
+        lammps_stiffness: a.flag("lammps_stiffness"),
+    }),
+    params: &[with_default(
+        "lammps_stiffness",
+        Kind::Bool,
+        "false",
+        Range::ANY,
+        "use LAMMPS's k_tw = 0.5·8G_eff·a² instead of 4 G_eff a³",
+    )],
+    one_of: &[],
+    positional: false,
+    doc: "Marshall twisting (§6)",
+};
 
 /// `marshall`: `τ_tw = −k_tw ξ_tw − γ_tw Ω_tw`, `γ_tw = 0.5 η_t a²`, cap `μ_tw F_n0`,
 /// `μ_tw = (2/3) a μ`.

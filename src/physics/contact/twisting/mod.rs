@@ -3,12 +3,12 @@
 use super::slot::{SlotInput, slot_models};
 use crate::scene::TwistingSpec;
 
-// The slot's models, one line each: `TwistingSpec` variant => module::Type (`slot_models!`
-// in slot.rs generates `pub mod`, `TwistingVisitor`, `freeze` and `freeze_optional`).
-slot_models! {
-    TwistingSpec => TwistingModel, visitor TwistingVisitor, none NoTwisting;
-    Marshall => marshall::Marshall,
-}
+// The slot's models are listed with their spec variants (`contact_models!` in the scene);
+// `slot_models!` in slot.rs generates `pub mod`, `ROWS`, `TwistingVisitor`, `freeze` and
+// `freeze_optional`.
+crate::scene::twisting_list!(slot_models! {
+    TwistingSpec => TwistingModel, visitor TwistingVisitor, none NoTwisting
+});
 
 /// A twisting model: scalar torque τ_tw about n (applied as `τ_tw n`), with history.
 pub trait TwistingModel: Copy + std::fmt::Debug + Send + Sync + 'static {

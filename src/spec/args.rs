@@ -1,7 +1,7 @@
 //! Checked arguments of a registry row: what its constructor receives.
 //!
 //! The checker reads every parameter of a model or measurement by its registry
-//! [`Kind`](super::registry::Kind) (given, else its default), and only when all are valid
+//! [`Kind`](super::Kind) (given, else its default), and only when all are valid
 //! hands them to the row's constructor. A constructor therefore never sees a missing
 //! required or defaulted parameter; asking for one is a registry bug and panics with the
 //! parameter's name (the registry tests build every row from its defaults).

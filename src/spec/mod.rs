@@ -3,7 +3,11 @@
 //! that own a row declare it in their own file with these types, so this module sits below
 //! both and knows neither.
 
+pub mod args;
+
+use crate::scene::{DampingSpec, NormalSpec, RollingSpec, TangentialSpec, TwistingSpec};
 use crate::units::*;
+use args::Args;
 
 /// What a key's value must be.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -203,7 +207,7 @@ pub const fn with_default(
     }
 }
 
-// Ranges that measurement rows share (the physical range of every number a user writes, in
+// Ranges that measurement and model rows share (the physical range of every number a user writes, in
 // SI; the language's other ranges are in `dsl::registry`).
 
 /// Snapshot times, up to ~4 months simulated.
@@ -212,6 +216,20 @@ pub const SNAPSHOT_TIME: Range = Range::closed(0.0, 1e7);
 pub const HEIGHT: Range = Range::closed(-1e4, 1e4);
 /// Sampled overlaps of a force curve, up to 10 m either way.
 pub const OVERLAP: Range = Range::closed(-10.0, 10.0);
+
+// Ranges of the contact models' parameters.
+
+/// Bond numbers F_c/W: fine powders reach 10⁶–10⁸; 10¹² leaves room.
+pub const BOND_NUMBER: Range = Range::closed(0.0, 1e12);
+/// Surface energies of solids are 10⁻³–10 J/m².
+pub const SURFACE_ENERGY_RANGE: Range = Range::closed(0.0, 1e3);
+/// Friction coefficients (sliding, rolling) are below ~2 for real surfaces.
+pub const FRICTION: Range = Range::closed(0.0, 100.0);
+/// Multiplier of the critical tangential damping.
+pub const DAMPING_MULTIPLIER: Range = Range::closed(0.0, 1e3);
+/// k_r, N/m, and γ_r, N s/m, of the rolling spring–dashpot.
+pub const ROLLING_STIFFNESS: Range = Range::above(0.0, 1e12);
+pub const ROLLING_DAMPING: Range = Range::closed(0.0, 1e6);
 
 /// Histogram bins: more than a million bins would be emptier than any sampled PDF and
 /// write tens of megabytes per table.
@@ -240,6 +258,47 @@ pub struct MeasureRow {
 }
 
 impl MeasureRow {
+    pub fn param(&self, name: &str) -> Option<&'static Key> {
+        self.params.iter().find(|k| k.name == name)
+    }
+}
+
+/// The constructor of a contact sub-model: checked arguments → the scene's spec of its slot.
+/// The variant is the model's slot, so a row cannot build a spec of another slot, and a row
+/// without a constructor does not compile.
+#[derive(Clone, Copy, Debug)]
+pub enum Build {
+    Normal(fn(&Args) -> NormalSpec),
+    Damping(fn(&Args) -> DampingSpec),
+    Tangential(fn(&Args) -> TangentialSpec),
+    Rolling(fn(&Args) -> RollingSpec),
+    Twisting(fn(&Args) -> TwistingSpec),
+}
+
+/// A contact sub-model's row: the model's file declares it (`ROW`), its slot's list collects it.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelRow {
+    pub name: &'static str,
+    /// Its constructor, which also fixes its slot.
+    pub build: Build,
+    pub params: &'static [Key],
+    /// Parameters of which exactly one must be given (the ways to set the cohesion).
+    pub one_of: &'static [&'static str],
+    /// Whether the first parameter may be given without its name (`restitution(0.8)`).
+    pub positional: bool,
+    pub doc: &'static str,
+}
+
+impl ModelRow {
+    pub fn slot(&self) -> Slot {
+        match self.build {
+            Build::Normal(_) => Slot::Normal,
+            Build::Damping(_) => Slot::Damping,
+            Build::Tangential(_) => Slot::Tangential,
+            Build::Rolling(_) => Slot::Rolling,
+            Build::Twisting(_) => Slot::Twisting,
+        }
+    }
     pub fn param(&self, name: &str) -> Option<&'static Key> {
         self.params.iter().find(|k| k.name == name)
     }
