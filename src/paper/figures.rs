@@ -77,6 +77,7 @@ pub(super) fn base(title: &str, x: &str, y: &str) -> Figure {
 /// The study's figures 1–18, in its order.
 pub(super) fn write_all(data: &Data, out: &mut Out) -> Result<(), String> {
     out.md.push_str("## Figures\n\n");
+    geometry(data, out);
     type Draw = fn(&Data, &mut Out) -> Result<bool, String>;
     let all: [(u32, Draw); 18] = [
         (1, fig01),
@@ -104,6 +105,35 @@ pub(super) fn write_all(data: &Data, out: &mut Out) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The study's Fig. 1, the geometry: the bed every percolation figure shares, drawn by the
+/// bed stage of figure 7's scenario (its side and top views), with its measured numbers.
+fn geometry(data: &Data, out: &mut Out) {
+    let Some(run) = data.fig(7, false) else {
+        return;
+    };
+    let rel = run.dir.strip_prefix(out.root).unwrap_or(&run.dir);
+    let views: Vec<String> = ["bed_side.svg", "bed_top.svg"]
+        .iter()
+        .filter(|f| run.dir.join(f).exists())
+        .map(|f| format!("![{f}]({}/{f})", rel.display()))
+        .collect();
+    if views.is_empty() {
+        return;
+    }
+    let (n, phi) = (
+        run.col("bed_spheres"),
+        run.col("bed_solid_fraction_interior"),
+    );
+    out.text(&format!(
+        "### The geometry (the study's Fig. 1)\n\nThe bed of every percolation figure: {} \
+         spheres of d_l = 4 mm in a 16 × 16 × 32 d_l box, periodic in x and y, solid fraction \
+         {} in the interior (side and top views; fines are released just above it).\n\n{}",
+        n.first().map_or("—".into(), |&x| format!("{x}")),
+        phi.first().map_or("—".into(), |&x| fmt(x)),
+        views.join("\n\n")
+    ));
 }
 
 fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {

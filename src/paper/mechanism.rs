@@ -53,6 +53,15 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
          fine's own mass; docs/physics.md §11.8). It is measured at the same 21 points, on the same \
          bed, release and law as figure 14 (scenario `mechanism-impact-speeds`).",
     );
+    figure(run, fig14, out)?;
+
+    let (by_en, same_runs, compared) = table(run, fig14, out);
+    discussion(run, &by_en, (same_runs, compared), out);
+    Ok(true)
+}
+
+/// S and the study's P_t against Bo, one colour per e_n.
+fn figure(run: &Run, fig14: Option<&Run>, out: &mut Out) -> Result<(), String> {
     let mut fig = base(
         "Share of impacts slower than v_cr, μ = 0.05",
         "Bo",
@@ -79,7 +88,12 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
          (μ = 0.05).\n"
     );
     out.figure("mechanism-impact-speeds.svg", &fig)?;
+    Ok(())
+}
 
+/// The per-point table; returns each e_n's cohesive points (for the slopes) and how many
+/// points have the same trapped count as figure 14's run, of how many compared.
+fn table(run: &Run, fig14: Option<&Run>, out: &mut Out) -> (Vec<Curves>, usize, usize) {
     let (en, bo) = (run.col("e_n"), run.col("Bo"));
     let (s, median_vcr, impacts) = (
         run.col("impact_slower_than_v_cr"),
@@ -87,7 +101,7 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
         run.col("impacts_below_z0"),
     );
     let (inv, trapped) = (run.col("inv_lambda"), run.col("trapped_below"));
-    let mut table = String::from(
+    let mut md = String::from(
         "| e_n | Bo | impacts below z0 | median v_n / v_cr | S | P_t | k d_l | d_l/λ | −k d_l ln(1 − S) | −k d_l ln(1 − P_t) |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -107,7 +121,7 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
         }
         let (by_s, by_p) = (prediction(k, s[p]), prediction(k, p_t));
         let _ = writeln!(
-            table,
+            md,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             fmt(en[p]),
             fmt(bo[p]),
@@ -136,7 +150,14 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
             by_en[i].2.push((by_p, inv[p]));
         }
     }
-    out.text(&table);
+    out.text(&md);
+    (by_en, same_runs, compared)
+}
+
+/// How well each share predicts d_l/λ (slopes, point-by-point ratios, the smallest Bo), and
+/// the consistency with figure 14's runs.
+fn discussion(run: &Run, by_en: &[Curves], (same_runs, compared): (usize, usize), out: &mut Out) {
+    let (s, bo) = (run.col("impact_slower_than_v_cr"), run.col("Bo"));
     let slopes: Vec<String> = by_en
         .iter()
         .map(|(e, with_s, with_p)| {
@@ -220,7 +241,6 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
         fmt(p_lo),
         fmt(p_hi),
     ));
-    Ok(true)
 }
 
 #[cfg(test)]

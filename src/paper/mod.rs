@@ -212,7 +212,10 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
          Depths are in d_l, z = 0 at the bed top, z0 = −2 d_l; λ is the trapping distance \
          below z0 (censored maximum likelihood with the exits, docs/physics.md §11.2), SE = λ/√n \
          with n the fines trapped below z0. Every figure is numbered as docs/physics.md §15 \
-         and was drawn from the tables in the scenario folders beside this file.",
+         and was drawn from the tables in the scenario folders beside this file. Figure n is \
+         the study's Fig. n + 1: the study's Fig. 1 is the geometry (below, the bed every \
+         percolation figure uses), and its Fig. 19, a drawing of a fine held between two \
+         spheres, has no data of its own (figure 18 measures how often that happens).",
     );
     if supplements {
         md.push_str(

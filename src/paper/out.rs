@@ -29,8 +29,14 @@ impl Out<'_> {
         Ok(())
     }
 
+    /// Figure `n` of docs/physics.md §15, which is the study's Fig. n + 1 (its Fig. 1 is the
+    /// geometry).
     pub(super) fn heading(&mut self, n: u32, caption: &str) {
-        let _ = writeln!(self.md, "### Figure {n}. {caption}\n");
+        let _ = writeln!(
+            self.md,
+            "### Figure {n} (the study's Fig. {}). {caption}\n",
+            n + 1
+        );
     }
 
     pub(super) fn text(&mut self, s: &str) {
@@ -40,7 +46,8 @@ impl Out<'_> {
     pub(super) fn missing(&mut self, n: u32) {
         let _ = writeln!(
             self.md,
-            "### Figure {n}\n\nNot in this run (no `fig{n:02}-…` scenario).\n"
+            "### Figure {n} (the study's Fig. {})\n\nNot in this run (no `fig{n:02}-…` scenario).\n",
+            n + 1
         );
     }
 }

@@ -112,7 +112,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     // Every figure of §15, in order, with at least one SVG that exists and is an SVG.
     let mut at = 0;
     for n in 1..=18 {
-        let heading = format!("### Figure {n}. ");
+        let heading = format!("### Figure {n} (the study's Fig. {}). ", n + 1);
         let pos = report[at..]
             .find(&heading)
             .unwrap_or_else(|| panic!("figure {n} missing or out of order:\n{report}"));
