@@ -511,6 +511,36 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
 /// bed and release (the realisation spread of the replicated anchors, in within-run SE).
 /// `bed_lambda`: the realisation SD of λ at Bo 24, μ 0.01 with its within-run SE, if the
 /// set has a replicated run there. Empty without supplementary runs.
+/// The slope of d_l/λ between Bo 8 and 24 at μ = 0.1 in `run` (figure 5's sweep), if it has
+/// both points.
+fn slope_of(run: &super::Run) -> Option<Value> {
+    let (bo, mu, inv, err) = (
+        run.col("Bo"),
+        run.col("mu"),
+        run.col("inv_lambda"),
+        run.col("inv_lambda_err"),
+    );
+    let at = |b: f64| (0..bo.len()).find(|&p| bo[p] == b && mu[p] == 0.1);
+    let (a, b) = (at(BO[1])?, at(BO[2])?);
+    Some(Value {
+        v: (inv[b] - inv[a]) / (BO[2] - BO[1]),
+        se: (err[a] * err[a] + err[b] * err[b]).sqrt() / (BO[2] - BO[1]),
+    })
+}
+
+/// The integrator's row: figure 5 with the study's scheme against the adaptive default
+/// (`fig05-…-adaptive`), same bed and release. Figure 5 has no μ = 0.01, so no λ cell.
+fn scheme_row(data: &Data) -> Option<String> {
+    let study = slope_of(data.fig(5, false)?)?;
+    let adaptive = slope_of(data.fig(5, true)?)?;
+    let sh = shift(&[study, adaptive], 0)?;
+    Some(format!(
+        "| integrator: adaptive default against the study's synchronized scheme | 5 | — | {} ({} SE) |\n",
+        fmt(sh.change),
+        fmt(sh.change_se)
+    ))
+}
+
 pub(crate) fn chart(data: &Data, bed_lambda: Option<(f64, f64)>) -> String {
     let rows: Vec<String> = sensitivities(data)
         .iter()
@@ -537,8 +567,9 @@ pub(crate) fn chart(data: &Data, bed_lambda: Option<(f64, f64)>) -> String {
         "## Sensitivity to the choices the study leaves open\n\n\
          The largest change from percolate's default of the two headline numbers the \
          supplementary figures follow, over each varied choice, and in the SE of that change; \
-         the bed and release row is the realisation spread of λ over independent beds and \
-         releases, in the within-run SE. A shift of several SE means the choice matters at the \
+         the integrator row is the change of the adaptive default from the study's scheme, \
+         which the figures use; the bed and release row is the realisation spread of λ over \
+         independent beds and releases, in the within-run SE. A shift of several SE means the choice matters at the \
          study's resolution.\n\n\
          | choice | figure | λ at Bo 24, μ 0.01 (d_l) | slope of d_l/λ, Bo 8–24, μ 0.1 |\n\
          |---|---|---|---|\n",
@@ -546,6 +577,9 @@ pub(crate) fn chart(data: &Data, bed_lambda: Option<(f64, f64)>) -> String {
     for r in rows {
         md.push_str(&r);
         md.push('\n');
+    }
+    if let Some(row) = scheme_row(data) {
+        md.push_str(&row);
     }
     if let Some((sd, within)) = bed_lambda {
         let _ = writeln!(
