@@ -20,63 +20,10 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let scenario = outputs.scenario;
     let groups = context::point_groups(scenario);
     let labels = context::point_labels(scenario);
-    let f = |x: f64| context::fmt_number(x, 3);
-
     let declared = |keyword: &str| scenario.points[0].measures.iter().any(|m| m.is(keyword));
     if declared("restitution") {
-        let table = context::required_table(outputs, rest::TABLE)?;
-        for (figure_label, series_points) in &groups.by_figure {
-            let mut figure = new_figure(
-                &format!(
-                    "Effective restitution against impact speed{}",
-                    context::suffix(figure_label)
-                ),
-                "impact speed v0 / v_g",
-                "effective restitution e_eff",
-            );
-            figure.log_x = true;
-            for (label, point) in series_points {
-                let (x, y) =
-                    columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::E_EFF)?;
-                figure.series.push(Series::new(
-                    label,
-                    x.into_iter().zip(y).collect(),
-                    Style::LinePoints,
-                ));
-            }
-            parts.chart(
-                MAIN,
-                format!("restitution{}", context::file_suffix(figure_label)),
-                figure,
-            );
-        }
-        // Overlaps past Hertz's small-contact range: the numbers are the model's, not a
-        // contact's (the percolation engine stops there).
-        let limit = crate::physics::params::MAX_HERTZ_OVERLAP_DF;
-        let mut deepest: Option<(f64, usize, f64)> = None;
-        for (_, point) in &labels {
-            let (v0, overlap) =
-                columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::MAX_OVERLAP_M)?;
-            let d_f = scenario.points[*point].scales.d_f;
-            for (v, o) in v0.into_iter().zip(overlap) {
-                if o / d_f > deepest.map_or(limit, |d| d.0) {
-                    deepest = Some((o / d_f, *point, v));
-                }
-            }
-        }
-        if let Some((overlap, point, v0)) = deepest {
-            parts.caveats.push(format!(
-                "The deepest overlap of these collisions is {} d_f (at {}, v0 = {} v_g), past \
-                 {limit} d_f, where Hertz's small-contact theory no longer holds and the \
-                 percolation engine stops a run: e_eff at such speeds is the model's \
-                 extrapolation, not a physical contact's.",
-                f(overlap),
-                tables::markdown::text(&labels[point].0),
-                f(v0)
-            ));
-        }
+        restitution_figures(outputs, &groups, &labels, &mut parts)?;
     }
-
     let v_cr = if declared("critical_velocity") {
         Some(context::column(
             &outputs.summary,
@@ -87,37 +34,125 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         None
     };
     if let Some(v_cr) = v_cr.as_ref().filter(|_| scenario.points.len() > 1) {
-        let (x_name, curves) = (&groups.x_name, &groups.curves);
-        let mut figure = new_figure(
-            "Critical sticking velocity",
-            &match x_name {
-                Some(name) => name.to_string(),
-                None => "sweep point".to_string(),
-            },
-            "critical velocity v_cr / v_g",
-        );
-        figure.log_x = curves
-            .iter()
-            .all(|(_, pts)| pts.iter().all(|(x, _)| *x > 0.0));
-        figure.log_y = true;
-        for (label, points) in curves {
-            let pts = points.iter().map(|(x, p)| (*x, v_cr[*p])).collect();
-            figure
-                .series
-                .push(Series::new(label, pts, Style::LinePoints));
-        }
-        parts.chart(MAIN, "critical_velocity", figure);
+        critical_velocity_figure(&groups, v_cr, &mut parts);
     }
-
     let mut pull_off = Vec::new();
     if declared("force_curve") {
         let table = context::required_table(outputs, fc::TABLE)?;
         force_curve_figures(outputs, table, &mut parts, &mut pull_off)?;
     }
 
-    // Summary: v_cr per point (or its range), and the pull-off of each law.
+    parts.summary = summary(outputs, &labels, v_cr.as_deref(), &pull_off)?;
+    results(outputs, &labels, v_cr.as_ref(), &mut parts)?;
+    parts.conventions = vec![
+        "Speeds in m/s and in units of v_g = √(g d_l); overlaps δ in units of d_f (δ > 0 in contact, δ < 0 a gap); forces in units of the fine's weight m_f g.".into(),
+        "e_eff is the rebound speed over the impact speed of a head-on impact on the fixed large sphere (0 when the fine sticks); v_cr is the smallest impact speed at which it rebounds, found by bisection.".into(),
+        "The Bond number Bo is the pull-off force over the fine's weight; `bond_dmt` sets σ through the DMT pull-off 4πσ r_eff for either law, so a JKR contact with the same σ has the smaller pull-off 3πσ r_eff (Bo_JKR = ¾ Bo_DMT).".into(),
+    ];
+
+    measurement_sections(scenario, &pull_off, &mut parts);
+    solver_accuracy_section(outputs, &mut parts)?;
+    Ok(parts)
+}
+
+/// e_eff against v0/v_g, one figure per group of points, and a caveat where an overlap goes
+/// past Hertz's small-contact range.
+fn restitution_figures(
+    outputs: &RunOutputs,
+    groups: &context::PointGroups,
+    labels: &[(String, usize)],
+    parts: &mut Parts,
+) -> Result<(), String> {
+    let scenario = outputs.scenario;
+    let f = |x: f64| context::fmt_number(x, 3);
+    let table = context::required_table(outputs, rest::TABLE)?;
+    for (figure_label, series_points) in &groups.by_figure {
+        let mut figure = new_figure(
+            &format!(
+                "Effective restitution against impact speed{}",
+                context::suffix(figure_label)
+            ),
+            "impact speed v0 / v_g",
+            "effective restitution e_eff",
+        );
+        figure.log_x = true;
+        for (label, point) in series_points {
+            let (x, y) = columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::E_EFF)?;
+            figure.series.push(Series::new(
+                label,
+                x.into_iter().zip(y).collect(),
+                Style::LinePoints,
+            ));
+        }
+        parts.chart(
+            MAIN,
+            format!("restitution{}", context::file_suffix(figure_label)),
+            figure,
+        );
+    }
+    // Overlaps past Hertz's small-contact range: the numbers are the model's, not a
+    // contact's (the percolation engine stops there).
+    let limit = crate::physics::params::MAX_HERTZ_OVERLAP_DF;
+    let mut deepest: Option<(f64, usize, f64)> = None;
+    for (_, point) in labels {
+        let (v0, overlap) =
+            columns_for_point(table, rest::TABLE, *point, rest::V0_VG, rest::MAX_OVERLAP_M)?;
+        let d_f = scenario.points[*point].scales.d_f;
+        for (v, o) in v0.into_iter().zip(overlap) {
+            if o / d_f > deepest.map_or(limit, |d| d.0) {
+                deepest = Some((o / d_f, *point, v));
+            }
+        }
+    }
+    if let Some((overlap, point, v0)) = deepest {
+        parts.caveats.push(format!(
+            "The deepest overlap of these collisions is {} d_f (at {}, v0 = {} v_g), past \
+             {limit} d_f, where Hertz's small-contact theory no longer holds and the \
+             percolation engine stops a run: e_eff at such speeds is the model's \
+             extrapolation, not a physical contact's.",
+            f(overlap),
+            tables::markdown::text(&labels[point].0),
+            f(v0)
+        ));
+    }
+    Ok(())
+}
+
+/// v_cr against the first swept variable (more than one point).
+fn critical_velocity_figure(groups: &context::PointGroups, v_cr: &[f64], parts: &mut Parts) {
+    let (x_name, curves) = (&groups.x_name, &groups.curves);
+    let mut figure = new_figure(
+        "Critical sticking velocity",
+        &match x_name {
+            Some(name) => name.to_string(),
+            None => "sweep point".to_string(),
+        },
+        "critical velocity v_cr / v_g",
+    );
+    figure.log_x = curves
+        .iter()
+        .all(|(_, pts)| pts.iter().all(|(x, _)| *x > 0.0));
+    figure.log_y = true;
+    for (label, points) in curves {
+        let pts = points.iter().map(|(x, p)| (*x, v_cr[*p])).collect();
+        figure
+            .series
+            .push(Series::new(label, pts, Style::LinePoints));
+    }
+    parts.chart(MAIN, "critical_velocity", figure);
+}
+
+/// The summary: v_cr per point (or its range), and the pull-off of each law.
+fn summary(
+    outputs: &RunOutputs,
+    labels: &[(String, usize)],
+    v_cr: Option<&[f64]>,
+    pull_off: &[String],
+) -> Result<String, String> {
+    let scenario = outputs.scenario;
+    let f = |x: f64| context::fmt_number(x, 3);
     let mut summary = Vec::new();
-    if let Some(v_cr) = &v_cr {
+    if let Some(v_cr) = v_cr {
         let v_ms = context::column(
             &outputs.summary,
             schema::summary::TABLE,
@@ -174,9 +209,17 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             pull_off.join("; ")
         ));
     }
-    parts.summary = summary.join(" ");
+    Ok(summary.join(" "))
+}
 
-    if let Some(v_cr) = &v_cr {
+/// The results table (v_cr per point) or, without a scalar measurement, where the curves are.
+fn results(
+    outputs: &RunOutputs,
+    labels: &[(String, usize)],
+    v_cr: Option<&Vec<f64>>,
+    parts: &mut Parts,
+) -> Result<(), String> {
+    if let Some(v_cr) = v_cr {
         let v_ms = context::column(
             &outputs.summary,
             schema::summary::TABLE,
@@ -207,12 +250,11 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             curves.join(", ")
         ));
     }
-    parts.conventions = vec![
-        "Speeds in m/s and in units of v_g = √(g d_l); overlaps δ in units of d_f (δ > 0 in contact, δ < 0 a gap); forces in units of the fine's weight m_f g.".into(),
-        "e_eff is the rebound speed over the impact speed of a head-on impact on the fixed large sphere (0 when the fine sticks); v_cr is the smallest impact speed at which it rebounds, found by bisection.".into(),
-        "The Bond number Bo is the pull-off force over the fine's weight; `bond_dmt` sets σ through the DMT pull-off 4πσ r_eff for either law, so a JKR contact with the same σ has the smaller pull-off 3πσ r_eff (Bo_JKR = ¾ Bo_DMT).".into(),
-    ];
+    Ok(())
+}
 
+/// One section per declared measurement.
+fn measurement_sections(scenario: &crate::scene::Scenario, pull_off: &[String], parts: &mut Parts) {
     for m in &scenario.points[0].measures {
         let (title, body) = match m.keyword() {
             "restitution" => (
@@ -248,7 +290,10 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             body,
         });
     }
+}
 
+/// The normal-collision solver's cost against its error (Bo = 0, where e_eff = e_n exactly).
+fn solver_accuracy_section(outputs: &RunOutputs, parts: &mut Parts) -> Result<(), String> {
     if let Some(table) = context::table(outputs, acc::TABLE) {
         let first_point = context::point_column(table).first().copied().unwrap_or(0);
         let mut rows = context::rows_of_point(table, first_point);
@@ -276,7 +321,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
             ),
         });
     }
-    Ok(parts)
+    Ok(())
 }
 
 /// The force law per point, whole range and zoomed on the cohesive range near contact
