@@ -170,12 +170,67 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
     if scenario.points.len() < 2 {
         return Ok(());
     }
-    let group = SWEEP_GROUP;
     let swept = context::numeric_swept(scenario);
     let trap_depth = declares(scenario, "trap_depth");
-    let collisions = declares(scenario, "collisions");
-    let probability = declares(scenario, "trapping_probability");
     let contact_fraction = declares(scenario, "contact_fraction");
+    let (inv_lambda, inv_err) = inv_lambda_with_error(outputs, trap_depth)?;
+    if let Some(inv) = &inv_lambda {
+        inv_lambda_figures(outputs, &swept, inv, inv_err.as_deref(), parts)?;
+    }
+    let x_bo = if swept.iter().any(|n| n == "Bo") {
+        Some("Bo".to_string())
+    } else {
+        swept.first().cloned()
+    };
+    collision_figures(
+        outputs,
+        x_bo.as_deref(),
+        inv_lambda.as_deref(),
+        inv_err.as_deref(),
+        parts,
+    )?;
+    let has = |n: &str| swept.iter().any(|s| s == n);
+    if !(has("Bo") && has("mu"))
+        && let (Some(x_name), Some(fraction)) = (
+            &x_bo,
+            measured_mean(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?,
+        )
+    {
+        let figure = curve_figure(
+            outputs,
+            "Share of trapped fines resting on a single bed sphere",
+            x_name,
+            "single-contact share",
+            &fraction,
+            None,
+        );
+        parts.chart(SWEEP_GROUP, "single_contact", figure);
+    }
+    if has("Bo") && has("mu") {
+        if let Some(inv) = &inv_lambda {
+            mu_tilde_figure(outputs, inv, parts);
+        }
+        if let Some(fraction) =
+            measured_mean(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?
+        {
+            single_contact_map(outputs, &fraction, parts)?;
+        }
+    }
+    Ok(())
+}
+
+/// d_l/λ over the first two swept variables (a map, hatched where few fines are trapped)
+/// and against each of them.
+fn inv_lambda_figures(
+    outputs: &RunOutputs,
+    swept: &[String],
+    inv: &[f64],
+    inv_err: Option<&[f64]>,
+    parts: &mut Parts,
+) -> Result<(), String> {
+    let scenario = outputs.scenario;
+    let group = SWEEP_GROUP;
+    let trap_depth = declares(scenario, "trap_depth");
     let trapped_below = measured_mean(outputs, trap_depth, sum::TRAPPED_BELOW)?;
     let reliable = |p: usize| {
         trapped_below
@@ -183,48 +238,54 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
             .map(|t| t.get(p).is_some_and(|&n| n >= RELIABLE_TRAPPED))
             .unwrap_or(true)
     };
-    let (inv_lambda, inv_err) = inv_lambda_with_error(outputs, trap_depth)?;
-
-    if let Some(inv) = &inv_lambda {
-        if let Some((x, y)) = map_axes(scenario) {
-            let (xs, ys, values) = grid(scenario, &x, &y, |p| {
-                if reliable(p) { inv[p] } else { f64::NAN }
-            });
-            let title =
-                format!("d_l/λ over ({x}, {y}); hatched: fewer than 100 fines trapped below z0");
-            let svg = plot::heatmap_svg(&title, &x, &y, &xs, &ys, &values, "d_l/λ")
-                .map_err(|e| e.to_string())?;
-            parts.svg(group, "inv_lambda_map", title, svg);
-        }
-        for (i, x_name) in swept.iter().take(2).enumerate() {
-            let figure = curve_figure(
-                outputs,
-                &format!("d_l/λ against {x_name} ({})", error_words(scenario)),
-                x_name,
-                "d_l/λ",
-                inv,
-                inv_err.as_deref(),
-            );
-            parts.chart(
-                group,
-                format!(
-                    "inv_lambda_{}",
-                    if i == 0 {
-                        "x".to_string()
-                    } else {
-                        format!("x{i}")
-                    }
-                ),
-                figure,
-            );
-        }
+    if let Some((x, y)) = map_axes(scenario) {
+        let (xs, ys, values) = grid(scenario, &x, &y, |p| {
+            if reliable(p) { inv[p] } else { f64::NAN }
+        });
+        let title =
+            format!("d_l/λ over ({x}, {y}); hatched: fewer than 100 fines trapped below z0");
+        let svg = plot::heatmap_svg(&title, &x, &y, &xs, &ys, &values, "d_l/λ")
+            .map_err(|e| e.to_string())?;
+        parts.svg(group, "inv_lambda_map", title, svg);
     }
+    for (i, x_name) in swept.iter().take(2).enumerate() {
+        let figure = curve_figure(
+            outputs,
+            &format!("d_l/λ against {x_name} ({})", error_words(scenario)),
+            x_name,
+            "d_l/λ",
+            inv,
+            inv_err.as_deref(),
+        );
+        parts.chart(
+            group,
+            format!(
+                "inv_lambda_{}",
+                if i == 0 {
+                    "x".to_string()
+                } else {
+                    format!("x{i}")
+                }
+            ),
+            figure,
+        );
+    }
+    Ok(())
+}
 
-    let x_bo = if swept.iter().any(|n| n == "Bo") {
-        Some("Bo".to_string())
-    } else {
-        swept.first().cloned()
-    };
+/// k d_l (raw and debounced), P_t and the measured d_l/λ against the collisional
+/// prediction, over Bo (or the first swept variable).
+fn collision_figures(
+    outputs: &RunOutputs,
+    x_bo: Option<&str>,
+    inv_lambda: Option<&[f64]>,
+    inv_err: Option<&[f64]>,
+    parts: &mut Parts,
+) -> Result<(), String> {
+    let scenario = outputs.scenario;
+    let group = SWEEP_GROUP;
+    let collisions = declares(scenario, "collisions");
+    let probability = declares(scenario, "trapping_probability");
     if let (Some(x_name), Some(k)) = (&x_bo, measured_mean(outputs, collisions, sum::K_DL)?) {
         let mut figure = curve_figure(
             outputs,
@@ -300,105 +361,98 @@ pub(super) fn sweep_figures(outputs: &RunOutputs, parts: &mut Parts) -> Result<(
         parts.chart(group, "collision_prediction", figure);
     }
 
-    let has = |n: &str| swept.iter().any(|s| s == n);
-    if !(has("Bo") && has("mu"))
-        && let (Some(x_name), Some(fraction)) = (
-            &x_bo,
-            measured_mean(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?,
-        )
+    Ok(())
+}
+
+/// d_l/λ against μ̃ = μ√(4Bo² − 1): a fine at rest on one sphere holds where μ̃ ≥ 1 (§11.5).
+fn mu_tilde_figure(outputs: &RunOutputs, inv: &[f64], parts: &mut Parts) {
+    let scenario = outputs.scenario;
+    let group = SWEEP_GROUP;
+    // μ̃ = μ√(4Bo² − 1): a fine at rest on one sphere holds where μ̃ ≥ 1 (§11.5).
+    let mut figure = curve_figure(
+        outputs,
+        "d_l/λ against the static-friction parameter μ̃",
+        "mu",
+        "d_l/λ",
+        inv,
+        None,
+    );
+    figure.x_label = "μ̃ = μ √(4 Bo² − 1)".into();
+    figure.log_x = true;
+    for (s, (_, points)) in figure
+        .series
+        .iter_mut()
+        .zip(context::curves_over(scenario, "mu"))
     {
-        let figure = curve_figure(
-            outputs,
-            "Share of trapped fines resting on a single bed sphere",
-            x_name,
-            "single-contact share",
-            &fraction,
-            None,
-        );
-        parts.chart(group, "single_contact", figure);
-    }
-    if has("Bo") && has("mu") {
-        if let Some(inv) = &inv_lambda {
-            // μ̃ = μ√(4Bo² − 1): a fine at rest on one sphere holds where μ̃ ≥ 1 (§11.5).
-            let mut figure = curve_figure(
-                outputs,
-                "d_l/λ against the static-friction parameter μ̃",
-                "mu",
-                "d_l/λ",
-                inv,
-                None,
-            );
-            figure.x_label = "μ̃ = μ √(4 Bo² − 1)".into();
-            figure.log_x = true;
-            for (s, (_, points)) in figure
-                .series
-                .iter_mut()
-                .zip(context::curves_over(scenario, "mu"))
-            {
-                for ((x, _), (_, p)) in s.points.iter_mut().zip(&points) {
-                    let bo = context::variable(scenario, *p, "Bo").unwrap_or(f64::NAN);
-                    let mu = context::variable(scenario, *p, "mu").unwrap_or(f64::NAN);
-                    *x = if 4.0 * bo * bo > 1.0 {
-                        mu * (4.0 * bo * bo - 1.0).sqrt()
-                    } else {
-                        f64::NAN
-                    };
-                }
-            }
-            // μ̃ is undefined where 4Bo² ≤ 1 (Bo = 0): such a curve has no point to draw and
-            // would only leave an empty legend entry.
-            // Each curve keeps the colour it has in the other figures.
-            for (i, s) in figure.series.iter_mut().enumerate() {
-                s.colour.get_or_insert(i);
-            }
-            figure
-                .series
-                .retain(|s| s.points.iter().any(|(x, _)| x.is_finite()));
-            figure.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
-            parts.chart(group, "inv_lambda_mu_tilde", figure);
-        }
-        if let Some(fraction) =
-            measured_mean(outputs, contact_fraction, sum::SINGLE_CONTACT_FRACTION)?
-        {
-            let trapped = measured_mean(outputs, trap_depth, sum::TRAPPED)?;
-            let ok = |p: usize| {
-                trapped
-                    .as_ref()
-                    .map(|t| t[p] >= RELIABLE_TRAPPED)
-                    .unwrap_or(true)
+        for ((x, _), (_, p)) in s.points.iter_mut().zip(&points) {
+            let bo = context::variable(scenario, *p, "Bo").unwrap_or(f64::NAN);
+            let mu = context::variable(scenario, *p, "mu").unwrap_or(f64::NAN);
+            *x = if 4.0 * bo * bo > 1.0 {
+                mu * (4.0 * bo * bo - 1.0).sqrt()
+            } else {
+                f64::NAN
             };
-            let (xs, ys, values) = grid(scenario, "Bo", "mu", |p| {
-                if ok(p) { fraction[p] } else { f64::NAN }
-            });
-            let (lo, hi) = (
-                xs.first().copied().unwrap_or(0.0),
-                xs.last().copied().unwrap_or(0.0),
-            );
-            let points = (0..=400)
-                .map(|i| lo + (hi - lo) * i as f64 / 400.0)
-                .filter(|bo| 4.0 * bo * bo > 1.0)
-                .map(|bo| (bo, 1.0 / (4.0 * bo * bo - 1.0).sqrt()))
-                .collect();
-            let curve = MapCurve {
-                label: "μ √(4Bo² − 1) = 1".into(),
-                points,
-            };
-            let title =
-                "Share of trapped fines resting on one sphere; hatched: fewer than 100 trapped";
-            let svg = plot::heatmap_with_curve_svg(
-                title,
-                "Bo",
-                "mu",
-                &xs,
-                &ys,
-                &values,
-                "single-contact fraction",
-                Some(&curve),
-            )
-            .map_err(|e| e.to_string())?;
-            parts.svg(group, "single_contact_map", title, svg);
         }
     }
+    // μ̃ is undefined where 4Bo² ≤ 1 (Bo = 0): such a curve has no point to draw and
+    // would only leave an empty legend entry.
+    // Each curve keeps the colour it has in the other figures.
+    for (i, s) in figure.series.iter_mut().enumerate() {
+        s.colour.get_or_insert(i);
+    }
+    figure
+        .series
+        .retain(|s| s.points.iter().any(|(x, _)| x.is_finite()));
+    figure.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
+    parts.chart(group, "inv_lambda_mu_tilde", figure);
+}
+
+/// The single-contact share over (Bo, μ), with the static-equilibrium curve μ√(4Bo² − 1) = 1;
+/// hatched where few fines are trapped.
+fn single_contact_map(
+    outputs: &RunOutputs,
+    fraction: &[f64],
+    parts: &mut Parts,
+) -> Result<(), String> {
+    let scenario = outputs.scenario;
+    let group = SWEEP_GROUP;
+    let trap_depth = declares(scenario, "trap_depth");
+    let trapped = measured_mean(outputs, trap_depth, sum::TRAPPED)?;
+    let ok = |p: usize| {
+        trapped
+            .as_ref()
+            .map(|t| t[p] >= RELIABLE_TRAPPED)
+            .unwrap_or(true)
+    };
+    let (xs, ys, values) = grid(scenario, "Bo", "mu", |p| {
+        if ok(p) { fraction[p] } else { f64::NAN }
+    });
+    let (lo, hi) = (
+        xs.first().copied().unwrap_or(0.0),
+        xs.last().copied().unwrap_or(0.0),
+    );
+    let points = (0..=400)
+        .map(|i| lo + (hi - lo) * i as f64 / 400.0)
+        .filter(|bo| 4.0 * bo * bo > 1.0)
+        .map(|bo| (bo, 1.0 / (4.0 * bo * bo - 1.0).sqrt()))
+        .collect();
+    let curve = MapCurve {
+        label: "μ √(4Bo² − 1) = 1".into(),
+        points,
+    };
+    let title = "Share of trapped fines resting on one sphere; hatched: fewer than 100 trapped";
+    let svg = plot::heatmap_with_curve_svg(
+        title,
+        "Bo",
+        "mu",
+        &xs,
+        &ys,
+        &values,
+        "single-contact fraction",
+        Some(&curve),
+    )
+    .map_err(|e| e.to_string())?;
+    parts.svg(group, "single_contact_map", title, svg);
     Ok(())
 }
 
