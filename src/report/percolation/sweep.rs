@@ -255,7 +255,7 @@ fn inv_lambda_figures(
             x_name,
             "d_l/λ",
             inv,
-            inv_err.as_deref(),
+            inv_err,
         );
         parts.chart(
             group,
@@ -331,9 +331,9 @@ fn collision_figures(
             "−k d_l ln(1 − P_t)",
             "d_l/λ",
         );
-        let curve_name = x_bo.clone().unwrap_or_default();
+        let curve_name = x_bo.unwrap_or_default();
         let mut hi: f64 = 0.0;
-        for (label, points) in context::curves_over(scenario, &curve_name) {
+        for (label, points) in context::curves_over(scenario, curve_name) {
             let pts: Vec<(f64, f64)> = points
                 .iter()
                 .map(|(_, p)| (prediction[*p], inv[*p]))
