@@ -311,6 +311,14 @@ macro_rules! measurements {
             None
         }
 
+        /// The `summary.parquet` columns of the percolation measurement `keyword`.
+        pub fn summary_columns_of(keyword: &str) -> Option<&'static [&'static str]> {
+            $(if keyword == <$module::$ty as Observed>::ROW.name {
+                return Some(<$module::$ty as Observed>::SUMMARY);
+            })*
+            None
+        }
+
         /// The `summary.parquet` columns of every percolation measurement.
         pub fn observed_summary_columns() -> Vec<&'static str> {
             let mut out = Vec::new();

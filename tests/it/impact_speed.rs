@@ -115,6 +115,17 @@ fn impact_speeds_are_the_collision_events_below_z0() {
     }
     let share = numbers(&hist, is::SHARE);
     assert!((share.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+
+    // Without a report file of its own, the report still gives it a section with its values.
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let section = md
+        .split("## Measurement `impact_speed`")
+        .nth(1)
+        .expect("a section for the measurement");
+    assert!(
+        section.contains(&format!("`{}` = {impacts}", is::IMPACTS)),
+        "{section}"
+    );
 }
 
 /// Without cohesion v_cr = 0: only the touches that do not approach (v_n < 0, a fine sliding

@@ -106,6 +106,7 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     parts.results_notes = notes;
     parts.sections = measurement_sections(outputs)?;
     listed_sections(outputs, &mut parts)?;
+    summary_only_sections(outputs, &mut parts);
     replicates::section(outputs, &mut parts)?;
     parts.extra.insert(
         "percolation".into(),
@@ -114,6 +115,76 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
         }),
     );
     Ok(parts)
+}
+
+/// A declared percolation measurement without a report section of its own still gets one:
+/// its doc line and its summary values per point, so that a measurement added as one file
+/// is in the report without a report file.
+fn summary_only_sections(outputs: &RunOutputs, parts: &mut Parts) {
+    let scenario = outputs.scenario;
+    let labels = context::point_labels(scenario);
+    for m in &scenario.points[0].measures {
+        let keyword = m.keyword();
+        let title = format!("Measurement `{keyword}`");
+        let Some(columns) = crate::measure::summary_columns_of(keyword) else {
+            continue;
+        };
+        if columns.is_empty() || parts.sections.iter().any(|s| s.title == title) {
+            continue;
+        }
+        let doc = crate::measure::ROWS
+            .iter()
+            .find(|r| r.name == keyword)
+            .map_or("", |r| r.doc);
+        let value = |p: usize| {
+            columns
+                .iter()
+                .map(|c| {
+                    let x = summary_value(outputs, c, p);
+                    // Counts in full, not to four digits.
+                    let count = matches!(
+                        outputs.summary.column(c).map(|col| &col.data),
+                        Some(
+                            crate::tables::ColumnData::U64(_)
+                                | crate::tables::ColumnData::OptU64(_)
+                        )
+                    );
+                    if count && x.is_finite() {
+                        format!("`{c}` = {}", x as u64)
+                    } else {
+                        format!("`{c}` = {}", f(x))
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let values = if labels.len() == 1 {
+            value(0)
+        } else {
+            labels
+                .iter()
+                .map(|(label, p)| {
+                    format!("- {}: {}", crate::tables::markdown::text(label), value(*p))
+                })
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        parts.sections.push(context::Section {
+            title,
+            body: format!(
+                "{}; its values, from `summary.parquet`:\n\n{values}",
+                capitalised(doc)
+            ),
+        });
+    }
+}
+
+/// `text` with its first letter in upper case.
+fn capitalised(text: &str) -> String {
+    let mut chars = text.chars();
+    chars
+        .next()
+        .map_or(String::new(), |c| c.to_uppercase().chain(chars).collect())
 }
 
 /// Fines released per point.
