@@ -112,11 +112,8 @@ pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics)
             .and_then(|(_, b)| b.get(key).map(|s| s.value.span.clone()))
             .unwrap_or(0..0)
     };
-    let (dt, until) = match scene.experiment {
-        Experiment::Pair { dt, until, .. } | Experiment::Percolation { dt, until, .. } => {
-            (dt, until)
-        }
-        Experiment::Collision { .. } => return,
+    let (Some(dt), Some(until)) = (scene.experiment.dt(), scene.experiment.until()) else {
+        return;
     };
     if dt > until {
         d.error(

@@ -337,12 +337,9 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
             .experiment
             .as_ref()
             .map(|(_, b)| b.get("dt").map_or(b.span.clone(), |s| s.value.span.clone()));
-        let dt_is_long = match scene.experiment {
-            Experiment::Pair { dt, .. } | Experiment::Percolation { dt, .. } => {
-                dt > crate::physics::stability::MAX_DT_CONTACT_TIMES * scene.scales.t_c
-            }
-            Experiment::Collision { .. } => true,
-        };
+        let dt_is_long = scene.experiment.dt().is_none_or(|dt| {
+            dt > crate::physics::stability::MAX_DT_CONTACT_TIMES * scene.scales.t_c
+        });
         let law_span = normal_law_span(c);
         let span = match (dt_is_long, law_span) {
             (false, Some(law)) => law,

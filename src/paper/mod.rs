@@ -84,14 +84,16 @@ impl Run<'_> {
 
     /// The integrator's name, as the scenario declares it.
     pub fn scheme(&self) -> &'static str {
-        match self.scenario.points.first().map(|s| &s.experiment) {
-            Some(Experiment::Percolation { integrator, .. })
-            | Some(Experiment::Pair { integrator, .. }) => match integrator {
-                Integrator::Synchronized => "synchronized",
-                Integrator::Standard => "standard",
-                Integrator::Adaptive { .. } => "adaptive",
-            },
-            _ => "1-D solver",
+        match self
+            .scenario
+            .points
+            .first()
+            .and_then(|s| s.experiment.integrator())
+        {
+            Some(Integrator::Synchronized) => "synchronized",
+            Some(Integrator::Standard) => "standard",
+            Some(Integrator::Adaptive { .. }) => "adaptive",
+            None => "1-D solver",
         }
     }
 }

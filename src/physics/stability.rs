@@ -3,7 +3,7 @@
 
 use crate::physics::contact::normal::{AnyNormal, NormalModel};
 use crate::physics::params::PairConstants;
-use crate::scene::{Experiment, Integrator, Scene};
+use crate::scene::{Integrator, Scene};
 
 /// Largest Δt of `synchronized` and `standard`, in contact time scales: velocity Verlet
 /// resolves a Hertz impact with ≳ 3 steps per contact (at 0.4 t_c the bench's paper point
@@ -21,11 +21,7 @@ pub fn contact_time_scale(scene: &Scene) -> f64 {
 /// scheme; `None` when it is safe, or for the adaptive scheme (its sub-steps are its own, Δt
 /// is only the grid of samples and rest windows).
 pub fn time_step_error(scene: &Scene) -> Option<String> {
-    let (dt, integrator) = match scene.experiment {
-        Experiment::Pair { dt, integrator, .. }
-        | Experiment::Percolation { dt, integrator, .. } => (dt, integrator),
-        Experiment::Collision { .. } => return None,
-    };
+    let (dt, integrator) = (scene.experiment.dt()?, scene.experiment.integrator()?);
     if matches!(integrator, Integrator::Adaptive { .. }) {
         return None;
     }

@@ -233,10 +233,7 @@ pub fn z0_dl(scene: &Scene) -> f64 {
 
 /// A percolation measurement stage.
 pub fn measure(scene: &Scene, measure: Measure) -> StageInput {
-    let dt = match scene.experiment {
-        Experiment::Percolation { dt, .. } | Experiment::Pair { dt, .. } => dt,
-        Experiment::Collision { .. } => 0.0,
-    };
+    let dt = scene.experiment.dt().unwrap_or(0.0);
     // Exports are written on assembly: not part of the measurement's input.
     let measure = measure.without_exports();
     StageInput::Measure(MeasureInput {

@@ -343,6 +343,22 @@ impl Experiment {
         }
     }
 
+    /// Δt of a pair or percolation experiment, s (`None` for the 1-D collision).
+    pub fn dt(&self) -> Option<f64> {
+        match self {
+            Experiment::Collision { .. } => None,
+            Experiment::Pair { dt, .. } | Experiment::Percolation { dt, .. } => Some(*dt),
+        }
+    }
+
+    /// `until` of a pair or percolation experiment, s (`None` for the 1-D collision).
+    pub fn until(&self) -> Option<f64> {
+        match self {
+            Experiment::Collision { .. } => None,
+            Experiment::Pair { until, .. } | Experiment::Percolation { until, .. } => Some(*until),
+        }
+    }
+
     pub fn keyword(&self) -> &'static str {
         match self {
             Experiment::Collision { .. } => "collision",

@@ -9,7 +9,7 @@ use crate::physics::contact::ContactLaw;
 use crate::physics::contact::normal::{AnyNormal, NormalModel};
 use crate::physics::params::PairConstants;
 use crate::physics::stability::{MAX_DT_CONTACT_TIMES, contact_time_scale};
-use crate::scene::{Experiment, Integrator, Scene};
+use crate::scene::{Integrator, Scene};
 use glam::DVec3;
 
 /// Energy a fine may appear to gain before a blow-up counts as numerical, as a share of the
@@ -106,11 +106,11 @@ pub(crate) fn blow_up(
     fine: &FineState,
     z_release: f64,
 ) -> EngineError {
-    let (dt, integrator) = match scene.experiment {
-        Experiment::Percolation { dt, integrator, .. }
-        | Experiment::Pair { dt, integrator, .. } => (dt, integrator),
-        Experiment::Collision { .. } => (f64::NAN, Integrator::Synchronized),
-    };
+    let dt = scene.experiment.dt().unwrap_or(f64::NAN);
+    let integrator = scene
+        .experiment
+        .integrator()
+        .unwrap_or(Integrator::Synchronized);
     let scales = &scene.scales;
     let c = PairConstants::new(&scene.large, &scene.fine);
     let law = AnyNormal::new(&scene.contact.normal, &c);
