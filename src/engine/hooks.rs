@@ -79,6 +79,20 @@ pub struct ContactStart {
     pub free_since: u64,
 }
 
+impl ContactStart {
+    /// The unit normal of the first sphere touched, from its centre to the fine at
+    /// `position` (+z if the sphere is not among the candidates there).
+    pub fn normal(&self, frame: &Frame, position: DVec3) -> DVec3 {
+        let mut normal = DVec3::Z;
+        frame.grid.candidates(position, |id, centre| {
+            if id == self.sphere {
+                normal = (position - centre).normalize();
+            }
+        });
+        normal
+    }
+}
+
 /// Observer of one fine. Every method is a no-op by default.
 pub trait FineHooks: Send {
     /// Whether the observer reads [`FineState::nonconservative_work`]. Asked once per fine:

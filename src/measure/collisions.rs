@@ -13,7 +13,6 @@ use crate::engine::hooks::{ContactStart, FineHooks, Frame};
 use crate::engine::percolation::{EngineSettings, FineRecord};
 use crate::scene::{Measure, Scene};
 use crate::tables::{Table, schema};
-use glam::DVec3;
 
 /// The measurement (its [`Observed`] implementation).
 pub struct Collisions;
@@ -132,12 +131,7 @@ impl FineHooks for CollisionRecorder {
     /// Impact speeds from the velocity before the step (still free flight) on the normal of
     /// the first sphere touched.
     fn on_contact_start(&mut self, frame: &Frame, start: &ContactStart, fine: &FineState) {
-        let mut normal = DVec3::Z;
-        frame.grid.candidates(fine.position, |id, centre| {
-            if id == start.sphere {
-                normal = (fine.position - centre).normalize();
-            }
-        });
+        let normal = start.normal(frame, fine.position);
         let v_n = start.v_before.dot(normal);
         self.events.push(CollisionEvent {
             fine: self.fine,

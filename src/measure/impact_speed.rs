@@ -13,11 +13,9 @@ use crate::engine::fine::FineState;
 use crate::engine::hooks::{ContactStart, FineHooks, Frame};
 use crate::engine::percolation::{EngineSettings, FineRecord};
 use crate::physics::collision::NormalCollision;
-use crate::physics::params::PairConstants;
 use crate::scene::{Measure, Scene};
 use crate::spec::MeasureRow;
 use crate::tables::Table;
-use glam::DVec3;
 
 /// Table and column names, shared by the stages that write them and the report that reads
 /// them.
@@ -63,8 +61,7 @@ fn edges() -> Vec<f64> {
 /// v_cr of a head-on impact on a fixed bed sphere, m/s (§12: the 1-D equation with the
 /// fine's mass; 0 without cohesion).
 pub fn v_cr_fixed(scene: &Scene) -> f64 {
-    let m_f = PairConstants::new(&scene.large, &scene.fine).fine_mass;
-    NormalCollision::with_mass(scene, m_f).critical_velocity().v_cr
+    NormalCollision::fixed_sphere(scene).critical_velocity().v_cr
 }
 
 /// The measurement (its [`Observed`] implementation).
@@ -90,12 +87,7 @@ impl FineHooks for ImpactRecorder {
         if fine.position.z >= frame.top + self.z0 {
             return;
         }
-        let mut normal = DVec3::Z;
-        frame.grid.candidates(fine.position, |id, centre| {
-            if id == start.sphere {
-                normal = (fine.position - centre).normalize();
-            }
-        });
+        let normal = start.normal(frame, fine.position);
         self.speeds.push(-start.v_before.dot(normal));
     }
 }
@@ -154,12 +146,13 @@ impl Observed for ImpactSpeed {
                 counts.iter().map(|&c| c as f64 / n.max(1.0)).collect(),
             );
         let slow = speeds.iter().filter(|&&v| v < request.v_cr).count();
-        let median_ms = median(speeds.clone());
+        let impacts = speeds.len();
+        let median_ms = median(speeds);
         let totals = Table::new()
-            .u64(schema::IMPACTS, vec![speeds.len() as u64])
+            .u64(schema::IMPACTS, vec![impacts as u64])
             .f64(
                 schema::SLOW_SHARE,
-                vec![if speeds.is_empty() {
+                vec![if impacts == 0 {
                     f64::NAN
                 } else {
                     slow as f64 / n

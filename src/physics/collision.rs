@@ -91,6 +91,15 @@ impl NormalCollision {
         Self::with_mass(scene, c.reduced_mass())
     }
 
+    /// The fine's own mass m_f: a fine hitting a fixed bed sphere, which alone carries the
+    /// momentum (the percolation and pair experiments, §14.2).
+    pub fn fixed_sphere(scene: &Scene) -> Self {
+        Self::with_mass(
+            scene,
+            PairConstants::new(&scene.large, &scene.fine).fine_mass,
+        )
+    }
+
     /// Any mass, e.g. m_f to compare with a 3-D run against a frozen sphere (§14.2).
     pub fn with_mass(scene: &Scene, mass: f64) -> Self {
         let c = PairConstants::new(&scene.large, &scene.fine);

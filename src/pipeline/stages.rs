@@ -146,8 +146,7 @@ pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
     };
     // v_cr of the scene's law with the fine's own mass: the target is fixed, so the fine
     // alone carries the momentum (docs/physics.md §14.2); the report compares v_n with it.
-    let m_f = crate::physics::params::PairConstants::new(&scene.large, &scene.fine).fine_mass;
-    let v_cr_ms = crate::physics::collision::NormalCollision::with_mass(scene, m_f)
+    let v_cr_ms = crate::physics::collision::NormalCollision::fixed_sphere(scene)
         .critical_velocity()
         .v_cr;
     use schema::pair_outcomes as o;

@@ -20,7 +20,14 @@ pub fn build(outputs: &RunOutputs) -> Result<Parts, String> {
     let scenario = outputs.scenario;
     let groups = context::point_groups(scenario);
     let labels = context::point_labels(scenario);
-    let declared = |keyword: &str| scenario.points[0].measures.iter().any(|m| m.is(keyword));
+    let declared = |keyword: &str| {
+        // A keyword that no measurement has is a typo here (it would hide a figure).
+        assert!(
+            crate::measure::ROWS.iter().any(|r| r.name == keyword),
+            "{keyword}"
+        );
+        scenario.points[0].measures.iter().any(|m| m.is(keyword))
+    };
     if declared("restitution") {
         restitution_figures(outputs, &groups, &labels, &mut parts)?;
     }

@@ -10,11 +10,7 @@ pub(super) const COLLISION_GROUP: &str = "Collisions below z0";
 /// v_cr of a fine hitting a fixed bed sphere head on (1-D normal-collision equation with
 /// the fine's mass, docs/physics.md §3, §14.2), in v_g.
 pub(super) fn v_cr_fixed_vg(scene: &crate::scene::Scene) -> f64 {
-    let m_f = crate::physics::params::PairConstants::new(&scene.large, &scene.fine).fine_mass;
-    crate::physics::collision::NormalCollision::with_mass(scene, m_f)
-        .critical_velocity()
-        .v_cr
-        / scene.scales.v_g
+    crate::measure::impact_speed::v_cr_fixed(scene) / scene.scales.v_g
 }
 
 /// Per point: (normal impact speeds in v_g of the collisions below z0, how many rebounded),

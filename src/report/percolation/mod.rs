@@ -206,8 +206,13 @@ pub(super) fn summary_column(outputs: &RunOutputs, name: &str) -> Option<Vec<f64
     context::numbers(&outputs.summary, name).filter(|v| v.iter().any(|x| x.is_finite()))
 }
 
-/// Whether the scenario declares `measure keyword`.
+/// Whether the scenario declares `measure keyword`. A keyword that no measurement has is a
+/// typo in the report's code (it would silently hide a section), so it panics.
 pub(super) fn declares(scenario: &Scenario, keyword: &str) -> bool {
+    assert!(
+        crate::measure::ROWS.iter().any(|r| r.name == keyword),
+        "report asks for an unknown measurement `{keyword}`"
+    );
     scenario.points[0].measures.iter().any(|m| m.is(keyword))
 }
 
