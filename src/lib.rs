@@ -7,8 +7,10 @@
 //!    ([`dsl::parse::parse_file`], grammar `grammar/scenario.pest`), checks its structure
 //!    once ([`dsl::structure::structure`]) and builds every sweep point
 //!    ([`dsl::points::points`]) with dimensional analysis ([`units`]: quantities, dimensions
-//!    and units); models and measurements come from one [`dsl::registry`]. Problems come
-//!    back as [`diag::Diagnostics`].
+//!    and units). What it accepts is plain data ([`spec`]): the rows of the blocks
+//!    ([`dsl::registry`]), of the experiments ([`experiment`]), of the contact models and of
+//!    the measurements, each declared in its own file. Problems come back as
+//!    [`diag::Diagnostics`].
 //! 2. **Scene** — [`scene`]: one plain, SI, serialisable [`scene::Scene`] per sweep point.
 //! 3. **Physics** — [`physics`]: contact sub-models, frozen per scene by
 //!    [`physics::contact::visit_contact_law`], and the 1-D normal-collision equation
@@ -23,24 +25,17 @@
 //! 8. **Report** — [`report`]: MiniJinja templates and SVG figures
 //!    ([`report::context::write_report`]).
 //!
-//! Around the stages, [`pipeline`] plans them ([`pipeline::plan`]), computes their blake3
-//! keys and runs them through the content-addressed cache ([`pipeline::run_stages`]).
-//! [`bench`] measures speed against error on paired settings ([`bench::run`], `percolate
-//! bench`). [`cli`] is the command line on top ([`cli::main`]).
+//! Around the stages, [`pipeline`] plans them (each experiment's stages in its file under
+//! `src/pipeline/experiments/`, [`pipeline::plan`]), computes their blake3 keys and runs
+//! them through the content-addressed cache ([`pipeline::run_stages`]). [`bench`] measures
+//! speed against error on paired settings ([`bench::run`], `percolate bench`). [`paper`] is
+//! the study's report. [`cli`] is the command line on top ([`cli::main`]).
 //!
-//! Who imports whom (top-level modules; checked by `tests/it/layers.rs`, which also keeps
-//! every folder's child modules free of cycles):
-//!
-//! - leaves: [`bed`], [`tables`], [`diag`], [`units`], [`scene`]
-//! - [`physics`] → scene
-//! - [`engine`] → bed, physics, scene (not measure: measurements observe through hooks)
-//! - [`measure`] → bed, engine, physics, scene, tables
-//! - [`dsl`] → bed, diag, engine, physics, scene, units
-//! - [`pipeline`] → bed, dsl, engine, measure, physics, scene, tables
-//! - [`report`] → physics, pipeline, scene, tables
-//! - [`paper`] → pipeline, report, scene, tables
-//! - [`bench`] → bed, dsl, engine, measure, physics, report, scene, tables
-//! - [`cli`] → bench, dsl, paper, pipeline, report, scene, tables
+//! Who imports whom at the top level is the table in `tests/it/layers.rs`, which the suite
+//! checks (no cycle, no import it does not list), with every folder's child modules free of
+//! cycles. From the leaves up: [`bed`], [`diag`], [`tables`], [`units`], [`scene`];
+//! [`spec`]; [`physics`]; [`engine`]; [`measure`]; [`experiment`]; [`dsl`]; [`pipeline`];
+//! [`report`]; [`paper`], [`bench`]; [`cli`].
 
 pub mod bed;
 pub mod bench;
@@ -48,6 +43,7 @@ pub mod cli;
 pub mod diag;
 pub mod dsl;
 pub mod engine;
+pub mod experiment;
 pub mod measure;
 pub mod paper;
 pub mod physics;

@@ -95,7 +95,7 @@ pub fn run_one(scene: &Scene, bed: &Bed, integrator: Integrator) -> Result<Point
     let free: Vec<f64> = events.iter().map(|c| c.free_before).collect();
     let end: Vec<f64> = run.fines.iter().map(|f| z_dl(f.position.z)).collect();
     let bottom = z_dl(bed.bottom());
-    // The stage's own debounce (10 Δt, src/pipeline/stages.rs); k uses every collision.
+    // The stage's own debounce (10 Δt, src/pipeline/experiments/percolation.rs); k uses every collision.
     let (k_dl, _) = collisions_per_dl(&event_z, &free, &end, z0, bottom, 10.0 * dt);
     let collisions = event_z.iter().filter(|&&z| z < z0).count();
     Ok(PointRun {

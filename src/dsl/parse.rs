@@ -72,7 +72,7 @@ pub fn parse_file(source: &str) -> Result<File, ParseError> {
 fn unknown_item(p: Pair<Rule>) -> ParseError {
     let word = p.into_inner().next().expect("a name");
     let name = word.as_str();
-    let blocks: Vec<&str> = super::registry::BLOCKS.iter().map(|b| b.keyword).collect();
+    let blocks: Vec<&str> = super::registry::blocks().map(|b| b.keyword).collect();
     let keywords = ["let", "sweep", "measure"]
         .into_iter()
         .chain(blocks.iter().copied());
@@ -591,6 +591,27 @@ fn convert_error(e: pest::error::Error<Rule>, source: &str) -> ParseError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The grammar names the block keywords (it must, to end an expression where a block
+    /// begins); they must be the registry's, experiments included.
+    #[test]
+    fn the_grammar_knows_every_registry_block() {
+        let grammar = include_str!("../../grammar/scenario.pest");
+        let line = grammar
+            .lines()
+            .find(|l| l.starts_with("block_keyword"))
+            .expect("a block_keyword rule");
+        let mut in_grammar: Vec<&str> = line.split('"').skip(1).step_by(2).collect();
+        let mut in_registry: Vec<&str> = super::super::registry::blocks()
+            .map(|b| b.keyword)
+            .collect();
+        in_grammar.sort_unstable();
+        in_registry.sort_unstable();
+        assert_eq!(
+            in_grammar, in_registry,
+            "grammar/scenario.pest's `block_keyword` must list the registry's blocks"
+        );
+    }
 
     #[test]
     fn juxtaposition_stops_at_next_key() {

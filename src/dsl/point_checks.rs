@@ -85,25 +85,10 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
     }
 }
 
-/// The pair experiment's start ([`crate::physics::pair_start`], the check and message of the
-/// pair stage): the offset must let the fine hit the target.
-pub(super) fn pair_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
-    let Experiment::Pair { drop, offset, .. } = scene.experiment else {
-        return;
-    };
-    if let Err(e) = crate::physics::pair_start::start(scene, drop, offset) {
-        let span = c
-            .experiment
-            .as_ref()
-            .and_then(|(_, b)| b.get("offset").map(|s| s.value.span.clone()))
-            .unwrap_or(0..0);
-        d.error(&c.prog.files[0].clone(), span, e.to_string());
-    }
-}
-
-/// Time and place settings a run would otherwise take at their word and answer nonsense
-/// for: a step longer than the run, a pair run that ends before the fine reaches the target,
-/// fines released inside the top bed sphere, snapshots after the run.
+/// What the experiment's own file checks against its scene (a step longer than the run, a
+/// pair run that ends before the fine reaches the target or whose offset misses it, fines
+/// released inside the top bed sphere), then what each measurement's file checks
+/// (snapshots after the run): reported before any work, each at the key it names.
 pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
     let path = c.prog.files[0].clone();
     let span_of = |key: &str| {
@@ -112,90 +97,21 @@ pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics)
             .and_then(|(_, b)| b.get(key).map(|s| s.value.span.clone()))
             .unwrap_or(0..0)
     };
-    let (Some(dt), Some(until)) = (scene.experiment.dt(), scene.experiment.until()) else {
-        return;
-    };
-    if dt > until {
-        d.error(
-            &path,
-            span_of("dt"),
-            format!(
-                "dt = {dt:.4e} s is longer than `until` = {until:.4e} s: the run would be a \
-                 single step past its end; use dt ≤ until (e.g. `dt = 0.1 t_c`)"
-            ),
-        );
+    let row = crate::experiment::row(scene.experiment.keyword()).expect("an experiment's row");
+    for (key, message) in (row.check)(scene) {
+        d.error(&path, span_of(key), message);
     }
-    match scene.experiment {
-        Experiment::Pair { drop, .. } => {
-            // Released at rest `drop` above touching: contact after a free fall of √(2 drop/g).
-            // The pair stage also runs the paper's fall of 2 d_f for comparison, with the
-            // same `until`, so the longer of the two falls bounds it.
-            let g = scene.scales.g;
-            let fall_of = |h: f64| {
-                if g > 0.0 {
-                    (2.0 * h / g).sqrt()
-                } else {
-                    f64::INFINITY
-                }
-            };
-            let paper = crate::scene::PAPER_DROP_DF * scene.scales.d_f;
-            let (fall, what) = if drop >= paper {
-                (
-                    fall_of(drop),
-                    format!("a fall of `drop` = {drop:.4e} m from rest"),
-                )
-            } else {
-                (
-                    fall_of(paper),
-                    format!(
-                        "in the comparison run from the paper's fall of {} d_f = {paper:.4e} m, \
-                         which the pair stage makes beside the scenario's own",
-                        crate::scene::PAPER_DROP_DF
-                    ),
-                )
-            };
-            if until <= fall {
-                d.error(
-                    &path,
-                    span_of("until"),
-                    format!(
-                        "the fine reaches the target only after {fall:.4e} s ({what}), and \
-                         `until` = {until:.4e} s ends the run before: \
-                         there would be no contact to classify; use until > {fall:.3e} s \
-                         (e.g. `until = 4 t_g`)"
-                    ),
-                );
-            }
-        }
-        Experiment::Percolation { release, .. } => {
-            let reach = scene.large.radius() + scene.fine.radius();
-            if release < reach {
-                d.error(
-                    &path,
-                    span_of("release"),
-                    format!(
-                        "`release` = {release:.4e} m above the highest bed centre puts fines \
-                         inside the top bed sphere; use release ≥ R_l + R_f = {reach:.4e} m \
-                         (e.g. `release = d_f + d_l`)"
-                    ),
-                );
-            }
-            // What a measurement checks against its scene is its own file's
-            // (`Observed::check`); the error sits at the parameter it names.
-            for measure in &scene.measures {
-                let Some((param, message)) = crate::measure::check(measure, scene) else {
-                    continue;
-                };
-                let span = c
-                    .measures
-                    .iter()
-                    .find(|(name, _)| name.name == measure.keyword())
-                    .and_then(|(_, body)| body.iter().find(|s| s.key.name == param))
-                    .map_or(0..0, |s| s.value.span.clone());
-                d.error(&path, span, message);
-            }
-        }
-        Experiment::Collision { .. } => {}
+    for measure in &scene.measures {
+        let Some((param, message)) = crate::measure::check(measure, scene) else {
+            continue;
+        };
+        let span = c
+            .measures
+            .iter()
+            .find(|(name, _)| name.name == measure.keyword())
+            .and_then(|(_, body)| body.iter().find(|s| s.key.name == param))
+            .map_or(0..0, |s| s.value.span.clone());
+        d.error(&path, span, message);
     }
 }
 

@@ -3,7 +3,7 @@
 //! constructors.
 
 use super::eval::Evaluator;
-use super::point_checks::{BedFiles, bed_checks, experiment_checks, pair_checks};
+use super::point_checks::{BedFiles, bed_checks, experiment_checks};
 use super::program::BlockDef;
 use super::reader::Reader;
 use super::registry::{self, Build, Kind};
@@ -106,7 +106,6 @@ pub fn points(c: &Checked, d: &mut Diagnostics) -> Vec<Scene> {
         let mut ev = Evaluator::new(&c.prog, &choice, d).with_shared(&shared);
         if let Some(scene) = build(c, &mut ev, point) {
             bed_checks(c, &scene, &mut beds, ev.diags);
-            pair_checks(c, &scene, ev.diags);
             experiment_checks(c, &scene, ev.diags);
             scenes.push(scene);
         }
@@ -505,63 +504,22 @@ fn bed(ev: &mut Evaluator, b: &BlockDef, file: Option<&(PathBuf, String)>) -> Op
     }
 }
 
+/// The experiment block, built by its row from the checked keys (the particles it names are
+/// the scene's, not arguments).
 fn experiment(ev: &mut Evaluator, kind: &str, b: &BlockDef) -> Option<Experiment> {
-    let spec = registry::block(kind).unwrap();
+    let row = crate::experiment::row(kind).expect("the structure check admits only rows");
     let r = Reader {
-        keys: spec.keys,
+        keys: row.block.keys,
         settings: &b.settings,
         head: b.span.start..b.span.start + kind.len(),
     };
-    let integrator = |ev: &mut Evaluator| integrator_of(ev, &r);
-    match kind {
-        "collision" => r
-            .list(ev, "speeds")
-            .map(|speeds| Experiment::Collision { speeds }),
-        "pair" => {
-            let (drop, offset, until, dt, integ) = (
-                r.scalar(ev, "drop"),
-                r.scalar(ev, "offset"),
-                r.scalar(ev, "until"),
-                r.scalar(ev, "dt"),
-                integrator(ev),
-            );
-            Some(Experiment::Pair {
-                drop: drop?,
-                offset: offset?,
-                until: until?,
-                dt: dt?,
-                integrator: integ?,
-            })
-        }
-        "percolation" => {
-            let (count, release, until, dt, integ) = (
-                r.integer(ev, "count"),
-                r.scalar(ev, "release"),
-                r.scalar(ev, "until"),
-                r.scalar(ev, "dt"),
-                integrator(ev),
-            );
-            Some(Experiment::Percolation {
-                count: count? as usize,
-                release: release?,
-                until: until?,
-                dt: dt?,
-                integrator: integ?,
-            })
-        }
-        // The structure check admits only the registry's experiment blocks: a new one must
-        // be built here, not fall into another kind.
-        other => {
-            ev.error(
-                0,
-                b.span.start..b.span.start + kind.len(),
-                format!(
-                    "experiment `{other}` has no builder (an internal error: please report it)"
-                ),
-            );
-            None
-        }
-    }
+    let args = r.args(ev, None);
+    let integrator = if row.block.key("integrator").is_some() {
+        integrator_of(ev, &r)
+    } else {
+        Some(Integrator::default())
+    };
+    Some((row.build)(&args?, integrator?))
 }
 
 /// `integrator = adaptive | adaptive(tolerance = x) | synchronized | standard`; the

@@ -4,7 +4,7 @@
 //! hints and `percolate check`'s listing all read it.
 
 pub use crate::spec::{
-    BINS, EXPORT, HEIGHT, Key, Kind, MeasureRow, OVERLAP, Range, SNAPSHOT_TIME, Slot, key,
+    BINS, Block, EXPORT, HEIGHT, Key, Kind, MeasureRow, OVERLAP, Range, SNAPSHOT_TIME, Slot, key,
     number_text, optional, with_default,
 };
 pub use crate::spec::{Build, ModelRow as Model};
@@ -59,48 +59,11 @@ fn quoted(words: &[&str]) -> String {
         .join(", ")
 }
 
-/// A block of the file.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Block {
-    pub keyword: &'static str,
-    /// How many names follow the keyword (`material glass` 1, `contact a b` 2, `bed` 0).
-    pub names: usize,
-    pub keys: &'static [Key],
-    /// True for the experiment blocks, of which a file has exactly one.
-    pub experiment: bool,
-    pub doc: &'static str,
-}
-
-impl Block {
-    pub fn key(&self, name: &str) -> Option<&'static Key> {
-        self.keys.iter().find(|k| k.name == name)
-    }
-}
-
-const DT: Key = key(
-    "dt",
-    Kind::Quantity(TIME),
-    TIME_STEP,
-    "time step, e.g. `0.1 t_c`",
-);
-const UNTIL: Key = key("until", Kind::Quantity(TIME), DURATION, "simulated time");
-const INTEGRATOR: Key = with_default(
-    "integrator",
-    Kind::Choice(&["adaptive", "synchronized", "standard"]),
-    "adaptive",
-    Range::ANY,
-    "time integration: `adaptive` or `adaptive(tolerance = 1e-4)` (per-fine sub-steps, \
-     error per impact ≈ tolerance), or the paper's fixed-step velocity Verlet, \
-     `synchronized` (§7.2) or `standard` (§7.1)",
-);
 // The physical range of every number a user writes, in SI. Each numeric key's row names
 // one of these, so that a value outside what the engines model (or outside what f64 can
 // carry through the derived scales: t_c, dt, step counts) is refused at that key, never
 // later at a key computed from it. Bounds are generous: they exclude nonsense, not physics.
 
-/// Time steps and durations (`dt`, `until`, snapshot times): up to ~4 months simulated.
-const TIME_STEP: Range = Range::above(0.0, 1e7);
-const DURATION: Range = Range::above(0.0, 1e7);
 /// Seeds are `u64`.
 const SEED: Range = Range::closed(0.0, u64::MAX as f64);
 /// Realisations per sweep point: 1000 replicates already resolve a spread to 2 %, and the
@@ -116,14 +79,6 @@ const YOUNG: Range = Range::closed(1e3, 1e13);
 const DIAMETER: Range = Range::closed(1e-9, 10.0);
 /// Bed box sides, up to 1 km (the bed checks bound them against the bed diameter).
 const BOX: Range = Range::above(0.0, 1e3);
-/// Impact speeds, from 1 nm/s (slower, the contact's scales underflow long before any
-/// physics changes: a fine at 1 nm/s sticks at any cohesion) up to 10 km/s (beyond, impacts
-/// are no longer elastic–plastic contacts).
-const SPEED: Range = Range::closed(1e-9, 1e4);
-/// Heights and offsets of the experiments, up to 10 km.
-const DROP: Range = Range::closed(0.0, 1e4);
-const OFFSET: Range = Range::closed(-1e4, 1e4);
-const RELEASE: Range = Range::closed(-1e4, 1e4);
 /// The adaptive integrator's error per impact. Below 10⁻⁸ the step's position error bound
 /// (10⁻⁴ × tolerance × d_f, the engine's adaptive step) reaches the rounding of f64
 /// positions (≈ 10⁻¹⁶ of the box, 10⁻¹⁴ d_f), so the control cannot be met, and an impact
@@ -148,12 +103,6 @@ const SOLID_FRACTION: Range = Range {
     lo: Some((0.0, false)),
     hi: Some((crate::bed::growth::MAX_SOLID_FRACTION, true)),
 };
-/// Fines are numbered with `u32`.
-const COUNT: Range = Range {
-    lo: Some((1.0, true)),
-    hi: Some((u32::MAX as f64, true)),
-};
-
 /// Top-level settings (`name = "…"` …).
 pub const TOP_LEVEL: &[Key] = &[
     key(
@@ -269,81 +218,19 @@ pub const BLOCKS: &[Block] = &[
             ),
         ],
     },
-    Block {
-        keyword: "collision",
-        names: 0,
-        experiment: true,
-        doc: "head-on normal collision, the 1-D overlap equation",
-        keys: &[
-            key("target", Kind::Particle, Range::ANY, "the large particle"),
-            key(
-                "projectile",
-                Kind::Particle,
-                Range::ANY,
-                "the fine particle",
-            ),
-            key("speeds", Kind::Quantities(VELOCITY), SPEED, "impact speeds"),
-        ],
-    },
-    Block {
-        keyword: "pair",
-        names: 0,
-        experiment: true,
-        doc: "one fine dropped onto one fixed large sphere",
-        keys: &[
-            key(
-                "target",
-                Kind::Particle,
-                Range::ANY,
-                "the fixed large particle",
-            ),
-            key(
-                "projectile",
-                Kind::Particle,
-                Range::ANY,
-                "the fine, released from rest",
-            ),
-            key(
-                "drop",
-                Kind::Quantity(LENGTH),
-                DROP,
-                "fall height above first contact",
-            ),
-            key(
-                "offset",
-                Kind::Quantity(LENGTH),
-                OFFSET,
-                "horizontal offset from the target's axis",
-            ),
-            UNTIL,
-            DT,
-            INTEGRATOR,
-        ],
-    },
-    Block {
-        keyword: "percolation",
-        names: 0,
-        experiment: true,
-        doc: "fines percolating through the static bed",
-        keys: &[
-            key("fines", Kind::Particle, Range::ANY, "the fine particle"),
-            key("count", Kind::Integer, COUNT, "number of fines"),
-            key(
-                "release",
-                Kind::Quantity(LENGTH),
-                RELEASE,
-                "release height above the highest bed centre",
-            ),
-            UNTIL,
-            DT,
-            INTEGRATOR,
-        ],
-    },
 ];
 
 /// The block called `keyword`.
 pub fn block(keyword: &str) -> Option<&'static Block> {
-    BLOCKS.iter().find(|b| b.keyword == keyword)
+    blocks().find(|b| b.keyword == keyword)
+}
+
+/// Every block: the scene's own ([`BLOCKS`]), then the experiments' (each declared in its
+/// file under `src/experiment/`, listed in [`crate::experiment::ROWS`]).
+pub fn blocks() -> impl Iterator<Item = &'static Block> {
+    BLOCKS
+        .iter()
+        .chain(crate::experiment::ROWS.iter().map(|r| &r.block))
 }
 
 /// Every contact sub-model's row, slot by slot in list order (each model's file declares its
@@ -437,7 +324,7 @@ pub fn describe() -> String {
         describe_key(&mut out, k);
     }
     out.push_str("\nBlocks:\n");
-    for b in BLOCKS {
+    for b in blocks() {
         out.push_str(&format!("  {} — {}\n", b.keyword, b.doc));
         for k in b.keys {
             describe_key(&mut out, k);
@@ -484,7 +371,7 @@ pub fn describe() -> String {
 /// integrator parameters.
 pub fn all_keys() -> impl Iterator<Item = (String, &'static Key)> {
     let top = TOP_LEVEL.iter().map(|k| ("top level".to_string(), k));
-    let blocks = BLOCKS.iter().flat_map(|b| {
+    let blocks = blocks().flat_map(|b| {
         b.keys
             .iter()
             .map(move |k| (format!("block `{}`", b.keyword), k))

@@ -78,7 +78,7 @@ fn collect_items<'f>(
                 } else {
                     let mut cands: Vec<&str> = registry::TOP_LEVEL.iter().map(|k| k.name).collect();
                     cands.extend(["let", "sweep", "measure"]);
-                    cands.extend(registry::BLOCKS.iter().map(|b| b.keyword));
+                    cands.extend(registry::blocks().map(|b| b.keyword));
                     let hints = did_you_mean(&s.key.name, cands).into_iter().collect();
                     d.error_with(
                         path,
@@ -178,7 +178,7 @@ fn add_block<'f>(
     items: &mut Items<'f>,
     d: &mut Diagnostics,
 ) {
-    let spec = registry::block(&kind.name).expect("grammar lists the block kinds");
+    let spec = registry::block(&kind.name).expect("the parser refuses other block keywords");
     if names.len() != spec.names {
         let want = match spec.names {
             0 => "no name".to_string(),
@@ -311,7 +311,14 @@ fn experiment_block(
             path,
             0..0,
             "missing an experiment block",
-            vec!["add one of `collision { … }`, `pair { … }`, `percolation { … }`".into()],
+            vec![format!(
+                "add one of {}",
+                crate::experiment::ROWS
+                    .iter()
+                    .map(|r| format!("`{} {{ … }}`", r.block.keyword))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )],
         );
     }
     for (kind, _) in experiments.iter().skip(1) {
@@ -326,10 +333,8 @@ fn experiment_block(
         );
     }
     if let Some((kind, def)) = experiments.into_iter().next() {
-        let (large_key, fine_key) = match kind.name.as_str() {
-            "percolation" => (None, "fines"),
-            _ => (Some("target"), "projectile"),
-        };
+        let row = crate::experiment::row(&kind.name).expect("an experiment block has a row");
+        let (large_key, fine_key) = (row.large, row.fine);
         for s in &def.settings {
             if registry::block(&kind.name)
                 .and_then(|b| b.key(&s.key.name))
@@ -345,12 +350,12 @@ fn experiment_block(
         };
         c.prog.fine = as_name(def.get(fine_key));
         c.prog.large = large_key.and_then(|k| as_name(def.get(k)));
-        if kind.name == "percolation" {
+        if row.bed {
             match &c.bed {
                 None => d.error_with(
                     path,
                     kind.span.clone(),
-                    "`percolation` needs a `bed { … }` block",
+                    format!("`{}` needs a `bed {{ … }}` block", kind.name),
                     vec![],
                 ),
                 Some(bed) => {
@@ -373,7 +378,13 @@ fn experiment_block(
                 path,
                 bed.span.clone(),
                 format!(
-                    "a `bed` is used only by `percolation`, not by `{}`",
+                    "a `bed` is used only by {}, not by `{}`",
+                    crate::experiment::ROWS
+                        .iter()
+                        .filter(|r| r.bed)
+                        .map(|r| format!("`{}`", r.block.keyword))
+                        .collect::<Vec<_>>()
+                        .join(", "),
                     kind.name
                 ),
             );

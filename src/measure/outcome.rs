@@ -1,5 +1,5 @@
 //! `measure outcome`: how a pair experiment ends, rebound, stick, slide_trap or slide_detach
-//! (docs/physics.md §10). The pair stage classifies it (`crate::pipeline::stages::pair`);
+//! (docs/physics.md §10). The pair stage classifies it (`crate::pipeline::experiments::pair`);
 //! this file declares it.
 
 use crate::spec::{MeasureRow};

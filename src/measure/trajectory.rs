@@ -1,5 +1,5 @@
 //! `measure trajectory`: the sampled motion of the fine of a pair experiment (docs/physics.md §10).
-//! The pair stage records it (`crate::pipeline::stages::pair`) and writes its particle files
+//! The pair stage records it (`crate::pipeline::experiments::pair`) and writes its particle files
 //! on assembly; this file declares it.
 
 use crate::spec::{EXPORT, MeasureRow};

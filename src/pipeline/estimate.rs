@@ -207,7 +207,7 @@ pub fn stage(kind: &StageKind, scene: &Scene) -> StageEstimate {
                 return e;
             };
             let fines = count as f64;
-            let recording = super::input::recording(scene);
+            let recording = super::experiments::percolation::recording(scene);
             let snapshots = recording
                 .positions
                 .as_ref()

@@ -2,14 +2,12 @@
 //! a stage's [`MeasureOutput`] to cache artifacts (Parquet tables + `scalars.json`).
 
 use crate::measure::{self, MeasureOutput, Scalar};
-use crate::physics::collision::accuracy_table;
-use crate::scene::Scene;
-use crate::tables::{self, Table, schema::solver_accuracy as acc};
+use crate::tables;
 
+use super::experiments;
 use super::input::StageInput;
 use super::progress::Progress;
 use super::stage::StageKind;
-use super::stages;
 use super::store::Artifacts;
 
 /// Run one stage on its input (and its input stages' outputs). The input is all a stage
@@ -31,46 +29,19 @@ pub fn execute(
         (StageKind::ForceCurve, StageInput::Collision(scene)) => {
             measure::force_curve::force_curve(scene)
         }
-        (StageKind::SolverAccuracy, StageInput::Collision(scene)) => solver_accuracy(scene),
-        (StageKind::Bed, StageInput::Bed(bed)) => stages::bed(bed)?,
-        (StageKind::Pair, StageInput::Pair(scene)) => stages::pair(scene)?,
+        (StageKind::SolverAccuracy, StageInput::Collision(scene)) => {
+            experiments::collision::solver_accuracy(scene)
+        }
+        (StageKind::Bed, StageInput::Bed(bed)) => experiments::percolation::bed(bed)?,
+        (StageKind::Pair, StageInput::Pair(scene)) => experiments::pair::pair(scene)?,
         (StageKind::Percolation, StageInput::Percolation(run)) => {
-            stages::percolation(run, inputs[0], progress)?
+            experiments::percolation::percolation(run, inputs[0], progress)?
         }
         (StageKind::PercolationMeasure(_), StageInput::Measure(m)) => {
-            stages::percolation_measure(m, inputs)?
+            experiments::percolation::percolation_measure(m, inputs)?
         }
         _ => return Err(mismatch()),
     })
-}
-
-fn solver_accuracy(scene: &Scene) -> MeasureOutput {
-    let rows = accuracy_table(scene);
-    let table = Table::new()
-        .f64(acc::RTOL, rows.iter().map(|r| r.rtol).collect())
-        .f64(
-            acc::STEPS_PER_SOLVE,
-            rows.iter().map(|r| r.steps_per_solve).collect(),
-        )
-        .f64(
-            acc::ERROR_E_EFF_BO0,
-            rows.iter().map(|r| r.error_e_eff_bo0).collect(),
-        );
-    // Wall-clock timings are not reproducible: they stay out of the published tables and
-    // reach the report only through the stage-internal table.
-    let timing = Table::new()
-        .f64(acc::RTOL, rows.iter().map(|r| r.rtol).collect())
-        .f64(
-            acc::SECONDS_PER_SOLVE,
-            rows.iter().map(|r| r.seconds_per_solve).collect(),
-        );
-    MeasureOutput {
-        tables: vec![
-            (acc::TABLE.into(), table),
-            (acc::TIMING_TABLE.into(), timing),
-        ],
-        scalars: vec![],
-    }
 }
 
 const SCALARS: &str = "scalars.json";

@@ -64,7 +64,7 @@ pub struct MeasureInput {
 }
 
 /// A particle without its file names (renaming a block changes no result).
-fn anonymous(particle: &Particle) -> Particle {
+pub(super) fn anonymous(particle: &Particle) -> Particle {
     Particle {
         name: String::new(),
         material: String::new(),
@@ -74,7 +74,7 @@ fn anonymous(particle: &Particle) -> Particle {
 
 /// The scene reduced to what a stage may read: no point, no variables, no names; the
 /// measurements, bed, seed, contact and experiment given by the caller.
-fn reduced(
+pub(super) fn reduced(
     scene: &Scene,
     contact: ContactSpec,
     experiment: Experiment,
@@ -98,7 +98,7 @@ fn reduced(
 
 /// The normal collision's contact: normal law and damping only (the 1-D equation has no
 /// tangential, rolling or twisting part).
-fn normal_only(scene: &Scene, damping: bool) -> ContactSpec {
+pub(super) fn normal_only(scene: &Scene, damping: bool) -> ContactSpec {
     ContactSpec {
         normal: scene.contact.normal.clone(),
         damping: if damping {
@@ -110,136 +110,4 @@ fn normal_only(scene: &Scene, damping: bool) -> ContactSpec {
         rolling: None,
         twisting: None,
     }
-}
-
-/// The 1-D collision scene of `restitution` (over `speeds`), `critical_velocity` and
-/// `solver_accuracy` (no speeds). The same physics gives the same key whichever
-/// experiment asked for it (a percolation scene's v_cr shares the collision scene's).
-pub fn collision(scene: &Scene, speeds: Vec<f64>) -> StageInput {
-    StageInput::Collision(reduced(
-        scene,
-        normal_only(scene, true),
-        Experiment::Collision { speeds },
-        None,
-        0,
-        Vec::new(),
-    ))
-}
-
-/// `solver_accuracy`: Hertz at this scene's e_n and E (the law is not read).
-pub fn solver_accuracy(scene: &Scene) -> StageInput {
-    let mut contact = normal_only(scene, true);
-    contact.normal = crate::scene::NormalSpec::Hertz;
-    StageInput::Collision(reduced(
-        scene,
-        contact,
-        Experiment::Collision { speeds: Vec::new() },
-        None,
-        0,
-        Vec::new(),
-    ))
-}
-
-/// `force_curve`: the undamped law at the requested overlaps (`measure` is the scene's
-/// `force_curve`).
-pub fn force_curve(scene: &Scene, measure: &Measure) -> StageInput {
-    StageInput::Collision(reduced(
-        scene,
-        normal_only(scene, false),
-        Experiment::Collision { speeds: Vec::new() },
-        None,
-        0,
-        vec![measure.clone()],
-    ))
-}
-
-/// The bed stage. `None` if the scene declares no bed.
-pub fn bed(scene: &Scene) -> Option<StageInput> {
-    Some(StageInput::Bed(BedInput {
-        spec: scene.bed.clone()?,
-        diameter: scene.large.diameter,
-        seed: scene.seed,
-    }))
-}
-
-/// The pair stage: the scene's physics and which of `trajectory` / `outcome` it records.
-pub fn pair(scene: &Scene) -> StageInput {
-    // Which of them is recorded, not how it is exported (files written on assembly).
-    let measures = scene
-        .measures
-        .iter()
-        .filter(|m| {
-            m.is(crate::measure::trajectory::ROW.name) || m.is(crate::measure::outcome::ROW.name)
-        })
-        .map(Measure::without_exports)
-        .collect();
-    StageInput::Pair(reduced(
-        scene,
-        scene.contact.clone(),
-        scene.experiment.clone(),
-        None,
-        0,
-        measures,
-    ))
-}
-
-/// The measurements that `trapping_probability` needs, at their registry defaults
-/// ([`crate::dsl::defaults::measure`]) when the file does not declare them.
-pub fn implied_measures(scene: &Scene) -> Vec<Measure> {
-    let mut measures = scene.measures.clone();
-    let trapping_probability = crate::measure::trapping_probability::ROW.name;
-    if measures.iter().any(|m| m.is(trapping_probability)) {
-        for needed in ["collisions", "horizontal_velocity", "trap_depth"] {
-            if !measures.iter().any(|m| m.keyword() == needed) {
-                measures.push(crate::dsl::defaults::measure(needed, &scene.scales));
-            }
-        }
-    }
-    // trapping_probability reads the other measurements' outputs, so it comes last.
-    measures.sort_by_key(|m| m.is(trapping_probability));
-    measures
-}
-
-/// What the engine records for the scene's measurements, the implied ones included (those
-/// `trapping_probability` reads: `collisions`, `horizontal_velocity`), so that a measurement
-/// asks only for itself.
-pub fn recording(scene: &Scene) -> Recording {
-    let mut implied = scene.clone();
-    implied.measures = implied_measures(scene);
-    Recording::of(&implied, &EngineSettings::default())
-}
-
-/// The percolation engine stage.
-pub fn percolation(scene: &Scene) -> StageInput {
-    StageInput::Percolation(Box::new(PercolationInput {
-        recording: recording(scene),
-        settings: EngineSettings::default(),
-        constants: EngineConstants::CURRENT,
-        scene: reduced(
-            scene,
-            scene.contact.clone(),
-            scene.experiment.clone(),
-            scene.bed.clone(),
-            scene.seed,
-            Vec::new(),
-        ),
-    }))
-}
-
-/// z0 of the scene in d_l: its `trap_depth { below }`, else [`crate::scene::DEFAULT_Z0_DL`].
-pub fn z0_dl(scene: &Scene) -> f64 {
-    scene.z0_dl()
-}
-
-/// A percolation measurement stage.
-pub fn measure(scene: &Scene, measure: Measure) -> StageInput {
-    let dt = scene.experiment.dt().unwrap_or(0.0);
-    // Exports are written on assembly: not part of the measurement's input.
-    let measure = measure.without_exports();
-    StageInput::Measure(MeasureInput {
-        measure,
-        d_l: scene.scales.d_l,
-        z0_dl: z0_dl(scene),
-        dt,
-    })
 }

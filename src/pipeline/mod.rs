@@ -4,6 +4,7 @@
 mod assemble;
 pub mod estimate;
 pub mod execute;
+mod experiments;
 pub mod export;
 pub mod fault;
 pub mod input;
@@ -13,15 +14,15 @@ mod provenance;
 pub mod publish;
 pub mod runner;
 pub mod stage;
-mod stages;
 pub mod store;
 
 pub use assemble::{ReportWriter, RunOutputs, publish_run};
+pub use experiments::plan_scene;
 pub use key::StageKey;
 pub use progress::Progress;
 pub use provenance::{Provenance, shell_quote};
 pub use runner::{Runner, StageError, StageRecord};
-pub use stage::{ADAPTIVE_REVISION, Plan, PlannedStage, StageKind, plan_scene};
+pub use stage::{ADAPTIVE_REVISION, Plan, PlannedStage, StageKind};
 pub use store::Store;
 
 use std::path::PathBuf;

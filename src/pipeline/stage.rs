@@ -7,7 +7,7 @@
 use std::collections::HashMap;
 
 use crate::engine::adaptive;
-use crate::scene::{Experiment, Integrator, Measure, Scene};
+use crate::scene::{Integrator, Measure};
 
 /// The adaptive scheme's revision ([`adaptive::REVISION`]), for the provenance lines of the
 /// layers above the pipeline.
@@ -17,7 +17,7 @@ pub const ADAPTIVE_REVISION: u32 = adaptive::REVISION;
 /// version, so two (version, revision) pairs never share a key version).
 pub const SCHEME_REVISION_STRIDE: u32 = 1000;
 
-use super::input::{self, StageInput};
+use super::input::StageInput;
 use super::key::StageKey;
 
 /// A kind of stage. Only the stages that a scene's measurements need are planned.
@@ -137,18 +137,9 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Plan every point of `scenes`.
-    pub fn of(scenes: &[Scene]) -> Plan {
-        let mut plan = Plan::default();
-        for scene in scenes {
-            plan.add_scene(scene);
-        }
-        plan
-    }
-
     /// Add a stage for `point`; an equal key already planned is reused (and serves `point`
     /// too). Returns its index.
-    fn add(
+    pub(super) fn add(
         &mut self,
         point: usize,
         kind: StageKind,
@@ -173,74 +164,4 @@ impl Plan {
         }
         index
     }
-
-    /// Append the stages of one scene, in dependency order.
-    pub fn add_scene(&mut self, scene: &Scene) {
-        let point = scene.point;
-        match &scene.experiment {
-            Experiment::Collision { speeds } => {
-                let mut solver = false;
-                for measure in &scene.measures {
-                    // The collision experiment's measurements, each its own stage.
-                    if measure.is(crate::measure::restitution::ROW.name) {
-                        let input = input::collision(scene, speeds.clone());
-                        self.add(point, StageKind::Restitution, input, vec![]);
-                        solver = true;
-                    } else if measure.is(crate::measure::critical_velocity::ROW.name) {
-                        let input = input::collision(scene, Vec::new());
-                        self.add(point, StageKind::CriticalVelocity, input, vec![]);
-                        solver = true;
-                    } else if measure.is(crate::measure::force_curve::ROW.name) {
-                        let input = input::force_curve(scene, measure);
-                        self.add(point, StageKind::ForceCurve, input, vec![]);
-                    }
-                }
-                if solver {
-                    let input = input::solver_accuracy(scene);
-                    self.add(point, StageKind::SolverAccuracy, input, vec![]);
-                }
-            }
-            Experiment::Pair { .. } => {
-                self.add(point, StageKind::Pair, input::pair(scene), vec![]);
-            }
-            Experiment::Percolation { .. } => {
-                let Some(bed_input) = input::bed(scene) else {
-                    return; // the checker requires a bed; nothing to plan without one
-                };
-                let bed = self.add(point, StageKind::Bed, bed_input, vec![]);
-                let run = self.add(
-                    point,
-                    StageKind::Percolation,
-                    input::percolation(scene),
-                    vec![bed],
-                );
-                let mut measured: Vec<usize> = Vec::new();
-                for measure in input::implied_measures(scene) {
-                    let inputs = if measure.is(crate::measure::trapping_probability::ROW.name) {
-                        let v_cr = self.add(
-                            point,
-                            StageKind::CriticalVelocity,
-                            input::collision(scene, Vec::new()),
-                            vec![],
-                        );
-                        let mut inputs = vec![run, v_cr];
-                        inputs.extend(measured.iter().copied());
-                        inputs
-                    } else {
-                        vec![bed, run]
-                    };
-                    let input = input::measure(scene, measure.clone());
-                    let kind = StageKind::PercolationMeasure(measure);
-                    measured.push(self.add(point, kind, input, inputs));
-                }
-            }
-        }
-    }
-}
-
-/// The stages of one scene, in dependency order.
-pub fn plan_scene(scene: &Scene) -> Vec<PlannedStage> {
-    let mut plan = Plan::default();
-    plan.add_scene(scene);
-    plan.stages
 }

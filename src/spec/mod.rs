@@ -5,7 +5,10 @@
 
 pub mod args;
 
-use crate::scene::{DampingSpec, NormalSpec, RollingSpec, TangentialSpec, TwistingSpec};
+use crate::scene::{
+    DampingSpec, Experiment, Integrator, NormalSpec, RollingSpec, Scene, TangentialSpec,
+    TwistingSpec,
+};
 use crate::units::*;
 use args::Args;
 
@@ -302,4 +305,46 @@ impl ModelRow {
     pub fn param(&self, name: &str) -> Option<&'static Key> {
         self.params.iter().find(|k| k.name == name)
     }
+}
+
+/// A block of the file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Block {
+    pub keyword: &'static str,
+    /// How many names follow the keyword (`material glass` 1, `contact a b` 2, `bed` 0).
+    pub names: usize,
+    pub keys: &'static [Key],
+    /// True for the experiment blocks, of which a file has exactly one.
+    pub experiment: bool,
+    pub doc: &'static str,
+}
+
+impl Block {
+    pub fn key(&self, name: &str) -> Option<&'static Key> {
+        self.keys.iter().find(|k| k.name == name)
+    }
+}
+
+/// An experiment's row: its block in the language, which of its keys name the particles,
+/// whether it runs in a bed, its constructor and its checks. The experiment's file
+/// (`src/experiment/<kind>.rs`) declares it and `crate::experiment::ROWS` lists it; the
+/// checker knows experiments only through these rows.
+#[derive(Clone, Copy, Debug)]
+pub struct ExperimentRow {
+    /// The block (`experiment: true`).
+    pub block: Block,
+    /// The key naming the fine particle.
+    pub fine: &'static str,
+    /// The key naming the large particle; `None`: the bed's particle (`bed { particle }`, or
+    /// the one particle that is not the fine).
+    pub large: Option<&'static str>,
+    /// Whether it needs a `bed` block (a scene with another experiment may not have one).
+    pub bed: bool,
+    /// The scene's experiment from the block's checked numbers (its `Kind::Particle` keys are
+    /// the scene's particles, not arguments) and the integrator the checker read (a row
+    /// without an `integrator` key receives the default and ignores it).
+    pub build: fn(&Args, Integrator) -> Experiment,
+    /// What is wrong with the experiment in its scene that its keys' ranges cannot say,
+    /// each at the key it names (the checker reports them before any work).
+    pub check: fn(&Scene) -> Vec<(&'static str, String)>,
 }

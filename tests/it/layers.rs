@@ -34,13 +34,24 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "bed", "engine", "physics", "scene", "spec", "tables", "units",
         ],
     ),
+    // An experiment's file declares its block (`spec`) and checks its scene (the pair's start
+    // is physics).
+    ("experiment", &["physics", "scene", "spec", "units"]),
     (
         // `let` names that would collide with output columns are read from the schema and
         // from the measurements' own summary lists. The checker knows no engine: the limits
         // it shares with it (stable time step, grid margin, the pair's start) are physics.
         "dsl",
         &[
-            "bed", "diag", "measure", "physics", "scene", "spec", "tables", "units",
+            "bed",
+            "diag",
+            "experiment",
+            "measure",
+            "physics",
+            "scene",
+            "spec",
+            "tables",
+            "units",
         ],
     ),
     // Progress and warning lines reach the terminal through its escaper (`diag`).

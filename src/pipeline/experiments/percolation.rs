@@ -1,17 +1,117 @@
-//! Compute functions of the bed, pair and percolation stages and of the percolation
-//! measurements: pure functions from a scene and their inputs' outputs to tables.
+//! The `percolation` experiment's run: the bed, the engine run, and one stage per declared
+//! (or implied) measurement over the engine's tables.
 
-use crate::engine::pair::TrajectoryRow;
+use crate::engine::percolation::{EngineConstants, EngineSettings};
+use crate::measure::recording::Recording;
 use crate::measure::{self, MeasureOutput, Scalar, f64s, scalar, table};
-use crate::scene::{BedSpec, Experiment, Scene};
+use crate::scene::{BedSpec, Experiment, Measure, Scene};
 use crate::tables::{Table, schema};
 
-use super::input::{BedInput, MeasureInput, PercolationInput};
-use super::progress::Progress;
+use crate::pipeline::input::{BedInput, MeasureInput, PercolationInput, StageInput, reduced};
+use crate::pipeline::progress::Progress;
+use crate::pipeline::stage::{Plan, StageKind};
 
 /// The engine's v_hor samples (stage-internal), which `trapping_probability` integrates.
 pub const RAW_SAMPLES: &str = schema::raw_horizontal_samples::TABLE;
 
+/// The stages of a percolation scene, in dependency order.
+pub fn plan(plan: &mut Plan, scene: &Scene) {
+    let point = scene.point;
+    let Some(bed_input) = bed_input(scene) else {
+        return; // the checker requires a bed; nothing to plan without one
+    };
+    let bed = plan.add(point, StageKind::Bed, bed_input, vec![]);
+    let run = plan.add(point, StageKind::Percolation, input(scene), vec![bed]);
+    let mut measured: Vec<usize> = Vec::new();
+    for measure in implied_measures(scene) {
+        let inputs = if measure.is(crate::measure::trapping_probability::ROW.name) {
+            let v_cr = plan.add(
+                point,
+                StageKind::CriticalVelocity,
+                super::collision::collision(scene, Vec::new()),
+                vec![],
+            );
+            let mut inputs = vec![run, v_cr];
+            inputs.extend(measured.iter().copied());
+            inputs
+        } else {
+            vec![bed, run]
+        };
+        let input = measure_input(scene, measure.clone());
+        let kind = StageKind::PercolationMeasure(measure);
+        measured.push(plan.add(point, kind, input, inputs));
+    }
+}
+
+/// The bed stage. `None` if the scene declares no bed.
+pub fn bed_input(scene: &Scene) -> Option<StageInput> {
+    Some(StageInput::Bed(BedInput {
+        spec: scene.bed.clone()?,
+        diameter: scene.large.diameter,
+        seed: scene.seed,
+    }))
+}
+
+/// The measurements that `trapping_probability` needs, at their registry defaults
+/// ([`crate::dsl::defaults::measure`]) when the file does not declare them.
+pub fn implied_measures(scene: &Scene) -> Vec<Measure> {
+    let mut measures = scene.measures.clone();
+    let trapping_probability = crate::measure::trapping_probability::ROW.name;
+    if measures.iter().any(|m| m.is(trapping_probability)) {
+        for needed in ["collisions", "horizontal_velocity", "trap_depth"] {
+            if !measures.iter().any(|m| m.keyword() == needed) {
+                measures.push(crate::dsl::defaults::measure(needed, &scene.scales));
+            }
+        }
+    }
+    // trapping_probability reads the other measurements' outputs, so it comes last.
+    measures.sort_by_key(|m| m.is(trapping_probability));
+    measures
+}
+
+/// What the engine records for the scene's measurements, the implied ones included (those
+/// `trapping_probability` reads: `collisions`, `horizontal_velocity`), so that a measurement
+/// asks only for itself.
+pub fn recording(scene: &Scene) -> Recording {
+    let mut implied = scene.clone();
+    implied.measures = implied_measures(scene);
+    Recording::of(&implied, &EngineSettings::default())
+}
+
+/// The percolation engine stage.
+pub fn input(scene: &Scene) -> StageInput {
+    StageInput::Percolation(Box::new(PercolationInput {
+        recording: recording(scene),
+        settings: EngineSettings::default(),
+        constants: EngineConstants::CURRENT,
+        scene: reduced(
+            scene,
+            scene.contact.clone(),
+            scene.experiment.clone(),
+            scene.bed.clone(),
+            scene.seed,
+            Vec::new(),
+        ),
+    }))
+}
+
+/// z0 of the scene in d_l: its `trap_depth { below }`, else [`crate::scene::DEFAULT_Z0_DL`].
+pub fn z0_dl(scene: &Scene) -> f64 {
+    scene.z0_dl()
+}
+
+/// A percolation measurement stage.
+pub fn measure_input(scene: &Scene, measure: Measure) -> StageInput {
+    let dt = scene.experiment.dt().unwrap_or(0.0);
+    // Exports are written on assembly: not part of the measurement's input.
+    let measure = measure.without_exports();
+    StageInput::Measure(MeasureInput {
+        measure,
+        d_l: scene.scales.d_l,
+        z0_dl: z0_dl(scene),
+        dt,
+    })
+}
 /// The static bed: generated (docs/physics.md §9) or loaded, with its acceptance numbers.
 pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
     let built = match &input.spec {
@@ -94,167 +194,6 @@ pub fn bed_from_output(scene: &Scene, output: &MeasureOutput) -> Result<crate::b
         diameters: f64s(t, b::DIAMETER_M)?.to_vec(),
         box_size,
     })
-}
-
-fn trajectory_table(rows: &[TrajectoryRow]) -> Table {
-    use schema::trajectory as c;
-    let col = |f: &dyn Fn(&TrajectoryRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
-    Table::new()
-        .f64(c::T_S, col(&|r| r.t_s))
-        .f64(c::X_M, col(&|r| r.position[0]))
-        .f64(c::Y_M, col(&|r| r.position[1]))
-        .f64(c::Z_M, col(&|r| r.position[2]))
-        .f64(c::VX, col(&|r| r.velocity[0]))
-        .f64(c::VY, col(&|r| r.velocity[1]))
-        .f64(c::VZ, col(&|r| r.velocity[2]))
-        .f64(c::WX, col(&|r| r.angular_velocity[0]))
-        .f64(c::WY, col(&|r| r.angular_velocity[1]))
-        .f64(c::WZ, col(&|r| r.angular_velocity[2]))
-        .f64(c::OVERLAP_M, col(&|r| r.overlap_m))
-        .bool(c::IN_CONTACT, rows.iter().map(|r| r.in_contact).collect())
-}
-
-/// The fall the paper states for its two-particle figure (docs/physics.md §10): 2 d_f.
-pub use crate::scene::PAPER_DROP_DF;
-
-/// The pair experiment at the scenario's geometry and, for comparison, at the paper's
-/// stated fall of 2 d_f (docs/physics.md §10: the two disagree, and the report says why).
-pub fn pair(scene: &Scene) -> Result<MeasureOutput, String> {
-    let Experiment::Pair { drop, offset, .. } = scene.experiment else {
-        return Err("not a pair scene".into());
-    };
-    let mut paper_scene = scene.clone();
-    if let Experiment::Pair {
-        drop: ref mut d, ..
-    } = paper_scene.experiment
-    {
-        *d = PAPER_DROP_DF * scene.scales.d_f;
-    }
-    let run = crate::engine::pair::run_pair(scene).map_err(|e| e.to_string())?;
-    let paper = crate::engine::pair::run_pair(&paper_scene).map_err(|e| {
-        format!("at the paper's fall of {PAPER_DROP_DF} d_f (run for comparison): {e}")
-    })?;
-    let g = scene.scales.g;
-    let reach = scene.large.radius() + scene.fine.radius();
-    // Free fall from rest: impact speed √(2 g drop); its normal part along the contact normal,
-    // whose polar angle has sin θ = offset/(R_l + R_f).
-    let impact = |d: f64| {
-        (
-            (2.0 * g * d).sqrt(),
-            (2.0 * g * d).sqrt() * (1.0 - (offset / reach).powi(2)).sqrt(),
-        )
-    };
-    // v_cr of the scene's law with the fine's own mass: the target is fixed, so the fine
-    // alone carries the momentum (docs/physics.md §14.2); the report compares v_n with it.
-    let v_cr_ms = crate::physics::collision::NormalCollision::fixed_sphere(scene)
-        .critical_velocity()
-        .v_cr;
-    use schema::pair_outcomes as o;
-    let rows = [
-        (o::SCENARIO, drop, &run),
-        (o::PAPER, PAPER_DROP_DF * scene.scales.d_f, &paper),
-    ];
-    let outcomes = Table::new()
-        .string(o::GEOMETRY, rows.iter().map(|r| r.0.to_string()).collect())
-        .f64(o::DROP_M, rows.iter().map(|r| r.1).collect())
-        .f64(
-            o::IMPACT_SPEED_MS,
-            rows.iter().map(|r| impact(r.1).0).collect(),
-        )
-        .f64(
-            o::IMPACT_NORMAL_MS,
-            rows.iter().map(|r| impact(r.1).1).collect(),
-        )
-        .f64(o::V_CR_MS, vec![v_cr_ms; rows.len()])
-        .string(
-            o::OUTCOME,
-            rows.iter()
-                .map(|r| r.2.outcome.as_str().to_string())
-                .collect(),
-        )
-        .f64(
-            o::CONTACT_TIME_S,
-            rows.iter().map(|r| r.2.contact_time_s).collect(),
-        )
-        .f64(
-            o::SLIDE_ANGLE_DEG,
-            rows.iter().map(|r| r.2.slide_angle_deg).collect(),
-        )
-        // Null where the fine does not come to rest (docs/outputs.md, "Tables": never a NaN).
-        .opt_f64(
-            o::REST_ANGLE_DEG,
-            rows.iter().map(|r| r.2.rest_angle_deg).collect(),
-        );
-    let mut output = MeasureOutput {
-        tables: vec![(o::TABLE.into(), outcomes)],
-        scalars: vec![],
-    };
-    if scene
-        .measures
-        .iter()
-        .any(|m| m.is(measure::trajectory::ROW.name))
-    {
-        output.tables.push((
-            schema::trajectory::TABLE.into(),
-            trajectory_table(&run.trajectory),
-        ));
-        output.tables.push((
-            schema::trajectory::PAPER_TABLE.into(),
-            trajectory_table(&paper.trajectory),
-        ));
-    }
-    if scene
-        .measures
-        .iter()
-        .any(|m| m.is(measure::outcome::ROW.name))
-    {
-        output.scalars = vec![
-            (
-                schema::summary::OUTCOME.into(),
-                Scalar::Text(run.outcome.as_str().to_string()),
-            ),
-            (
-                schema::summary::CONTACT_TIME_S.into(),
-                Scalar::Number(run.contact_time_s),
-            ),
-            (
-                schema::summary::SLIDE_ANGLE_DEG.into(),
-                Scalar::Number(run.slide_angle_deg),
-            ),
-            (
-                schema::summary::REST_ANGLE_DEG.into(),
-                Scalar::Number(run.rest_angle_deg.unwrap_or(f64::NAN)),
-            ),
-            (
-                schema::summary::SETTLED.into(),
-                Scalar::Text(run.settled.to_string()),
-            ),
-            (
-                schema::summary::OUTCOME_PAPER_DROP.into(),
-                Scalar::Text(paper.outcome.as_str().to_string()),
-            ),
-        ];
-    }
-    for (name, table) in &output.tables {
-        finite_cells(name, table)?;
-    }
-    Ok(output)
-}
-
-/// A pair table holds no NaN or ±∞: a value that does not exist is a null, and a non-finite
-/// one that slipped past the engine's guards stops the stage instead of reaching a file.
-fn finite_cells(name: &str, table: &Table) -> Result<(), String> {
-    for column in table.columns() {
-        if let crate::tables::ColumnData::F64(values) = &column.data
-            && let Some(row) = values.iter().position(|v| !v.is_finite())
-        {
-            return Err(format!(
-                "pair table `{name}`, column `{}`, row {row}: {} is not finite",
-                column.name, values[row]
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// The percolation engine run: the `fines` table, plus the raw records that the declared
