@@ -4,19 +4,15 @@
 
 use std::path::{Path, PathBuf};
 
+use super::pipeline_support::{self as support, numbers, read, run};
+
 use percolate::measure::impact_speed::{schema as is, v_cr_fixed};
 use percolate::measure::residence::median;
-use percolate::pipeline::{self, Progress, Store};
 use percolate::scene::Scenario;
-use percolate::tables::{Table, read_parquet, schema};
+use percolate::tables::schema;
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("impact_speed")
-        .join(tag);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::temp_dir("impact_speed", tag)
 }
 
 /// A small cohesive bed, the quickstart's law at Bond number `bo`.
@@ -42,24 +38,6 @@ measure impact_speed
     let path = dir.join("impact.scn");
     std::fs::write(&path, &source).unwrap();
     percolate::dsl::load_source(&path, &source, &[]).unwrap_or_else(|d| panic!("{}", d.render()))
-}
-
-fn run(dir: &Path, scenario: &Scenario) -> PathBuf {
-    let store = Store::new(dir.join("cache"));
-    let stages = pipeline::run_stages(scenario, &store, &Progress::silent())
-        .unwrap_or_else(|e| panic!("{e}"));
-    let out = dir.join("out");
-    percolate::report::write_outputs(scenario, &stages.outputs, &stages.records, &out)
-        .unwrap_or_else(|e| panic!("{e}"));
-    out
-}
-
-fn read(out: &Path, name: &str) -> Table {
-    read_parquet(&out.join(format!("{name}.parquet"))).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
-
-fn numbers(t: &Table, name: &str) -> Vec<f64> {
-    percolate::report::context::numbers(t, name).unwrap_or_else(|| panic!("column {name}"))
 }
 
 /// The collision events below z0 (the default −2 d_l): their normal speeds, v_g.

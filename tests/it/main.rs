@@ -3,6 +3,7 @@
 
 mod engine_support;
 mod physics_support;
+mod pipeline_support;
 
 mod accuracy;
 mod adaptive_speed;

@@ -5,46 +5,24 @@
 
 use std::path::{Path, PathBuf};
 
+use super::pipeline_support::{self as support, numbers as f64s, read, run};
+
 use percolate::measure::ObservedRequests;
 use percolate::measure::recording::Recording;
 use percolate::measure::residence::{self, schema as rt};
-use percolate::pipeline::{self, Progress, StageKind, Store};
+use percolate::pipeline::{self, StageKind};
 use percolate::report::plot::series_colour;
 use percolate::scene::Scenario;
-use percolate::tables::{Table, read_parquet, schema};
+use percolate::tables::{Table, schema};
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("worked_measurement")
-        .join(tag);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    support::temp_dir("worked_measurement", tag)
 }
 
 fn load(dir: &Path, source: &str) -> Scenario {
     let path = dir.join("residence.scn");
     std::fs::write(&path, source).unwrap();
     percolate::dsl::load_source(&path, source, &[]).unwrap_or_else(|d| panic!("{}", d.render()))
-}
-
-/// Runs `scenario` through the stages and the report into `dir/out`.
-fn run(dir: &Path, scenario: &Scenario) -> PathBuf {
-    let store = Store::new(dir.join("cache"));
-    let stages = pipeline::run_stages(scenario, &store, &Progress::silent())
-        .unwrap_or_else(|e| panic!("{e}"));
-    let out = dir.join("out");
-    percolate::report::write_outputs(scenario, &stages.outputs, &stages.records, &out)
-        .unwrap_or_else(|e| panic!("{e}"));
-    out
-}
-
-fn read(out: &Path, name: &str) -> Table {
-    read_parquet(&out.join(format!("{name}.parquet"))).unwrap_or_else(|e| panic!("{name}: {e}"))
-}
-
-fn f64s(t: &Table, name: &str) -> Vec<f64> {
-    percolate::report::context::numbers(t, name).unwrap_or_else(|| panic!("column {name}"))
 }
 
 fn texts(t: &Table, name: &str) -> Vec<String> {
