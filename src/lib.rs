@@ -26,7 +26,9 @@
 //! Around the stages, [`pipeline`] plans them ([`pipeline::plan`]), computes their blake3
 //! keys and runs them through the content-addressed cache ([`pipeline::run_stages`]).
 //! [`bench`] measures speed against error on paired settings ([`bench::run`], `percolate
-//! bench`). [`cli`] is the command line on top ([`cli::main`]).
+//! bench`). [`export`] writes input decks for stock LAMMPS from a checked scene
+//! ([`export::lammps::decks`], `percolate export lammps`). [`cli`] is the command line on top
+//! ([`cli::main`]).
 //!
 //! Who imports whom (top-level modules; checked by `tests/it/layers.rs`, which also keeps
 //! every folder's child modules free of cycles):
@@ -40,7 +42,8 @@
 //! - [`report`] → physics, pipeline, scene, tables
 //! - [`paper`] → pipeline, report, scene, tables
 //! - [`bench`] → bed, dsl, engine, measure, physics, report, scene, tables
-//! - [`cli`] → bench, dsl, paper, pipeline, report, scene, tables
+//! - [`export`] → diag, dsl, engine, physics, scene
+//! - [`cli`] → bench, diag, dsl, export, paper, pipeline, report, scene, tables
 
 pub mod bed;
 pub mod bench;
@@ -48,6 +51,7 @@ pub mod cli;
 pub mod diag;
 pub mod dsl;
 pub mod engine;
+pub mod export;
 pub mod measure;
 pub mod paper;
 pub mod physics;

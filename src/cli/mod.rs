@@ -11,6 +11,7 @@ macro_rules! say {
 }
 
 mod diff;
+mod export_lammps;
 pub mod slurm;
 
 use clap::{Args, Parser, Subcommand};
@@ -119,10 +120,29 @@ enum Command {
         #[arg(long, requires = "slurm")]
         out: Option<PathBuf>,
     },
+    /// Write input decks for other codes: `export lammps FILE` (stock LAMMPS, docs/lammps.md).
+    Export {
+        #[command(subcommand)]
+        what: ExportCommand,
+    },
     /// Look into the cache: `cache ls` (entries, sizes, last use), `cache gc` (trim it).
     Cache {
         #[command(subcommand)]
         action: cache::CacheCommand,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum ExportCommand {
+    /// A stock-LAMMPS input deck per sweep point of a `pair` scene (`pN.lammps`, `pN.json`).
+    Lammps {
+        /// The scenario file (.scn).
+        file: PathBuf,
+        #[command(flatten)]
+        common: Common,
+        /// Output folder (default: lammps/<name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -276,6 +296,9 @@ pub fn main() -> i32 {
             }
         }
         Command::Cache { action } => cache::main(action),
+        Command::Export {
+            what: ExportCommand::Lammps { file, common, out },
+        } => export_lammps::run(&file, &common, out.as_deref()),
         Command::List => {
             print!("{}", dsl::registry::describe());
             0

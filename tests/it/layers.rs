@@ -73,10 +73,14 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "bed", "dsl", "engine", "measure", "physics", "pipeline", "report", "scene", "tables",
         ],
     ),
+    // Input decks for other codes are written from the checked scene: the contact constants
+    // and the pair's start (`physics`), the pair outcome's thresholds (`engine`), and the
+    // source spans of a refused scene (`dsl`'s parser, rendered by `diag`).
+    ("export", &["diag", "dsl", "engine", "physics", "scene"]),
     (
         "cli",
         &[
-            "bench", "diag", "dsl", "paper", "pipeline", "report", "scene", "tables",
+            "bench", "diag", "dsl", "export", "paper", "pipeline", "report", "scene", "tables",
         ],
     ),
 ];
