@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Cross-check against stock LAMMPS (docs/lammps.md): export the LAMMPS variant of the
+# two-particle scenario (tests/lammps/two-particle.scn: scenarios/two-particle.scn with
+# constant rolling coefficients, LAMMPS's twisting spring and `integrator = standard`), run each
+# point's deck in LAMMPS, run the same scenario with percolate, and compare outcome, contact
+# time, angles, final position and separation velocity (.ci/lammps-check.py; its tolerances are
+# justified there). Installs LAMMPS from PyPI into a virtual environment; needs the release
+# binary (`cargo build --release`). Fails when any point disagrees.
+#   usage: .ci/lammps-check.sh [WORK_DIR]   (default: a temporary folder, removed at the end)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root="$PWD"
+percolate="${CARGO_TARGET_DIR:-$root/target}/release/percolate"
+scenario="${LAMMPS_CHECK_SCENARIO:-tests/lammps/two-particle.scn}"
+if [ $# -ge 1 ]; then
+    work="$1"; mkdir -p "$work"
+else
+    work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
+fi
+start=$SECONDS
+
+python3 -m venv "$work/lammps-venv"
+"$work/lammps-venv/bin/pip" install --quiet --disable-pip-version-check \
+    "lammps[mpi]==2025.7.22.4.0" mpich pyarrow
+python="$work/lammps-venv/bin/python"
+# The lmp executable ships inside the lammps package; its MPI library is in the venv's lib/.
+lmp="$("$python" -c 'import lammps, os; print(os.path.join(os.path.dirname(lammps.__file__), "lmp"))')"
+export LD_LIBRARY_PATH="$work/lammps-venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+echo "LAMMPS installed in $((SECONDS - start)) s: $lmp"
+
+"$percolate" export lammps "$scenario" --out "$work/decks" --quiet
+for deck in "$work"/decks/p*.lammps; do
+    p="$(basename "$deck" .lammps)"
+    (cd "$work/decks" && "$lmp" -in "$p.lammps" -log "$p.log" -screen none) || {
+        echo "LAMMPS failed on $deck; its log:" >&2
+        tail -20 "$work/decks/$p.log" >&2
+        exit 1
+    }
+done
+"$percolate" run "$scenario" --out "$work/run" --cache "$work/cache" --quiet
+"$python" .ci/lammps-check.py "$work/decks" "$work/run"
+echo "LAMMPS cross-check took $((SECONDS - start)) s"
