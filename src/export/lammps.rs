@@ -424,10 +424,11 @@ fn pair_deck(scenario: &Scenario, scene: &Scene, coeffs: &PairCoeffs) -> Deck {
             );
         }
         None => {
-            let _ = writeln!(w, "pair_style      granular");
+            // `hybrid` with one style, so that the pairs that never meet can be `none`.
+            let _ = writeln!(w, "pair_style      hybrid granular");
             let _ = writeln!(w, "pair_coeff      1 1 none");
             let _ = writeln!(w, "pair_coeff      2 2 none");
-            let _ = writeln!(w, "pair_coeff      1 2 {}", coeffs.granular);
+            let _ = writeln!(w, "pair_coeff      1 2 granular {}", coeffs.granular);
         }
     }
     let _ = writeln!(

@@ -28,6 +28,7 @@ mod hard_cases;
 mod impact_speed;
 mod input_boundary;
 mod input_limits;
+mod lammps_export;
 mod layers;
 mod near_threshold;
 mod output_boundary;

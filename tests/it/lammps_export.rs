@@ -1,0 +1,456 @@
+//! `percolate export lammps`: the deck's text for a pair scene, every coefficient checked
+//! against a value computed here from the scenario's inputs (docs/physics.md §1–§6, §14;
+//! docs/lammps.md), and the refusals of what stock LAMMPS cannot run. LAMMPS itself is not
+//! needed (the runs against it are `.ci/lammps-check.sh`).
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn percolate(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_percolate"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("binary runs")
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("percolate-lammps-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The words of the deck line that starts with `head` (one such line expected).
+fn line<'a>(deck: &'a str, head: &str) -> Vec<&'a str> {
+    let lines: Vec<&str> = deck.lines().filter(|l| l.starts_with(head)).collect();
+    assert_eq!(lines.len(), 1, "one line `{head}` in\n{deck}");
+    lines[0].split_whitespace().collect()
+}
+
+/// The number after `key` in `words`.
+fn after(words: &[&str], key: &str, nth: usize) -> f64 {
+    let at = words
+        .iter()
+        .position(|w| *w == key)
+        .unwrap_or_else(|| panic!("{key} in {words:?}"));
+    words[at + nth]
+        .parse()
+        .unwrap_or_else(|_| panic!("number after {key} in {words:?}"))
+}
+
+/// Relative agreement: the deck and this test compute the same formula in another order.
+#[track_caller]
+fn close(deck: f64, expected: f64, what: &str) {
+    let rel = ((deck - expected) / expected).abs();
+    assert!(
+        rel < 1e-12,
+        "{what}: deck {deck}, expected {expected} (rel {rel:.1e})"
+    );
+}
+
+/// `2 ∫₀¹ dx/√(1 − x^{5/2})`, by Simpson's rule after x = 1 − u² (smooth integrand), for the
+/// Hertz contact time `t_c = 2 (δ_max/v0) ∫…` (docs/physics.md §8).
+fn hertz_time_integral() -> f64 {
+    let f = |u: f64| {
+        if u == 0.0 {
+            // 2u/√(1 − (1 − u²)^{5/2}) → 2/√(5/2) as u → 0.
+            2.0 / 2.5f64.sqrt()
+        } else {
+            2.0 * u / (1.0 - (1.0 - u * u).powf(2.5)).sqrt()
+        }
+    };
+    let n = 20_000;
+    let h = 1.0 / n as f64;
+    let mut s = f(0.0) + f(1.0);
+    for i in 1..n {
+        s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
+    }
+    2.0 * s * h / 3.0
+}
+
+#[test]
+fn pair_deck_carries_every_parameter_of_the_scene() {
+    let out_dir = temp_dir("pair");
+    let out = percolate(&[
+        "export",
+        "lammps",
+        "tests/lammps/two-particle.scn",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for p in 0..4 {
+        assert!(out_dir.join(format!("p{p}.lammps")).is_file());
+        assert!(out_dir.join(format!("p{p}.json")).is_file());
+    }
+
+    // Sweep point 2 of tests/lammps/two-particle.scn: (Bo, e_n, mu) = (8, 0.2, 0.02).
+    let (bo, e_n, mu): (f64, f64, f64) = (8.0, 0.2, 0.02);
+    let (d_l, rho, young, poisson, g): (f64, f64, f64, f64, f64) = (4e-3, 2500.0, 1e7, 0.17, 9.8);
+    let d_f = d_l / 7.0;
+    let (r_l, r_f) = (d_l / 2.0, d_f / 2.0);
+    let reach = r_l + r_f;
+    let r_eff = r_l * r_f / reach;
+    let m_f = rho * PI / 6.0 * d_f.powi(3);
+    let e_eff = young / (2.0 * (1.0 - poisson * poisson));
+    let k_hertz = 4.0 / 3.0 * e_eff * r_eff.sqrt();
+    // §2.3: σ = Bo m_f g/(4π r_eff).
+    let sigma = bo * m_f * g / (4.0 * PI * r_eff);
+    // §3.1 with m = m_f (§14.2), then the dpd/ext/tstat form γ (δ/r_c)^{1/4} = C δ^{1/4}.
+    let ln_e = f64::ln(e_n);
+    let c = 2.0 * (5.0f64 / 6.0).sqrt() * (-ln_e) / (PI * PI + ln_e * ln_e).sqrt()
+        * (2.0 * e_eff * r_eff.sqrt() * m_f).sqrt();
+    let gamma = c * reach.powf(0.25);
+    // §14.1: t_c of a head-on impact at v_g; dt = 0.1 t_c; until = 40 t_g.
+    let v_g = (g * d_l).sqrt();
+    let delta_max = (5.0 * m_f * v_g * v_g / (4.0 * k_hertz)).powf(0.4);
+    let t_c = hertz_time_integral() * delta_max / v_g;
+    let dt = 0.1 * t_c;
+    let steps = (40.0 * (d_l / g).sqrt() / dt).ceil();
+    // §10: released `drop` above the first contact point, `offset` off the axis.
+    let (offset, drop) = (0.5 * d_l, 0.25 * d_f);
+    let z0 = (reach * reach - offset * offset).sqrt() + drop;
+
+    let deck = std::fs::read_to_string(out_dir.join("p2.lammps")).unwrap();
+    assert_eq!(line(&deck, "units")[1], "si");
+    assert_eq!(line(&deck, "atom_style")[1], "sphere");
+    let target = line(&deck, "create_atoms    2");
+    assert_eq!(&target[3..6], ["0", "0", "0"], "{target:?}");
+    let fine = line(&deck, "create_atoms    1");
+    close(fine[3].parse().unwrap(), offset, "fine x");
+    assert_eq!(fine[4].parse::<f64>().unwrap(), 0.0);
+    close(fine[5].parse().unwrap(), z0, "fine z");
+    close(
+        after(
+            &line(&deck, "set             type 1 diameter"),
+            "diameter",
+            1,
+        ),
+        d_f,
+        "d_f",
+    );
+    close(
+        after(
+            &line(&deck, "set             type 2 diameter"),
+            "diameter",
+            1,
+        ),
+        d_l,
+        "d_l",
+    );
+    close(
+        after(&line(&deck, "set             type 1 density"), "density", 1),
+        rho,
+        "ρ_f",
+    );
+    close(
+        after(&line(&deck, "set             type 2 density"), "density", 1),
+        rho,
+        "ρ_l",
+    );
+
+    let style = line(&deck, "pair_style");
+    assert_eq!(
+        &style[1..5],
+        ["hybrid/overlay", "granular", "dpd/ext/tstat", "0"],
+        "{style:?}"
+    );
+    assert_eq!(style[5], "0", "zero temperature: no random force");
+    close(style[6].parse().unwrap(), reach, "dpd cutoff");
+    let granular = line(&deck, "pair_coeff      1 2 granular");
+    close(after(&granular, "dmt", 1), young, "E");
+    assert_eq!(
+        after(&granular, "dmt", 2),
+        0.0,
+        "no granular normal damping"
+    );
+    close(after(&granular, "dmt", 3), poisson, "ν");
+    close(after(&granular, "dmt", 4), sigma, "σ");
+    assert_eq!(
+        granular[granular.iter().position(|w| *w == "damping").unwrap() + 1],
+        "velocity"
+    );
+    assert_eq!(
+        granular[granular.iter().position(|w| *w == "mindlin").unwrap() + 1],
+        "NULL"
+    );
+    assert_eq!(after(&granular, "mindlin", 2), 0.0, "x_γt");
+    close(after(&granular, "mindlin", 3), mu, "μ");
+    close(after(&granular, "sds", 1), 100.0, "k_r");
+    close(after(&granular, "sds", 2), 3.5722e-3, "γ_r");
+    close(after(&granular, "sds", 3), 0.5, "μ_r");
+    assert!(
+        granular.ends_with(&["twisting", "marshall"]),
+        "{granular:?}"
+    );
+    let dashpot = line(&deck, "pair_coeff      1 2 dpd/ext/tstat");
+    close(dashpot[4].parse().unwrap(), gamma, "γ of the dashpot");
+    assert_eq!(
+        dashpot[5].parse::<f64>().unwrap(),
+        0.0,
+        "no perpendicular drag"
+    );
+    assert_eq!(
+        dashpot[6].parse::<f64>().unwrap(),
+        0.125,
+        "w^{{2s}} = (δ/r_c)^{{1/4}}"
+    );
+    assert_eq!(dashpot[7].parse::<f64>().unwrap(), 0.0);
+    close(dashpot[8].parse().unwrap(), reach, "dashpot cutoff");
+    assert_eq!(line(&deck, "pair_coeff      1 1")[3], "none");
+    assert_eq!(line(&deck, "pair_coeff      2 2")[3], "none");
+
+    assert_eq!(
+        line(&deck, "fix             freeze")[2..4],
+        ["target", "freeze"]
+    );
+    let gravity = line(&deck, "fix             gravity");
+    close(gravity[4].parse().unwrap(), g, "g");
+    assert_eq!(&gravity[5..9], ["vector", "0", "0", "-1"]);
+    assert_eq!(
+        line(&deck, "fix             integrate")[2..4],
+        ["fine", "nve/sphere"]
+    );
+    let timestep: f64 = line(&deck, "timestep")[1].parse().unwrap();
+    // The integral by Simpson's rule is good to ~1e-10; the deck takes t_c from the scene.
+    assert!(
+        ((timestep - dt) / dt).abs() < 1e-8,
+        "dt {timestep} against {dt}"
+    );
+    let run: f64 = line(&deck, "run")[1].parse().unwrap();
+    assert!((run - steps).abs() <= 1.0, "run {run} against {steps}");
+    assert!(deck.contains("file p2-trajectory.txt"), "{deck}");
+
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("p2.json")).unwrap()).unwrap();
+    close(meta["reach_m"].as_f64().unwrap(), reach, "reach");
+    close(
+        meta["separation_m"].as_f64().unwrap(),
+        reach,
+        "DMT separation",
+    );
+    assert_eq!(meta["dt_s"].as_f64().unwrap(), timestep);
+    assert_eq!(meta["swept"]["mu"], "0.02");
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+/// A small pair scene with `contact` lines as given.
+fn scene(dir: &Path, name: &str, contact: &str, integrator: &str) -> PathBuf {
+    let path = dir.join(format!("{name}.scn"));
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"{name}\"\n\
+             material glass {{ density = 2500 kg/m^3  young = 1e7 Pa  poisson = 0.17 }}\n\
+             material steel {{ density = 7800 kg/m^3  young = 2e8 Pa  poisson = 0.3 }}\n\
+             particle large {{ material = steel  diameter = 4 mm }}\n\
+             particle fine  {{ material = glass  diameter = d_l / 7 }}\n\
+             contact fine large {{\n{contact}\n}}\n\
+             pair {{ target = large  projectile = fine  drop = 0.25 d_f  offset = 0.5 d_l  until = 2 t_g  dt = 0.1 t_c {integrator} }}\n\
+             measure outcome\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn hertz_uses_lammps_own_restitution_damping_and_mixes_unequal_materials() {
+    let dir = temp_dir("hertz");
+    let file = scene(
+        &dir,
+        "hertz",
+        "  normal = hertz\n  damping = restitution(0.6)",
+        "integrator = standard",
+    );
+    let out_dir = dir.join("out");
+    let out = percolate(&[
+        "export",
+        "lammps",
+        file.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        !text(&out.stderr).contains("warning"),
+        "{}",
+        text(&out.stderr)
+    );
+    let deck = std::fs::read_to_string(out_dir.join("p0.lammps")).unwrap();
+    assert_eq!(line(&deck, "pair_style")[1..], ["hybrid", "granular"]);
+    let granular = line(&deck, "pair_coeff      1 2");
+    // One (E, ν) that LAMMPS mixes, as for two spheres of it, into the pair's E_eff and G_eff.
+    let (e, nu) = (
+        after(&granular, "hertz/material", 1),
+        after(&granular, "hertz/material", 3),
+    );
+    let e_eff = 1.0 / ((1.0 - 0.17f64.powi(2)) / 1e7 + (1.0 - 0.3f64.powi(2)) / 2e8);
+    let g_eff = 1.0 / (2.0 * (2.0 - 0.17) * 1.17 / 1e7 + 2.0 * (2.0 - 0.3) * 1.3 / 2e8);
+    close(e / (2.0 * (1.0 - nu * nu)), e_eff, "mixed E_eff");
+    close(e / (4.0 * (2.0 - nu) * (1.0 + nu)), g_eff, "mixed G_eff");
+    assert_eq!(after(&granular, "hertz/material", 2), 0.6, "e_n");
+    assert_eq!(
+        granular[granular.iter().position(|w| *w == "damping").unwrap() + 1],
+        "coeff_restitution"
+    );
+    // Frictionless: LAMMPS needs a tangential model; this one has no force.
+    assert!(
+        granular.ends_with(&["tangential", "linear_nohistory", "0", "0"]),
+        "{granular:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn another_integrator_is_exported_with_a_warning() {
+    let dir = temp_dir("warn");
+    let file = scene(
+        &dir,
+        "adaptive",
+        "  normal = dmt(bond = 4)\n  damping = restitution(0.8)",
+        "",
+    );
+    let out = percolate(&[
+        "export",
+        "lammps",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("warning: the deck integrates with LAMMPS's velocity Verlet")
+            && stderr.contains("this scene uses `adaptive`"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn what_stock_lammps_cannot_run_is_refused_with_place_and_a_valid_form() {
+    let dir = temp_dir("refuse");
+    let out_dir = dir.join("out");
+    let out = percolate(&[
+        "export",
+        "lammps",
+        "scenarios/two-particle.scn",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("scenarios/two-particle.scn:19:3: error: stock LAMMPS `rolling sds` takes a constant stiffness and damping")
+            && stderr.contains("help: valid for LAMMPS: `rolling = sds(friction = 0.5, stiffness = 100 N/m, damping = 3.5722e-3 N*s/m)`"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("scenarios/two-particle.scn:20:3: error: stock LAMMPS `twisting marshall` has the spring 0.5·8G_eff·a²")
+            && stderr.contains("help: valid for LAMMPS: `twisting = marshall(lammps_stiffness = true)`"),
+        "{stderr}"
+    );
+    assert!(!out_dir.exists(), "nothing written for a refused scene");
+
+    let out = percolate(&[
+        "export",
+        "lammps",
+        "scenarios/quickstart.scn",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("scenarios/quickstart.scn:33:1: error: `percolate export lammps` writes decks for `pair` scenes only")
+            && stderr.contains("help: valid: a `pair {"),
+        "{stderr}"
+    );
+    let out = percolate(&[
+        "export",
+        "lammps",
+        "scenarios/critical-velocity.scn",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr)
+            .contains("error: a `collision` experiment is the 1-D normal-collision equation"),
+        "{}",
+        text(&out.stderr)
+    );
+
+    let file = scene(
+        &dir,
+        "constant",
+        "  normal = jkr(bond = 4)\n  damping = restitution(0.8)\n  tangential = mindlin(friction = 0.1, damping = 1)\n  rolling = constant(friction = 0.5)",
+        "integrator = standard",
+    );
+    let out = percolate(&[
+        "export",
+        "lammps",
+        file.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains(
+            "constant.scn:9:3: error: stock LAMMPS cannot give a tangential dashpot (damping = 1)"
+        ),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(
+            "constant.scn:10:3: error: stock LAMMPS has no constant-torque rolling model"
+        ),
+        "{stderr}"
+    );
+    assert!(!out_dir.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_folder_percolate_did_not_write_is_left_alone() {
+    let dir = temp_dir("folder");
+    let out_dir = dir.join("out");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::fs::write(out_dir.join("notes.txt"), "mine").unwrap();
+    let args = [
+        "export",
+        "lammps",
+        "tests/lammps/two-particle.scn",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ];
+    let out = percolate(&args);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("is a folder that percolate did not write"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // Its own earlier export is replaced as a whole.
+    std::fs::remove_dir_all(&out_dir).unwrap();
+    assert!(percolate(&args).status.success());
+    assert!(percolate(&args).status.success());
+    assert!(out_dir.join("p3.lammps").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
