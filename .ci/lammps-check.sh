@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
-# Cross-check against stock LAMMPS (docs/lammps.md): export the LAMMPS variant of the
-# two-particle scenario (tests/lammps/two-particle.scn: scenarios/two-particle.scn with
-# constant rolling coefficients, LAMMPS's twisting spring and `integrator = standard`), run each
-# point's deck in LAMMPS, run the same scenario with percolate, and compare outcome, contact
-# time, angles, final position and separation velocity (.ci/lammps-check.py; its tolerances are
-# justified there). Installs LAMMPS from PyPI into a virtual environment; needs the release
-# binary (`cargo build --release`). Fails when any point disagrees.
+# Cross-check against stock LAMMPS (docs/lammps.md): export the LAMMPS variants of the
+# two-particle scenario (tests/lammps/two-particle.scn is scenarios/two-particle.scn with
+# constant rolling coefficients, LAMMPS's twisting spring and `integrator = standard`;
+# two-particle-jkr.scn and two-particle-hertz.scn are the same with the JKR and Hertz laws),
+# run each point's deck in LAMMPS, run the same scenario with percolate, and compare outcome,
+# contact time, angles, final position and separation velocity (.ci/lammps-check.py; its
+# tolerances are justified there). Installs LAMMPS from PyPI into a virtual environment; needs
+# the release binary (`cargo build --release`). Fails when any point disagrees.
 #   usage: .ci/lammps-check.sh [WORK_DIR]   (default: a temporary folder, removed at the end)
+#   LAMMPS_CHECK_SCENARIOS="a.scn b.scn" checks other pair scenarios instead.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$PWD"
 percolate="${CARGO_TARGET_DIR:-$root/target}/release/percolate"
-scenario="${LAMMPS_CHECK_SCENARIO:-tests/lammps/two-particle.scn}"
+scenarios="${LAMMPS_CHECK_SCENARIOS:-tests/lammps/two-particle.scn tests/lammps/two-particle-jkr.scn tests/lammps/two-particle-hertz.scn}"
 if [ $# -ge 1 ]; then
     work="$1"; mkdir -p "$work"
 else
@@ -28,15 +30,20 @@ lmp="$("$python" -c 'import lammps, os; print(os.path.join(os.path.dirname(lammp
 export LD_LIBRARY_PATH="$work/lammps-venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 echo "LAMMPS installed in $((SECONDS - start)) s: $lmp"
 
-"$percolate" export lammps "$scenario" --out "$work/decks" --quiet
-for deck in "$work"/decks/p*.lammps; do
-    p="$(basename "$deck" .lammps)"
-    (cd "$work/decks" && "$lmp" -in "$p.lammps" -log "$p.log" -screen none) || {
-        echo "LAMMPS failed on $deck; its log:" >&2
-        tail -20 "$work/decks/$p.log" >&2
-        exit 1
-    }
+for scenario in $scenarios; do
+    name="$(basename "$scenario" .scn)"
+    echo "== $scenario"
+    decks="$work/$name/decks"
+    "$percolate" export lammps "$scenario" --out "$decks" --quiet
+    for deck in "$decks"/p*.lammps; do
+        p="$(basename "$deck" .lammps)"
+        (cd "$decks" && "$lmp" -in "$p.lammps" -log "$p.log" -screen none) || {
+            echo "LAMMPS failed on $deck; its log:" >&2
+            tail -20 "$decks/$p.log" >&2
+            exit 1
+        }
+    done
+    "$percolate" run "$scenario" --out "$work/$name/run" --cache "$work/cache" --quiet
+    "$python" .ci/lammps-check.py "$decks" "$work/$name/run"
 done
-"$percolate" run "$scenario" --out "$work/run" --cache "$work/cache" --quiet
-"$python" .ci/lammps-check.py "$work/decks" "$work/run"
 echo "LAMMPS cross-check took $((SECONDS - start)) s"
