@@ -29,13 +29,15 @@
 //! `src/pipeline/experiments/`, [`pipeline::plan`]), computes their blake3 keys and runs
 //! them through the content-addressed cache ([`pipeline::run_stages`]). [`bench`] measures
 //! speed against error on paired settings ([`bench::run`], `percolate bench`). [`paper`] is
-//! the study's report. [`cli`] is the command line on top ([`cli::main`]).
+//! the study's report. [`export`] writes input decks for stock LAMMPS from a checked scene
+//! ([`export::lammps::decks`], `percolate export lammps`). [`cli`] is the command line on top
+//! ([`cli::main`]).
 //!
 //! Who imports whom at the top level is the table in `tests/it/layers.rs`, which the suite
 //! checks (no cycle, no import it does not list), with every folder's child modules free of
 //! cycles. From the leaves up: [`bed`], [`diag`], [`tables`], [`units`], [`scene`];
 //! [`spec`]; [`physics`]; [`engine`]; [`measure`]; [`experiment`]; [`dsl`]; [`pipeline`];
-//! [`report`]; [`paper`], [`bench`]; [`cli`].
+//! [`report`]; [`paper`], [`bench`], [`export`]; [`cli`].
 
 pub mod bed;
 pub mod bench;
@@ -44,6 +46,7 @@ pub mod diag;
 pub mod dsl;
 pub mod engine;
 pub mod experiment;
+pub mod export;
 pub mod measure;
 pub mod paper;
 pub mod physics;
