@@ -33,7 +33,9 @@ use glam::{DMat3, DVec3};
 
 /// Revision of the scheme's trajectories, hashed into the keys of the pair and percolation
 /// stages that use it (`pipeline::stage`): bump it whenever a change moves any adaptive
-/// trajectory. 5: a sticking threshold below 1e-4 v_g is calibrated as cohesionless
+/// trajectory. 6: the rolling dashpot implicit in the end spin (the torque's
+/// `−γ_r r_eff² P⊥ ω`), and the impact steps of a law with history springs also measured on
+/// oblique pilots ([`super::calibrate`]); 5: a sticking threshold below 1e-4 v_g is calibrated as cohesionless
 /// (`calibrate`); 4: the impact's fixed-step phase runs to the contact's end or to the
 /// fine's capture (at most [`IMPACT_SPAN`]) instead of a fixed 1.5 τ; 3: one Newton iteration of the symmetric drift instead of two, and the
 /// dashpot impulse as a difference of cached potentials G(δ₁) − G(δ₀) (the same scheme to
@@ -41,7 +43,7 @@ use glam::{DMat3, DVec3};
 /// step measured per law and impact speed ([`super::calibrate`]), ungraded for damped laws;
 /// 1: the impact step graded near contact ends ([`graded_step`]); 0 (implicit): the scheme
 /// before it.
-pub const REVISION: u32 = 5;
+pub const REVISION: u32 = 6;
 
 /// Candidate spheres kept from one neighbour query (a fine among spheres 7× its size sees a
 /// handful; more is reported as overflow).
@@ -117,14 +119,17 @@ struct Evaluation {
     conservative: DVec3,
     /// `Σ n (G(δ₁) − G(δ₀))` over the contacts from the previous state (zero without).
     impulse: DVec3,
-    /// Contacts written to the caller's (η_n, n) scratch, to rebuild the dashpot at the end
-    /// velocity.
+    /// Contacts written to the caller's (η_n, b_r, n) scratch, to rebuild the dashpots at
+    /// the end velocities.
     len: usize,
+    /// Some contact's rolling dashpot acts (below its cap).
+    rolling_damped: bool,
 }
 
-/// (η_n, n) per active contact of the last evaluation; one buffer per [`advance`], so an
-/// evaluation does not clear 12 slots it does not use (profile: 3 % of the instructions).
-type Dashpots = [(f64, DVec3); MAX_CONTACTS];
+/// (η_n, b_r, n) per active contact of the last evaluation (normal dashpot, rolling dashpot
+/// `b_r = γ_r r_eff²` of the torque); one buffer per [`advance`], so an evaluation does not
+/// clear 12 slots it does not use (profile: 3 % of the instructions).
+type Dashpots = [(f64, f64, DVec3); MAX_CONTACTS];
 
 /// Per active contact (in slot order), at the state's position: the centre distance r and
 /// the dashpot potential G(δ) ([`ContactLaw::damping_potential`]). Written by every force
@@ -163,6 +168,7 @@ fn evaluate<L: ContactLaw>(
         conservative: p.fine_mass * p.gravity,
         impulse: DVec3::ZERO,
         len: 0,
+        rolling_damped: false,
     };
     for k in 0..contacts.len() {
         let Some(centre) = cands.centre(contacts.ids()[k]) else {
@@ -197,7 +203,8 @@ fn evaluate<L: ContactLaw>(
         if let Some(g0) = from {
             e.impulse += (potential - g0[k].1) * n;
         }
-        dashpots[e.len] = (eta, n);
+        dashpots[e.len] = (eta, out.rolling_damping, n);
+        e.rolling_damped |= out.rolling_damping > 0.0;
         e.len += 1;
     }
     e
@@ -335,7 +342,7 @@ impl<H: Copy + Default> Scratch<H> {
         Scratch {
             states: [state, state],
             cands: Candidates::empty(),
-            dashpots: [(0.0, DVec3::ZERO); MAX_CONTACTS],
+            dashpots: [(0.0, 0.0, DVec3::ZERO); MAX_CONTACTS],
         }
     }
 }
@@ -437,16 +444,48 @@ fn substep<L: ContactLaw, const WORK: bool>(
     let conservative = e.force - e.dashpot;
     let v1 = kick + c * conservative + e.impulse / p.fine_mass;
     let mut dashpot = DVec3::ZERO;
-    for &(eta, n) in &dashpots[..e.len] {
+    for &(eta, _, n) in &dashpots[..e.len] {
         dashpot -= eta * v1.dot(n) * n;
     }
+    // The rolling dashpot −b_r (ω − (ω·n) n) of the torque, implicit in the end spin as the
+    // normal one is in v₁: the explicit end kick (the torque at ω_half) would make the
+    // spin first order (docs/physics.md §7.3 item 2). Solve (I + c Σ b_r P⊥) ω₁ = ω_half +
+    // c (τ + Σ b_r P⊥ ω_half), c = h/(2 I_f), P⊥ = I − n nᵀ; the end torque is then the
+    // torque at ω₁.
+    let c_w = 0.5 * h / p.fine_inertia;
+    let mut torque = e.torque;
+    let angular_velocity = if e.rolling_damped {
+        let mut rhs = w_half + c_w * e.torque;
+        for &(_, b, n) in &dashpots[..e.len] {
+            rhs += c_w * b * (w_half - w_half.dot(n) * n);
+        }
+        let w1 = if let [(_, b, n)] = dashpots[..e.len] {
+            // One contact: (I + β P⊥)⁻¹ r = (r·n) n + P⊥ r/(1 + β).
+            let along = rhs.dot(n) * n;
+            along + (rhs - along) / (1.0 + c_w * b)
+        } else {
+            let mut matrix = DMat3::IDENTITY;
+            for &(_, b, n) in &dashpots[..e.len] {
+                let projector = DMat3::IDENTITY - DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+                matrix += projector * (c_w * b);
+            }
+            matrix.inverse() * rhs
+        };
+        for &(_, b, n) in &dashpots[..e.len] {
+            let dw = w_half - w1;
+            torque += b * (dw - dw.dot(n) * n);
+        }
+        w1
+    } else {
+        w_half + c_w * e.torque
+    };
     out.fine.position = x1;
     out.fine.velocity = v1;
     out.fine.force = conservative + dashpot;
     out.fine.dashpot = dashpot;
     out.fine.conservative_force = e.conservative;
-    out.fine.angular_velocity = w_half + 0.5 * h / p.fine_inertia * e.torque;
-    out.fine.torque = e.torque;
+    out.fine.angular_velocity = angular_velocity;
+    out.fine.torque = torque;
     if WORK {
         out.fine.add_nonconservative_work(
             h,

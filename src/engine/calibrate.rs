@@ -50,6 +50,15 @@ const MIN_STEPS: f64 = 8.0;
 const MAX_UNIFORM: f64 = 4.0;
 /// A pilot impact still in contact after this many contact times has stuck.
 const STUCK_AFTER: f64 = 50.0;
+/// Incidences (from the normal, degrees) of the oblique pilots of a law with tangential,
+/// rolling or twisting springs: the worst oblique error lies where the tangential spring
+/// recoils before the contact slides off (≈ 20° at μ 0.3, larger at larger μ), so the
+/// incidences span the range.
+const OBLIQUE_INCIDENCES: [f64; 4] = [15.0, 25.0, 40.0, 60.0];
+/// The oblique pilots aim at this many tolerances of error in the tangential restitution
+/// and spin (the estimate's own margin below the 10 × tolerance that tests/it/oblique.rs
+/// asserts between nodes and incidences).
+const OBLIQUE_SHARE: f64 = 3.0;
 
 const _: () = assert!(NEAR_THRESHOLD.len() < IMPACT_NODES && ABOUT_V_G.len() <= IMPACT_NODES);
 
@@ -110,6 +119,19 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
                 .fold(0.0, f64::max)
         })
         .collect();
+    // With history springs (tangential, rolling, twisting), their oscillation in the
+    // contact (≈ 1.3–1.8 times the normal frequency for the default stiffnesses) sets an
+    // error of its own: the same A (h/τ)² form, measured on oblique pilots at each speed
+    // and estimated from the two counts alone (Richardson: f(n/2) − f(n) ≈ 3 A/n² for a
+    // second-order scheme), as there is no 1-D reference for it.
+    let a_oblique: Vec<f64> = if std::mem::size_of::<L::History>() > 0 {
+        speeds
+            .iter()
+            .map(|&v| oblique_coefficient(law, params, g, v, n_uniform))
+            .collect()
+    } else {
+        vec![0.0; speeds.len()]
+    };
     let mut nodes: Vec<(f64, f64)> = Vec::with_capacity(IMPACT_NODES);
     for (k, &v) in speeds.iter().enumerate() {
         // A node takes the largest A of itself and its neighbours: an error that changes
@@ -117,7 +139,11 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
         let lo = k.saturating_sub(1);
         let hi = (k + 2).min(a.len());
         let a_k = a[lo..hi].iter().copied().fold(0.0, f64::max);
-        let steps = (MARGIN * a_k / tolerance).sqrt().ceil();
+        let a_t = a_oblique[lo..hi].iter().copied().fold(0.0, f64::max);
+        let steps = (MARGIN * a_k / tolerance)
+            .max(a_t / (OBLIQUE_SHARE * tolerance))
+            .sqrt()
+            .ceil();
         nodes.push((v, steps.clamp(MIN_STEPS, MAX_UNIFORM * n_uniform)));
     }
     if v_cr > 0.0 {
@@ -135,6 +161,74 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
     };
     table.nodes[..nodes.len()].copy_from_slice(&nodes);
     table
+}
+
+/// A of the tangential restitution and spin of oblique impacts at normal speed `v`: the
+/// largest `|f(n/2) − f(n)| n²/3` over [`OBLIQUE_INCIDENCES`] and the two outcomes, with
+/// n the uniform count; 0 where a pilot sticks.
+fn oblique_coefficient<L: ContactLaw>(
+    law: &L,
+    params: &StepParams,
+    g: f64,
+    v: f64,
+    n_uniform: f64,
+) -> f64 {
+    let half = (0.5 * n_uniform).ceil();
+    let mut worst: f64 = 0.0;
+    for incidence in OBLIQUE_INCIDENCES {
+        let tangential = v * incidence.to_radians().tan();
+        let pilot = |n: f64| {
+            let p = StepParams {
+                gravity: DVec3::new(0.0, 0.0, -g),
+                cap_margin: None,
+                impact_steps: ImpactSteps {
+                    graded: false,
+                    ..ImpactSteps::uniform(n)
+                },
+                ..*params
+            };
+            let max_time = STUCK_AFTER * law.contact_time(v, p.fine_mass);
+            oblique_impact(law, &p, v, tangential, max_time)
+        };
+        let (Some(fine), Some(coarse)) = (pilot(n_uniform), pilot(half)) else {
+            continue;
+        };
+        let a = (fine.0 - coarse.0).abs().max((fine.1 - coarse.1).abs())
+            * (n_uniform * n_uniform / 3.0);
+        worst = worst.max(a);
+    }
+    worst
+}
+
+/// A fine touching a sphere at the origin on its top (δ = 0 at t = 0) with normal speed
+/// `v_n` and tangential speed `v_t` along x: (tangential restitution v_x/v_t, spin
+/// R_f ω_y/v_t) once the contact has ended, `None` if it lasts `max_time`.
+pub fn oblique_impact<L: ContactLaw>(
+    law: &L,
+    p: &StepParams,
+    v_n: f64,
+    v_t: f64,
+    max_time: f64,
+) -> Option<(f64, f64)> {
+    let reach = p.fine_radius + p.sphere_radius;
+    let target = |visit: &mut dyn FnMut(u32, DVec3)| visit(0, DVec3::ZERO);
+    let mut fine = FineState::at_rest(DVec3::new(0.0, 0.0, reach));
+    fine.velocity = DVec3::new(v_t, 0.0, -v_n);
+    let mut contacts = ActiveContacts::<L::History>::new();
+    initial_forces(law, &mut fine, &mut contacts, target, p);
+    let max_steps = 4 + (max_time / p.dt).ceil() as u64;
+    let mut touched = false;
+    for _ in 0..max_steps {
+        let events = step(law, &mut fine, &mut contacts, target, p);
+        touched |= events.contacts_after > 0 || events.new_contacts > 0;
+        if touched && events.contacts_after == 0 {
+            return Some((
+                fine.velocity.x / v_t,
+                p.fine_radius * fine.angular_velocity.y / v_t,
+            ));
+        }
+    }
+    None
 }
 
 /// One head-on impact of [`head_on_impact`]: its e_eff and the sub-steps it took.

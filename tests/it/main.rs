@@ -30,6 +30,7 @@ mod input_boundary;
 mod input_limits;
 mod layers;
 mod near_threshold;
+mod oblique;
 mod output_boundary;
 mod outputs_concurrency;
 mod pair_guards;

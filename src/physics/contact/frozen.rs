@@ -118,7 +118,9 @@ where
         let n = k.n_half;
         let normal_force = elastic + damping_force;
         let f_t = self.tangential.force(&input, &mut history.tangential);
-        let f_r = self.rolling.pseudo_force(&input, &mut history.rolling);
+        let (f_r, gamma_r) = self
+            .rolling
+            .pseudo_force_and_damping(&input, &mut history.rolling);
         let tau_tw = self.twisting.torque(&input, &mut history.twisting);
         let lever = self.fine_radius - 0.5 * k.overlap;
         ContactOutput {
@@ -126,6 +128,7 @@ where
             torque: -lever * n.cross(f_t) + self.effective_radius * n.cross(f_r) + tau_tw * n,
             normal_force,
             normal_damping: input.normal_damping,
+            rolling_damping: gamma_r * self.effective_radius * self.effective_radius,
         }
     }
 

@@ -40,6 +40,10 @@ pub struct ContactOutput {
     /// Normal dashpot η_n of this step, N s/m: the force holds `−η_n v_n n`, which the
     /// adaptive integrator treats implicitly in v_n.
     pub normal_damping: f64,
+    /// Rolling dashpot in the torque, N m s: the torque holds `−b (ω − (ω·n) n)` with
+    /// `b = γ_r r_eff²` (§5, 0 at the cap), which the adaptive integrator treats implicitly
+    /// in ω.
+    pub rolling_damping: f64,
 }
 
 /// A frozen, specialised contact model for one scene.

@@ -16,6 +16,17 @@ pub trait RollingModel: Copy + std::fmt::Debug + Send + Sync + 'static {
     type History: Copy + Default + Send + Sync + std::fmt::Debug + PartialEq;
     /// Pseudo-force F_r; updates the spring.
     fn pseudo_force(&self, input: &SlotInput, history: &mut Self::History) -> DVec3;
+    /// [`Self::pseudo_force`] and the dashpot γ_r that F_r holds linearly in v_roll at this
+    /// step (`F_r = … − γ_r v_roll`; 0 when the cap acts or the model has no dashpot), N s/m:
+    /// the adaptive integrator treats that part implicitly in ω (docs/physics.md §7.3).
+    #[inline]
+    fn pseudo_force_and_damping(
+        &self,
+        input: &SlotInput,
+        history: &mut Self::History,
+    ) -> (DVec3, f64) {
+        (self.pseudo_force(input, history), 0.0)
+    }
     /// Elastic spring below `(1 − margin)` of its cap μ_r F_n0.
     fn below_cap(&self, input: &SlotInput, history: &Self::History, margin: f64) -> bool;
 }

@@ -115,6 +115,13 @@ impl RollingModel for Sds {
     /// `ξ_r = −(F_r + γ_r v_roll)/k_r` on capping.
     #[inline]
     fn pseudo_force(&self, input: &SlotInput, xi: &mut DVec3) -> DVec3 {
+        self.pseudo_force_and_damping(input, xi).0
+    }
+
+    /// γ_r while the spring is below its cap; at the cap |F_r| = μ_r F_n0 does not grow
+    /// with v_roll, so 0.
+    #[inline]
+    fn pseudo_force_and_damping(&self, input: &SlotInput, xi: &mut DVec3) -> (DVec3, f64) {
         let (k, gamma) = self.coefficients(input.contact_radius);
         let cap = self.friction * input.cap_force;
         let (rotated, _) = rotate_into_tangent_plane(*xi, input.n_half, k, cap);
@@ -122,9 +129,10 @@ impl RollingModel for Sds {
         let (spring, _) = rotate_into_tangent_plane(incremented, input.n_full, k, cap);
         let damping_force = -gamma * input.rolling_velocity;
         let force = -k * spring + damping_force;
+        let below = force.length() <= cap;
         let (force, spring) = coulomb_cap(force, damping_force, k, cap, spring);
         *xi = spring;
-        force
+        (force, if below { gamma } else { 0.0 })
     }
 
     #[inline]
