@@ -32,6 +32,7 @@ mod input_limits;
 mod lammps_export;
 mod layers;
 mod near_threshold;
+mod oblique;
 mod output_boundary;
 mod outputs_concurrency;
 mod pair_guards;
