@@ -321,16 +321,20 @@ pub(super) fn summary(rows: &[Row], data: &Data) -> String {
 }
 
 /// Writes the agreement table and the discussion of its disagreements.
-pub(super) fn section(rows: &[Row], data: &Data, md: &mut String) {
+/// The agreement section: one row per statement in the main text (`md`), the clauses with
+/// what was measured and the criterion in the appendix (`appendix`), then the discussion of
+/// the disagreements in the main text.
+pub(super) fn section(rows: &[Row], data: &Data, md: &mut String, appendix: &mut String) {
     let anchors = anchors(data);
     md.push_str(
         "## Agreement with the study\n\n\
          Each statement of the study is split into its clauses, and each clause is judged \
-         yes, no or untested by the criterion beside it, computed from the tables of the \
-         figure named there (the study's scheme, synchronized Verlet at dt = 0.1 t_c, unless \
-         said otherwise). The criteria are fixed in the code that writes this table, not \
-         chosen after the numbers. A statement agrees when every tested clause agrees; a \
-         clause outside our grid is untested, not failed.\n\n\
+         yes, no or untested by a criterion computed from the tables of the figure it names \
+         (the study's scheme, synchronized Verlet at dt = 0.1 t_c, unless said otherwise). \
+         The criteria are fixed in the code that writes the tables, not chosen after the \
+         numbers. A statement agrees when every tested clause agrees; a clause outside our \
+         grid is untested, not failed. Appendix A gives every clause with what was measured \
+         and its criterion.\n\n\
          How the uncertainty enters:\n\n\
          - A comparison with one of the study's own numbers uses the combined uncertainty: \
            the within-run SE, the spread between independent beds and releases \
@@ -362,6 +366,11 @@ pub(super) fn section(rows: &[Row], data: &Data, md: &mut String) {
          - A clause judged by the worst of m comparisons (the largest drop along a curve, \
            say) uses the two-sided 5 % family-wise threshold z_m = Φ⁻¹(1 − 0.025/m) \
            (Bonferroni) instead of 2 SE.\n\n\
+         | # | the study states | verdict | clauses that do not agree |\n\
+         |---|---|---|---|\n",
+    );
+    appendix.push_str(
+        "## Appendix A. The statements clause by clause\n\n\
          | # | the study states | we measure (± 1 SE, n) | criterion | verdict |\n\
          |---|---|---|---|---|\n",
     );
@@ -405,22 +414,24 @@ pub(super) fn section(rows: &[Row], data: &Data, md: &mut String) {
             let _ = write!(tally, "; {untested} untested");
         }
         let _ = writeln!(
-            md,
+            appendix,
             "| **{}** | **{}** | | | {verdict} ({tally}) |",
             i + 1,
             cell(r.states)
         );
+        let mut not_agreeing = Vec::new();
         for (k, c) in r.clauses.iter().enumerate() {
             let v = match c.verdict {
                 Verdict::Yes => "yes",
                 Verdict::No => {
                     failing.push(format!("{}{}", i + 1, letter(k)));
+                    not_agreeing.push(format!("{}{}: {}", i + 1, letter(k), c.says));
                     "no"
                 }
                 Verdict::Untested => "untested",
             };
             let _ = writeln!(
-                md,
+                appendix,
                 "| {}{} | {} | {} | {} | {v} |",
                 i + 1,
                 letter(k),
@@ -429,7 +440,19 @@ pub(super) fn section(rows: &[Row], data: &Data, md: &mut String) {
                 cell(&c.criterion)
             );
         }
+        let _ = writeln!(
+            md,
+            "| **{}** | {} | {verdict} ({tally}) | {} |",
+            i + 1,
+            cell(r.states),
+            if not_agreeing.is_empty() {
+                "—".to_string()
+            } else {
+                cell(&not_agreeing.join("; "))
+            }
+        );
     }
+    appendix.push('\n');
     let _ = writeln!(
         md,
         "\n{agree} statements agree in every tested clause, {disagree} disagree in at least \

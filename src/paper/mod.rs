@@ -179,11 +179,21 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
         };
         figures::write_all(&data, &mut out)?;
         mechanism::write(&data, &mut out)?;
+        let mut figs = out.files;
+        // The appendices: the clauses (A), the supplementary figures (B), run time and
+        // versions (C), λ of every point (D).
+        let mut clauses = String::new();
+        let mut supplements = String::new();
+        let mut out = out::Out {
+            root: run.root,
+            md: &mut supplements,
+            files: Vec::new(),
+        };
         supplementary::write_all(&data, &mut out)?;
-        let figs = out.files;
-        let mut appendix = String::new();
-        lambda_fit_section(&data, &mut md, &mut appendix);
-        agreement::section(&rows, &data, &mut md);
+        figs.extend(out.files);
+        let mut lambda_table = String::new();
+        lambda_fit_section(&data, &mut md, &mut lambda_table);
+        agreement::section(&rows, &data, &mut md, &mut clauses);
         parameters::section(&data, &mut md);
         let bed_lambda = fig07_lambda_within(&data).and_then(|within| {
             agreement::realisation(&data, 24.0, 0.01, "lambda_dl", |r, q| {
@@ -192,8 +202,10 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
             .map(|(sd, _)| (sd, within))
         });
         md.push_str(&supplementary::chart(&data, bed_lambda));
+        md.push_str(&clauses);
+        md.push_str(&supplements);
         timing_section(&data, run, &figs, &mut md);
-        md.push_str(&appendix);
+        md.push_str(&lambda_table);
     }
     let path = run.root.join("report.md");
     crate::tables::write_atomic(&path, md.as_bytes()).map_err(|e| e.to_string())?;
@@ -221,9 +233,10 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
     );
     if supplements {
         md.push_str(
-            " Supplementary figures S1–S4, after the 18, show how the headline statements move \
+            " Supplementary figures S1–S6, after the 18, show how the headline statements move \
              with the contact parameters the study does not give (rolling stiffness and \
-             damping, tangential damping, twisting stiffness).",
+             damping, tangential damping, twisting stiffness), with its time step and with \
+             its rolling friction.",
         );
     }
     md.push_str("\n\n");
@@ -325,12 +338,12 @@ fn lambda_fit_section(data: &Data, main: &mut String, appendix: &mut String) {
          bottom, equal weights, least squares; `src/paper/fit.rs`) and compare with our \
          primary estimator, the censored maximum likelihood, which also counts the fines that \
          left through the bottom or were still moving. Δ = d_l/λ_fit − d_l/λ_MLE, in units of \
-         the MLE's SE. Every point is listed in the appendix (a point shared by several \
+         the MLE's SE. Every point is listed in appendix D (a point shared by several \
          figures once).\n",
     );
     let md = appendix;
     md.push_str(
-        "## Appendix: λ of every point, the study's fit beside the censored MLE\n\n\
+        "## Appendix D. λ of every point, the study's fit beside the censored MLE\n\n\
          | figure | point | scheme | n | d_l/λ (MLE) ± SE | d_l/λ (LS fit) | Δ | Δ/SE |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
@@ -449,7 +462,7 @@ fn peak_memory() -> Option<f64> {
 fn timing_section(data: &Data, run: &FolderRun, figs: &[String], md: &mut String) {
     let _ = write!(
         md,
-        "## Run time and versions\n\n\
+        "## Appendix C. Run time and versions\n\n\
          This report: {} scenarios, {} figure files, written by `{}` in {:.0} s of wall time on \
          {} thread(s){}; peak resident memory {}.\n\n\
          | scenario | blake3 of the file (first 12) | points | stages | cache hits | computed in this run (s) |\n|---|---|---|---|---|---|\n",

@@ -1,5 +1,5 @@
-//! Supplementary figures S1–S4: the headline statements against the contact parameters the
-//! study does not give ("where a statement depends on a parameter the study does
+//! Supplementary figures S1–S6: the headline statements against the contact parameters the
+//! study does not give (S1–S4), its time step (S5) and its rolling friction (S6) ("where a statement depends on a parameter the study does
 //! not give, add a figure that shows how the statement changes with that parameter").
 //!
 //! Each `figSn-…` scenario sweeps one unstated parameter (docs/physics.md §4–§6, §14.4) at
@@ -33,7 +33,7 @@ pub(crate) struct Supplement {
     pub caption: &'static str,
 }
 
-pub(crate) const ALL: [Supplement; 4] = [
+pub(crate) const ALL: [Supplement; 6] = [
     Supplement {
         n: 1,
         column: "rolling",
@@ -84,6 +84,29 @@ pub(crate) const ALL: [Supplement; 4] = [
                   k_tw = 4 G_eff a³ (percolate's default) and LAMMPS's 0.5·8 G_eff a², which is \
                   unstable at dt = 0.1 t_c and so sits at its cap (±1 SE). The study does not \
                   give k_tw.",
+    },
+    Supplement {
+        n: 5,
+        column: "dt_tc",
+        parameter: "time step dt of the study's scheme",
+        symbol: "dt",
+        default: "0.1",
+        default_is: "dt = 0.1 t_c (the study's)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) with the study's synchronized scheme at dt = 0.05, 0.1 (the study's \
+                  step) and 0.2 t_c (±1 SE). How far the study's numbers carry its \
+                  time-discretisation error.",
+    },
+    Supplement {
+        n: 6,
+        column: "mu_r",
+        parameter: "rolling friction μ_r",
+        symbol: "μ_r",
+        default: "0.5",
+        default_is: "μ_r = 0.5 (the study's)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) for the SDS rolling friction μ_r = 0.25, 0.5 (the study's value) and \
+                  1 (±1 SE): whether trapping is limited by the rolling cap.",
     },
 ];
 
@@ -403,9 +426,10 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
         return Ok(false);
     }
     out.text(
-        "## Supplementary figures\n\n\
+        "## Appendix B. Supplementary figures\n\n\
          The study does not give the rolling stiffness and damping, the tangential damping or \
-         the twisting stiffness (docs/physics.md §14.4 lists what percolate uses instead). \
+         the twisting stiffness (docs/physics.md §14.4 lists what percolate uses instead); it \
+         gives its time step and the rolling friction. \
          Each supplementary figure sweeps one of them at the points the headline statements \
          rest on, everything else as in the study's figures (same bed, seed and release; \
          the default variant is the figures' own point), and says how far each statement's \
@@ -507,7 +531,7 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
 }
 
 /// The sensitivity chart: how far each headline number moves, in the SE of the change, for
-/// each choice the study leaves open and that the set varies (figures S1–S4), and for the
+/// each choice the study leaves open and that the set varies (figures S1–S6), and for the
 /// bed and release (the realisation spread of the replicated anchors, in within-run SE).
 /// `bed_lambda`: the realisation SD of λ at Bo 24, μ 0.01 with its within-run SE, if the
 /// set has a replicated run there. Empty without supplementary runs.

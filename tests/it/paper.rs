@@ -132,9 +132,9 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             assert!(body.contains("<svg"), "{svg} is not an SVG");
         }
     }
-    // The supplementary figures S1–S4 after the 18, each with its SVG and a sentence that
+    // The supplementary figures S1–S6 after the 18, each with its SVG and a sentence that
     // states how far the statements move in SE.
-    for n in 1..=4 {
+    for n in 1..=6 {
         let heading = format!("### Supplementary figure S{n}. ");
         let pos = report[at..]
             .find(&heading)
@@ -160,10 +160,16 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     }
 
     // The agreement table: 13 statements, each split into clauses with a verdict computed
-    // from the tables; a statement's verdict follows from its tested clauses.
-    let table_at = report
+    // from the tables (appendix A); a statement's verdict follows from its tested clauses,
+    // and the main text's row says the same verdict and names the clauses that disagree.
+    let main_at = report
         .find("## Agreement with the study")
-        .expect("agreement table");
+        .expect("agreement section");
+    let table_at = report
+        .find("## Appendix A. The statements clause by clause")
+        .expect("the clause table");
+    assert!(main_at < table_at, "the clause table is an appendix");
+    let main = &report[main_at..table_at];
     let table = &report[table_at..];
     let statements: Vec<&str> = table
         .lines()
@@ -214,6 +220,25 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             row.contains(expected) && row.contains(&format!("{yes} of {} tested", yes + no)),
             "statement {n}'s verdict does not follow from its clauses {verdicts:?}: {row}"
         );
+        let summary_row = main
+            .lines()
+            .find(|l| l.starts_with(&format!("| **{n}** |")))
+            .unwrap_or_else(|| panic!("statement {n} missing from the main text's table"));
+        assert!(
+            summary_row.contains(expected),
+            "statement {n}: the main text says otherwise: {summary_row}"
+        );
+        let failing: Vec<String> = clauses
+            .iter()
+            .filter(|c| c.trim_end_matches(" |").ends_with("| no"))
+            .map(|c| c[2..].split(' ').next().unwrap().to_string())
+            .collect();
+        for f in &failing {
+            assert!(
+                summary_row.contains(&format!("{f}: ")),
+                "statement {n}: clause {f} disagrees but the main text does not name it: {summary_row}"
+            );
+        }
     }
     // Clauses beyond the grid are untested, not failed (μ > 0.5 and Bo > 24 of statement 4).
     assert!(table.contains("| 4d | above μ = 0.5 constant for Bo ≳ 1 |"));
@@ -226,7 +251,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     // the measured sensitivity of figures S1–S4 is given.
     for n in [2, 3] {
         if statements[n - 1].contains("| **no** (") {
-            let note = table
+            let note = main
                 .lines()
                 .find(|l| l.starts_with(&format!("- **{n}.** ")))
                 .unwrap_or_else(|| panic!("statement {n} disagrees without a note"));
@@ -254,7 +279,9 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     );
     assert!(report.contains("## λ: the study's fit against the censored maximum likelihood"));
     assert!(report.contains("d_l/λ (LS fit)"));
-    assert!(report.contains("## Run time and versions") && report.contains("synchronized:"));
+    assert!(
+        report.contains("## Appendix C. Run time and versions") && report.contains("synchronized:")
+    );
     assert!(report.contains("adaptive:") && report.contains("--scale 0.01"));
 
     // --scale reached the engine: every fine of a point is trapped, exited or free, and
