@@ -311,8 +311,8 @@ pub(super) fn summary(rows: &[Row], data: &Data) -> String {
     if !disagree.is_empty() {
         let _ = write!(
             text,
-            "The disagreements, by statement: {}. The discussion after the agreement table \
-             names their likely causes.",
+            "The disagreements, by statement: {}; their likely causes are discussed after \
+             the agreement table.",
             disagree.join("; ")
         );
     }

@@ -233,10 +233,10 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
     );
     if supplements {
         md.push_str(
-            " Supplementary figures S1–S6, after the 18, show how the headline statements move \
+            " Supplementary figures S1–S6 (appendix B) show how the headline statements move \
              with the contact parameters the study does not give (rolling stiffness and \
-             damping, tangential damping, twisting stiffness), with its time step and with \
-             its rolling friction.",
+             damping, tangential damping, twisting stiffness), its time step and its rolling \
+             friction.",
         );
     }
     md.push_str("\n\n");

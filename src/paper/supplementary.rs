@@ -401,7 +401,7 @@ pub(crate) fn note(data: &Data, what: Statement, target: Option<f64>) -> String 
         Statement::Slope => "the slope of d_l/λ between Bo 8 and 24 at μ 0.1",
     };
     let mut text = format!(
-        "measured sensitivity of {what_text} to the unstated parameters — {}",
+        "measured sensitivity of {what_text} to the parameters the supplementary figures vary — {}",
         parts.join("; ")
     );
     if let Some(t) = target {
@@ -517,17 +517,53 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
             said.push(format!("d_l/λ at Bo 0, μ 0.1 {}", shift_text(&sh, "")));
         }
         out.text(&format!(
-            "Across {} ({}): {}. Statements 2 and 3 of the agreement table quote these numbers.",
+            "Across {} ({}): {}. Statements 2 and 3 of the agreement table quote these numbers.{}",
             s.parameter,
             named.join("; "),
             if said.is_empty() {
                 "no statement's number is defined on this run".to_string()
             } else {
                 said.join("; ")
-            }
+            },
+            still_moving(run, s)
         ));
     }
     Ok(true)
+}
+
+/// Share of a point's fines still moving at the end above which its λ is not comparable: λ
+/// is fitted to the trapped fines, and a fine that never comes to rest is neither trapped
+/// nor exited (1 %, a hundred fines of 10⁴, is several times the share any converged point
+/// of the set leaves free).
+const FREE_SHARE_LIMIT: f64 = 0.01;
+
+/// A sentence naming the points of `run` where more than [`FREE_SHARE_LIMIT`] of the fines
+/// were still moving at the end of the run (empty if none).
+fn still_moving(run: &Run, s: &Supplement) -> String {
+    let (bo, mu) = (run.col("Bo"), run.col("mu"));
+    let (trapped, exited, free) = (run.col("trapped"), run.col("exited"), run.col("free"));
+    let points: Vec<String> = (0..bo.len())
+        .filter_map(|p| {
+            let share = free[p] / (trapped[p] + exited[p] + free[p]);
+            (share > FREE_SHARE_LIMIT).then(|| {
+                format!(
+                    "{} at Bo {}, μ {}: {:.0} %",
+                    variant_name(s, &value_text(run, s.column, p)),
+                    fmt(bo[p]),
+                    fmt(mu[p]),
+                    100.0 * share
+                )
+            })
+        })
+        .collect();
+    if points.is_empty() {
+        return String::new();
+    }
+    format!(
+        " Where many fines are still moving at the end of the run, the scheme did not bring \
+         them to rest and λ, fitted to the trapped ones, is not comparable: {}.",
+        points.join("; ")
+    )
 }
 
 /// The sensitivity chart: how far each headline number moves, in the SE of the change, for
@@ -575,9 +611,16 @@ pub(crate) fn chart(data: &Data, bed_lambda: Option<(f64, f64)>) -> String {
                     format!("{} ({} SE)", fmt(sh.change), fmt(sh.change_se))
                 })
             };
+            let unconverged =
+                run_of(data, sens.s.n).is_some_and(|run| !still_moving(run, sens.s).is_empty());
             Some(format!(
-                "| {} | S{} | {} | {} |",
+                "| {}{} | S{} | {} | {} |",
                 sens.s.parameter,
+                if unconverged {
+                    " (some of its points leave many fines moving: see its figure)"
+                } else {
+                    ""
+                },
                 sens.s.n,
                 cell(&sens.lambda),
                 cell(&sens.slope)
