@@ -225,18 +225,16 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
          10⁴ of them at random x, y just above the bed and runs for 500 t_g (t_g = √(d_l/g)). \
          Depths are in d_l, z = 0 at the bed top, z0 = −2 d_l; λ is the trapping distance \
          below z0 (censored maximum likelihood with the exits, docs/physics.md §11.2), SE = λ/√n \
-         with n the fines trapped below z0. Every figure is numbered as docs/physics.md §15 \
-         and was drawn from the tables in the scenario folders beside this file. Figure n is \
-         the study's Fig. n + 1: the study's Fig. 1 is the geometry (below, the bed every \
-         percolation figure uses), and its Fig. 19, a drawing of a fine held between two \
-         spheres, has no data of its own (figure 18 measures how often that happens).",
+         with n the fines trapped below z0. Every figure is drawn from the tables in the \
+         scenario folders beside this file. Figure n is the study's Fig. n + 1: the study's \
+         Fig. 1 is the geometry (below), and its Fig. 19, a drawing of a fine held between \
+         two spheres, has no data of its own (figure 18 measures how often that happens).",
     );
     if supplements {
         md.push_str(
-            " Supplementary figures S1–S6 (appendix B) show how the headline statements move \
-             with the contact parameters the study does not give (rolling stiffness and \
-             damping, tangential damping, twisting stiffness), its time step and its rolling \
-             friction.",
+            " Supplementary figures S1–S6 (appendix B) vary the contact parameters the study \
+             does not give (rolling stiffness and damping, tangential damping, twisting \
+             stiffness), its time step and its rolling friction.",
         );
     }
     md.push_str("\n\n");

@@ -617,7 +617,7 @@ pub(crate) fn chart(data: &Data, bed_lambda: Option<(f64, f64)>) -> String {
                 "| {}{} | S{} | {} | {} |",
                 sens.s.parameter,
                 if unconverged {
-                    " (some of its points leave many fines moving: see its figure)"
+                    " (not converged at some points)"
                 } else {
                     ""
                 },
