@@ -830,8 +830,8 @@ fn row4(data: &Data) -> Row {
             ),
         ],
         why_not: format!(
-            "d_l/λ keeps growing beyond μ = 0.3 here. A candidate is the rolling resistance, \
-             whose spring and dashpot the study does not state (§14.4){}",
+            "d_l/λ keeps growing beyond μ = 0.3 here. A candidate is the rolling resistance \
+             (spring and dashpot not stated, §14.4){}",
             rolling_at_low_friction(data)
         ),
     }
@@ -1414,6 +1414,37 @@ fn row13(data: &Data) -> Row {
     }
 }
 
+/// What the rolling supplementary figures (S1 k_r, S2 γ_r, S6 μ_r) say of the rolling
+/// resistance at μ = 0.1: the largest shift of d_l/λ at Bo 24 and of the Bo 8–24 slope, in
+/// SE of the change. They do not reach μ ≥ 0.3, which the clause is about, so the sentence
+/// says so.
+fn rolling_at_low_friction(data: &Data) -> String {
+    let mut worst: Option<f64> = None;
+    let mut figures = Vec::new();
+    for sens in sensitivities(data) {
+        if ![1, 2, 6].contains(&sens.s.n) {
+            continue;
+        }
+        let Some(d) = sens.default else { continue };
+        figures.push(format!("S{}", sens.s.n));
+        for sh in [shift(&sens.inv[2], d), shift(&sens.slope, d)]
+            .into_iter()
+            .flatten()
+        {
+            worst = Some(worst.map_or(sh.change_se, |w: f64| w.max(sh.change_se)));
+        }
+    }
+    match worst {
+        Some(w) => format!(
+            ", but moves d_l/λ by at most {} SE at μ = 0.1 (figures {}); whether it acts at \
+             μ ≥ 0.3 is untested",
+            fmt(w),
+            figures.join(", ")
+        ),
+        None => ": it holds fines that friction alone would let slide".to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1438,37 +1469,5 @@ mod tests {
         // One comparison: the usual 1.96; more comparisons need more SE.
         assert!((family_z(1) - 1.959963985).abs() < 1e-8);
         assert!(family_z(32) > family_z(4) && family_z(4) > family_z(1));
-    }
-}
-
-/// What the rolling supplementary figures (S1 k_r, S2 γ_r, S6 μ_r) say of the rolling
-/// resistance at μ = 0.1: the largest shift of d_l/λ at Bo 24 and of the Bo 8–24 slope, in
-/// SE of the change. They do not reach μ ≥ 0.3, which the clause is about, so the sentence
-/// says so.
-fn rolling_at_low_friction(data: &Data) -> String {
-    let mut worst: Option<f64> = None;
-    let mut figures = Vec::new();
-    for sens in sensitivities(data) {
-        if ![1, 2, 6].contains(&sens.s.n) {
-            continue;
-        }
-        let Some(d) = sens.default else { continue };
-        figures.push(format!("S{}", sens.s.n));
-        for sh in [shift(&sens.inv[2], d), shift(&sens.slope, d)]
-            .into_iter()
-            .flatten()
-        {
-            worst = Some(worst.map_or(sh.change_se, |w: f64| w.max(sh.change_se)));
-        }
-    }
-    match worst {
-        Some(w) => format!(
-            "; but at μ = 0.1 its spring, dashpot and friction (figures {}) move d_l/λ at \
-             Bo 24 and the Bo 8–24 slope by at most {} SE, so it is a cause only if it acts \
-             at μ ≥ 0.3 alone, which no figure of the set varies",
-            figures.join(", "),
-            fmt(w)
-        ),
-        None => ": it holds fines that friction alone would let slide".to_string(),
     }
 }

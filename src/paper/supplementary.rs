@@ -30,12 +30,17 @@ pub(crate) struct Supplement {
     pub default: &'static str,
     /// What the default is, for the legend.
     pub default_is: &'static str,
+    /// Whether the study leaves the parameter unstated (S1–S4): only those are offered as
+    /// causes of a disagreement (a stated one, varied to show the study's sensitivity, is
+    /// not a candidate for what the study might have used).
+    pub unstated: bool,
     pub caption: &'static str,
 }
 
 pub(crate) const ALL: [Supplement; 6] = [
     Supplement {
         n: 1,
+        unstated: true,
         column: "rolling",
         parameter: "rolling stiffness k_r",
         symbol: "k_r",
@@ -49,6 +54,7 @@ pub(crate) const ALL: [Supplement; 6] = [
     },
     Supplement {
         n: 2,
+        unstated: true,
         column: "rolling",
         parameter: "rolling damping γ_r",
         symbol: "γ_r",
@@ -62,6 +68,7 @@ pub(crate) const ALL: [Supplement; 6] = [
     },
     Supplement {
         n: 3,
+        unstated: true,
         column: "tangential_damping",
         parameter: "tangential damping x_γt",
         symbol: "x_γt",
@@ -74,6 +81,7 @@ pub(crate) const ALL: [Supplement; 6] = [
     },
     Supplement {
         n: 4,
+        unstated: true,
         column: "twisting",
         parameter: "twisting stiffness k_tw",
         symbol: "k_tw",
@@ -87,6 +95,7 @@ pub(crate) const ALL: [Supplement; 6] = [
     },
     Supplement {
         n: 5,
+        unstated: false,
         column: "dt_tc",
         parameter: "time step dt of the study's scheme",
         symbol: "dt",
@@ -99,6 +108,7 @@ pub(crate) const ALL: [Supplement; 6] = [
     },
     Supplement {
         n: 6,
+        unstated: false,
         column: "mu_r",
         parameter: "rolling friction μ_r",
         symbol: "μ_r",
@@ -370,7 +380,7 @@ pub(crate) enum Statement {
 pub(crate) fn note(data: &Data, what: Statement, target: Option<f64>) -> String {
     let mut parts = Vec::new();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for sens in sensitivities(data) {
+    for sens in sensitivities(data).into_iter().filter(|s| s.s.unstated) {
         let Some(d) = sens.default else { continue };
         let values = match what {
             Statement::Lambda24 => &sens.lambda,
@@ -401,7 +411,7 @@ pub(crate) fn note(data: &Data, what: Statement, target: Option<f64>) -> String 
         Statement::Slope => "the slope of d_l/λ between Bo 8 and 24 at μ 0.1",
     };
     let mut text = format!(
-        "measured sensitivity of {what_text} to the parameters the supplementary figures vary — {}",
+        "measured sensitivity of {what_text} to the unstated parameters — {}",
         parts.join("; ")
     );
     if let Some(t) = target {
