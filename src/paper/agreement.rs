@@ -1436,7 +1436,7 @@ fn rolling_at_low_friction(data: &Data) -> String {
     }
     match worst {
         Some(w) => format!(
-            ", but moves d_l/λ by at most {} SE at μ = 0.1 (figures {}); whether it acts at \
+            ", but it moves d_l/λ by at most {} SE at μ = 0.1 (figures {}); whether it acts at \
              μ ≥ 0.3 is untested",
             fmt(w),
             figures.join(", ")
