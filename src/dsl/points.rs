@@ -513,7 +513,20 @@ fn experiment(ev: &mut Evaluator, kind: &str, b: &BlockDef) -> Option<Experiment
         settings: &b.settings,
         head: b.span.start..b.span.start + kind.len(),
     };
-    let args = r.args(ev, None);
+    // Its particles and its integrator are the scene's, read apart; the rest are arguments.
+    let numbers: Vec<registry::Key> = row
+        .block
+        .keys
+        .iter()
+        .filter(|k| !matches!(k.kind, Kind::Particle | Kind::Choice(_)))
+        .copied()
+        .collect();
+    let args = Reader {
+        keys: &numbers,
+        settings: r.settings,
+        head: r.head.clone(),
+    }
+    .args(ev, None);
     let integrator = if row.block.key("integrator").is_some() {
         integrator_of(ev, &r)
     } else {

@@ -106,8 +106,6 @@ impl Reader<'_> {
                 Kind::Quantities(_) | Kind::Vector3(_) => self.list(ev, key.name).map(Arg::Numbers),
                 Kind::Integer => self.integer(ev, key.name).map(Arg::Count),
                 Kind::Words(_) => self.exports(ev, key.name).map(Arg::Exports),
-                // An experiment's particles and integrator are the scene's, read apart.
-                Kind::Particle | Kind::Choice(_) => continue,
                 other => panic!(
                     "registry bug: a constructor parameter `{}` of kind {}",
                     key.name,

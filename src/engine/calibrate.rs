@@ -103,15 +103,7 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
             [n_uniform, (0.5 * n_uniform).ceil()]
                 .iter()
                 .map(|&n| {
-                    let p = StepParams {
-                        gravity: DVec3::new(0.0, 0.0, -g),
-                        cap_margin: None,
-                        impact_steps: ImpactSteps {
-                            graded: false,
-                            ..ImpactSteps::uniform(n)
-                        },
-                        ..*params
-                    };
+                    let p = pilot_params(params, g, n);
                     let max_time = STUCK_AFTER * law.contact_time(v, p.fine_mass);
                     let e = head_on_impact(law, &p, v, 0.0, max_time).e_eff;
                     (e - e_reference).abs() * n * n
@@ -163,6 +155,20 @@ pub fn impact_steps<L: ContactLaw>(law: &L, scene: &Scene, params: &StepParams) 
     table
 }
 
+/// The step of a calibration pilot: `n` uniform impact sub-steps per contact time, no cap
+/// margin, gravity `g` along −z.
+fn pilot_params(params: &StepParams, g: f64, n: f64) -> StepParams {
+    StepParams {
+        gravity: DVec3::new(0.0, 0.0, -g),
+        cap_margin: None,
+        impact_steps: ImpactSteps {
+            graded: false,
+            ..ImpactSteps::uniform(n)
+        },
+        ..*params
+    }
+}
+
 /// A of the tangential restitution and spin of oblique impacts at normal speed `v`: the
 /// largest `|f(n/2) − f(n)| n²/3` over [`OBLIQUE_INCIDENCES`] and the two outcomes, with
 /// n the uniform count; 0 where a pilot sticks.
@@ -178,15 +184,7 @@ fn oblique_coefficient<L: ContactLaw>(
     for incidence in OBLIQUE_INCIDENCES {
         let tangential = v * incidence.to_radians().tan();
         let pilot = |n: f64| {
-            let p = StepParams {
-                gravity: DVec3::new(0.0, 0.0, -g),
-                cap_margin: None,
-                impact_steps: ImpactSteps {
-                    graded: false,
-                    ..ImpactSteps::uniform(n)
-                },
-                ..*params
-            };
+            let p = pilot_params(params, g, n);
             let max_time = STUCK_AFTER * law.contact_time(v, p.fine_mass);
             oblique_impact(law, &p, v, tangential, max_time)
         };

@@ -15,6 +15,17 @@ fn percolate(args: &[&str]) -> Output {
         .expect("binary runs")
 }
 
+/// `percolate export lammps SCENARIO --out OUT`.
+fn export(scenario: &Path, out: &Path) -> Output {
+    percolate(&[
+        "export",
+        "lammps",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
@@ -81,13 +92,7 @@ fn hertz_time_integral() -> f64 {
 #[test]
 fn pair_deck_carries_every_parameter_of_the_scene() {
     let out_dir = temp_dir("pair");
-    let out = percolate(&[
-        "export",
-        "lammps",
-        "tests/lammps/two-particle.scn",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = export(Path::new("tests/lammps/two-particle.scn"), &out_dir);
     assert!(out.status.success(), "{}", text(&out.stderr));
     for p in 0..4 {
         assert!(out_dir.join(format!("p{p}.lammps")).is_file());
@@ -274,13 +279,7 @@ fn hertz_uses_lammps_own_restitution_damping_and_mixes_unequal_materials() {
         "integrator = standard",
     );
     let out_dir = dir.join("out");
-    let out = percolate(&[
-        "export",
-        "lammps",
-        file.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = export(&file, &out_dir);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(
         !text(&out.stderr).contains("warning"),
@@ -321,13 +320,7 @@ fn another_integrator_is_exported_with_a_warning() {
         "  normal = dmt(bond = 4)\n  damping = restitution(0.8)",
         "",
     );
-    let out = percolate(&[
-        "export",
-        "lammps",
-        file.to_str().unwrap(),
-        "--out",
-        dir.join("out").to_str().unwrap(),
-    ]);
+    let out = export(&file, &dir.join("out"));
     assert!(out.status.success(), "{}", text(&out.stderr));
     let stderr = text(&out.stderr);
     assert!(
@@ -342,13 +335,7 @@ fn another_integrator_is_exported_with_a_warning() {
 fn what_stock_lammps_cannot_run_is_refused_with_place_and_a_valid_form() {
     let dir = temp_dir("refuse");
     let out_dir = dir.join("out");
-    let out = percolate(&[
-        "export",
-        "lammps",
-        "scenarios/two-particle.scn",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = export(Path::new("scenarios/two-particle.scn"), &out_dir);
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
@@ -363,13 +350,7 @@ fn what_stock_lammps_cannot_run_is_refused_with_place_and_a_valid_form() {
     );
     assert!(!out_dir.exists(), "nothing written for a refused scene");
 
-    let out = percolate(&[
-        "export",
-        "lammps",
-        "scenarios/quickstart.scn",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = export(Path::new("scenarios/quickstart.scn"), &out_dir);
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
@@ -377,13 +358,7 @@ fn what_stock_lammps_cannot_run_is_refused_with_place_and_a_valid_form() {
             && stderr.contains("help: valid: a `pair {"),
         "{stderr}"
     );
-    let out = percolate(&[
-        "export",
-        "lammps",
-        "scenarios/critical-velocity.scn",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = export(Path::new("scenarios/critical-velocity.scn"), &out_dir);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr)
@@ -398,13 +373,7 @@ fn what_stock_lammps_cannot_run_is_refused_with_place_and_a_valid_form() {
         "  normal = jkr(bond = 4)\n  damping = restitution(0.8)\n  tangential = mindlin(friction = 0.1, damping = 1)\n  rolling = constant(friction = 0.5)",
         "integrator = standard",
     );
-    let out = percolate(&[
-        "export",
-        "lammps",
-        file.to_str().unwrap(),
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
+    let out = export(&file, &out_dir);
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
