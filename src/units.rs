@@ -113,6 +113,7 @@ pub const ENERGY: Dim = Dim::new(1, 2, -2);
 /// J/m² = N/m = kg s⁻²: also a spring stiffness.
 pub const SURFACE_ENERGY: Dim = Dim::new(1, 0, -2);
 pub const DENSITY: Dim = Dim::new(1, -3, 0);
+pub const FREQUENCY: Dim = Dim::new(0, 0, -1);
 /// Dashpot coefficient, N s/m.
 pub const DAMPING_COEFFICIENT: Dim = Dim::new(1, 0, -1);
 
@@ -180,6 +181,11 @@ const NAMED: &[Named] = &[
         dim: DENSITY,
         what: "a density",
         unit: "kg/m^3",
+    },
+    Named {
+        dim: FREQUENCY,
+        what: "a frequency",
+        unit: "Hz",
     },
     Named {
         dim: DAMPING_COEFFICIENT,
@@ -281,6 +287,16 @@ pub const UNITS: &[Unit] = &[
         symbol: "μs",
         factor: 1e-6,
         dim: TIME,
+    },
+    Unit {
+        symbol: "Hz",
+        factor: 1.0,
+        dim: FREQUENCY,
+    },
+    Unit {
+        symbol: "kHz",
+        factor: 1e3,
+        dim: FREQUENCY,
     },
     Unit {
         symbol: "kg",

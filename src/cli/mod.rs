@@ -755,6 +755,38 @@ fn describe(scenario: &Scenario, stages: &[PlannedStage], estimate: &Estimate) -
             .collect::<Vec<_>>()
             .join(", "),
     );
+    // The first moving point's motion, and the range of Γ over the sweep.
+    let moving = scenario.points.iter().find(|s| !s.motion.is_static());
+    if let Some(crate::scene::Motion::Vibration {
+        amplitude,
+        frequency,
+        direction,
+    }) = moving.map(|s| s.motion)
+    {
+        let first = moving.expect("a moving point");
+        let gammas: Vec<f64> = scenario
+            .points
+            .iter()
+            .map(|s| s.motion.peak_acceleration_g(s.scales.g))
+            .collect();
+        let (lo, hi) = gammas
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), g| {
+                (a.min(*g), b.max(*g))
+            });
+        let axis = ["x", "y", "z"][direction.iter().position(|c| *c == 1.0).unwrap_or(2)];
+        let gamma = if scenario.points.len() > 1 {
+            format!("Γ = {lo:.3} … {hi:.3} over the sweep")
+        } else {
+            format!("Γ = {hi:.3}")
+        };
+        text.push_str(&format!(
+            "  motion      vibration along {axis} (first moving point: A = {:.4} d_l, f = \
+             {frequency:.4} Hz, f t_g = {:.3}); peak acceleration {gamma}\n",
+            amplitude / first.scales.d_l,
+            frequency * first.scales.t_g,
+        ));
+    }
     let mut names: Vec<&str> = Vec::new();
     for s in stages {
         if !names.contains(&s.kind.name()) {

@@ -28,6 +28,9 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
                 s.value.span.clone()
             })
     };
+    if let Some(message) = motion_problem(scene) {
+        d.error(&path, span_of("motion"), message);
+    }
     let d_l = scene.large.diameter;
     let (box_size, r_max) = match bed {
         BedSpec::Generate {
@@ -83,6 +86,35 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
     if let Err(message) = grid_fits(scene, box_size, r_max) {
         d.error(&path, span_of("box"), message);
     }
+}
+
+/// A vibration that the engine's staircase of frame gravity cannot resolve, or a
+/// measurement that has no meaning in a moving frame (docs/physics.md §16.1).
+fn motion_problem(scene: &Scene) -> Option<String> {
+    let Motion::Vibration { frequency, .. } = scene.motion else {
+        return None;
+    };
+    let pieces = crate::physics::params::VIBRATION_PIECES_PER_PERIOD;
+    if let Some(dt) = scene.experiment.dt()
+        && frequency * dt * pieces > 1.0
+    {
+        return Some(format!(
+            "a vibration at {frequency:.4e} Hz has fewer than {pieces} steps per period at \
+             dt = {dt:.4e} s: the bed's acceleration is held over whole steps, {pieces} pieces \
+             per period, for an error below 1e-4 of the amplitude; use frequency ≤ \
+             {:.4e} Hz or a shorter dt",
+            1.0 / (pieces * dt)
+        ));
+    }
+    if scene.measures.iter().any(|m| m.is("energy")) {
+        return Some(
+            "`measure energy` balances a fine's energy in a static bed; in a vibrating bed \
+             the frame's inertial force does work that the account does not hold; remove \
+             `measure energy`, or use `motion = static`"
+                .into(),
+        );
+    }
+    None
 }
 
 /// What the experiment's own file checks against its scene (a step longer than the run, a

@@ -277,6 +277,10 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
     // Evaluated even without valid particles, so that its own errors are reported too.
     let contact = c.contact.as_ref().and_then(|ct| contact(ev, ct, pair));
     let bed = c.bed.as_ref().and_then(|b| bed(ev, b, c.bed_file.as_ref()));
+    let motion = match c.bed.as_ref() {
+        Some(b) => motion_of(ev, b),
+        None => Some(crate::scene::Motion::Static),
+    };
     let experiment = c
         .experiment
         .as_ref()
@@ -304,6 +308,7 @@ fn build(c: &Checked, ev: &mut Evaluator, point: usize) -> Option<Scene> {
         fine: fine?,
         contact: contact?,
         bed: if c.bed.is_some() { Some(bed?) } else { None },
+        motion: motion?,
         experiment: experiment?,
         measures,
     };
@@ -501,6 +506,133 @@ fn bed(ev: &mut Evaluator, b: &BlockDef, file: Option<&(PathBuf, String)>) -> Op
             box_size: box_size?,
             solid_fraction: sf?,
         })
+    }
+}
+
+/// `motion = static | vibration(amplitude = …, frequency = …, direction = x|y|z)` of the
+/// bed block; the numbers are checked against their registry rows like every other number.
+fn motion_of(ev: &mut Evaluator, b: &BlockDef) -> Option<crate::scene::Motion> {
+    use crate::scene::Motion;
+    let spec = registry::block("bed").unwrap();
+    let r = Reader {
+        keys: spec.keys,
+        settings: &b.settings,
+        head: b.span.start..b.span.start + 3,
+    };
+    let params = registry::VIBRATION_PARAMS;
+    let usage = "`vibration(amplitude = …, frequency = …, direction = z)`, or \
+                 `acceleration = …` instead of the amplitude";
+    if let Some(s) = r.setting("motion")
+        && let ExprKind::Call { callee, args } = &s.value.kind
+        && callee.name == "vibration"
+    {
+        let (mut amplitude, mut acceleration, mut frequency, mut direction) =
+            (None, None, None, [0.0, 0.0, 1.0]);
+        for a in args {
+            let key = a
+                .name
+                .as_ref()
+                .and_then(|n| params.iter().find(|k| k.name == n.name));
+            match key {
+                Some(k) if k.name == "direction" => {
+                    let axis = match &a.value.kind {
+                        ExprKind::Name(n) => ["x", "y", "z"].iter().position(|w| w == n),
+                        _ => None,
+                    };
+                    let Some(axis) = axis else {
+                        ev.error(
+                            0,
+                            a.value.span.clone(),
+                            "expected `x`, `y` or `z` for `direction` (the axis of the \
+                             vibration: `z` vertical, `x` or `y` horizontal)"
+                                .to_string(),
+                        );
+                        return None;
+                    };
+                    direction = [0.0; 3];
+                    direction[axis] = 1.0;
+                }
+                Some(k) => {
+                    let value = ev.eval(&a.value, 0)?;
+                    let x = ev.expect_scalar(k, &value, a.value.span.clone(), 0)?;
+                    match k.name {
+                        "amplitude" => amplitude = Some((x, a.value.span.clone())),
+                        "acceleration" => acceleration = Some((x, a.value.span.clone())),
+                        _ => frequency = Some(x),
+                    }
+                }
+                None => {
+                    ev.error(
+                        0,
+                        a.value.span.clone(),
+                        match &a.name {
+                            Some(n) => format!(
+                                "`vibration` has no argument `{}`; it takes {usage}",
+                                n.name
+                            ),
+                            None => format!("`vibration` takes named arguments: {usage}"),
+                        },
+                    );
+                    return None;
+                }
+            }
+        }
+        let Some(frequency) = frequency else {
+            ev.error(
+                0,
+                s.value.span.clone(),
+                format!("`vibration` needs its `frequency`: {usage}"),
+            );
+            return None;
+        };
+        let omega = std::f64::consts::TAU * frequency;
+        let amplitude = match (amplitude, acceleration) {
+            (Some((a, _)), None) => a,
+            (None, Some((g, _))) => g / (omega * omega),
+            (Some(_), Some((_, span))) => {
+                ev.error(
+                    0,
+                    span,
+                    "give the vibration's `amplitude` or its peak `acceleration`, not both \
+                     (A (2π f)² is the peak acceleration)"
+                        .to_string(),
+                );
+                return None;
+            }
+            (None, None) => {
+                ev.error(
+                    0,
+                    s.value.span.clone(),
+                    format!(
+                        "`vibration` needs its `amplitude` or its peak `acceleration`: {usage}"
+                    ),
+                );
+                return None;
+            }
+        };
+        // A zero amplitude is the static bed, byte for byte.
+        return Some(if amplitude == 0.0 {
+            Motion::Static
+        } else {
+            Motion::Vibration {
+                amplitude,
+                frequency,
+                direction,
+            }
+        });
+    }
+    match r.choice(ev, "motion")?.as_str() {
+        "vibration" => {
+            ev.error(
+                0,
+                r.setting("motion")
+                    .map(|s| s.value.span.clone())
+                    .unwrap_or(0..0),
+                format!("`vibration` needs its frequency and amplitude: {usage}"),
+            );
+            None
+        }
+        _ => Some(Motion::Static),
     }
 }
 

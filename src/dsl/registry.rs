@@ -97,6 +97,44 @@ pub const TOLERANCE: Key = with_default(
 /// Parameters of the integrators (only `adaptive` has one).
 pub const INTEGRATOR_PARAMS: &[Key] = &[TOLERANCE];
 
+/// Vibration amplitudes: up to 1 m (a bed shaken by more than its own size is no longer a
+/// bed); 0 is the static bed.
+const AMPLITUDE: Range = Range::closed(0.0, 1.0);
+/// Peak bed accelerations, up to 10⁶ m/s² (10⁵ g).
+const PEAK_ACCELERATION: Range = Range::closed(0.0, 1e6);
+/// Vibration frequencies, above 0 and up to 1 MHz (far past any contact's own frequency
+/// at the study's scales, where the rigid-bed picture fails first).
+const FREQUENCY_RANGE: Range = Range::above(0.0, 1e6);
+/// Parameters of `motion = vibration(…)` (docs/physics.md §16.1); `direction` is one of
+/// the words `x`, `y`, `z`, read apart.
+pub const VIBRATION_PARAMS: &[Key] = &[
+    optional(
+        "amplitude",
+        Kind::Quantity(LENGTH),
+        AMPLITUDE,
+        "amplitude A of X(t) = A ê sin(2π f t); or give `acceleration`",
+    ),
+    optional(
+        "acceleration",
+        Kind::Quantity(ACCELERATION),
+        PEAK_ACCELERATION,
+        "peak acceleration A (2π f)², e.g. `2 g` for Γ = 2; or give `amplitude`",
+    ),
+    key(
+        "frequency",
+        Kind::Quantity(FREQUENCY),
+        FREQUENCY_RANGE,
+        "frequency f, e.g. `50 Hz`",
+    ),
+    with_default(
+        "direction",
+        Kind::Choice(&["x", "y", "z"]),
+        "z",
+        Range::ANY,
+        "axis ê of the vibration: `z` vertical, `x` or `y` horizontal",
+    ),
+];
+
 /// What the generator reaches (`crate::bed::growth::MAX_SOLID_FRACTION`): random close
 /// packing is ≈ 0.64, and the walls of a finite box lower it.
 const SOLID_FRACTION: Range = Range {
@@ -216,6 +254,15 @@ pub const BLOCKS: &[Block] = &[
                 Range::ANY,
                 "CSV or Parquet file of an existing packing",
             ),
+            with_default(
+                "motion",
+                Kind::Choice(&["static", "vibration"]),
+                "static",
+                Range::ANY,
+                "how the bed moves: `static`, or \
+                 `vibration(amplitude = …, frequency = …, direction = z)` (rigid sinusoidal \
+                 translation, docs/physics.md §16)",
+            ),
         ],
     },
 ];
@@ -334,6 +381,10 @@ pub fn describe() -> String {
     for k in INTEGRATOR_PARAMS {
         describe_key(&mut out, k);
     }
+    out.push_str("\nBed motion `vibration(…)`:\n");
+    for k in VIBRATION_PARAMS {
+        describe_key(&mut out, k);
+    }
     out.push_str("\nContact models:\n");
     for m in models() {
         out.push_str(&format!(
@@ -389,10 +440,14 @@ pub fn all_keys() -> impl Iterator<Item = (String, &'static Key)> {
     let integrator = INTEGRATOR_PARAMS
         .iter()
         .map(|k| ("integrator `adaptive`".to_string(), k));
+    let motion = VIBRATION_PARAMS
+        .iter()
+        .map(|k| ("motion `vibration`".to_string(), k));
     top.chain(blocks)
         .chain(models)
         .chain(measures)
         .chain(integrator)
+        .chain(motion)
 }
 
 #[cfg(test)]

@@ -35,8 +35,11 @@ pub struct Frame<'a> {
     pub until: f64,
     /// m_f, kg.
     pub fine_mass: f64,
-    /// Gravitational acceleration vector, m/s².
+    /// The frame's gravity vector during the current piece, m/s² (the lab's (0, 0, −g) for
+    /// a static bed; with the bed's inertial acceleration for a moving one, §16.1).
     pub gravity: DVec3,
+    /// Steps of the at-rest window T_w (§14.5): a rest seen at step n began at n − window.
+    pub window_steps: u64,
 }
 
 /// A free-flight jump over `k` whole steps on the exact parabola (no contact possible).

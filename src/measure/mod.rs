@@ -385,6 +385,7 @@ measurements! {
         energy::Energy,
         residence::Residence,
         impact_speed::ImpactSpeed,
+        transport::Transport,
     ],
 }
 

@@ -72,3 +72,8 @@ pub const GRID_MARGIN_DL: f64 = 0.05;
 
 /// `2 (5/4)^{2/5} ∫₀¹ dx/√(1−x^{5/2})` = `(4/5)(5/4)^{2/5} B(2/5, 1/2)` = 3.2181… (docs/physics.md §8).
 pub const HERTZ_TIME_CONSTANT: f64 = 3.218_065_459_719_043_5;
+
+/// Pieces of constant frame gravity per period of a vibrating bed (docs/physics.md §16.1):
+/// with 256, the staircase's position error is at most (2/3)(π/256)² ≈ 1.0e-4 of the
+/// amplitude, and a vibration needs at least 256 steps per period.
+pub const VIBRATION_PIECES_PER_PERIOD: f64 = 256.0;

@@ -90,6 +90,12 @@ pub(super) fn reduced(
         large: anonymous(&scene.large),
         fine: anonymous(&scene.fine),
         contact,
+        // The motion belongs to the bed: a stage without the bed does not see it.
+        motion: if bed.is_some() {
+            scene.motion
+        } else {
+            crate::scene::Motion::Static
+        },
         bed,
         experiment,
         measures,

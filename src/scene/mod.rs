@@ -44,7 +44,7 @@ pub fn serialize_not_keyed<T: Serialize, S: serde::Serializer>(
 }
 
 /// One sweep point, fully resolved, SI units.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
     /// Index of this point in [`Scenario::points`].
     pub point: usize,
@@ -63,10 +63,38 @@ pub struct Scene {
     pub contact: ContactSpec,
     /// The static bed (percolation only).
     pub bed: Option<BedSpec>,
+    /// How the bed moves (`bed { motion = … }`, docs/physics.md §16). Absent from the
+    /// serde form when static, so a static scene keeps the stage keys it always had.
+    pub motion: Motion,
     /// The experiment this scenario runs.
     pub experiment: Experiment,
     /// Requested measurements, in file order.
     pub measures: Vec<Measure>,
+}
+
+/// The derived form, field by field in declaration order, with `motion` written only for a
+/// moving bed: a static scene serialises (and keys) exactly as before motion existed. (A
+/// derive's `skip_serializing_if` would still mark the skipped field's place in a key.)
+impl Serialize for Scene {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let moving = !self.motion.is_static();
+        let mut s = serializer.serialize_struct("Scene", 10 + usize::from(moving))?;
+        s.serialize_field("point", &self.point)?;
+        s.serialize_field("seed", &self.seed)?;
+        s.serialize_field("variables", &self.variables)?;
+        s.serialize_field("scales", &self.scales)?;
+        s.serialize_field("large", &self.large)?;
+        s.serialize_field("fine", &self.fine)?;
+        s.serialize_field("contact", &self.contact)?;
+        s.serialize_field("bed", &self.bed)?;
+        if moving {
+            s.serialize_field("motion", &self.motion)?;
+        }
+        s.serialize_field("experiment", &self.experiment)?;
+        s.serialize_field("measures", &self.measures)?;
+        s.end()
+    }
 }
 
 /// The literal of the default trap level z0 in d_l, written once: it makes both
@@ -279,6 +307,51 @@ pub enum BedSpec {
         /// blake3 of the file's bytes (hex), so that editing the file changes the bed key.
         content_hash: String,
     },
+}
+
+/// How the bed moves (docs/physics.md §16). The fines are one-way coupled: they feel the
+/// spheres, the spheres do not feel them.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub enum Motion {
+    /// The study's bed: it never moves.
+    #[default]
+    Static,
+    /// `motion = vibration(amplitude, frequency, direction)`: rigid sinusoidal translation
+    /// of the whole bed (periodic images included), X(t) = A ê sin(2π f t) (§16.1).
+    Vibration {
+        /// A, m (> 0; a zero amplitude is [`Motion::Static`]).
+        amplitude: f64,
+        /// f, Hz.
+        frequency: f64,
+        /// ê, a unit axis: [0, 0, 1] (vertical) or [1, 0, 0], [0, 1, 0] (horizontal).
+        direction: [f64; 3],
+    },
+}
+
+impl Motion {
+    pub fn is_static(&self) -> bool {
+        matches!(self, Motion::Static)
+    }
+
+    /// Peak bed acceleration in units of g, Γ = A (2π f)² / g (0 for a static bed).
+    pub fn peak_acceleration_g(&self, g: f64) -> f64 {
+        match *self {
+            Motion::Static => 0.0,
+            Motion::Vibration {
+                amplitude,
+                frequency,
+                ..
+            } => amplitude * (std::f64::consts::TAU * frequency).powi(2) / g,
+        }
+    }
+
+    /// The language's word for it.
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            Motion::Static => "static",
+            Motion::Vibration { .. } => "vibration",
+        }
+    }
 }
 
 /// Time integration of the fines (docs/physics.md §7).

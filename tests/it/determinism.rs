@@ -48,12 +48,6 @@ fn run(dir: &Path, threads: &str, out: &str) -> PathBuf {
 
 #[test]
 fn tables_are_identical_for_one_and_two_threads() {
-    let dir = std::env::temp_dir().join(format!("percolate-determinism-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("determinism.scn"), SCENARIO).unwrap();
-    let one = run(&dir, "1", "one");
-    let two = run(&dir, "2", "two");
     let tables = [
         "fines",
         "collisions",
@@ -62,6 +56,44 @@ fn tables_are_identical_for_one_and_two_threads() {
         "positions",
         "bed",
     ];
+    identical_for_one_and_two_threads("static", SCENARIO, &tables);
+}
+
+/// A vibrating bed (docs/physics.md §16) integrates resting fines on and releases them: the
+/// same holds there, and for the transport measurement's tables.
+#[test]
+fn tables_of_a_vibrating_bed_are_identical_for_one_and_two_threads() {
+    let scenario = SCENARIO
+        .replace(
+            "solid_fraction = 0.6 }",
+            "solid_fraction = 0.6\n  motion = vibration(acceleration = 4 g, frequency = 0.5 / t_g) }",
+        )
+        .replace(
+            "measure contact_fraction",
+            "measure contact_fraction\nmeasure transport { interval = 0.5 t_g }",
+        );
+    assert!(scenario.contains("vibration") && scenario.contains("transport"));
+    let tables = [
+        "fines",
+        "collisions",
+        "trap_depth",
+        "positions",
+        "trap_episodes",
+        "transport_msd",
+    ];
+    identical_for_one_and_two_threads("vibrating", &scenario, &tables);
+}
+
+fn identical_for_one_and_two_threads(tag: &str, scenario: &str, tables: &[&str]) {
+    let dir = std::env::temp_dir().join(format!(
+        "percolate-determinism-{tag}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("determinism.scn"), scenario).unwrap();
+    let one = run(&dir, "1", "one");
+    let two = run(&dir, "2", "two");
     for table in tables {
         let hash =
             |d: &Path| blake3::hash(&std::fs::read(d.join(format!("{table}.parquet"))).unwrap());

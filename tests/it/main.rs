@@ -31,6 +31,7 @@ mod input_boundary;
 mod input_limits;
 mod lammps_export;
 mod layers;
+mod moving_bed;
 mod near_threshold;
 mod oblique;
 mod output_boundary;

@@ -51,6 +51,20 @@ fn percolation(integrator: &str) -> String {
     text
 }
 
+/// The adaptive percolation scene on a vibrating bed (docs/physics.md §16), without
+/// `measure energy` (refused there: the moving frame's inertial force does work).
+fn vibrating() -> String {
+    let text = percolation("adaptive");
+    let moving = text
+        .replace(
+            "solid_fraction = 0.6",
+            "solid_fraction = 0.6\n  motion = vibration(acceleration = 4 g, frequency = 0.5 / t_g)",
+        )
+        .replace("measure energy\n", "");
+    assert!(moving.contains("vibration") && !moving.contains("measure energy"));
+    moving
+}
+
 const COLLISION: &str = r#"
 name = "golden-collision"
 material glass { density = 2500 kg/m^3  young = 1e7 Pa  poisson = 0.17 }
@@ -147,6 +161,7 @@ fn measured() -> BTreeMap<(String, String, String), (String, String)> {
     let scenes = [
         ("percolation-adaptive", percolation("adaptive")),
         ("percolation-synchronized", percolation("synchronized")),
+        ("percolation-vibrating", vibrating()),
         ("collision", COLLISION.to_string()),
         ("pair", pair()),
     ];

@@ -21,6 +21,8 @@ pub(super) struct Context<'a, L: ContactLaw> {
     pub steps: u64,
     pub until: f64,
     pub window_steps: u64,
+    /// The frame gravity, piece by piece (constant for a static bed).
+    pub forcing: super::motion::Forcing,
     pub rest_radius: f64,
     pub blow_up_overlap: f64,
     /// Set when some fine failed: the others stop early instead of finishing a doomed run.

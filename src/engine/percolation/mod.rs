@@ -23,6 +23,7 @@
 mod context;
 pub(crate) mod error;
 pub mod flight;
+pub mod motion;
 pub mod release;
 mod simulate;
 
@@ -267,6 +268,7 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
             steps: self.steps_per_fine,
             until: self.until,
             window_steps: (REST_WINDOW_TG * scales.t_g / self.params.dt).ceil() as u64,
+            forcing: motion::Forcing::new(&self.scene.motion, self.params.gravity, self.params.dt),
             rest_radius: REST_RADIUS_DF * scales.d_f,
             blow_up_overlap: BLOW_UP_OVERLAP_DF * scales.d_f,
             abort: AtomicBool::new(false),

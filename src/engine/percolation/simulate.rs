@@ -29,19 +29,28 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
     mut hooks: H,
     index: u32,
 ) -> Result<(FineRecord, EngineStats, H), EngineError> {
-    let p = &ctx.params;
-    let dt = p.dt;
-    let gravity = p.gravity;
-    let g = -gravity.z;
+    // The step's constants; a moving bed changes only their gravity, piece by piece.
+    let mut params = ctx.params;
+    let dt = params.dt;
+    let forcing = &ctx.forcing;
+    let (gravity, mut piece_end) = forcing.piece(0);
+    params.gravity = gravity;
+    // The bound on the frame gravity's size for free flight (|g| is −g_z for the lab's).
+    let mut g = if forcing.is_static() {
+        -gravity.z
+    } else {
+        gravity.length()
+    };
     let grid = ctx.grid;
-    let frame = Frame {
+    let mut frame = Frame {
         grid,
         dt,
         top: ctx.top,
         steps: ctx.steps,
         until: ctx.until,
-        fine_mass: p.fine_mass,
+        fine_mass: params.fine_mass,
         gravity,
+        window_steps: ctx.window_steps,
     };
     let start = release_position(ctx.seed, index, ctx.box_xy, ctx.z_release);
     let mut fine = FineState::at_rest(start);
@@ -55,7 +64,7 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
         &mut fine,
         &mut contacts,
         |visit: &mut dyn FnMut(u32, DVec3)| grid.candidates(start, &mut *visit),
-        p,
+        &params,
     );
 
     let mut record = FineRecord {
@@ -93,10 +102,20 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
     };
 
     while n < ctx.steps {
+        if n >= piece_end {
+            let (gravity, end) = forcing.piece(n);
+            params.gravity = gravity;
+            frame.gravity = gravity;
+            g = gravity.length();
+            piece_end = end;
+        }
+        let p = &params;
+        let gravity = p.gravity;
         if contacts.is_empty() && fine.lead == 0.0 && ctx.settings.exact_free_flight {
             let mut k =
                 free_flight_steps(grid.clearance(fine.position), fine.velocity.length(), g, dt);
-            k = k.min(ctx.steps - n);
+            // A jump stays inside the piece of constant frame gravity.
+            k = k.min(ctx.steps - n).min(piece_end - n);
             if k >= 1 {
                 let (x, v) = (fine.position, fine.velocity);
                 let mut end = parabola(x, v, gravity, k as f64 * dt);
@@ -246,7 +265,8 @@ pub(super) fn simulate_fine<L: ContactLaw, H: FineHooks>(
         } else if rest_since.is_none() && n - anchor_step >= ctx.window_steps {
             rest_since = Some(n);
         }
-        if rest_since.is_some() && ctx.settings.retire {
+        // A moving bed can release a resting fine again: only a static bed retires it.
+        if rest_since.is_some() && ctx.settings.retire && forcing.is_static() {
             break;
         }
         let step = Step {

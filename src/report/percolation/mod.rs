@@ -34,6 +34,7 @@ macro_rules! measurement_section_files {
 
 measurement_section_files! {
     residence,
+    transport,
 }
 
 use serde_json::json;

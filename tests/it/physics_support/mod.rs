@@ -39,6 +39,7 @@ pub fn scene(young: f64, contact: ContactSpec, experiment: Experiment) -> Scene 
         fine,
         contact,
         bed: None,
+        motion: Default::default(),
         experiment,
         measures: vec![],
     }
