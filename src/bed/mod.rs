@@ -11,6 +11,7 @@ pub mod cells;
 pub mod checks;
 pub mod growth;
 pub mod import;
+pub mod shear;
 pub mod stats;
 
 use glam::DVec3;
