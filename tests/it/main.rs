@@ -11,6 +11,7 @@ mod bed_files;
 mod bed_generate;
 mod bed_grid;
 mod bed_load;
+mod bed_shear;
 mod bed_stats;
 mod bench_accuracy;
 mod bench_kernel;

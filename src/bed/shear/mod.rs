@@ -29,7 +29,7 @@ use stress::{Estimate, ProfileSampler, Series, VelocityProfile};
 pub const MAX_DT_CONTACT_TIMES: f64 = 0.3;
 /// Collision speed the step must resolve, in units of γ̇ d: adjacent layers slide past each
 /// other at γ̇ d and the velocity fluctuations of dense shear are of the same order
-/// (√T ≈ 0.3–0.6 γ̇ d measured at φ = 0.6, §16.5), so 2 γ̇ d bounds the impacts.
+/// (√T ≈ 0.9 γ̇ d measured at φ = 0.6, μ = 0.3, §16.5), so 2 γ̇ d bounds the impacts.
 pub const COLLISION_SPEED_FACTOR: f64 = 2.0;
 /// Largest Hertz overlap, in diameters, at that speed: beyond 10 % the small-contact theory
 /// does not hold (Johnson, Contact Mechanics, §4.2), and the run stops past it too.

@@ -15,19 +15,24 @@ const START_SOLID_FRACTION: f64 = 0.30;
 /// Growth increment of φ per step (as §9.2).
 const SOLID_FRACTION_STEP: f64 = 0.01;
 /// Largest overlap, in units of the pair's contact distance, at which a stage is relaxed
-/// (§9.3); the final stage relaxes to [`FINAL_OVERLAP`].
+/// (§9.3); the final stage relaxes with [`FINAL_INFLATION`].
 const GROWTH_TOLERANCE: f64 = 1e-3;
-/// Largest overlap left in the packing handed to the shear run: far below the Hertz overlaps
-/// of the sheared bed (≥ 1e-4 d), so the start stores no elastic energy to speak of.
-pub const FINAL_OVERLAP: f64 = 1e-6;
+/// Relative inflation of the contact distance in the final relaxation, which stops when no
+/// pair overlaps at half of it (as §9.4 and `growth`): the packing is overlap-free, so a bed
+/// that is not sheared feels no force at all.
+pub const FINAL_INFLATION: f64 = 1e-7;
+/// Random kicks, in units of the largest diameter, when the final relaxation stalls (§9.4).
+const KICK: f64 = 1e-3;
+/// Kicks allowed before giving up.
+const MAX_KICKS: usize = 20;
 /// Verlet skin of the relaxation, in units of the largest diameter.
 const SKIN: f64 = 0.25;
 /// FIRE iterations allowed per stage.
 const STAGE_ITERATIONS: usize = 50_000;
 
 /// Sphere centres (m) in `[0, L)³` for spheres of `radii` (m) at their own size, with no
-/// pair (nearest periodic image) overlapping by more than [`FINAL_OVERLAP`] of its contact
-/// distance; `None` if the relaxation does not converge (φ too close to jamming).
+/// pair (nearest periodic image) overlapping; `None` if the relaxation does not converge
+/// (φ too close to jamming).
 /// Deterministic from `seed`, in one thread.
 pub fn periodic_packing(size: DVec3, radii: &[f64], seed: u64) -> Option<Vec<DVec3>> {
     let volume = size.x * size.y * size.z;
@@ -54,21 +59,29 @@ pub fn periodic_packing(size: DVec3, radii: &[f64], seed: u64) -> Option<Vec<DVe
     let mut phi = START_SOLID_FRACTION.min(solid_fraction);
     loop {
         let last = phi >= solid_fraction - 1e-12;
-        let scale = if last {
-            1.0
-        } else {
-            (phi / solid_fraction).cbrt()
-        };
-        let tolerance = if last {
-            FINAL_OVERLAP
-        } else {
-            GROWTH_TOLERANCE
-        };
-        if !relax(&box_, &mut x, &radii, scale, tolerance) {
-            return None;
-        }
         if last {
+            let scale = 1.0 + FINAL_INFLATION;
+            let mut kicks = 0;
+            while !relax(&box_, &mut x, &radii, scale, 0.5 * FINAL_INFLATION) {
+                if kicks == MAX_KICKS {
+                    return None;
+                }
+                for c in x.iter_mut() {
+                    *c += 2.0
+                        * KICK
+                        * DVec3::new(
+                            rng.random::<f64>() - 0.5,
+                            rng.random::<f64>() - 0.5,
+                            rng.random::<f64>() - 0.5,
+                        );
+                }
+                kicks += 1;
+            }
             break;
+        }
+        let scale = (phi / solid_fraction).cbrt();
+        if !relax(&box_, &mut x, &radii, scale, GROWTH_TOLERANCE) {
+            return None;
         }
         phi = (((phi + SOLID_FRACTION_STEP) * 1e9).round() / 1e9).min(solid_fraction);
     }
