@@ -44,7 +44,7 @@ cmd = [lmp, "-in", os.path.abspath(os.path.join(os.path.dirname(__file__), "shea
        "-var", "mu", args.get("friction", "0.3"), "-var", "e", args.get("restitution", "0.8"),
        "-var", "warm", str(warm), "-var", "steps", str(steps), "-var", "block", str(block)]
 if np_ > 1:
-    cmd = ["mpirun", "-np", str(np_), *cmd]
+    cmd = [os.path.join(lmp.split("/lib/python")[0], "bin", "mpirun"), "-np", str(np_), *cmd]
 _, lmp_cpu = cpu_of(cmd, cwd=work, env=env)
 rows = [l.split() for l in open(os.path.join(work, "shear_blocks.txt")) if not l.startswith("#")]
 pxz = [float(r[1]) for r in rows]
