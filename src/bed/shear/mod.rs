@@ -507,6 +507,21 @@ struct ContactSums {
     contacts: usize,
 }
 
+impl ContactSums {
+    #[inline]
+    fn add(&mut self, separation: &DVec3, c: &ContactForce) {
+        let (r, f) = (separation.to_array(), c.force.to_array());
+        for a in 0..3 {
+            for b in 0..3 {
+                self.virial[a][b] += r[a] * f[b];
+            }
+        }
+        self.elastic += c.elastic_energy;
+        self.max_overlap = self.max_overlap.max(c.overlap);
+        self.contacts += 1;
+    }
+}
+
 impl<'a> Dem<'a> {
     fn new(s: &'a Setup, rate: f64, x: Vec<DVec3>, v: Vec<DVec3>, w: Vec<DVec3>) -> Self {
         let n = x.len();
@@ -611,18 +626,34 @@ impl<'a> Dem<'a> {
             };
             *out = contact::contact_force(&pair.constants, material, &k, &mut pair.spring);
         };
-        if self.pairs.len() >= PARALLEL_PAIRS {
-            self.pairs
-                .par_iter_mut()
-                .zip(self.out.par_iter_mut())
-                .zip(self.seps.par_iter_mut())
-                .with_min_len(512)
-                .for_each(|((p, o), s)| kernel(p, o, s));
-        } else {
-            for ((p, o), s) in self.pairs.iter_mut().zip(&mut self.out).zip(&mut self.seps) {
-                kernel(p, o, s);
+        // One thread or few pairs: scatter in pair order. Each sphere then sums its pairs in
+        // increasing pair index, exactly as the parallel gather over its incident list does,
+        // so both paths give the same bytes (and this one streams half the memory).
+        if self.pairs.len() < PARALLEL_PAIRS || rayon::current_num_threads() == 1 {
+            self.force.fill(DVec3::ZERO);
+            self.torque.fill(DVec3::ZERO);
+            let mut sums = ContactSums::default();
+            let mut separation = DVec3::ZERO;
+            let mut contact = None;
+            for pair in self.pairs.iter_mut() {
+                kernel(pair, &mut contact, &mut separation);
+                if let Some(c) = &contact {
+                    let (i, j) = (pair.i as usize, pair.j as usize);
+                    self.force[i] += c.force;
+                    self.torque[i] += c.torque_i;
+                    self.force[j] -= c.force;
+                    self.torque[j] += c.torque_j;
+                    sums.add(&separation, c);
+                }
             }
+            return sums;
         }
+        self.pairs
+            .par_iter_mut()
+            .zip(self.out.par_iter_mut())
+            .zip(self.seps.par_iter_mut())
+            .with_min_len(512)
+            .for_each(|((p, o), s)| kernel(p, o, s));
 
         let (out, start, incident) = (&self.out, &self.incident_start, &self.incident);
         let gather = |(s, (f, t)): (usize, (&mut DVec3, &mut DVec3))| {
@@ -641,34 +672,17 @@ impl<'a> Dem<'a> {
             *f = fs;
             *t = ts;
         };
-        let spheres = self
-            .force
-            .iter_mut()
-            .zip(self.torque.iter_mut())
-            .enumerate();
-        if self.pairs.len() >= PARALLEL_PAIRS {
-            self.force
-                .par_iter_mut()
-                .zip(self.torque.par_iter_mut())
-                .enumerate()
-                .with_min_len(256)
-                .for_each(gather);
-        } else {
-            spheres.for_each(gather);
-        }
+        self.force
+            .par_iter_mut()
+            .zip(self.torque.par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .for_each(gather);
 
         let mut sums = ContactSums::default();
         for (c, r) in self.out.iter().zip(&self.seps) {
             if let Some(c) = c {
-                let (r, f) = (r.to_array(), c.force.to_array());
-                for a in 0..3 {
-                    for b in 0..3 {
-                        sums.virial[a][b] += r[a] * f[b];
-                    }
-                }
-                sums.elastic += c.elastic_energy;
-                sums.max_overlap = sums.max_overlap.max(c.overlap);
-                sums.contacts += 1;
+                sums.add(r, c);
             }
         }
         sums
