@@ -302,7 +302,7 @@ fn setup(bed: &Bed, spec: &ShearSpec) -> Result<Setup, ShearError> {
     let size = DVec3::from(bed.box_size);
     let d_max = bed.max_diameter();
     for (axis, length) in [('x', size.x), ('y', size.y), ('z', size.z)] {
-        if !(length >= MIN_BOX_D * d_max) {
+        if length.is_nan() || length < MIN_BOX_D * d_max {
             return Err(ShearError::BoxTooSmall {
                 axis,
                 length,
@@ -511,9 +511,9 @@ impl ContactSums {
     #[inline]
     fn add(&mut self, separation: &DVec3, c: &ContactForce) {
         let (r, f) = (separation.to_array(), c.force.to_array());
-        for a in 0..3 {
-            for b in 0..3 {
-                self.virial[a][b] += r[a] * f[b];
+        for (row, ra) in self.virial.iter_mut().zip(r) {
+            for (v, fb) in row.iter_mut().zip(f) {
+                *v += ra * fb;
             }
         }
         self.elastic += c.elastic_energy;
@@ -847,7 +847,7 @@ fn run_from(
             for (c, v) in dem.x.iter().zip(&dem.v) {
                 profile.add(c.z, v.x);
             }
-            if (step - warmup_steps) % frame_every == 0 {
+            if (step - warmup_steps).is_multiple_of(frame_every) {
                 frames.push(frame(&dem, t));
             }
         }
