@@ -42,6 +42,9 @@ pub const MIN_BOX_D: f64 = 3.0;
 /// Pairs below which a step runs in the calling thread (rayon's hand-over costs more than
 /// the work); the result does not depend on it.
 const PARALLEL_PAIRS: usize = 4096;
+/// Pairs (or spheres) per partial sum of the step's global sums: chunks are summed alone
+/// and then in chunk order, on one thread or many, so the sums do not depend on the threads.
+const SUM_CHUNK: usize = 1024;
 
 /// What to shear and how (SI). `Default` is the study's bed material (docs/physics.md §1).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -508,6 +511,17 @@ struct ContactSums {
 }
 
 impl ContactSums {
+    fn merge(&mut self, other: &ContactSums) {
+        for (row, o) in self.virial.iter_mut().zip(&other.virial) {
+            for (v, ov) in row.iter_mut().zip(o) {
+                *v += ov;
+            }
+        }
+        self.elastic += other.elastic;
+        self.max_overlap = self.max_overlap.max(other.max_overlap);
+        self.contacts += other.contacts;
+    }
+
     #[inline]
     fn add(&mut self, separation: &DVec3, c: &ContactForce) {
         let (r, f) = (separation.to_array(), c.force.to_array());
@@ -629,13 +643,18 @@ impl<'a> Dem<'a> {
         // One thread or few pairs: scatter in pair order. Each sphere then sums its pairs in
         // increasing pair index, exactly as the parallel gather over its incident list does,
         // so both paths give the same bytes (and this one streams half the memory).
-        if self.pairs.len() < PARALLEL_PAIRS || rayon::current_num_threads() == 1 {
+        if !self.parallel() {
             self.force.fill(DVec3::ZERO);
             self.torque.fill(DVec3::ZERO);
             let mut sums = ContactSums::default();
+            let mut chunk = ContactSums::default();
             let mut separation = DVec3::ZERO;
             let mut contact = None;
-            for pair in self.pairs.iter_mut() {
+            for (p, pair) in self.pairs.iter_mut().enumerate() {
+                if p > 0 && p % SUM_CHUNK == 0 {
+                    sums.merge(&chunk);
+                    chunk = ContactSums::default();
+                }
                 kernel(pair, &mut contact, &mut separation);
                 if let Some(c) = &contact {
                     let (i, j) = (pair.i as usize, pair.j as usize);
@@ -643,8 +662,11 @@ impl<'a> Dem<'a> {
                     self.torque[i] += c.torque_i;
                     self.force[j] -= c.force;
                     self.torque[j] += c.torque_j;
-                    sums.add(&separation, c);
+                    chunk.add(&separation, c);
                 }
+            }
+            if !self.pairs.is_empty() {
+                sums.merge(&chunk);
             }
             return sums;
         }
@@ -679,47 +701,109 @@ impl<'a> Dem<'a> {
             .with_min_len(256)
             .for_each(gather);
 
+        let chunks: Vec<ContactSums> = self
+            .out
+            .par_chunks(SUM_CHUNK)
+            .zip(self.seps.par_chunks(SUM_CHUNK))
+            .map(|(out, seps)| {
+                let mut chunk = ContactSums::default();
+                for (c, r) in out.iter().zip(seps) {
+                    if let Some(c) = c {
+                        chunk.add(r, c);
+                    }
+                }
+                chunk
+            })
+            .collect();
         let mut sums = ContactSums::default();
-        for (c, r) in self.out.iter().zip(&self.seps) {
-            if let Some(c) = c {
-                sums.add(r, c);
-            }
+        for chunk in &chunks {
+            sums.merge(chunk);
         }
         sums
     }
 
     /// Peculiar kinetic tensor `Σ m c c` with `c = v − u(z)`, and the rotational energy.
     fn kinetic(&self) -> ([[f64; 3]; 3], f64) {
+        let n = self.x.len();
+        let part = |chunk: usize| {
+            let mut k = [[0.0; 3]; 3];
+            let mut rotational = 0.0;
+            for i in chunk * SUM_CHUNK..((chunk + 1) * SUM_CHUNK).min(n) {
+                let m = self.s.masses[i];
+                let c = (self.v[i] - self.le.streaming(self.x[i].z)).to_array();
+                for (row, ca) in k.iter_mut().zip(c) {
+                    for (e, cb) in row.iter_mut().zip(c) {
+                        *e += m * ca * cb;
+                    }
+                }
+                rotational += 0.5 * self.w[i].length_squared() / self.inv_inertia[i];
+            }
+            (k, rotational)
+        };
+        let chunks = n.div_ceil(SUM_CHUNK);
+        let parts: Vec<([[f64; 3]; 3], f64)> = if self.parallel() {
+            (0..chunks).into_par_iter().map(part).collect()
+        } else {
+            (0..chunks).map(part).collect()
+        };
         let mut k = [[0.0; 3]; 3];
         let mut rotational = 0.0;
-        for i in 0..self.x.len() {
-            let m = self.s.masses[i];
-            let c = (self.v[i] - self.le.streaming(self.x[i].z)).to_array();
-            for a in 0..3 {
-                for b in 0..3 {
-                    k[a][b] += m * c[a] * c[b];
+        for (pk, pr) in &parts {
+            for (row, prow) in k.iter_mut().zip(pk) {
+                for (e, pe) in row.iter_mut().zip(prow) {
+                    *e += pe;
                 }
             }
-            rotational += 0.5 * self.w[i].length_squared() / self.inv_inertia[i];
+            rotational += pr;
         }
         (k, rotational)
     }
 
+    /// Whether this step's loops run on the rayon pool (the result does not depend on it).
+    fn parallel(&self) -> bool {
+        self.pairs.len() >= PARALLEL_PAIRS && rayon::current_num_threads() > 1
+    }
+
     /// One velocity-Verlet step (§7.1): half kick, drift, wrap with the Lees–Edwards jump,
     /// forces with the half-step velocities, half kick.
+    #[allow(clippy::type_complexity)] // the zipped per-sphere arrays of the drift
     fn step(&mut self, dt: f64) -> ContactSums {
         let half = 0.5 * dt;
-        for i in 0..self.x.len() {
-            self.v[i] += half * self.inv_mass[i] * self.force[i];
-            self.w[i] += half * self.inv_inertia[i] * self.torque[i];
-            self.x[i] += dt * self.v[i];
-            self.moved[i] += dt * self.v[i];
+        let mut le = self.le;
+        le.advance(dt);
+        // Per sphere only, so the same bytes in parallel.
+        let (force, torque, inv_mass, inv_inertia) =
+            (&self.force, &self.torque, &self.inv_mass, &self.inv_inertia);
+        let drift = |(i, (((x, v), w), moved)): (
+            usize,
+            (((&mut DVec3, &mut DVec3), &mut DVec3), &mut DVec3),
+        )| {
+            *v += half * inv_mass[i] * force[i];
+            *w += half * inv_inertia[i] * torque[i];
+            *x += dt * *v;
+            *moved += dt * *v;
+            le.wrap(x, v);
+        };
+        if self.parallel() {
+            self.x
+                .par_iter_mut()
+                .zip(self.v.par_iter_mut())
+                .zip(self.w.par_iter_mut())
+                .zip(self.moved.par_iter_mut())
+                .enumerate()
+                .with_min_len(512)
+                .for_each(drift);
+        } else {
+            self.x
+                .iter_mut()
+                .zip(self.v.iter_mut())
+                .zip(self.w.iter_mut())
+                .zip(self.moved.iter_mut())
+                .enumerate()
+                .for_each(drift);
         }
-        self.le.advance(dt);
+        self.le = le;
         self.shift_moved += (self.le.boundary_speed() * dt).abs();
-        for i in 0..self.x.len() {
-            self.le.wrap(&mut self.x[i], &mut self.v[i]);
-        }
         // A pair's separation changes by at most the two displacements plus the image
         // offset; rebuild before that can exceed the skin.
         let largest = self
@@ -731,9 +815,25 @@ impl<'a> Dem<'a> {
             self.rebuild();
         }
         let sums = self.forces(dt);
-        for i in 0..self.x.len() {
-            self.v[i] += half * self.inv_mass[i] * self.force[i];
-            self.w[i] += half * self.inv_inertia[i] * self.torque[i];
+        let (force, torque, inv_mass, inv_inertia) =
+            (&self.force, &self.torque, &self.inv_mass, &self.inv_inertia);
+        let kick = |(i, (v, w)): (usize, (&mut DVec3, &mut DVec3))| {
+            *v += half * inv_mass[i] * force[i];
+            *w += half * inv_inertia[i] * torque[i];
+        };
+        if self.parallel() {
+            self.v
+                .par_iter_mut()
+                .zip(self.w.par_iter_mut())
+                .enumerate()
+                .with_min_len(512)
+                .for_each(kick);
+        } else {
+            self.v
+                .iter_mut()
+                .zip(self.w.iter_mut())
+                .enumerate()
+                .for_each(kick);
         }
         sums
     }
