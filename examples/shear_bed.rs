@@ -1,4 +1,4 @@
-//! Shears a bed with Lees–Edwards boundaries (docs/physics.md §16) and prints its statistics
+//! Shears a bed with Lees–Edwards boundaries (docs/physics.md §17) and prints its statistics
 //! as JSON; optionally writes the starting state as a LAMMPS data file, so that
 //! `tests/lammps/shear.in` runs the same bed (docs/performance.md, "Sheared bed").
 //!

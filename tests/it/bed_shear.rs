@@ -1,4 +1,4 @@
-//! The bed's own DEM under Lees–Edwards shear (docs/physics.md §16): energy against the
+//! The bed's own DEM under Lees–Edwards shear (docs/physics.md §17): energy against the
 //! boundary work, a linear mean profile, thread-count determinism, refusal of unstable
 //! steps, rest at zero rate, and the contact formulas against `physics::contact`.
 

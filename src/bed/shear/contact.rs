@@ -1,7 +1,7 @@
 //! The large–large contact: Hertz with constant-restitution damping and a Mindlin spring
 //! with Coulomb cap, as LAMMPS `pair_style granular` computes it with
 //! `hertz/material … damping coeff_restitution tangential mindlin NULL x_γt μ`
-//! (docs/physics.md §2.1, §3.1–§3.2, §4, §16.2), in the standard velocity-Verlet ordering (§7.1).
+//! (docs/physics.md §2.1, §3.1–§3.2, §4, §17.2), in the standard velocity-Verlet ordering (§7.1).
 //!
 //! These are the fine–large formulas of `physics::contact` written for two moving spheres:
 //! `bed` is a leaf of the pipeline and may not import `physics` (tests/it/layers.rs); the

@@ -1,4 +1,4 @@
-//! Lees–Edwards boundaries (Lees & Edwards, J. Phys. C 5:1921, 1972; docs/physics.md §16.1):
+//! Lees–Edwards boundaries (Lees & Edwards, J. Phys. C 5:1921, 1972; docs/physics.md §17.1):
 //! a triply periodic box whose image one period up in z slides along x.
 //!
 //! The image of a sphere at `x` one period up is at `x + (s, 0, L_z)` and moves at

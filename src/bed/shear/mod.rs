@@ -1,4 +1,4 @@
-//! The bed's own DEM under simple shear with Lees–Edwards boundaries (docs/physics.md §16).
+//! The bed's own DEM under simple shear with Lees–Edwards boundaries (docs/physics.md §17).
 //!
 //! [`check`] refuses a spec whose step the bed cannot take (the cause and the fix named)
 //! before any work; [`run`] packs the bed's spheres into a triply periodic box at the bed's
@@ -29,7 +29,7 @@ use stress::{Estimate, ProfileSampler, Series, VelocityProfile};
 pub const MAX_DT_CONTACT_TIMES: f64 = 0.3;
 /// Collision speed the step must resolve, in units of γ̇ d: adjacent layers slide past each
 /// other at γ̇ d and the velocity fluctuations of dense shear are of the same order
-/// (√T ≈ 0.9 γ̇ d measured at φ = 0.6, μ = 0.3, §16.5), so 2 γ̇ d bounds the impacts.
+/// (√T ≈ 0.9 γ̇ d measured at φ = 0.6, μ = 0.3, §17.5), so 2 γ̇ d bounds the impacts.
 pub const COLLISION_SPEED_FACTOR: f64 = 2.0;
 /// Largest Hertz overlap, in diameters, at that speed: beyond 10 % the small-contact theory
 /// does not hold (Johnson, Contact Mechanics, §4.2), and the run stops past it too.
@@ -116,7 +116,7 @@ pub struct ShearFrame {
 }
 
 /// The energy account `E = K_c + K_rot + U` against the boundary work
-/// `W = ∫ −γ̇ V P_xz dt` (Evans & Morriss 2008, §6.3; docs/physics.md §16.4).
+/// `W = ∫ −γ̇ V P_xz dt` (Evans & Morriss 2008, §6.3; docs/physics.md §17.4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct EnergyAccount {
     /// Peculiar translational kinetic energy `Σ ½ m |v − u(z)|²` at the end, J.
@@ -440,7 +440,7 @@ pub fn periodic_bed(
     })
 }
 
-/// Shears the bed's spheres (docs/physics.md §16): [`check`], pack, warm up, record.
+/// Shears the bed's spheres (docs/physics.md §17): [`check`], pack, warm up, record.
 pub fn run(bed: &Bed, spec: &ShearSpec) -> Result<ShearRun, ShearError> {
     let s = setup(bed, spec)?;
     let x = pack(&s, spec)?;

@@ -1,6 +1,6 @@
 //! A triply periodic random packing by growth: the static bed's grow-and-relax
 //! (docs/physics.md §9.2–§9.3, FIRE of Bitzek et al. 2006) without its z walls, so that the
-//! sheared box has no layering at a wall (§16.3).
+//! sheared box has no layering at a wall (§17.3).
 //!
 //! The static generator (`growth`) is left as it is: its beds have walls in z by design, and
 //! its bytes are pinned by the golden stage outputs.

@@ -1,6 +1,6 @@
 //! The bed's stress and mean velocity profile: the Irving–Kirkwood pressure tensor
 //! `P = (1/V) (Σ_i m_i c_i c_i + Σ_pairs r_ij F_ij)` (Evans & Morriss, *Statistical Mechanics
-//! of Nonequilibrium Liquids*, 2008, §6.3; docs/physics.md §16.4), averaged over the recorded
+//! of Nonequilibrium Liquids*, 2008, §6.3; docs/physics.md §17.4), averaged over the recorded
 //! window with a batch-means standard error.
 
 /// Batches of the recorded window for the standard error of a mean: successive samples of
