@@ -217,6 +217,11 @@ impl Generator<'_> {
                             .map(|m| m.to_string())
                             .collect();
                     }
+                    // A bed motion other than `static` needs its parameters: its call form.
+                    if key.name == "motion" {
+                        candidates =
+                            vec!["vibration(acceleration = 2 g, frequency = 0.5 / t_g)".into()];
+                    }
                     let candidates = candidates
                         .into_iter()
                         .map(|t| splice(self.base, at..at, &format!(" {} = {t} ", key.name)))

@@ -75,6 +75,19 @@ fn reduced(name: &str) -> String {
             ),
             ("sweep Bo = [0, 4, 8, 12, 16]", "sweep Bo = [0, 8]"),
         ]),
+        "vibrated-bed" => substituted(
+            name,
+            &[
+                ("count   = 300", "count   = 150"),
+                ("until   = 200 t_g", "until   = 40 t_g"),
+                (
+                    "box            = [8, 8, 16] * d_l",
+                    "box            = [5, 5, 8] * d_l",
+                ),
+                ("sweep Bo    = [0, 8, 24]\n", ""),
+                ("sweep Gamma = [0, 1, 2, 4, 8]", "sweep Gamma = [0, 4]"),
+            ],
+        ),
         _ => substituted(name, &[]),
     }
 }
@@ -162,6 +175,17 @@ fn promised(scenario: &Scenario) -> Vec<String> {
             "critical_velocity" if sweep => stems.push("critical_velocity"),
             "force_curve" => stems.extend(["force_curve", "force_curve_contact"]),
             "trajectory" => stems.extend(["pair_scenario", "pair_paper"]),
+            "transport" => {
+                stems.push("transport_msd");
+                if sweep {
+                    stems.extend([
+                        "transport_velocity",
+                        "transport_release_rate",
+                        "transport_trapped_fraction",
+                        "transport_d_z",
+                    ]);
+                }
+            }
             _ => {}
         }
     }
@@ -390,6 +414,18 @@ fn report_figures_stiffness() {
     check_scenario("stiffness");
 }
 
+#[test]
+fn report_figures_vibrated_bed() {
+    let out = check_scenario("vibrated-bed");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // The transport section names each point's regime and says what the points say.
+    assert!(
+        md.contains("Measurement `transport`"),
+        "no transport section"
+    );
+    assert!(md.contains("What the points say"), "no findings");
+}
+
 /// Every reference scenario has a test above (a new one must be added here).
 #[test]
 fn report_figures_cover_every_reference_scenario() {
@@ -413,7 +449,8 @@ fn report_figures_cover_every_reference_scenario() {
             "dmt-vs-jkr",
             "quickstart",
             "stiffness",
-            "two-particle"
+            "two-particle",
+            "vibrated-bed",
         ]
     );
 }
