@@ -238,7 +238,7 @@ pub const BLOCKS: &[Block] = &[
         keyword: "bed",
         names: 0,
         experiment: false,
-        doc: "the static bed: generated (`particle box solid_fraction`) or read (`from box`)",
+        doc: "the bed: generated (`particle box solid_fraction`) or read (`from box`); static unless `motion` moves it",
         keys: &[
             optional("particle", Kind::Particle, Range::ANY, "the bed's particle"),
             key("box", Kind::Vector3(LENGTH), BOX, "box size [Lx, Ly, Lz]"),
