@@ -12,7 +12,7 @@
 //! Statistics use the bed's interior only, between z0 (the `trap_depth` level, default
 //! −2 d_l) and one d_l above the bed bottom, away from the free surface and the exit.
 
-use super::{MeasureOutput, Observed, Scalar, StageReads, declares};
+use super::{MeasureOutput, Observed, Scalar, StageReads};
 use crate::engine::fine::FineState;
 use crate::engine::hooks::{FineHooks, Flight, Frame, Step};
 use crate::engine::percolation::flight::parabola;
@@ -217,9 +217,10 @@ impl Observed for Transport {
     type Fine = TransportRecorder;
 
     fn request(scene: &Scene, _settings: &EngineSettings) -> Option<Request> {
+        // Declared (found) and time-stepped: one sample every `interval`, in whole steps.
         let m = scene.measures.iter().find(|m| m.is(Self::ROW.name))?;
         let dt = scene.experiment.dt()?;
-        declares(scene, Self::ROW.name).then(|| Request {
+        Some(Request {
             interval: ((m.number("interval") / dt).round() as u64).max(1),
         })
     }
