@@ -489,11 +489,11 @@ fn untested(states: &'static str, fig: u32) -> Row {
 
 fn row1(data: &Data) -> Row {
     let states = "Bo = 0, μ = 0.01: only a few fines are trapped (free sifting at R = 7).";
-    let Some(run) = data.fig(7, false) else {
-        return untested(states, 7);
+    let Some(run) = data.fig(8, false) else {
+        return untested(states, 8);
     };
     let Some(p) = find(run, &[("Bo", 0.0), ("mu", 0.01)]) else {
-        return untested(states, 7);
+        return untested(states, 8);
     };
     let n = run.count(p);
     let share = run.col("trapped")[p] / n;
@@ -516,11 +516,11 @@ fn row1(data: &Data) -> Row {
 
 fn row2(data: &Data) -> Row {
     let states = "Bo = 24, μ = 0.01: λ = 5.3 d_l (63 % of the fines passing z0 trapped by z = −7.3 d_l, 95 % by −17.9 d_l).";
-    let Some(run) = data.fig(7, false) else {
-        return untested(states, 7);
+    let Some(run) = data.fig(8, false) else {
+        return untested(states, 8);
     };
     let Some(p) = find(run, &[("Bo", 24.0), ("mu", 0.01)]) else {
-        return untested(states, 7);
+        return untested(states, 8);
     };
     let lambda = run.col("lambda_dl")[p];
     let n = run.col("trapped_below")[p];
@@ -627,8 +627,8 @@ fn row2(data: &Data) -> Row {
 
 fn row3(data: &Data) -> Row {
     let states = "d_l/λ increases monotonically with Bo for each μ ∈ {0.05, 0.1, 0.2, 0.3}; about linear above Bo ≈ 6 with similar slopes for all μ; for every case the 95 % trapping distance exceeds 5 d_l.";
-    let Some(run) = data.fig(5, false) else {
-        return untested(states, 5);
+    let Some(run) = data.fig(6, false) else {
+        return untested(states, 6);
     };
     let mut drops = Vec::new();
     let mut steps = 0;
@@ -732,8 +732,8 @@ fn row3(data: &Data) -> Row {
 
 fn row4(data: &Data) -> Row {
     let states = "d_l/λ increases with μ, with a kink at low μ that moves to smaller μ as Bo grows; above μ ≈ 0.3 it stops growing; above μ = 0.5 constant for Bo ≳ 1; for μ > 0.1 and Bo > 24 nearly every fine is trapped on entering the bed.";
-    let Some(run) = data.fig(6, false) else {
-        return untested(states, 6);
+    let Some(run) = data.fig(7, false) else {
+        return untested(states, 7);
     };
     let mut drops = Vec::new();
     let mut steps = 0;
@@ -760,10 +760,10 @@ fn row4(data: &Data) -> Row {
     let z_sat = family_z(sat.len());
     let max_growth = sat.iter().map(|s| s.2).fold(f64::NEG_INFINITY, f64::max);
     let grid_mu = levels(run, "mu").last().copied().unwrap_or(f64::NAN);
-    // Trapped above z0 (within 2 d_l of the top) at the largest Bo of figure 7, μ > 0.1:
+    // Trapped above z0 (within 2 d_l of the top) at the largest Bo of figure 8, μ > 0.1:
     // context for the clause at Bo > 24, which no grid of the set reaches.
     let (top_bo, entering) = data
-        .fig(7, false)
+        .fig(8, false)
         .map(|r7| {
             let top = levels(r7, "Bo").last().copied().unwrap_or(f64::NAN);
             let shares: Vec<f64> = (0..r7.summary.len())
@@ -839,8 +839,8 @@ fn row4(data: &Data) -> Row {
 
 fn row5(data: &Data) -> Row {
     let states = "Stiffness: at Bo = 0, E has negligible influence; softer particles trap more, most at large Bo; the spread between Bo values shrinks as E grows.";
-    let Some(run) = data.fig(8, false) else {
-        return untested(states, 8);
+    let Some(run) = data.fig(9, false) else {
+        return untested(states, 9);
     };
     let es = levels(run, "E");
     let c0 = curve(run, "E", "inv_lambda", "inv_lambda_err", &[("Bo", 0.0)]);
@@ -938,8 +938,8 @@ fn row5(data: &Data) -> Row {
 
 fn row6(data: &Data) -> Row {
     let states = "DMT and JKR at equal surface energy (Bo_DMT for both) nearly collapse, JKR slightly higher; with the pull-off Bond number, JKR is clearly higher.";
-    let Some(run) = data.fig(9, false) else {
-        return untested(states, 9);
+    let Some(run) = data.fig(10, false) else {
+        return untested(states, 10);
     };
     let (law, bo, inv, err) = (
         run.strs("law"),
@@ -1029,11 +1029,11 @@ fn row6(data: &Data) -> Row {
 
 fn row7(data: &Data) -> Row {
     let states = "e_eff = e_n at Bo = 0 for every speed; e_eff → e_n at high speed for every Bo; v_cr grows with Bo and falls with e_n and with E.";
-    let (Some(r11), Some(r12)) = (data.fig(11, false), data.fig(12, false)) else {
-        return untested(states, 11);
+    let (Some(r11), Some(r12)) = (data.fig(12, false), data.fig(13, false)) else {
+        return untested(states, 12);
     };
     let Some(t) = r11.table("restitution.parquet") else {
-        return untested(states, 11);
+        return untested(states, 12);
     };
     let (point, v, e) = (
         numeric(&t, "point").unwrap_or_default(),
@@ -1058,7 +1058,7 @@ fn row7(data: &Data) -> Row {
             dev_high = dev_high.max((e[k] - en[p]).abs() / en[p]);
         }
     }
-    // Strict monotonicity of v_cr along each axis of fig12's grid.
+    // Strict monotonicity of v_cr along each axis of fig13's grid.
     let (e12, en12, bo12, vcr) = (
         r12.col("E"),
         r12.col("e_n"),
@@ -1113,8 +1113,8 @@ fn row7(data: &Data) -> Row {
 
 fn row8(data: &Data) -> Row {
     let states = "The four two-particle behaviours (rebound; stick; slide and trap; slide and detach) for (Bo, e_n, μ) = (8, 0.8, 0.3), (8, 0.2, 0.3), (8, 0.2, 0.02), (3, 0.2, 0.02) after a 2 d_f fall.";
-    let Some(run) = data.fig(10, false) else {
-        return untested(states, 10);
+    let Some(run) = data.fig(11, false) else {
+        return untested(states, 11);
     };
     let (ours, paper) = (run.strs("outcome"), run.strs("outcome_paper_drop"));
     let expected = [
@@ -1148,8 +1148,8 @@ fn row8(data: &Data) -> Row {
 
 fn row9(data: &Data) -> Row {
     let states = "The horizontal-speed PDF of free fines peaks near v_g/3.";
-    let Some(run) = data.fig(13, false) else {
-        return untested(states, 13);
+    let Some(run) = data.fig(14, false) else {
+        return untested(states, 14);
     };
     let peaks: Vec<f64> = run
         .col("v_hor_peak_vg")
@@ -1181,8 +1181,8 @@ fn row9(data: &Data) -> Row {
 
 fn row10(data: &Data) -> Row {
     let states = "k d_l depends strongly on e_n and weakly on Bo.";
-    let Some(run) = data.fig(15, false) else {
-        return untested(states, 15);
+    let Some(run) = data.fig(16, false) else {
+        return untested(states, 16);
     };
     let rel_range = |c: &[(f64, f64, f64)]| {
         let ys: Vec<f64> = c.iter().map(|q| q.1).filter(|y| y.is_finite()).collect();
@@ -1221,8 +1221,8 @@ fn row10(data: &Data) -> Row {
 
 fn row11(data: &Data) -> Row {
     let states = "d_l/λ against −k d_l ln(1 − P_t) has slope ≈ 1 at large Bo for e_n ∈ {0.4, 0.6, 0.8} (μ = 0.05), steeper at small Bo.";
-    let Some(run) = data.fig(16, false) else {
-        return untested(states, 16);
+    let Some(run) = data.fig(17, false) else {
+        return untested(states, 17);
     };
     let mut clauses = Vec::new();
     let mut steeper = Vec::new();
@@ -1281,8 +1281,8 @@ fn row11(data: &Data) -> Row {
 
 fn row12(data: &Data) -> Row {
     let states = "Against μ̃ = μ√(4Bo² − 1) the kinks line up near μ̃ = 1, and above it the slope does not depend on Bo.";
-    let Some(run) = data.fig(17, false) else {
-        return untested(states, 17);
+    let Some(run) = data.fig(18, false) else {
+        return untested(states, 18);
     };
     let mut kinks = Vec::new();
     let mut slopes = Vec::new();
@@ -1360,8 +1360,8 @@ fn row12(data: &Data) -> Row {
 
 fn row13(data: &Data) -> Row {
     let states = "The single-contact share is high where friction and cohesion are both strong, and the curve μ√(4Bo² − 1) = 1 separates single- from double-contact trapping.";
-    let Some(run) = data.fig(18, false) else {
-        return untested(states, 18);
+    let Some(run) = data.fig(20, false) else {
+        return untested(states, 20);
     };
     let (bo, mu, share, trapped) = (
         run.col("Bo"),

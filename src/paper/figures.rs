@@ -1,4 +1,4 @@
-//! The 18 figures of docs/physics.md §15, each drawn from its scenario's published tables
+//! The study's 20 figures (docs/physics.md §15), each drawn from its scenario's published tables
 //! with the report's plotting API ([`crate::report::plot`]), with its caption and a
 //! sentence on what it shows (numbers computed here, from the same tables).
 
@@ -74,12 +74,11 @@ pub(super) fn base(title: &str, x: &str, y: &str) -> Figure {
     }
 }
 
-/// The study's figures 1–18, in its order.
+/// The study's figures 1–20, in its order and with its numbers.
 pub(super) fn write_all(data: &Data, out: &mut Out) -> Result<(), String> {
     out.md.push_str("## Figures\n\n");
-    geometry(data, out);
     type Draw = fn(&Data, &mut Out) -> Result<bool, String>;
-    let all: [(u32, Draw); 18] = [
+    let all: [(u32, Draw); 20] = [
         (1, fig01),
         (2, fig02),
         (3, fig03),
@@ -98,6 +97,8 @@ pub(super) fn write_all(data: &Data, out: &mut Out) -> Result<(), String> {
         (16, fig16),
         (17, fig17),
         (18, fig18),
+        (19, fig19),
+        (20, fig20),
     ];
     for (n, draw) in all {
         if !draw(data, out)? {
@@ -108,10 +109,10 @@ pub(super) fn write_all(data: &Data, out: &mut Out) -> Result<(), String> {
 }
 
 /// The study's Fig. 1, the geometry: the bed every percolation figure shares, drawn by the
-/// bed stage of figure 7's scenario (its side and top views), with its measured numbers.
-fn geometry(data: &Data, out: &mut Out) {
-    let Some(run) = data.fig(7, false) else {
-        return;
+/// bed stage of figure 8's scenario (its side and top views), with its measured numbers.
+fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(8, false) else {
+        return Ok(false);
     };
     let rel = run.dir.strip_prefix(out.root).unwrap_or(&run.dir);
     let views: Vec<String> = ["bed_side.svg", "bed_top.svg"]
@@ -120,24 +121,29 @@ fn geometry(data: &Data, out: &mut Out) {
         .map(|f| format!("![{f}]({}/{f})", rel.display()))
         .collect();
     if views.is_empty() {
-        return;
+        return Ok(false);
     }
     let (n, phi) = (
         run.col("bed_spheres"),
         run.col("bed_solid_fraction_interior"),
     );
+    out.heading(
+        1,
+        "The geometry: the bed of every percolation figure, side and top views (fines are \
+         released just above it).",
+    );
     out.text(&format!(
-        "### The geometry (the study's Fig. 1)\n\nThe bed of every percolation figure: {} \
-         spheres of d_l = 4 mm in a 16 × 16 × 32 d_l box, periodic in x and y, solid fraction \
-         {} in the interior (side and top views; fines are released just above it).\n\n{}",
+        "{} spheres of d_l = 4 mm in a 16 × 16 × 32 d_l box, periodic in x and y, solid \
+         fraction {} in the interior.\n\n{}",
         n.first().map_or("—".into(), |&x| format!("{x}")),
         phi.first().map_or("—".into(), |&x| fmt(x)),
         views.join("\n\n")
     ));
+    Ok(true)
 }
 
-fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(1, false) else {
+fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(2, false) else {
         return Ok(false);
     };
     let Some(t) = run.table("force_curve.parquet") else {
@@ -228,9 +234,9 @@ fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
         }
         figs.push(fig);
     }
-    out.heading(1, "Normal force against overlap for Hertz, DMT and JKR at σ = 0.003 J/m² (docs/physics.md §2), whole range and near contact.");
-    out.figure("fig01-force-overlap.svg", &figs[0])?;
-    out.figure("fig01-force-overlap-contact.svg", &figs[1])?;
+    out.heading(2, "Normal force against overlap for Hertz, DMT and JKR at σ = 0.003 J/m² (docs/physics.md §2), whole range and near contact.");
+    out.figure("fig02-force-overlap.svg", &figs[0])?;
+    out.figure("fig02-force-overlap-contact.svg", &figs[1])?;
     out.text(&format!(
         "DMT is Hertz shifted down by the constant pull-off 4πσ r_eff; JKR is attractive \
          already at negative overlap and has a separate unloading branch. Pull-off forces: {}; \
@@ -244,8 +250,8 @@ fn fig01(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(2, false) else {
+fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(3, false) else {
         return Ok(false);
     };
     let Some(t) = run.table("positions.parquet") else {
@@ -258,7 +264,7 @@ fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
         .map(<[String]>::to_vec)
         .unwrap_or_else(|| vec![String::new(); point.len()]);
     out.heading(
-        2,
+        3,
         "Snapshots of the fines (side view, x against z) at successive times, μ = 0.01: \
          moving fines and trapped fines in different colours; one panel per time, left to right.",
     );
@@ -312,7 +318,7 @@ fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
                 format!("t = {} t_g", fmt(*t)),
             ));
         }
-        out.figure(&format!("fig02-snapshots-{p}.svg"), &fig)?;
+        out.figure(&format!("fig03-snapshots-{p}.svg"), &fig)?;
         sentence.push(format!(
             "{}: panels at t = {} t_g; {} of {} fines trapped at the last",
             label(run, p),
@@ -328,8 +334,8 @@ fn fig02(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(3, false) else {
+fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(4, false) else {
         return Ok(false);
     };
     let Some(t) = run.table("fines.parquet") else {
@@ -381,11 +387,11 @@ fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
     fig.series.push(trapped);
     fig.series.push(lines);
     out.heading(
-        3,
+        4,
         "Where the fines end up trapped, μ = 0.01, one panel per Bo, with z0, z0 − λ and \
          z0 − 3λ marked in each panel (every k-th trapped fine drawn, k = ⌈fines/2000⌉).",
     );
-    out.figure("fig03-trapped-positions.svg", &fig)?;
+    out.figure("fig04-trapped-positions.svg", &fig)?;
     out.text(&format!(
         "Trapped fines drawn, of all trapped: {}.",
         drawn.join("; ")
@@ -401,8 +407,8 @@ fn fig03(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(4, false) else {
+fn fig05(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(5, false) else {
         return Ok(false);
     };
     let Some(t) = run.table("trap_depth.parquet") else {
@@ -465,12 +471,12 @@ fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
         }
     }
     out.heading(
-        4,
+        5,
         "Distributions of the trapping depth below z0 (points: histogram; solid: the censored \
          MLE exponential e^{−s/λ}/λ; dashed: the study's least-squares exponential fit of the \
          PDF), μ = 0.01; the study reports λ = 5.3 d_l at Bo = 24.",
     );
-    out.figure("fig04-trap-depth-pdf.svg", &fig)?;
+    out.figure("fig05-trap-depth-pdf.svg", &fig)?;
     let last = run.summary.len().saturating_sub(1);
     out.text(&format!(
         "An exponential is a straight line on this log scale; at {} our MLE gives λ = {} d_l \
@@ -484,7 +490,7 @@ fn fig04(data: &Data, out: &mut Out) -> Result<bool, String> {
         out.text(&table);
     }
     if let Some(fig) = fines.as_ref().and_then(|t| survival(run, t)) {
-        out.figure("fig04-survival.svg", &fig)?;
+        out.figure("fig05-survival.svg", &fig)?;
         out.text(
             "Survival of the fines that passed z0: the share not yet trapped by depth s (solid; \
              the exits never are), against the censored MLE's exponential e^{−s/λ} (dashed). An \
@@ -713,19 +719,19 @@ fn scheme_sentence(all: &[(bool, Groups)]) -> String {
     )
 }
 
-fn fig05(data: &Data, out: &mut Out) -> Result<bool, String> {
-    if data.fig(5, false).is_none() {
+fn fig06(data: &Data, out: &mut Out) -> Result<bool, String> {
+    if data.fig(6, false).is_none() {
         return Ok(false);
     }
     let mut fig = base("d_l/λ against Bo", "Bo", "d_l / λ");
-    let all = scheme_pair(data, 5, "Bo", "mu", "μ", None, &mut fig);
+    let all = scheme_pair(data, 6, "Bo", "mu", "μ", None, &mut fig);
     out.heading(
-        5,
+        6,
         "Inverse trapping distance d_l/λ against the Bond number for μ = 0.05, 0.1, 0.2, 0.3 \
          (±1 SE); solid: the study's scheme (synchronized Verlet, dt = 0.1 t_c), dashed: the \
          adaptive integrator.",
     );
-    out.figure("fig05-inverse-lambda-vs-bond.svg", &fig)?;
+    out.figure("fig06-inverse-lambda-vs-bond.svg", &fig)?;
     out.text(&format!(
         "Statement 3 of the agreement table tests the monotonicity, the linearity above Bo = 6 and \
          the slopes.{}",
@@ -734,8 +740,8 @@ fn fig05(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig06(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(6, false) else {
+fn fig07(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(7, false) else {
         return Ok(false);
     };
     // A linear μ axis, as the study draws it: the kink at low μ and the plateau the study
@@ -744,10 +750,10 @@ fn fig06(data: &Data, out: &mut Out) -> Result<bool, String> {
     let groups = grouped(run, "Bo", "mu", "inv_lambda", "inv_lambda_err");
     add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
     out.heading(
-        6,
+        7,
         "Inverse trapping distance d_l/λ against the sliding friction μ for 4 ≤ Bo ≤ 24 (±1 SE).",
     );
-    out.figure("fig06-inverse-lambda-vs-friction.svg", &fig)?;
+    out.figure("fig07-inverse-lambda-vs-friction.svg", &fig)?;
     out.text("Statement 4 of the agreement table locates the kink of each curve and tests the saturation above μ = 0.3.");
     Ok(true)
 }
@@ -775,8 +781,8 @@ fn map(run: &Run, col: &str, count_col: &str) -> (Vec<f64>, Vec<f64>, Vec<Vec<f6
     (xs, ys, values)
 }
 
-fn fig07(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(7, false) else {
+fn fig08(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(8, false) else {
         return Ok(false);
     };
     let (xs, ys, values) = map(run, "inv_lambda", "trapped_below");
@@ -791,8 +797,8 @@ fn fig07(data: &Data, out: &mut Out) -> Result<bool, String> {
     )
     .map_err(|e| e.to_string())?;
     let hatched = values.iter().flatten().filter(|v| v.is_nan()).count();
-    out.heading(7, "d_l/λ over the (Bo, μ) plane; hatched: fewer than 100 fines trapped below z0 (λ unreliable).");
-    out.svg("fig07-bond-friction-map.svg", "d_l/λ over (Bo, μ)", svg)?;
+    out.heading(8, "d_l/λ over the (Bo, μ) plane; hatched: fewer than 100 fines trapped below z0 (λ unreliable).");
+    out.svg("fig08-bond-friction-map.svg", "d_l/λ over (Bo, μ)", svg)?;
     let max = values
         .iter()
         .flatten()
@@ -814,8 +820,8 @@ fn fig07(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig08(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(8, false) else {
+fn fig09(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(9, false) else {
         return Ok(false);
     };
     let mut fig = base("d_l/λ against Young's modulus", "E (MPa)", "d_l / λ");
@@ -827,14 +833,14 @@ fn fig08(data: &Data, out: &mut Out) -> Result<bool, String> {
         }
     }
     add_groups(&mut fig, &groups, "Bo", Style::LinePoints, "", 0);
-    out.heading(8, "d_l/λ against Young's modulus E for Bo = 0, 4, 8, 12, 16, μ = 0.1 (±1 SE; dt = 0.1 t_c follows E).");
-    out.figure("fig08-stiffness.svg", &fig)?;
+    out.heading(9, "d_l/λ against Young's modulus E for Bo = 0, 4, 8, 12, 16, μ = 0.1 (±1 SE; dt = 0.1 t_c follows E).");
+    out.figure("fig09-stiffness.svg", &fig)?;
     out.text("Statement 5 of the agreement table tests the influence of E at Bo = 0, the ordering in E and the spread between Bo values; the study's softest modulus, 1 MPa, overlaps up to ≈ 5 % of d_f at its fastest impacts, a physical overlap past the study's own 1 % bound (see the stiffness scenario's caveats).");
     Ok(true)
 }
 
-fn fig09(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(9, false) else {
+fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(10, false) else {
         return Ok(false);
     };
     let (law, bo, inv, err) = (
@@ -880,15 +886,15 @@ fn fig09(data: &Data, out: &mut Out) -> Result<bool, String> {
             });
         }
     }
-    out.heading(9, "DMT against JKR at μ = 0.1: d_l/λ against the DMT-equivalent Bond number (same surface energy), and, second, against the pull-off Bond number (±1 SE).");
-    out.figure("fig09-dmt-vs-jkr.svg", &main)?;
-    out.figure("fig09-dmt-vs-jkr-pull-off.svg", &inset)?;
+    out.heading(10, "DMT against JKR at μ = 0.1: d_l/λ against the DMT-equivalent Bond number (same surface energy), and, second, against the pull-off Bond number (±1 SE).");
+    out.figure("fig10-dmt-vs-jkr.svg", &main)?;
+    out.figure("fig10-dmt-vs-jkr-pull-off.svg", &inset)?;
     out.text("At equal pull-off force JKR has 4/3 the surface energy of DMT; statement 6 of the agreement table gives the differences in SE.");
     Ok(true)
 }
 
-fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(10, false) else {
+fn fig11(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(11, false) else {
         return Ok(false);
     };
     let Some(t) = run.table("trajectory.parquet") else {
@@ -933,8 +939,8 @@ fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
         ends.push(e);
     }
     fig.series.extend(ends);
-    out.heading(10, "The four post-impact behaviours of one fine dropped 0.25 d_f onto one fixed sphere with a 0.5 d_l offset (paths of the fine's centre; docs/physics.md §10).");
-    out.figure("fig10-two-particle.svg", &fig)?;
+    out.heading(11, "The four post-impact behaviours of one fine dropped 0.25 d_f onto one fixed sphere with a 0.5 d_l offset (paths of the fine's centre; docs/physics.md §10).");
+    out.figure("fig11-two-particle.svg", &fig)?;
     let mut table = String::from(
         "| case | outcome (0.25 d_f fall) | outcome (the study's 2 d_f fall) |\n|---|---|---|\n",
     );
@@ -954,8 +960,8 @@ fn fig10(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig11(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(11, false) else {
+fn fig12(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(12, false) else {
         return Ok(false);
     };
     let Some(t) = run.table("restitution.parquet") else {
@@ -987,14 +993,14 @@ fn fig11(data: &Data, out: &mut Out) -> Result<bool, String> {
         }
     }
     fig.markers.push(Marker::horizontal(0.8, "e_n"));
-    out.heading(11, "Effective restitution e_eff against the impact speed v0/v_g for several Bo at e_n = 0.8, with v_cr (the smallest speed that rebounds) marked; the 1-D normal-collision equation.");
-    out.figure("fig11-effective-restitution.svg", &fig)?;
+    out.heading(12, "Effective restitution e_eff against the impact speed v0/v_g for several Bo at e_n = 0.8, with v_cr (the smallest speed that rebounds) marked; the 1-D normal-collision equation.");
+    out.figure("fig12-effective-restitution.svg", &fig)?;
     out.text("Below v_cr the fine sticks (e_eff = 0); statement 7 of the agreement table gives e_eff at Bo = 0 and at the highest speed. These curves solve the study's collision equation with the two-body mass m_eff = m_l m_f/(m_l + m_f); the pair and percolation runs move the fine alone against fixed spheres, with m_f (docs/physics.md §14.2), so their v_cr (the two-particle figure's) is 0.14 % lower: 0.005756 against 0.005764 m/s at Bo 8, e_n 0.8.");
     Ok(true)
 }
 
-fn fig12(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(12, false) else {
+fn fig13(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(13, false) else {
         return Ok(false);
     };
     let (e, en, bo, vcr) = (
@@ -1042,20 +1048,20 @@ fn fig12(data: &Data, out: &mut Out) -> Result<bool, String> {
         b.colour = Some(i);
         inset.series.push(b);
     }
-    out.heading(12, "Critical velocity v_cr against Bo for e_n = 0.2, 0.4, 0.6, 0.8 (E = 10 MPa), and, second, against E at Bo = 8.");
-    out.figure("fig12-critical-velocity.svg", &main)?;
-    out.figure("fig12-critical-velocity-vs-e.svg", &inset)?;
+    out.heading(13, "Critical velocity v_cr against Bo for e_n = 0.2, 0.4, 0.6, 0.8 (E = 10 MPa), and, second, against E at Bo = 8.");
+    out.figure("fig13-critical-velocity.svg", &main)?;
+    out.figure("fig13-critical-velocity-vs-e.svg", &inset)?;
     out.text("Statement 7 of the agreement table checks the ordering of v_cr in Bo, e_n and E at every grid step.");
     Ok(true)
 }
 
-/// The collision-model scenario (figures 13–16 share its points).
+/// The collision-model scenario (figures 14–17 share its points).
 fn collision_run<'a>(data: &'a Data, n: u32) -> Option<&'a Run<'a>> {
     data.fig(n, false)
 }
 
-fn fig13(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = collision_run(data, 13) else {
+fn fig14(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 14) else {
         return Ok(false);
     };
     let Some(t) = run.table("horizontal_velocity.parquet") else {
@@ -1090,8 +1096,8 @@ fn fig13(data: &Data, out: &mut Out) -> Result<bool, String> {
     }
     fig.markers.push(Marker::vertical(1.0 / 3.0, "v_g/3"));
     let finite: Vec<f64> = peak.iter().copied().filter(|x| x.is_finite()).collect();
-    out.heading(13, "PDF of the horizontal speed v_hor of free fines below z0 (untrapped, touching nothing), μ = 0.05, for Bo = 2, 8, 24 at e_n = 0.4, 0.6, 0.8.");
-    out.figure("fig13-horizontal-velocity.svg", &fig)?;
+    out.heading(14, "PDF of the horizontal speed v_hor of free fines below z0 (untrapped, touching nothing), μ = 0.05, for Bo = 2, 8, 24 at e_n = 0.4, 0.6, 0.8.");
+    out.figure("fig14-horizontal-velocity.svg", &fig)?;
     out.text(&format!(
         "The distributions peak at v_hor = {} … {} v_g over the {} points (statement 9 of the agreement table).",
         fmt(finite.iter().copied().fold(f64::INFINITY, f64::min)),
@@ -1106,22 +1112,22 @@ fn by_en(run: &Run, y: &str, err: Option<&str>, fig: &mut Figure) {
     add_groups(fig, &groups, "e_n", Style::LinePoints, "", 0);
 }
 
-fn fig14(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = collision_run(data, 14) else {
+fn fig15(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 15) else {
         return Ok(false);
     };
     let mut fig = base("Trapping probability per collision", "Bo", "P_t");
     by_en(run, "p_t", None, &mut fig);
-    out.heading(14, "Trapping probability per collision P_t = ∫₀^{v_cr} PDF(v_hor) against Bo, one curve per e_n (μ = 0.05).");
-    out.figure("fig14-trapping-probability.svg", &fig)?;
+    out.heading(15, "Trapping probability per collision P_t = ∫₀^{v_cr} PDF(v_hor) against Bo, one curve per e_n (μ = 0.05).");
+    out.figure("fig15-trapping-probability.svg", &fig)?;
     out.text(
-        "P_t is the share of free fines' horizontal speeds below the head-on v_cr of figure 12 (Bo = 0 has no v_cr: P_t = 0).",
+        "P_t is the share of free fines' horizontal speeds below the head-on v_cr of figure 13 (Bo = 0 has no v_cr: P_t = 0).",
     );
     Ok(true)
 }
 
-fn fig15(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = collision_run(data, 15) else {
+fn fig16(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 16) else {
         return Ok(false);
     };
     let mut fig = base(
@@ -1130,8 +1136,8 @@ fn fig15(data: &Data, out: &mut Out) -> Result<bool, String> {
         "k d_l (collisions per d_l of descent)",
     );
     by_en(run, "k_dl", None, &mut fig);
-    out.heading(15, "Collision frequency k d_l (free → contact transitions per d_l of descent below z0) against Bo for e_n = 0.4, 0.6, 0.8 (μ = 0.05).");
-    out.figure("fig15-collision-frequency.svg", &fig)?;
+    out.heading(16, "Collision frequency k d_l (free → contact transitions per d_l of descent below z0) against Bo for e_n = 0.4, 0.6, 0.8 (μ = 0.05).");
+    out.figure("fig16-collision-frequency.svg", &fig)?;
     let k = run.col("k_dl");
     let finite: Vec<f64> = k.iter().copied().filter(|x| x.is_finite()).collect();
     out.text(&format!(
@@ -1142,8 +1148,8 @@ fn fig15(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig16(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = collision_run(data, 16) else {
+fn fig17(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = collision_run(data, 17) else {
         return Ok(false);
     };
     let mut fig = base(
@@ -1167,14 +1173,14 @@ fn fig16(data: &Data, out: &mut Out) -> Result<bool, String> {
     let mut diag = Series::new("slope 1", vec![(0.0, 0.0), (max, max)], Style::Dashed);
     diag.colour = Some(7);
     fig.series.push(diag);
-    out.heading(16, "Measured d_l/λ against the collision-model prediction −k d_l ln(1 − P_t) (docs/physics.md §11.4), μ = 0.05, one curve per e_n, with the line of slope 1.");
-    out.figure("fig16-collision-model.svg", &fig)?;
+    out.heading(17, "Measured d_l/λ against the collision-model prediction −k d_l ln(1 − P_t) (docs/physics.md §11.4), μ = 0.05, one curve per e_n, with the line of slope 1.");
+    out.figure("fig17-collision-model.svg", &fig)?;
     out.text("Each curve runs from Bo = 0 (bottom left) to Bo = 24; the agreement table gives the fitted slopes.");
     Ok(true)
 }
 
-fn fig17(data: &Data, out: &mut Out) -> Result<bool, String> {
-    if data.fig(17, false).is_none() {
+fn fig18(data: &Data, out: &mut Out) -> Result<bool, String> {
+    if data.fig(18, false).is_none() {
         return Ok(false);
     }
     let mut fig = base(
@@ -1185,7 +1191,7 @@ fn fig17(data: &Data, out: &mut Out) -> Result<bool, String> {
     fig.log_x = true;
     let all = scheme_pair(
         data,
-        17,
+        18,
         "mu",
         "Bo",
         "Bo",
@@ -1193,8 +1199,8 @@ fn fig17(data: &Data, out: &mut Out) -> Result<bool, String> {
         &mut fig,
     );
     fig.markers.push(Marker::vertical(1.0, "μ̃ = 1"));
-    out.heading(17, "d_l/λ against the reduced friction μ̃ = μ√(4Bo² − 1) (docs/physics.md §11.5) for Bo = 4 … 24 (±1 SE); solid: the study's scheme, dashed: the adaptive integrator.");
-    out.figure("fig17-inverse-lambda-vs-mu-tilde.svg", &fig)?;
+    out.heading(18, "d_l/λ against the reduced friction μ̃ = μ√(4Bo² − 1) (docs/physics.md §11.5) for Bo = 4 … 24 (±1 SE); solid: the study's scheme, dashed: the adaptive integrator.");
+    out.figure("fig18-inverse-lambda-vs-mu-tilde.svg", &fig)?;
     out.text(&format!(
         "μ̃ ≥ 1 is the condition for a fine to rest on a single sphere; the curves for different Bo bend near it.{}",
         scheme_sentence(&all)
@@ -1202,8 +1208,254 @@ fn fig17(data: &Data, out: &mut Out) -> Result<bool, String> {
     Ok(true)
 }
 
-fn fig18(data: &Data, out: &mut Out) -> Result<bool, String> {
-    let Some(run) = data.fig(18, false) else {
+/// A trapped fine held by exactly two bed spheres: the fine's centre and the two sphere
+/// centres, periodic images resolved, m.
+struct DoubleContact {
+    fine: glam::DVec3,
+    spheres: [glam::DVec3; 2],
+}
+
+impl DoubleContact {
+    /// Angle between the two contact normals, degrees: from 2 asin(R_l/(R_l + R_f)) (the
+    /// two spheres touch each other) up to 180° (the fine on the line between their centres).
+    fn opening_deg(&self) -> f64 {
+        let (a, b) = (self.spheres[0] - self.fine, self.spheres[1] - self.fine);
+        a.angle_between(b).to_degrees()
+    }
+
+    /// Unit normal of the plane of the three centres.
+    fn plane_normal(&self) -> glam::DVec3 {
+        (self.spheres[0] - self.fine)
+            .cross(self.spheres[1] - self.fine)
+            .normalize_or_zero()
+    }
+
+    /// Angle between the weight (−z) and the plane of the two normals, degrees: 0 when
+    /// the weight lies in that plane, where the two normal forces alone can balance it.
+    fn tilt_deg(&self) -> f64 {
+        self.plane_normal().z.abs().min(1.0).asin().to_degrees()
+    }
+}
+
+/// The trapped fines of point `p` of `run` that touch exactly two bed spheres, from the
+/// published `fines.parquet` (centres in d_l, z from the bed top) and `bed.parquet` (m).
+/// A sphere counts as touched when the centres are closer than R_l + R_f + 10⁻³ d_f: the
+/// fine's resting overlap (about 10⁻⁶ d_f here) and the tables' round-off are far inside
+/// that, the next sphere is at least a gap away.
+fn double_contacts(run: &Run, p: usize, fines: &Table, bed: &Table) -> Vec<DoubleContact> {
+    use crate::scene::BedSpec;
+    use glam::DVec3;
+    let scene = &run.scenario.points[p];
+    let (d_l, d_f) = (scene.scales.d_l, scene.scales.d_f);
+    let box_size = match &scene.bed {
+        Some(BedSpec::Generate { box_size, .. } | BedSpec::File { box_size, .. }) => *box_size,
+        None => return Vec::new(),
+    };
+    let col = |t: &Table, c| numeric(t, c).unwrap_or_default();
+    let (bx, by, bz, bd) = (
+        col(bed, "x_m"),
+        col(bed, "y_m"),
+        col(bed, "z_m"),
+        col(bed, "diameter_m"),
+    );
+    let top = (0..bz.len())
+        .map(|i| bz[i] + 0.5 * bd[i])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (point, x, y, z, contacts) = (
+        col(fines, "point"),
+        col(fines, "x_dl"),
+        col(fines, "y_dl"),
+        col(fines, "z_dl"),
+        col(fines, "contacts_at_end"),
+    );
+    let state = match fines.column("state").map(|c| &c.data) {
+        Some(crate::tables::ColumnData::Str(v)) => v.clone(),
+        _ => return Vec::new(),
+    };
+    let image = |d: f64, l: f64| d - l * (d / l).round();
+    let mut out = Vec::new();
+    for k in 0..point.len() {
+        if point[k] as usize != p || state[k] != "trapped" || contacts[k] != 2.0 {
+            continue;
+        }
+        let fine = DVec3::new(x[k] * d_l, y[k] * d_l, z[k] * d_l + top);
+        let mut touched = Vec::new();
+        for i in 0..bx.len() {
+            let reach = 0.5 * (bd[i] + d_f) + 1e-3 * d_f;
+            let dz = bz[i] - fine.z;
+            if dz.abs() > reach {
+                continue;
+            }
+            let d = DVec3::new(
+                image(bx[i] - fine.x, box_size[0]),
+                image(by[i] - fine.y, box_size[1]),
+                dz,
+            );
+            if d.length() < reach {
+                touched.push(fine + d);
+            }
+        }
+        if let [a, b] = touched[..] {
+            out.push(DoubleContact {
+                fine,
+                spheres: [a, b],
+            });
+        }
+    }
+    out
+}
+
+/// The study's Fig. 19, a fine held between two spheres, drawn from the runs of figure 4
+/// (μ = 0.01): one measured double-contact trap in the plane of its three centres, and the
+/// angle between the two contact normals over every double-contact trap, per Bo.
+fn fig19(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(4, false) else {
+        return Ok(false);
+    };
+    let (Some(fines), Some(bed)) = (run.table("fines.parquet"), run.table("bed.parquet")) else {
+        return Ok(false);
+    };
+    let bo = run.col("Bo");
+    let per_point: Vec<Vec<DoubleContact>> = (0..run.summary.len())
+        .map(|p| double_contacts(run, p, &fines, &bed))
+        .collect();
+    // The drawn fine: at the largest Bo, a typical trap seen face-on, the double contact
+    // whose opening is nearest the median plus whose weight is nearest its plane (degrees).
+    let Some(p) = (0..per_point.len())
+        .filter(|&p| !per_point[p].is_empty())
+        .max_by(|&a, &b| bo[a].total_cmp(&bo[b]))
+    else {
+        return Ok(false);
+    };
+    let scales = run.scenario.points[p].scales;
+    let (d_l, r_l, r_f) = (scales.d_l, 0.5 * scales.d_l, 0.5 * scales.d_f);
+    let mut openings: Vec<f64> = per_point[p].iter().map(|c| c.opening_deg()).collect();
+    openings.sort_by(f64::total_cmp);
+    let median = openings[openings.len() / 2];
+    let Some(shown) = per_point[p].iter().min_by(|a, b| {
+        let key = |c: &DoubleContact| (c.opening_deg() - median).abs() + c.tilt_deg();
+        key(a).total_cmp(&key(b))
+    }) else {
+        return Ok(false);
+    };
+    // In-plane axes: `up` is +z projected into the plane, `across` completes it.
+    let m = shown.plane_normal();
+    let up = (glam::DVec3::Z - m * m.z).normalize_or_zero();
+    let across = up.cross(m);
+    let at = |q: glam::DVec3| {
+        let d = q - shown.fine;
+        (d.dot(across) / d_l, d.dot(up) / d_l)
+    };
+    let mut drawing = base(
+        "A fine held between two bed spheres (plane of the three centres)",
+        "in-plane horizontal / d_l",
+        "in-plane vertical / d_l",
+    );
+    drawing.equal_aspect = true;
+    for (i, c) in shown.spheres.iter().enumerate() {
+        let (cx, cy) = at(*c);
+        let mut s = Series::new(
+            format!("bed sphere {} (d_l)", i + 1),
+            plot::circle_outline(cx, cy, r_l / d_l, 160),
+            Style::Line,
+        );
+        s.colour = Some(7);
+        drawing.series.push(s);
+        let mut normal = Series::new(
+            format!("contact normal {}", i + 1),
+            vec![(0.0, 0.0), (cx, cy)],
+            Style::Dashed,
+        );
+        normal.colour = Some(1 + i);
+        drawing.series.push(normal);
+    }
+    let mut fine = Series::new(
+        "fine (d_f = d_l/7)",
+        plot::circle_outline(0.0, 0.0, r_f / d_l, 60),
+        Style::Line,
+    );
+    fine.colour = Some(0);
+    drawing.series.push(fine);
+    let weight = 0.6 * shown.tilt_deg().to_radians().cos();
+    let mut w = Series::new(
+        "weight m_f g (its part in the plane, not to scale)",
+        vec![(0.0, 0.0), (0.0, -weight)],
+        Style::Line,
+    );
+    w.colour = Some(3);
+    drawing.series.push(w);
+
+    // The gap between the two holding spheres' surfaces, per Bo: 0 when they touch (the
+    // fine sits in the crevice of a bed contact), d_f at most (a wider gap lets it through).
+    let gap_df = |c: &DoubleContact| ((c.spheres[0] - c.spheres[1]).length() - d_l) / scales.d_f;
+    let (width, bins) = (0.04, 25);
+    let mut dist = base(
+        "Gap between the two spheres that hold a fine (μ = 0.01)",
+        "gap between the two sphere surfaces / d_f",
+        "PDF (per d_f)",
+    );
+    dist.log_y = true;
+    for (q, cs) in per_point.iter().enumerate() {
+        if cs.len() < 50 {
+            continue;
+        }
+        let mut counts = vec![0usize; bins];
+        for c in cs {
+            let b = (gap_df(c) / width).floor().max(0.0) as usize;
+            counts[b.min(bins - 1)] += 1;
+        }
+        let n = cs.len() as f64;
+        let mut s = Series::new(
+            format!("Bo {} ({} traps)", fmt(bo[q]), cs.len()),
+            (0..bins)
+                .filter(|&b| counts[b] > 0)
+                .map(|b| ((b as f64 + 0.5) * width, counts[b] as f64 / (n * width)))
+                .collect(),
+            Style::LinePoints,
+        );
+        s.colour = Some(q);
+        dist.series.push(s);
+    }
+
+    let trapped = run.col("trapped")[p];
+    let n2 = per_point[p].len();
+    let share = |f: &dyn Fn(&DoubleContact) -> bool| {
+        100.0 * per_point[p].iter().filter(|c| f(c)).count() as f64 / n2 as f64
+    };
+    let mut gaps: Vec<f64> = per_point[p].iter().map(gap_df).collect();
+    gaps.sort_by(f64::total_cmp);
+    let min_opening = 2.0 * (r_l / (r_l + r_f)).asin().to_degrees();
+    out.heading(
+        19,
+        "A fine held between two bed spheres: one measured double-contact trap at the largest \
+         Bo of figure 4 (μ = 0.01), drawn in the plane of its three centres; second, the gap \
+         between the two holding spheres over every double-contact trap, per Bo.",
+    );
+    out.figure("fig19-double-contact.svg", &drawing)?;
+    out.figure("fig19-sphere-gap.svg", &dist)?;
+    out.text(&format!(
+        "At Bo {}, μ 0.01, {n2} of the {} trapped fines rest on exactly two spheres. The gap \
+         between those two spheres has median {} d_f (quartiles {}–{} d_f, of a \
+         possible 0–1 d_f); {:.0} % of the fines sit where the two spheres nearly touch (gap \
+         below 0.01 d_f), so the angle between their normals is close to its least, \
+         {min_opening:.1}°. For {:.0} % the weight lies within 10° of the plane of the two \
+         normals. The drawn fine has an angle of {:.1}° between its normals, with the weight \
+         {:.1}° out of their plane.",
+        fmt(bo[p]),
+        trapped as u64,
+        fmt(gaps[gaps.len() / 2]),
+        fmt(gaps[gaps.len() / 4]),
+        fmt(gaps[3 * gaps.len() / 4]),
+        share(&|c| gap_df(c) < 0.01),
+        share(&|c| c.tilt_deg() < 10.0),
+        shown.opening_deg(),
+        shown.tilt_deg(),
+    ));
+    Ok(true)
+}
+
+fn fig20(data: &Data, out: &mut Out) -> Result<bool, String> {
+    let Some(run) = data.fig(20, false) else {
         return Ok(false);
     };
     let (xs, ys, values) = map(run, "single_contact_fraction", "trapped");
@@ -1225,8 +1477,8 @@ fn fig18(data: &Data, out: &mut Out) -> Result<bool, String> {
         Some(&curve),
     )
     .map_err(|e| e.to_string())?;
-    out.heading(18, "Share of trapped fines resting on exactly one bed sphere over the (Bo, μ) plane, with the static-equilibrium curve μ√(4Bo² − 1) = 1; hatched: fewer than 100 fines trapped.");
-    out.svg("fig18-single-contact-map.svg", "single-contact share", svg)?;
+    out.heading(20, "Share of trapped fines resting on exactly one bed sphere over the (Bo, μ) plane, with the static-equilibrium curve μ√(4Bo² − 1) = 1; hatched: fewer than 100 fines trapped.");
+    out.svg("fig20-single-contact-map.svg", "single-contact share", svg)?;
     out.text("Above the curve a fine can rest on one sphere; below it a resting fine needs a second contact (docs/physics.md §11.5). Statement 13 of the agreement table counts the cells on the predicted side.");
     Ok(true)
 }

@@ -1,6 +1,6 @@
 //! The study's mechanism measured directly: the share of impacts below z0 slower than the
 //! fixed-sphere v_cr (`measure impact_speed`, docs/physics.md §11.8), beside the study's proxy
-//! P_t (the horizontal speed of free fines, §11.4), at the points of figures 13–16.
+//! P_t (the horizontal speed of free fines, §11.4), at the points of figures 14–17.
 
 use std::fmt::Write as _;
 
@@ -43,25 +43,25 @@ pub(super) fn write(data: &Data, out: &mut Out) -> Result<bool, String> {
     let Some(run) = data.runs.iter().find(|r| r.scenario.name == SCENARIO) else {
         return Ok(false);
     };
-    let fig14 = data.fig(14, false);
+    let fig15 = data.fig(15, false);
     out.text(
         "## The mechanism measured: impacts slower than v_cr\n\n\
-         Figures 14–16 follow the study's collision model: a collision traps with probability P_t, \
+         Figures 15–17 follow the study's collision model: a collision traps with probability P_t, \
          which the study estimates as the share of free fines' *horizontal* speeds below the head-on \
          critical velocity v_cr. The impacts themselves can be measured instead. S is the share of the \
          impacts below z0 whose *normal* approach speed is below v_cr of a fixed bed sphere (the \
          fine's own mass; docs/physics.md §11.8). It is measured at the same 21 points, on the same \
-         bed, release and law as figure 14 (scenario `mechanism-impact-speeds`).",
+         bed, release and law as figure 15 (scenario `mechanism-impact-speeds`).",
     );
-    figure(run, fig14, out)?;
+    figure(run, fig15, out)?;
 
-    let (by_en, same_runs, compared) = table(run, fig14, out);
+    let (by_en, same_runs, compared) = table(run, fig15, out);
     discussion(run, &by_en, (same_runs, compared), out);
     Ok(true)
 }
 
 /// S and the study's P_t against Bo, one colour per e_n.
-fn figure(run: &Run, fig14: Option<&Run>, out: &mut Out) -> Result<(), String> {
+fn figure(run: &Run, fig15: Option<&Run>, out: &mut Out) -> Result<(), String> {
     let mut fig = base(
         "Share of impacts slower than v_cr, μ = 0.05",
         "Bo",
@@ -69,7 +69,7 @@ fn figure(run: &Run, fig14: Option<&Run>, out: &mut Out) -> Result<(), String> {
     );
     let s_groups = grouped(run, "e_n", "Bo", "impact_slower_than_v_cr", "-");
     add_groups(&mut fig, &s_groups, "S, e_n", Style::LinePoints, "", 0);
-    if let Some(f14) = fig14 {
+    if let Some(f14) = fig15 {
         let p_groups = grouped(f14, "e_n", "Bo", "p_t", "-");
         for (i, (v, pts)) in p_groups.iter().enumerate() {
             let mut s = Series::new(
@@ -84,7 +84,7 @@ fn figure(run: &Run, fig14: Option<&Run>, out: &mut Out) -> Result<(), String> {
     let _ = writeln!(
         out.md,
         "### Impacts slower than v_cr. Solid: S, the share of impacts below z0 with a normal \
-         speed below v_cr. Dashed: the study's P_t of figure 14. Against Bo, one colour per e_n \
+         speed below v_cr. Dashed: the study's P_t of figure 15. Against Bo, one colour per e_n \
          (μ = 0.05).\n"
     );
     out.figure("mechanism-impact-speeds.svg", &fig)?;
@@ -92,8 +92,8 @@ fn figure(run: &Run, fig14: Option<&Run>, out: &mut Out) -> Result<(), String> {
 }
 
 /// The per-point table; returns each e_n's cohesive points (for the slopes) and how many
-/// points have the same trapped count as figure 14's run, of how many compared.
-fn table(run: &Run, fig14: Option<&Run>, out: &mut Out) -> (Vec<Curves>, usize, usize) {
+/// points have the same trapped count as figure 15's run, of how many compared.
+fn table(run: &Run, fig15: Option<&Run>, out: &mut Out) -> (Vec<Curves>, usize, usize) {
     let (en, bo) = (run.col("e_n"), run.col("Bo"));
     let (s, median_vcr, impacts) = (
         run.col("impact_slower_than_v_cr"),
@@ -109,7 +109,7 @@ fn table(run: &Run, fig14: Option<&Run>, out: &mut Out) -> (Vec<Curves>, usize, 
     let mut compared = 0;
     let mut by_en: Vec<Curves> = Vec::new();
     for p in 0..run.summary.len() {
-        let other = fig14.and_then(|f| row_at(f, en[p], bo[p]).map(|q| (f, q)));
+        let other = fig15.and_then(|f| row_at(f, en[p], bo[p]).map(|q| (f, q)));
         let (p_t, k) = other.map_or((f64::NAN, f64::NAN), |(f, q)| {
             (f.col("p_t")[q], f.col("k_dl")[q])
         });
@@ -155,7 +155,7 @@ fn table(run: &Run, fig14: Option<&Run>, out: &mut Out) -> (Vec<Curves>, usize, 
 }
 
 /// How well each share predicts d_l/λ (slopes, point-by-point ratios, the smallest Bo), and
-/// the consistency with figure 14's runs.
+/// the consistency with figure 15's runs.
 fn discussion(run: &Run, by_en: &[Curves], (same_runs, compared): (usize, usize), out: &mut Out) {
     let (s, bo) = (run.col("impact_slower_than_v_cr"), run.col("Bo"));
     let slopes: Vec<String> = by_en
@@ -231,7 +231,7 @@ fn discussion(run: &Run, by_en: &[Curves], (same_runs, compared): (usize, usize)
          impact slower than v_cr in its normal component can still slide or roll off. The \
          slopes are set by the large values at high Bo. Point by point, the measured d_l/λ is \
          {} … {} times the prediction with S and {} … {} times the one with P_t.{low} \
-         Consistency: the engine runs are figure 14's with a different recorder, and their \
+         Consistency: the engine runs are figure 15's with a different recorder, and their \
          counts of fines trapped below z0 agree at {same_runs} of {compared} points.",
         fmt(s_cohesive.iter().copied().fold(f64::INFINITY, f64::min)),
         fmt(s_cohesive.iter().copied().fold(f64::NEG_INFINITY, f64::max)),

@@ -4,7 +4,7 @@
 //! Each scenario of the folder has already been run and published in `ROOT/<name>/`; this
 //! module reads only those published tables (`summary.parquet`, `trap_depth.parquet`,
 //! `fines.parquet`, …), never the cache or the engine, and writes the figures numbered as
-//! docs/physics.md §15 ([`figures`]), the study's λ fit beside ours ([`fit`]), the agreement
+//! the study numbers them (docs/physics.md §15) ([`figures`]), the study's λ fit beside ours ([`fit`]), the agreement
 //! table of the study's statements ([`agreement`]), the run time and the versions.
 //! A scenario is recognised by its name: `figNN-…` is figure NN, `…-adaptive` its run with
 //! the adaptive integrator, `figSn-…` supplementary figure Sn ([`supplementary`]: the
@@ -103,7 +103,7 @@ pub(crate) fn numeric(table: &Table, name: &str) -> Option<Vec<f64>> {
     crate::report::context::numbers(table, name)
 }
 
-/// `fig05-…-adaptive` → (Some(5), None, true); `figS2-…` → (None, Some(2), false).
+/// `fig06-…-adaptive` → (Some(6), None, true); `figS2-…` → (None, Some(2), false).
 fn figure_of(name: &str) -> (Option<u32>, Option<u32>, bool) {
     let fig = name
         .strip_prefix("fig")
@@ -195,7 +195,7 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
         lambda_fit_section(&data, &mut md, &mut lambda_table);
         agreement::section(&rows, &data, &mut md, &mut clauses);
         parameters::section(&data, &mut md);
-        let bed_lambda = fig07_lambda_within(&data).and_then(|within| {
+        let bed_lambda = fig08_lambda_within(&data).and_then(|within| {
             agreement::realisation(&data, 24.0, 0.01, "lambda_dl", |r, q| {
                 r.col("lambda_dl")[q] / r.col("trapped_below")[q].sqrt()
             })
@@ -226,9 +226,10 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
          Depths are in d_l, z = 0 at the bed top, z0 = −2 d_l; λ is the trapping distance \
          below z0 (censored maximum likelihood with the exits, docs/physics.md §11.2), SE = λ/√n \
          with n the fines trapped below z0. Every figure is drawn from the tables in the \
-         scenario folders beside this file. Figure n is the study's Fig. n + 1: the study's \
-         Fig. 1 is the geometry (below), and its Fig. 19, a drawing of a fine held between \
-         two spheres, has no data of its own (figure 18 measures how often that happens).",
+         scenario folders beside this file. Figure n is the study's Fig. n. Figures 1 and 19, \
+         which the study draws by hand (the bed, and a fine held between two spheres), are \
+         drawn here from the runs: the bed every percolation figure shares, and measured \
+         double-contact traps.",
     );
     if supplements {
         md.push_str(
@@ -262,9 +263,9 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
     }
 }
 
-/// The within-run SE of λ at Bo 24, μ 0.01 in figure 7's run (the point of statement 2).
-fn fig07_lambda_within(data: &Data) -> Option<f64> {
-    let run = data.fig(7, false)?;
+/// The within-run SE of λ at Bo 24, μ 0.01 in figure 8's run (the point of statement 2).
+fn fig08_lambda_within(data: &Data) -> Option<f64> {
+    let run = data.fig(8, false)?;
     let (bo, mu) = (run.col("Bo"), run.col("mu"));
     let p = (0..bo.len()).find(|&p| bo[p] == 24.0 && mu[p] == 0.01)?;
     Some(run.col("lambda_dl")[p] / run.col("trapped_below")[p].sqrt())

@@ -29,14 +29,9 @@ impl Out<'_> {
         Ok(())
     }
 
-    /// Figure `n` of docs/physics.md §15, which is the study's Fig. n + 1 (its Fig. 1 is the
-    /// geometry).
+    /// Figure `n`, numbered as the study numbers its figures (docs/physics.md §15).
     pub(super) fn heading(&mut self, n: u32, caption: &str) {
-        let _ = writeln!(
-            self.md,
-            "### Figure {n} (the study's Fig. {}). {caption}\n",
-            n + 1
-        );
+        let _ = writeln!(self.md, "### Figure {n}. {caption}\n");
     }
 
     pub(super) fn text(&mut self, s: &str) {
@@ -46,8 +41,7 @@ impl Out<'_> {
     pub(super) fn missing(&mut self, n: u32) {
         let _ = writeln!(
             self.md,
-            "### Figure {n} (the study's Fig. {})\n\nNot in this run (no `fig{n:02}-…` scenario).\n",
-            n + 1
+            "### Figure {n}\n\nNot in this run (no `fig{n:02}-…` scenario).\n"
         );
     }
 }

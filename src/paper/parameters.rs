@@ -44,7 +44,7 @@ pub fn section(data: &Data, md: &mut String) {
                 fmt(scene.fine.young / 1e6),
                 fmt(scene.fine.poisson)
             ),
-            "study (E swept in figure 8)",
+            "study (E swept in figure 9)",
         ),
         ("m_f", format!("{:.4e} kg", c.fine_mass), "from the above"),
         (
@@ -65,7 +65,7 @@ pub fn section(data: &Data, md: &mut String) {
         (
             "cohesion",
             "DMT, F_c = Bo m_f g".into(),
-            "study (JKR in figure 9)",
+            "study (JKR in figure 10)",
         ),
         (
             "normal dashpot η_n = C δ^{1/4}",

@@ -3,9 +3,9 @@
 //! not give, add a figure that shows how the statement changes with that parameter").
 //!
 //! Each `figSn-…` scenario sweeps one unstated parameter (docs/physics.md §4–§6, §14.4) at
-//! the points the statements rest on: d_l/λ against Bo at μ = 0.1 (Bo 0, 8, 24; figure 5,
-//! row 3) and λ at Bo 24, μ = 0.01 (figure 7, row 2). Its default variant is the set's own
-//! scene, so those points are figure 5's and figure 7's cache entries. The sentences and the
+//! the points the statements rest on: d_l/λ against Bo at μ = 0.1 (Bo 0, 8, 24; figure 6,
+//! row 3) and λ at Bo 24, μ = 0.01 (figure 8, row 2). Its default variant is the set's own
+//! scene, so those points are figure 6's and figure 8's cache entries. The sentences and the
 //! notes of statements 2 and 3 say how far each statement moves across the parameter's range, in
 //! units of its SE.
 
@@ -273,7 +273,7 @@ pub(crate) struct Sensitivity {
     pub default: Option<usize>,
     /// d_l/λ at Bo 0, 8, 24 (μ = 0.1).
     pub inv: [Vec<Value>; 3],
-    /// Slope of d_l/λ between Bo 8 and 24 at μ = 0.1 (the linear part of figure 5).
+    /// Slope of d_l/λ between Bo 8 and 24 at μ = 0.1 (the linear part of figure 6).
     pub slope: Vec<Value>,
     /// λ (d_l) at Bo 24, μ = 0.01, SE λ/√n (row 2).
     pub lambda: Vec<Value>,
@@ -429,7 +429,7 @@ pub(crate) fn note(data: &Data, what: Statement, target: Option<f64>) -> String 
     text
 }
 
-/// The supplementary figures, after the study's 18; returns whether any was drawn.
+/// The supplementary figures, after the study's 20; returns whether any was drawn.
 pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
     let all = sensitivities(data);
     if all.is_empty() {
@@ -513,7 +513,7 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
         }
         if let Some(sh) = shift(&sens.slope, d) {
             said.push(format!(
-                "the slope between Bo 8 and 24 (μ 0.1, figure 5's linear part) {}",
+                "the slope between Bo 8 and 24 (μ 0.1, figure 6's linear part) {}",
                 shift_text(&sh, "")
             ));
         }
@@ -581,7 +581,7 @@ fn still_moving(run: &Run, s: &Supplement) -> String {
 /// bed and release (the realisation spread of the replicated anchors, in within-run SE).
 /// `bed_lambda`: the realisation SD of λ at Bo 24, μ 0.01 with its within-run SE, if the
 /// set has a replicated run there. Empty without supplementary runs.
-/// The slope of d_l/λ between Bo 8 and 24 at μ = 0.1 in `run` (figure 5's sweep), if it has
+/// The slope of d_l/λ between Bo 8 and 24 at μ = 0.1 in `run` (figure 6's sweep), if it has
 /// both points.
 fn slope_of(run: &super::Run) -> Option<Value> {
     let (bo, mu, inv, err) = (
@@ -598,11 +598,11 @@ fn slope_of(run: &super::Run) -> Option<Value> {
     })
 }
 
-/// The integrator's row: figure 5 with the study's scheme against the adaptive default
-/// (`fig05-…-adaptive`), same bed and release. Figure 5 has no μ = 0.01, so no λ cell.
+/// The integrator's row: figure 6 with the study's scheme against the adaptive default
+/// (`fig06-…-adaptive`), same bed and release. Figure 6 has no μ = 0.01, so no λ cell.
 fn scheme_row(data: &Data) -> Option<String> {
-    let study = slope_of(data.fig(5, false)?)?;
-    let adaptive = slope_of(data.fig(5, true)?)?;
+    let study = slope_of(data.fig(6, false)?)?;
+    let adaptive = slope_of(data.fig(6, true)?)?;
     let sh = shift(&[study, adaptive], 0)?;
     Some(format!(
         "| integrator: adaptive default against the study's synchronized scheme | 5 | — | {} ({} SE) |\n",

@@ -111,8 +111,8 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
 
     // Every figure of §15, in order, with at least one SVG that exists and is an SVG.
     let mut at = 0;
-    for n in 1..=18 {
-        let heading = format!("### Figure {n} (the study's Fig. {}). ", n + 1);
+    for n in 1..=20 {
+        let heading = format!("### Figure {n}. ");
         let pos = report[at..]
             .find(&heading)
             .unwrap_or_else(|| panic!("figure {n} missing or out of order:\n{report}"));
@@ -132,7 +132,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             assert!(body.contains("<svg"), "{svg} is not an SVG");
         }
     }
-    // The supplementary figures S1–S6 after the 18, each with its SVG and a sentence that
+    // The supplementary figures S1–S6 after the 20, each with its SVG and a sentence that
     // states how far the statements move in SE.
     for n in 1..=6 {
         let heading = format!("### Supplementary figure S{n}. ");
@@ -270,7 +270,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         "statement 2a without the realisation spread"
     );
     // The study's λ fit beside ours, the run time and the schemes.
-    // The mechanism section's runs are figure 14's engine runs with another recorder: the
+    // The mechanism section's runs are figure 15's engine runs with another recorder: the
     // recorder must not change a trajectory, so every trapped count agrees exactly.
     assert!(report.contains("## The mechanism measured: impacts slower than v_cr"));
     assert!(
@@ -287,7 +287,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     // --scale reached the engine: every fine of a point is trapped, exited or free, and
     // there are 100 of them (10⁴ × 0.01).
     let summary =
-        percolate::tables::read_parquet(&out.join("fig07-bond-friction-map/summary.parquet"))
+        percolate::tables::read_parquet(&out.join("fig08-bond-friction-map/summary.parquet"))
             .unwrap();
     let count = |c: &str| {
         summary
@@ -326,14 +326,14 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     let (listed, distinct, hits) = (numbers[1], numbers[2], numbers[3]);
     assert!(distinct < listed / 2, "{summary_line}");
     assert_eq!(hits, distinct, "{summary_line}");
-    // fig18 asks for exactly fig07's points: every one of its stages is shared (with
-    // fig07, or with the replicated anchors, whose replicate 0 is fig07's point).
+    // fig20 asks for exactly fig08's points: every one of its stages is shared (with
+    // fig08, or with the replicated anchors, whose replicate 0 is fig08's point).
     assert!(
         stdout
             .lines()
-            .filter(|l| l.starts_with("fig18-single-contact-map "))
+            .filter(|l| l.starts_with("fig20-single-contact-map "))
             .all(|l| l.contains(" =fig") || l.contains(" =anchors-replicated")),
-        "fig18 has a stage of its own"
+        "fig20 has a stage of its own"
     );
     // The supplementary figures' default points are the study figures' own entries.
     assert!(
@@ -341,25 +341,25 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             .lines()
             .filter(|l| l.starts_with("figS1-rolling-stiffness ") && l.contains("percolation"))
             .filter(|l| {
-                l.contains(" =fig05-") || l.contains(" =fig03-") || l.contains(" =anchors-")
+                l.contains(" =fig06-") || l.contains(" =fig04-") || l.contains(" =anchors-")
             })
             .count()
             == 4,
         "figS1 does not share its four default points"
     );
 
-    // Edit one figure: figure 5 gains Bo = 28 (4 new points, one per μ). The rerun computes
+    // Edit one figure: figure 6 gains Bo = 28 (4 new points, one per μ). The rerun computes
     // exactly those points' stages (engine and the two measurements: 12) and takes
     // everything else from the cache; every other figure's files are unchanged.
     let before = files(&out);
-    let fig05 = folder.join("fig05-inverse-lambda-vs-bond.scn");
-    let scn = std::fs::read_to_string(&fig05).unwrap();
+    let fig06 = folder.join("fig06-inverse-lambda-vs-bond.scn");
+    let scn = std::fs::read_to_string(&fig06).unwrap();
     let edited = scn.replace(
         "sweep Bo = [0, 2, 4, 6, 8, 12, 16, 20, 24]",
         "sweep Bo = [0, 2, 4, 6, 8, 12, 16, 20, 24, 28]",
     );
-    assert_ne!(edited, scn, "fig05's sweep line changed; update this test");
-    std::fs::write(&fig05, edited).unwrap();
+    assert_ne!(edited, scn, "fig06's sweep line changed; update this test");
+    std::fs::write(&fig06, edited).unwrap();
     let loud: Vec<&str> = args.iter().copied().filter(|a| *a != "--quiet").collect();
     let rerun = percolate(&loud, &tmp);
     assert!(rerun.status.success(), "{}", text(&rerun.stderr));
@@ -371,7 +371,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         "stage lines per scenario: {counts:?}"
     );
     for (name, (ran, cached)) in &counts {
-        if name == "fig05-inverse-lambda-vs-bond" {
+        if name == "fig06-inverse-lambda-vs-bond" {
             // 40 points × 3 stages + the bed.
             assert_eq!((*ran, *cached), (12, 109), "{name}");
         } else {
@@ -390,7 +390,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             .unwrap()
             .as_os_str()
             .to_string_lossy();
-        if path.components().count() < 2 || top == "fig05-inverse-lambda-vs-bond" {
+        if path.components().count() < 2 || top == "fig06-inverse-lambda-vs-bond" {
             continue;
         }
         // run.json records this run's hits; report.md its provenance (date, time);
@@ -404,7 +404,7 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
         }
         assert!(
             after.get(path) == Some(bytes),
-            "{} changed after editing fig05",
+            "{} changed after editing fig06",
             path.display()
         );
         compared += 1;
@@ -420,17 +420,17 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
     for entry in std::fs::read_dir(&folder).unwrap() {
         let file = entry.unwrap().path();
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
-        if name == "fig05-inverse-lambda-vs-bond" {
+        if name == "fig06-inverse-lambda-vs-bond" {
             continue;
         }
         let (a, b) = (saved.join(&name), out.join(&name));
         let diff = percolate(&["diff", a.to_str().unwrap(), b.to_str().unwrap()], &tmp);
         assert!(diff.status.success(), "{name}: {}", text(&diff.stdout));
     }
-    let fig05_summary =
-        percolate::tables::read_parquet(&out.join("fig05-inverse-lambda-vs-bond/summary.parquet"))
+    let fig06_summary =
+        percolate::tables::read_parquet(&out.join("fig06-inverse-lambda-vs-bond/summary.parquet"))
             .unwrap();
-    assert_eq!(fig05_summary.len(), 40);
+    assert_eq!(fig06_summary.len(), 40);
     let _ = std::fs::remove_dir_all(&tmp);
 }
 
@@ -597,7 +597,7 @@ fn slurm_script_passes_the_scale_to_tasks_and_assembly() {
 #[test]
 fn scale_is_checked_and_shrinks_the_bed_on_request() {
     let tmp = temp_dir("scale");
-    let file = repo().join("scenarios/paper/fig03-trapped-positions.scn");
+    let file = repo().join("scenarios/paper/fig04-trapped-positions.scn");
     let file = file.to_str().unwrap();
     for bad in ["0", "1.5", "-0.1", "nan"] {
         let out = percolate(&["check", file, &format!("--scale={bad}")], &tmp);
