@@ -42,6 +42,7 @@
 pub mod bed;
 pub mod bench;
 pub mod cli;
+pub mod cpu;
 pub mod diag;
 pub mod dsl;
 pub mod engine;

@@ -3,11 +3,13 @@
 //! One scene (the built-in benchmark scene, or the first sweep point of a percolation
 //! scenario), one bed, and the same release positions for every setting (the engine draws
 //! them from the seed and the fine index), so differences between settings are not noise
-//! of the release. For each [`Setting`] (Δt ∈ {0.4 … 0.025} t_c, free flight on/off,
-//! synchronized against standard velocity Verlet, §7):
+//! of the release. For each [`Setting`] (the study's scheme at Δt ∈ {0.4 … 0.025} t_c, free
+//! flight on/off, synchronized against standard velocity Verlet, §7, and the default
+//! adaptive integrator at the tolerances of [`TOLERANCE_LADDER`]):
 //!
-//! 1. the percolation run: wall time, steps, d_l/λ (censored MLE, §11.2) and trapped share,
-//!    compared with the finest setting;
+//! 1. the percolation run: CPU and wall time, steps, d_l/λ (censored MLE, §11.2) and trapped
+//!    share, compared with the most accurate setting (the tightest tolerance) with standard
+//!    errors paired fine by fine;
 //! 2. the kernel alone ([`kernel`]): e_eff of head-on impacts against the 1-D reference, and
 //!    the energy drift of an elastic bounce.
 //!
@@ -36,6 +38,14 @@ pub const DT_LADDER_TC: [f64; 5] = [0.4, 0.2, 0.1, 0.05, 0.025];
 
 /// Δt of the default setting and of the free-flight and integrator comparisons, in t_c.
 pub const DEFAULT_DT_TC: f64 = 0.1;
+
+/// Tolerances of the adaptive integrator's ladder (percolate's default is the middle one,
+/// [`Integrator::DEFAULT_TOLERANCE`]); its outer step is [`DEFAULT_DT_TC`].
+pub const TOLERANCE_LADDER: [f64; 3] = [1e-3, 1e-4, 1e-5];
+
+/// Groups of fines of the paired jackknife ([`paired_errors`]): fine k is in group k mod G
+/// (fewer in a run of fewer than 2 G fines).
+pub const JACKKNIFE_GROUPS: usize = 20;
 
 /// A setting is "within the statistical error of the finest" when its difference from the
 /// finest is at most this many of the finest's own standard errors (≈ 95 % for one
@@ -77,6 +87,12 @@ impl Setting {
         if integrator == Integrator::Standard {
             label.push_str(", standard Verlet");
         }
+        if let Integrator::Adaptive { tolerance } = integrator {
+            label = format!("adaptive({tolerance:e})");
+            if tolerance == Integrator::DEFAULT_TOLERANCE {
+                label.push_str(", the default");
+            }
+        }
         Setting {
             label,
             dt_tc,
@@ -91,8 +107,9 @@ impl Setting {
     }
 }
 
-/// The settings of the bench, in order: the Δt ladder with the defaults, then free flight
-/// off and standard Verlet at [`DEFAULT_DT_TC`].
+/// The settings of the bench, in order: the Δt ladder of the study's scheme, free flight
+/// off and standard Verlet at [`DEFAULT_DT_TC`], then the adaptive integrator's
+/// [`TOLERANCE_LADDER`].
 pub fn settings() -> Vec<Setting> {
     let mut all: Vec<Setting> = DT_LADDER_TC
         .iter()
@@ -100,6 +117,13 @@ pub fn settings() -> Vec<Setting> {
         .collect();
     all.push(Setting::new(DEFAULT_DT_TC, false, Integrator::Synchronized));
     all.push(Setting::new(DEFAULT_DT_TC, true, Integrator::Standard));
+    for tolerance in TOLERANCE_LADDER {
+        all.push(Setting::new(
+            DEFAULT_DT_TC,
+            true,
+            Integrator::Adaptive { tolerance },
+        ));
+    }
     all
 }
 
@@ -125,6 +149,10 @@ pub struct TrapNumbers {
 pub struct RunNumbers {
     pub stats: EngineStats,
     pub trap: TrapNumbers,
+    /// CPU time of the run (user + system, all threads), s.
+    pub cpu_seconds: f64,
+    /// Every fine's outcome, for the paired errors.
+    pub fines: Vec<crate::engine::percolation::FineRecord>,
 }
 
 /// Everything measured for one setting.
@@ -136,6 +164,8 @@ pub struct SettingResult {
     pub impact: ImpactError,
     /// Relative energy change over [`kernel::ELASTIC_BOUNCES`] elastic bounces.
     pub energy_drift: f64,
+    /// Standard errors of its differences from the finest, paired fine by fine.
+    pub paired: PairedErrors,
 }
 
 /// One measurement of how wall time grows.
@@ -166,13 +196,16 @@ pub struct BenchResult {
     /// Wall time to build (or load) the bed, s.
     pub bed_seconds: f64,
     pub results: Vec<SettingResult>,
-    /// Index of the finest setting (reference of the percolation errors).
+    /// Index of the reference of the percolation errors: the most accurate setting, the
+    /// adaptive integrator at the tightest tolerance of [`TOLERANCE_LADDER`].
     pub finest: usize,
     /// Index of the baseline of the scaling rows (the default at [`DEFAULT_DT_TC`]).
     pub baseline: usize,
     pub scaling: Vec<ScalingRow>,
-    /// Index of the recommended setting.
+    /// Index of the recommended setting of the study's scheme.
     pub recommended: Option<usize>,
+    /// Index of the recommended tolerance of the adaptive integrator.
+    pub recommended_tolerance: Option<usize>,
 }
 
 /// Differences of a setting from the finest.
@@ -276,10 +309,14 @@ fn percolate(scene: &Scene, bed: &Bed, exact_free_flight: bool) -> Result<RunNum
         exact_free_flight,
         ..EngineSettings::default()
     };
+    let cpu = crate::cpu::process_seconds();
     let run = run_percolation(scene, bed, &(), &settings, &|_| {}).map_err(|e| e.to_string())?;
+    let cpu_seconds = crate::cpu::process_seconds() - cpu;
     Ok(RunNumbers {
         trap: trap_numbers(scene, bed, &run.fines),
         stats: run.stats,
+        cpu_seconds,
+        fines: run.fines,
     })
 }
 
@@ -331,8 +368,19 @@ pub fn measure(
         ));
     };
     let all = settings();
-    let finest_dt = DT_LADDER_TC[DT_LADDER_TC.len() - 1];
-    let finest = all.iter().position(|s| s.is_default_at(finest_dt)).unwrap();
+    // The reference of the percolation errors: the most accurate setting, the adaptive
+    // integrator at its tightest tolerance (its head-on e_eff error is orders of magnitude
+    // below the finest fixed step's, whose error is first order in Δt).
+    let tightest = TOLERANCE_LADDER[TOLERANCE_LADDER.len() - 1];
+    let finest = all
+        .iter()
+        .position(|s| {
+            s.integrator
+                == Integrator::Adaptive {
+                    tolerance: tightest,
+                }
+        })
+        .unwrap();
     let baseline = all
         .iter()
         .position(|s| s.is_default_at(DEFAULT_DT_TC))
@@ -368,7 +416,13 @@ pub fn measure(
             run,
             impact,
             energy_drift,
+            paired: PairedErrors::NAN,
         });
+    }
+    for i in 0..results.len() {
+        if let (Ok(a), Ok(f), true) = (&results[i].run, &results[finest].run, i != finest) {
+            results[i].paired = paired_errors(scene, bed, a, f);
+        }
     }
     let base_wall = match &results[baseline].run {
         Ok(r) => r.stats.wall_seconds,
@@ -433,9 +487,81 @@ pub fn measure(
         baseline,
         scaling,
         recommended: None,
+        recommended_tolerance: None,
     };
     result.recommended = recommend(&result);
+    result.recommended_tolerance = recommend_tolerance(&result);
     Ok(result)
+}
+
+/// The paired standard errors of run `a`'s differences from the finest run `f`: every
+/// setting integrates the same fines from the same release, so the difference is estimated
+/// fine by fine, by a grouped jackknife over [`JACKKNIFE_GROUPS`] groups of fines (each
+/// estimate recomputed without one group in both runs). Unlike √(SE² + SE_finest²) it keeps
+/// whatever correlation the paired trajectories retain.
+fn paired_errors(scene: &Scene, bed: &Bed, a: &RunNumbers, f: &RunNumbers) -> PairedErrors {
+    // Fewer groups for a small run, so that each still holds two fines.
+    let groups = JACKKNIFE_GROUPS.min(a.fines.len() / 2);
+    if a.fines.len() != f.fines.len() || groups < 2 {
+        return PairedErrors::NAN;
+    }
+    let without = |run: &RunNumbers, g: usize| -> TrapNumbers {
+        let kept: Vec<_> = run
+            .fines
+            .iter()
+            .filter(|r| r.fine as usize % groups != g)
+            .copied()
+            .collect();
+        trap_numbers(scene, bed, &kept)
+    };
+    let (mut dl, mut share) = (Vec::new(), Vec::new());
+    for g in 0..groups {
+        let (x, y) = (without(a, g), without(f, g));
+        dl.push(x.dl_over_lambda - y.dl_over_lambda);
+        share.push(x.trapped_share - y.trapped_share);
+    }
+    let jackknife = |v: &[f64]| {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        ((n - 1.0) / n * v.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt()
+    };
+    PairedErrors {
+        dl_over_lambda_se: jackknife(&dl),
+        trapped_share_se: jackknife(&share),
+    }
+}
+
+/// Paired standard errors of a setting's differences from the finest ([`paired_errors`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairedErrors {
+    pub dl_over_lambda_se: f64,
+    pub trapped_share_se: f64,
+}
+
+impl PairedErrors {
+    /// A failed run's (or the finest's own, which has no difference).
+    pub const NAN: PairedErrors = PairedErrors {
+        dl_over_lambda_se: f64::NAN,
+        trapped_share_se: f64::NAN,
+    };
+}
+
+/// The cheapest [`acceptable`] tolerance of the adaptive integrator, by contact steps (as
+/// [`recommend`] for the study's scheme): the setting a run with the default integrator
+/// should use on this scene.
+pub fn recommend_tolerance(result: &BenchResult) -> Option<usize> {
+    (0..result.results.len())
+        .filter(|&i| {
+            matches!(
+                result.results[i].setting.integrator,
+                Integrator::Adaptive { .. }
+            )
+        })
+        .filter(|&i| acceptable(result, i))
+        .min_by_key(|&i| match &result.results[i].run {
+            Ok(r) => r.stats.contact_steps + r.stats.free_flight_jumps,
+            Err(_) => u64::MAX,
+        })
 }
 
 /// True when setting `i` differs from the finest in d_l/λ and trapped share by at most
@@ -613,4 +739,71 @@ Scene: {source} (its particles; the \
         println!("{}", p.display());
     }
     0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::percolation::FineRecord;
+    use glam::DVec3;
+
+    /// `n` fines trapped at depths below z0 drawn from an exponential of mean 5 d_l
+    /// (independent draws from `seed`), in a 32 d_l bed.
+    fn run_with_depths(scene: &Scene, bed: &Bed, n: usize, seed: u64) -> RunNumbers {
+        let d_l = scene.scales.d_l;
+        let fines: Vec<FineRecord> = (0..n)
+            .map(|k| {
+                // splitmix64 of (k, seed): independent uniforms, as a run's fines are.
+                let mut z = (k as u64).wrapping_add(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                let u = (((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64).max(1e-12);
+                let depth = (2.0 + 5.0 * -u.ln()).min(29.0);
+                FineRecord {
+                    fine: k as u32,
+                    position: DVec3::new(0.0, 0.0, bed.top() - depth * d_l),
+                    state: FinalState::Trapped,
+                    t_end: 1.0,
+                    collisions: 1,
+                    contacts_at_end: 1,
+                    z_release: bed.top(),
+                }
+            })
+            .collect();
+        RunNumbers {
+            stats: EngineStats::default(),
+            trap: trap_numbers(scene, bed, &fines),
+            cpu_seconds: 1.0,
+            fines,
+        }
+    }
+
+    /// The grouped jackknife of a paired difference: zero for two identical runs (however
+    /// large each run's own SE), and for two unrelated runs close to the unpaired
+    /// √(SE_a² + SE_b²), which it must reproduce when pairing carries no correlation (the
+    /// jackknife's own scatter with 20 groups is about 1/√(2·19) ≈ 16 %; 35 % is 2 of those).
+    #[test]
+    fn paired_errors_vanish_for_identical_runs_and_match_the_unpaired_ones_for_unrelated_runs() {
+        let scene = default_scene();
+        let d_l = scene.scales.d_l;
+        let bed = Bed {
+            centres: vec![
+                DVec3::new(0.0, 0.0, 0.5 * d_l),
+                DVec3::new(0.0, 0.0, 31.5 * d_l),
+            ],
+            diameters: vec![d_l; 2],
+            box_size: [16.0 * d_l, 16.0 * d_l, 32.0 * d_l],
+        };
+        let a = run_with_depths(&scene, &bed, 2000, 1);
+        let same = paired_errors(&scene, &bed, &a, &a.clone());
+        assert_eq!(same.dl_over_lambda_se, 0.0);
+        assert!(a.trap.dl_over_lambda_se > 0.0);
+
+        // Fine k of `b` is unrelated to fine k of `a`.
+        let b = run_with_depths(&scene, &bed, 2000, 2);
+        let p = paired_errors(&scene, &bed, &a, &b);
+        let unpaired = (a.trap.dl_over_lambda_se.powi(2) + b.trap.dl_over_lambda_se.powi(2)).sqrt();
+        let ratio = p.dl_over_lambda_se / unpaired;
+        assert!((0.65..1.35).contains(&ratio), "paired/unpaired = {ratio}");
+    }
 }

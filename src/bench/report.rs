@@ -49,6 +49,16 @@ pub fn settings_table(r: &BenchResult) -> Table {
             r.results.iter().map(|s| s.setting.label.clone()).collect(),
         )
         .f64("dt_tc", r.results.iter().map(|s| s.setting.dt_tc).collect())
+        .opt_f64(
+            "tolerance",
+            r.results
+                .iter()
+                .map(|s| match s.setting.integrator {
+                    Integrator::Adaptive { tolerance } => Some(tolerance),
+                    _ => None,
+                })
+                .collect(),
+        )
         .f64(
             "dt_s",
             r.results
@@ -81,6 +91,11 @@ pub fn settings_table(r: &BenchResult) -> Table {
                 .collect(),
         )
         .f64("wall_s", ok(&|n| n.stats.wall_seconds))
+        .f64("cpu_s", ok(&|n| n.cpu_seconds))
+        .f64(
+            "cpu_vs_baseline",
+            (0..r.results.len()).map(|i| cpu_ratio(r, i)).collect(),
+        )
         .u64("contact_steps", count(&|n| n.stats.contact_steps))
         .u64("free_flight_jumps", count(&|n| n.stats.free_flight_jumps))
         .u64("steps_skipped", count(&|n| n.stats.steps_skipped))
@@ -110,11 +125,25 @@ pub fn settings_table(r: &BenchResult) -> Table {
             "trapped_share_error",
             errors.iter().map(|e| e.trapped_share).collect(),
         )
+        .f64(
+            "trapped_share_error_paired_se",
+            r.results
+                .iter()
+                .map(|s| s.paired.trapped_share_se)
+                .collect(),
+        )
         .f64("dl_over_lambda", ok(&|n| n.trap.dl_over_lambda))
         .f64("dl_over_lambda_se", ok(&|n| n.trap.dl_over_lambda_se))
         .f64(
             "dl_over_lambda_error",
             errors.iter().map(|e| e.dl_over_lambda).collect(),
+        )
+        .f64(
+            "dl_over_lambda_error_paired_se",
+            r.results
+                .iter()
+                .map(|s| s.paired.dl_over_lambda_se)
+                .collect(),
         )
         .f64(
             "e_eff_error",
@@ -137,7 +166,7 @@ pub fn settings_table(r: &BenchResult) -> Table {
         .bool(
             "recommended",
             (0..r.results.len())
-                .map(|i| r.recommended == Some(i))
+                .map(|i| r.recommended == Some(i) || r.recommended_tolerance == Some(i))
                 .collect(),
         )
 }
@@ -158,25 +187,31 @@ pub fn scaling_table(r: &BenchResult) -> Table {
         .f64("size_ratio", s.iter().map(|x| x.size_ratio).collect())
 }
 
-fn wall(r: &BenchResult, i: usize) -> f64 {
+fn cpu(r: &BenchResult, i: usize) -> f64 {
     r.results[i]
         .run
         .as_ref()
-        .map_or(f64::NAN, |n| n.stats.wall_seconds)
+        .map_or(f64::NAN, |n| n.cpu_seconds)
 }
 
-/// Speed against error: one labelled point per setting, log–log. The finest setting's own
+/// CPU time of setting `i` over the baseline's (the study's scheme at [`super::DEFAULT_DT_TC`]),
+/// both measured in this run.
+fn cpu_ratio(r: &BenchResult, i: usize) -> f64 {
+    cpu(r, i) / cpu(r, r.baseline)
+}
+
+/// Speed against error: one labelled point per setting, log–log. The reference setting's own
 /// d_l/λ error is 0 and is not drawn on the log axis.
 pub fn figures(r: &BenchResult) -> Vec<(String, Figure)> {
     let finest = &r.results[r.finest].setting.label;
     let per_setting = |y: &dyn Fn(usize) -> f64| -> Vec<Series> {
-        // A failed run has no wall time, the finest no error: neither has a point to draw.
+        // A failed run has no CPU time, the finest no error: neither has a point to draw.
         (0..r.results.len())
-            .filter(|&i| wall(r, i).is_finite() && y(i) > 0.0)
+            .filter(|&i| cpu(r, i) > 0.0 && y(i) > 0.0)
             .map(|i| {
                 Series::new(
                     r.results[i].setting.label.clone(),
-                    vec![(wall(r, i), y(i))],
+                    vec![(cpu(r, i), y(i))],
                     Style::Points,
                 )
             })
@@ -184,7 +219,7 @@ pub fn figures(r: &BenchResult) -> Vec<(String, Figure)> {
     };
     let mut lambda = Figure {
         title: "Speed against error: d_l/λ".into(),
-        x_label: "wall time of the percolation run (s)".into(),
+        x_label: "CPU time of the percolation run, user + sys (s)".into(),
         y_label: format!("|d_l/λ − d_l/λ({finest})|"),
         log_x: true,
         log_y: true,
@@ -199,7 +234,7 @@ pub fn figures(r: &BenchResult) -> Vec<(String, Figure)> {
     }
     let e_eff = Figure {
         title: "Speed against error: e_eff of head-on impacts".into(),
-        x_label: "wall time of the percolation run (s)".into(),
+        x_label: "CPU time of the percolation run, user + sys (s)".into(),
         y_label: "max over v0 |⟨e_eff⟩ − e_eff(1-D reference)|".into(),
         log_x: true,
         log_y: true,
@@ -234,6 +269,11 @@ pub fn context(r: &BenchResult, bench_seconds: f64) -> serde_json::Value {
                 "label": s.setting.label,
                 "status": match &s.run { Ok(_) => "ok".to_string(), Err(e) => e.clone() },
                 "wall_s": num(&|n| n.stats.wall_seconds),
+                "cpu_s": num(&|n| n.cpu_seconds),
+                "cpu_vs_baseline": cpu_ratio(r, i),
+                "dl_over_lambda_paired_se": s.paired.dl_over_lambda_se,
+                "trapped_share_paired_se": s.paired.trapped_share_se,
+                "adaptive": matches!(s.setting.integrator, Integrator::Adaptive { .. }),
                 "steps_taken": run.map(|n| n.stats.contact_steps + n.stats.steps_skipped),
                 "contact_steps": run.map(|n| n.stats.contact_steps),
                 "fine_steps_per_s": num(&|n| (n.stats.contact_steps + n.stats.steps_skipped) as f64 / n.stats.wall_seconds),
@@ -248,7 +288,7 @@ pub fn context(r: &BenchResult, bench_seconds: f64) -> serde_json::Value {
                 "e_eff_error_worst_phase": s.impact.worst_phase_error,
                 "energy_drift": s.energy_drift,
                 "acceptable": super::acceptable(r, i),
-                "recommended": r.recommended == Some(i),
+                "recommended": r.recommended == Some(i) || r.recommended_tolerance == Some(i),
                 "e_kernel": s.impact.rows.iter().map(|row| row.e_kernel_mean).collect::<Vec<_>>(),
             })
         })
@@ -261,8 +301,19 @@ pub fn context(r: &BenchResult, bench_seconds: f64) -> serde_json::Value {
         .collect();
     let recommended = r.recommended.map(|i| {
         let mut row = rows[i].clone();
-        let speedup = wall(r, r.finest) / wall(r, i);
+        let speedup = cpu(r, r.finest) / cpu(r, i);
         row["speedup_vs_finest"] = json!(speedup);
+        row
+    });
+    let recommended_tolerance = r.recommended_tolerance.map(|i| {
+        let mut row = rows[i].clone();
+        let default = r.results.iter().position(|s| {
+            s.setting.integrator
+                == Integrator::Adaptive {
+                    tolerance: Integrator::DEFAULT_TOLERANCE,
+                }
+        });
+        row["cpu_vs_default"] = json!(default.map_or(f64::NAN, |d| cpu(r, i) / cpu(r, d)));
         row
     });
     let finest = r.results[r.finest].run.as_ref().ok();
@@ -289,6 +340,7 @@ pub fn context(r: &BenchResult, bench_seconds: f64) -> serde_json::Value {
         "baseline": r.results[r.baseline].setting.label,
         "rows": rows,
         "recommended": recommended,
+        "recommended_tolerance": recommended_tolerance,
         "sigma_factor": SIGMA_FACTOR,
         "e_eff_tolerance": E_EFF_TOLERANCE,
         "speeds_vg": IMPACT_SPEEDS_VG,

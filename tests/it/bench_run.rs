@@ -85,7 +85,8 @@ fn bench_of_a_tiny_scene_writes_one_finite_row_per_setting() {
         assert_eq!(fines[i], 30);
     }
 
-    let finest = labels.iter().position(|l| l == "dt=0.025 t_c").unwrap();
+    // The reference is the most accurate setting, the adaptive integrator's tightest tolerance.
+    let finest = labels.iter().position(|l| l == "adaptive(1e-5)").unwrap();
     assert_eq!(
         table.column_f64("dl_over_lambda_error").unwrap()[finest],
         0.0
@@ -103,15 +104,40 @@ fn bench_of_a_tiny_scene_writes_one_finite_row_per_setting() {
         .unwrap();
     assert!(contact[default] < contact[no_ff]);
     assert_eq!(contact[no_ff], steps[no_ff]);
-    assert_eq!(
-        table
-            .column_bool("recommended")
-            .unwrap()
-            .iter()
-            .filter(|b| **b)
-            .count(),
-        1
-    );
+    // One recommendation per ladder: the study's time step, and (when one is within the
+    // criteria) the adaptive integrator's tolerance.
+    let recommended = table.column_bool("recommended").unwrap();
+    let integrator = table.column_string("integrator").unwrap();
+    let count = |name: &str| {
+        (0..recommended.len())
+            .filter(|&i| recommended[i] && integrator[i] == name)
+            .count()
+    };
+    assert_eq!(count("synchronized"), 1);
+    assert!(count("adaptive") <= 1);
+    // The adaptive ladder is measured like the time-step ladder, on the same fines.
+    let tolerance = table.floats("tolerance").unwrap();
+    let adaptive: Vec<usize> = (0..labels.len())
+        .filter(|&i| integrator[i] == "adaptive")
+        .collect();
+    assert_eq!(adaptive.len(), 3);
+    assert!(labels.iter().any(|l| l == "adaptive(1e-4), the default"));
+    for &i in &adaptive {
+        assert!(ok[i] && tolerance[i] > 0.0, "{}", labels[i]);
+    }
+    // CPU time of every run, and a paired SE of every difference but the finest's own.
+    let cpu = table.column_f64("cpu_s").unwrap();
+    let paired = table.column_f64("dl_over_lambda_error_paired_se").unwrap();
+    for i in (0..ok.len()).filter(|&i| ok[i]) {
+        assert!(cpu[i] > 0.0, "{}: cpu {}", labels[i], cpu[i]);
+        assert_eq!(
+            paired[i].is_finite(),
+            i != finest,
+            "{}: {}",
+            labels[i],
+            paired[i]
+        );
+    }
 
     let scaling = read_parquet(&out.join("scaling.parquet")).unwrap();
     assert_eq!(scaling.len(), 4);
@@ -139,6 +165,10 @@ fn bench_of_a_tiny_scene_writes_one_finite_row_per_setting() {
     if let Some(line) = section.lines().find(|l| l.starts_with("**dt=")) {
         assert!(line.contains("(synchronized, not the default)"), "{line}");
     }
+    assert!(
+        report.contains("## Recommended tolerance of the default integrator"),
+        "{report}"
+    );
     // The scheme table carries the scenario's own law.
     assert!(report.contains("the scene's law"), "{report}");
     assert!(report.contains("dt=0.4 t_c"));

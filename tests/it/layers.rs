@@ -14,7 +14,9 @@ use std::path::Path;
 /// Who may import whom at the top level: a module imports only what its row lists. The
 /// order is the pipeline's, leaves first; `bench` and `cli` sit on top.
 const ALLOWED: &[(&str, &[&str])] = &[
-    ("bed", &[]),
+    // The sheared bed reports its own CPU time (`cpu`).
+    ("bed", &["cpu"]),
+    ("cpu", &[]),
     ("diag", &[]),
     // Markdown cells show control characters escaped as the terminal does (`diag`).
     ("tables", &["diag"]),
@@ -81,7 +83,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "bench",
         &[
-            "bed", "dsl", "engine", "measure", "physics", "pipeline", "report", "scene", "tables",
+            "bed", "cpu", "dsl", "engine", "measure", "physics", "pipeline", "report", "scene",
+            "tables",
         ],
     ),
     // Input decks for other codes are written from the checked scene: the contact constants

@@ -839,16 +839,6 @@ impl<'a> Dem<'a> {
     }
 }
 
-fn cpu_seconds() -> f64 {
-    // SAFETY: getrusage writes into the zeroed struct it is given.
-    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
-        return f64::NAN;
-    }
-    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
-    t(usage.ru_utime) + t(usage.ru_stime)
-}
-
 fn run_from(
     s: &Setup,
     spec: &ShearSpec,
@@ -871,7 +861,7 @@ fn run_from(
         le.wrap(c, v);
     }
     let start_wall = Instant::now();
-    let start_cpu = cpu_seconds();
+    let start_cpu = crate::cpu::process_seconds();
     let mut dem = Dem::new(s, rate, x, v, w.split_off(0));
     let volume = s.size.x * s.size.y * s.size.z;
 
@@ -953,7 +943,7 @@ fn run_from(
         }
     }
     let wall_seconds = start_wall.elapsed().as_secs_f64();
-    let cpu = cpu_seconds() - start_cpu;
+    let cpu = crate::cpu::process_seconds() - start_cpu;
     let steps = warmup_steps + record_steps;
 
     let tensor = |series: &[[Series; 3]; 3]| {
