@@ -1,6 +1,7 @@
 """Compare `percolate run` with stock LAMMPS on the decks `percolate export lammps` wrote.
 
-    python lammps-check.py DECKS RUN
+    python lammps-check.py DECKS RUN                  (a pair scenario)
+    python lammps-check.py --percolation DECKS RUN    (a percolation scenario, below)
 
 DECKS holds pN.json and the pN-trajectory.txt LAMMPS wrote (one row per step); RUN is the
 output folder of `percolate run` on the same scenario (pair_outcomes.parquet,
@@ -183,5 +184,141 @@ def main(decks, run):
     return 0
 
 
+# Percolation (`--percolation`). The deck was run with `-var trace N`: pN-trace.txt holds every
+# fine at every step up to N (id, unwrapped centre, velocity, bed contacts). A collision is a
+# step at which a fine goes from no bed contact to at least one (docs/physics.md §11.3); its
+# sphere is the bed sphere the fine overlaps there (from pN-bed.data, periodic in x and y), its
+# height the centre's z. percolate's collisions.parquet holds the same events. The two codes
+# start from the same positions and integrate the same forces with the same scheme, so each
+# fine's first collisions agree to rounding; the contact's stiff forces amplify the rounding,
+# and chaos takes over after a few collisions. Measured on tests/lammps/percolation-tiny.scn:
+# the first collision's height differs by at most 4.4e-14 d_l (free fall only), the second by
+# at most 6.5e-10 d_l (after one contact), the third by up to 4e-7 d_l and later ones by up to
+# 0.4 d_l (another sphere, other steps). The check compares each fine's first
+# PERCOLATION_EVENTS collisions inside the trace:
+#   * the step, within STEP_SLACK (an event on either side of a step boundary by rounding);
+#   * the sphere: the one percolate names must be among those the fine overlaps in LAMMPS;
+#   * the height, within EVENT_Z_DL: 150 times the largest difference measured at the second
+#     collision, and far below what any change of the contact moves it (a 1 % larger dashpot
+#     moves the second collision of every one of the 16 fines, by 8.9e-6 to 1.0e-3 d_l and by
+#     up to 12 steps; docs/lammps.md).
+PERCOLATION_EVENTS = 2
+EVENT_Z_DL = 1e-7
+
+
+def read_dump(path):
+    """{step: {id: [values…]}} of a LAMMPS `dump custom` file."""
+    snaps, lines = {}, iter(open(path))
+    count = 0
+    for line in lines:
+        if line.startswith("ITEM: TIMESTEP"):
+            step = int(next(lines))
+            snaps[step] = {}
+        elif line.startswith("ITEM: NUMBER OF ATOMS"):
+            count = int(next(lines))
+        elif line.startswith("ITEM: ATOMS"):
+            for _ in range(count):
+                v = next(lines).split()
+                snaps[step][int(v[0])] = [float(x) for x in v[1:]]
+    return snaps
+
+
+def read_bed(path):
+    """{index: (x, y, z, d)} of the deck's bed data file (index = LAMMPS id − 1)."""
+    bed = {}
+    body = open(path).read().split("Atoms # sphere", 1)[1]
+    for line in body.splitlines():
+        v = line.split()
+        if len(v) == 7:
+            bed[int(v[0]) - 1] = (float(v[4]), float(v[5]), float(v[6]), float(v[2]))
+    return bed
+
+
+def overlapped(bed, box, r_f, p):
+    """Indices of the bed spheres the fine at p overlaps (minimum image in x and y)."""
+    out = []
+    for i, (x, y, z, d) in bed.items():
+        dx = (p[0] - x + box[0] / 2) % box[0] - box[0] / 2
+        dy = (p[1] - y + box[1] / 2) % box[1] - box[1] / 2
+        if math.sqrt(dx * dx + dy * dy + (p[2] - z) ** 2) < d / 2 + r_f:
+            out.append(i)
+    return out
+
+
+def percolation(decks, run):
+    decks, run = Path(decks), Path(run)
+    failures = []
+    events = {}
+    for r in pq.read_table(run / "collisions.parquet").to_pylist():
+        events.setdefault((r["point"], r["fine"]), []).append(r)
+    for meta_path in sorted(decks.glob("p*.json"), key=lambda p: int(p.stem[1:])):
+        meta = json.loads(meta_path.read_text())
+        p, dt, d_l, top = meta["point"], meta["dt_s"], meta["d_l_m"], meta["bed_top_m"]
+        bed = read_bed(decks / f"p{p}-bed.data")
+        trace = read_dump(decks / f"p{p}-trace.txt")
+        steps = sorted(trace)
+        print(f"point {p}: {meta['fines']} fines, trace of {steps[-1]} steps")
+        print(f"{'fine':>5} {'event':>5} {'step (percolate, LAMMPS)':>26} {'sphere':>14} {'z difference (d_l)':>20}")
+        worst = 0.0
+        for fine in range(meta["fines"]):
+            atom = meta["fine_id_offset"] + fine
+            lammps, before = [], 0
+            for s in steps:
+                row = trace[s].get(atom)
+                if row is None:
+                    break
+                if s > 0 and row[6] >= 1 and before == 0:
+                    lammps.append((s, row))
+                before = row[6]
+            ours = [e for e in events.get((p, fine), []) if round(e["t_s"] / dt) <= steps[-1]]
+            if not ours or not lammps:
+                failures.append(f"point {p} fine {fine}: no collision inside the trace "
+                                f"(percolate {len(ours)}, LAMMPS {len(lammps)})")
+                continue
+            for k, (e, (s, row)) in enumerate(zip(ours[:PERCOLATION_EVENTS], lammps)):
+                step = round(e["t_s"] / dt)
+                spheres = overlapped(bed, meta["box_m"], meta["d_f_m"] / 2, row[:3])
+                dz = abs(e["z_dl"] - (row[2] - top) / d_l)
+                worst = max(worst, dz) if k > 0 else worst
+                ok = abs(step - s) <= STEP_SLACK and e["bed_sphere"] in spheres and dz <= EVENT_Z_DL
+                flag = "" if ok else "   <-- beyond tolerance"
+                where = f"{e['bed_sphere']}, {spheres}"
+                when = f"{step}, {s}"
+                print(f"{fine:>5} {k + 1:>5} {when:>26} {where:>14} {dz:>20.3e}{flag}")
+                if not ok:
+                    failures.append(f"point {p} fine {fine} collision {k + 1}: percolate step {step} "
+                                    f"sphere {e['bed_sphere']} z {e['z_dl']:.12f}; LAMMPS step {s} "
+                                    f"spheres {spheres} z {(row[2] - top) / d_l:.12f}")
+        # The outcomes after chaos: reported, compared statistically at the anchor points.
+        final = read_dump(decks / f"p{p}-final.txt")
+        start, end = final[meta["window_start_step"]], final[meta["steps"]]
+        states = {"trapped": 0, "exited": 0, "free": 0}
+        for fine in range(meta["fines"]):
+            atom = meta["fine_id_offset"] + fine
+            row, before = end.get(atom), start.get(atom)
+            if row is None or row[2] < meta["bed_bottom_m"]:
+                states["exited"] += 1
+            elif (before is not None and before[6] >= 1 and row[6] >= 1
+                  and math.dist(row[:3], before[:3]) <= meta["rest_radius_m"]):
+                states["trapped"] += 1
+            else:
+                states["free"] += 1
+        ours = {"trapped": 0, "exited": 0, "free": 0}
+        for r in pq.read_table(run / "fines.parquet").to_pylist():
+            if r["point"] == p:
+                ours[r["state"]] += 1
+        print(f"largest height difference after the first collision: {worst:.3e} d_l")
+        print(f"outcomes at until (after chaos; not compared fine by fine): percolate {ours}, LAMMPS {states}")
+    if failures:
+        print("\nLAMMPS percolation cross-check FAILED:")
+        for f in failures:
+            print("  " + f)
+        return 1
+    print("\nLAMMPS percolation cross-check: every fine's first collisions agree within the tolerances.")
+    return 0
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--percolation"]:
+        sys.exit(percolation(*sys.argv[2:]))
     sys.exit(main(*sys.argv[1:]))

@@ -5,15 +5,24 @@
 # two-particle-jkr.scn and two-particle-hertz.scn are the same with the JKR and Hertz laws),
 # run each point's deck in LAMMPS, run the same scenario with percolate, and compare outcome,
 # contact time, angles, final position and separation velocity (.ci/lammps-check.py; its
-# tolerances are justified there). Installs LAMMPS from PyPI into a virtual environment; needs
-# the release binary (`cargo build --release`). Fails when any point disagrees.
+# tolerances are justified there). Then the same for a tiny percolation scene
+# (tests/lammps/percolation-tiny.scn: a 4 × 4 × 8 d_l bed, 16 fines, 20 t_g): its deck runs with a
+# per-step trace of the first TRACE_STEPS steps, and each fine's first two collisions (step,
+# sphere, height) are compared with percolate's `collisions` table. Installs LAMMPS from PyPI
+# into a virtual environment; needs the release binary (`cargo build --release`). Fails when
+# any point or fine disagrees.
 #   usage: .ci/lammps-check.sh [WORK_DIR]   (default: a temporary folder, removed at the end)
-#   LAMMPS_CHECK_SCENARIOS="a.scn b.scn" checks other pair scenarios instead.
+#   LAMMPS_CHECK_SCENARIOS="a.scn b.scn" checks other pair scenarios instead;
+#   LAMMPS_CHECK_PERCOLATION="c.scn" other percolation scenarios (empty: none).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$PWD"
 percolate="${CARGO_TARGET_DIR:-$root/target}/release/percolate"
 scenarios="${LAMMPS_CHECK_SCENARIOS:-tests/lammps/two-particle.scn tests/lammps/two-particle-jkr.scn tests/lammps/two-particle-hertz.scn}"
+percolation="${LAMMPS_CHECK_PERCOLATION-tests/lammps/percolation-tiny.scn}"
+# The trace covers every fine's first two collisions in the tiny scene (the latest second one is
+# at step 7221) and stays below the final window's first snapshot.
+TRACE_STEPS=8000
 if [ $# -ge 1 ]; then
     work="$1"; mkdir -p "$work"
 else
@@ -30,20 +39,34 @@ lmp="$("$python" -c 'import lammps, os; print(os.path.join(os.path.dirname(lammp
 export LD_LIBRARY_PATH="$work/lammps-venv/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 echo "LAMMPS installed in $((SECONDS - start)) s: $lmp"
 
-for scenario in $scenarios; do
+# Exports scenario $1 into $work/<name>/decks, runs every deck in LAMMPS (with the further
+# arguments), and runs percolate on the same file into $work/<name>/run.
+export_and_run() {
+    local scenario="$1"; shift
+    local name decks deck p
     name="$(basename "$scenario" .scn)"
     echo "== $scenario"
     decks="$work/$name/decks"
     "$percolate" export lammps "$scenario" --out "$decks" --quiet
     for deck in "$decks"/p*.lammps; do
         p="$(basename "$deck" .lammps)"
-        (cd "$decks" && "$lmp" -in "$p.lammps" -log "$p.log" -screen none) || {
+        (cd "$decks" && "$lmp" -in "$p.lammps" -log "$p.log" -screen none "$@") || {
             echo "LAMMPS failed on $deck; its log:" >&2
             tail -20 "$decks/$p.log" >&2
             exit 1
         }
     done
     "$percolate" run "$scenario" --out "$work/$name/run" --cache "$work/cache" --quiet
-    "$python" .ci/lammps-check.py "$decks" "$work/$name/run"
+}
+
+for scenario in $scenarios; do
+    export_and_run "$scenario"
+    name="$(basename "$scenario" .scn)"
+    "$python" .ci/lammps-check.py "$work/$name/decks" "$work/$name/run"
+done
+for scenario in $percolation; do
+    export_and_run "$scenario" -var trace "$TRACE_STEPS"
+    name="$(basename "$scenario" .scn)"
+    "$python" .ci/lammps-check.py --percolation "$work/$name/decks" "$work/$name/run"
 done
 echo "LAMMPS cross-check took $((SECONDS - start)) s"

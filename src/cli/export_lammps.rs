@@ -31,10 +31,7 @@ pub fn run(file: &Path, common: &Common, out: Option<&Path>) -> i32 {
     let written = publish::publish(&out, |dir| {
         let mut written: Vec<PathBuf> = Vec::new();
         for deck in &decks.decks {
-            for (name, text) in [
-                (format!("p{}.lammps", deck.point), &deck.input),
-                (format!("p{}.json", deck.point), &deck.point_json),
-            ] {
+            for (name, text) in &deck.files {
                 let path = dir.join(name);
                 publish::write_staged(&path, text.as_bytes())?;
                 written.push(path);

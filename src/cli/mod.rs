@@ -134,7 +134,8 @@ enum Command {
 
 #[derive(Subcommand, Debug)]
 enum ExportCommand {
-    /// A stock-LAMMPS input deck per sweep point of a `pair` scene (`pN.lammps`, `pN.json`).
+    /// A stock-LAMMPS input deck per sweep point of a `pair` or `percolation` scene (`pN.lammps`,
+    /// `pN.json`, and a percolation point's bed as `pN-bed.data`).
     Lammps {
         /// The scenario file (.scn).
         file: PathBuf,

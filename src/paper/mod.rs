@@ -14,6 +14,7 @@
 mod agreement;
 mod figures;
 pub mod fit;
+mod lammps;
 mod mechanism;
 mod out;
 mod parameters;
@@ -193,6 +194,7 @@ pub fn write_report(run: &FolderRun) -> Result<PathBuf, String> {
         figs.extend(out.files);
         let mut lambda_table = String::new();
         lambda_fit_section(&data, &mut md, &mut lambda_table);
+        lammps::section(&mut md);
         agreement::section(&rows, &data, &mut md, &mut clauses);
         parameters::section(&data, &mut md);
         let bed_lambda = fig07_lambda_within(&data).and_then(|within| {

@@ -85,9 +85,13 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     // Input decks for other codes are written from the checked scene: the contact constants
-    // and the pair's start (`physics`), the pair outcome's thresholds (`engine`), and the
-    // source spans of a refused scene (`dsl`'s parser, rendered by `diag`).
-    ("export", &["diag", "dsl", "engine", "physics", "scene"]),
+    // and the pair's start (`physics`), the pair outcome's thresholds, the bed and the release
+    // points (`engine`, `bed`), the fine states a LAMMPS run is read back into (`tables`), and
+    // the source spans of a refused scene (`dsl`'s parser, rendered by `diag`).
+    (
+        "export",
+        &["bed", "diag", "dsl", "engine", "physics", "scene", "tables"],
+    ),
     (
         "cli",
         &[

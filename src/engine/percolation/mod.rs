@@ -121,6 +121,27 @@ pub struct FineRecord {
     pub z_release: f64,
 }
 
+/// The bed of a scene's `bed` block: grown from `seed` (docs/physics.md §9) or loaded from its
+/// file (checked against the hash the checker recorded). The bed stage and the LAMMPS export
+/// both build it here, so that they hold the same spheres.
+pub fn build_bed(
+    spec: &crate::scene::BedSpec,
+    diameter: f64,
+    seed: u64,
+) -> Result<Bed, crate::bed::BedError> {
+    match spec {
+        crate::scene::BedSpec::Generate {
+            box_size,
+            solid_fraction,
+        } => crate::bed::generate(*box_size, *solid_fraction, diameter, seed),
+        crate::scene::BedSpec::File {
+            path,
+            box_size,
+            content_hash,
+        } => crate::bed::load_expecting(path, *box_size, Some(diameter), content_hash),
+    }
+}
+
 /// Work counters of a run (all but `wall_seconds` are deterministic).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct EngineStats {

@@ -114,18 +114,8 @@ pub fn measure_input(scene: &Scene, measure: Measure) -> StageInput {
 }
 /// The static bed: generated (docs/physics.md §9) or loaded, with its acceptance numbers.
 pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
-    let built = match &input.spec {
-        BedSpec::Generate {
-            box_size,
-            solid_fraction,
-        } => crate::bed::generate(*box_size, *solid_fraction, input.diameter, input.seed),
-        BedSpec::File {
-            path,
-            box_size,
-            content_hash,
-        } => crate::bed::load_expecting(path, *box_size, Some(input.diameter), content_hash),
-    }
-    .map_err(|e| e.to_string())?;
+    let built = crate::engine::percolation::build_bed(&input.spec, input.diameter, input.seed)
+        .map_err(|e| e.to_string())?;
     let stats = crate::bed::stats(&built);
     let d_l = input.diameter;
     use schema::{bed as b, bed_phi, bed_rdf, summary as sum};
