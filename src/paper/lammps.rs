@@ -98,6 +98,11 @@ fn write_section(md: &mut String, results: &str) {
             p[k].as_str()
                 .map_or("—".to_string(), |h| h[..12.min(h.len())].to_string())
         };
+        let time = format!(
+            "{} / {}",
+            fmt(p["lammps"]["loop_wall_s"].as_f64().unwrap_or(f64::NAN)),
+            fmt(p["lammps"]["cpu_s"].as_f64().unwrap_or(f64::NAN))
+        );
         let _ = writeln!(
             md,
             "| {label} | {} | {} ± {} | {} | {} ± {} | {} | {} | {} | `{}` | `{}` |",
@@ -109,11 +114,7 @@ fn write_section(md: &mut String, results: &str) {
             fmt(o.err),
             fmt(ratio),
             if ok { "yes" } else { "**no**" },
-            format!(
-                "{} / {}",
-                fmt(p["lammps"]["loop_wall_s"].as_f64().unwrap_or(f64::NAN)),
-                fmt(p["lammps"]["cpu_s"].as_f64().unwrap_or(f64::NAN))
-            ),
+            time,
             short("deck_blake3"),
             short("bed_data_blake3"),
         );

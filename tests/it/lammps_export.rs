@@ -408,7 +408,7 @@ impl Expected {
 /// coefficients and twisting spring, as `exp` computes it: the pair and percolation decks take
 /// them from the same mapping.
 fn assert_dmt_contact(deck: &str, exp: &Expected, mu: f64) {
-    let style = line(&deck, "pair_style");
+    let style = line(deck, "pair_style");
     assert_eq!(
         &style[1..5],
         ["hybrid/overlay", "granular", "dpd/ext/tstat", "0"],
@@ -416,7 +416,7 @@ fn assert_dmt_contact(deck: &str, exp: &Expected, mu: f64) {
     );
     assert_eq!(style[5], "0", "zero temperature: no random force");
     close(style[6].parse().unwrap(), exp.reach, "dpd cutoff");
-    let granular = line(&deck, "pair_coeff      1 2 granular");
+    let granular = line(deck, "pair_coeff      1 2 granular");
     close(after(&granular, "dmt", 1), exp.young, "E");
     assert_eq!(
         after(&granular, "dmt", 2),
@@ -442,7 +442,7 @@ fn assert_dmt_contact(deck: &str, exp: &Expected, mu: f64) {
         granular.ends_with(&["twisting", "marshall"]),
         "{granular:?}"
     );
-    let dashpot = line(&deck, "pair_coeff      1 2 dpd/ext/tstat");
+    let dashpot = line(deck, "pair_coeff      1 2 dpd/ext/tstat");
     close(dashpot[4].parse().unwrap(), exp.gamma, "γ of the dashpot");
     assert_eq!(
         dashpot[5].parse::<f64>().unwrap(),
@@ -456,8 +456,8 @@ fn assert_dmt_contact(deck: &str, exp: &Expected, mu: f64) {
     );
     assert_eq!(dashpot[7].parse::<f64>().unwrap(), 0.0);
     close(dashpot[8].parse().unwrap(), exp.reach, "dashpot cutoff");
-    assert_eq!(line(&deck, "pair_coeff      1 1")[3], "none");
-    assert_eq!(line(&deck, "pair_coeff      2 2")[3], "none");
+    assert_eq!(line(deck, "pair_coeff      1 1")[3], "none");
+    assert_eq!(line(deck, "pair_coeff      2 2")[3], "none");
 }
 
 /// The bed percolate's own run published (`bed.parquet`): centres and diameters, m.
