@@ -113,6 +113,17 @@ def classify(rows, meta):
     }
 
 
+def verdict(check, failures, success):
+    """Prints the failures (exit status 1) or the success (0)."""
+    if failures:
+        print(f"\n{check} FAILED:")
+        for f in failures:
+            print("  " + f)
+        return 1
+    print(f"\n{check}: {success}.")
+    return 0
+
+
 def main(decks, run):
     decks, run = Path(decks), Path(run)
     outcomes = {
@@ -175,13 +186,7 @@ def main(decks, run):
             else:
                 d = norm([r["vx"] - v[0], r["vy"] - v[1], r["vz"] - v[2]]) / ours["impact_speed_ms"]
                 report("separation velocity (m/s)", f"{r['vx']:.9f},{r['vz']:.9f}", f"{v[0]:.9f},{v[2]:.9f}", d, d <= REL_VELOCITY)
-    if failures:
-        print("\nLAMMPS cross-check FAILED:")
-        for f in failures:
-            print("  " + f)
-        return 1
-    print("\nLAMMPS cross-check: every point agrees within the tolerances.")
-    return 0
+    return verdict("LAMMPS cross-check", failures, "every point agrees within the tolerances")
 
 
 # Percolation (`--percolation`). The deck was run with `-var trace N`: pN-trace.txt holds every
@@ -309,13 +314,8 @@ def percolation(decks, run):
                 ours[r["state"]] += 1
         print(f"largest height difference after the first collision: {worst:.3e} d_l")
         print(f"outcomes at until (after chaos; not compared fine by fine): percolate {ours}, LAMMPS {states}")
-    if failures:
-        print("\nLAMMPS percolation cross-check FAILED:")
-        for f in failures:
-            print("  " + f)
-        return 1
-    print("\nLAMMPS percolation cross-check: every fine's first collisions agree within the tolerances.")
-    return 0
+    return verdict("LAMMPS percolation cross-check", failures,
+                   "every fine's first collisions agree within the tolerances")
 
 
 if __name__ == "__main__":
