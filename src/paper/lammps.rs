@@ -167,10 +167,17 @@ mod tests {
     fn the_committed_results_render() {
         let mut md = String::new();
         section(&mut md);
+        // Shown with `--nocapture`: the section as the report prints it.
+        println!("{md}");
         assert!(
             md.starts_with("## The anchor points in stock LAMMPS"),
             "{md}"
         );
         assert!(!md.contains("cannot be read"), "{md}");
+        assert!(!md.contains("No LAMMPS results"), "{md}");
+        assert!(
+            md.contains("of the 5 points agree within 2 combined SE."),
+            "{md}"
+        );
     }
 }
