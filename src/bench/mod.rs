@@ -550,13 +550,19 @@ impl PairedErrors {
 /// [`recommend`] for the study's scheme): the setting a run with the default integrator
 /// should use on this scene.
 pub fn recommend_tolerance(result: &BenchResult) -> Option<usize> {
+    cheapest_acceptable(result, |s| {
+        matches!(s.integrator, Integrator::Adaptive { .. })
+    })
+}
+
+/// The [`acceptable`] setting of those `on_ladder` admits with the fewest contact steps plus
+/// free-flight jumps (see [`recommend`] for why steps, not time).
+fn cheapest_acceptable(
+    result: &BenchResult,
+    on_ladder: impl Fn(&Setting) -> bool,
+) -> Option<usize> {
     (0..result.results.len())
-        .filter(|&i| {
-            matches!(
-                result.results[i].setting.integrator,
-                Integrator::Adaptive { .. }
-            )
-        })
+        .filter(|&i| on_ladder(&result.results[i].setting))
         .filter(|&i| acceptable(result, i))
         .min_by_key(|&i| match &result.results[i].run {
             Ok(r) => r.stats.contact_steps + r.stats.free_flight_jumps,
@@ -590,16 +596,9 @@ pub fn acceptable(result: &BenchResult, i: usize) -> bool {
 /// free-flight and integrator variants are comparisons at one step, and their contact-step
 /// counts differ from the default's only by the chaotic spread of the trajectories.
 pub fn recommend(result: &BenchResult) -> Option<usize> {
-    (0..result.results.len())
-        .filter(|&i| {
-            let s = &result.results[i].setting;
-            s.exact_free_flight && s.integrator == Integrator::Synchronized
-        })
-        .filter(|&i| acceptable(result, i))
-        .min_by_key(|&i| match &result.results[i].run {
-            Ok(r) => r.stats.contact_steps + r.stats.free_flight_jumps,
-            Err(_) => u64::MAX,
-        })
+    cheapest_acceptable(result, |s| {
+        s.exact_free_flight && s.integrator == Integrator::Synchronized
+    })
 }
 
 /// What `percolate bench` runs besides the scheme table.
