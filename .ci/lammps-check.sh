@@ -69,4 +69,34 @@ for scenario in $percolation; do
     name="$(basename "$scenario" .scn)"
     "$python" .ci/lammps-check.py --percolation "$work/$name/decks" "$work/$name/run"
 done
+# A bed from a dump LAMMPS writes (docs/language.md): LAMMPS reads the tiny scene's bed data
+# file and writes it back with write_dump; percolate runs the same scene on that dump, and
+# its bed, fines and collisions tables must equal the generated bed's run, value for value.
+tiny="tests/lammps/percolation-tiny.scn"
+if [ -f "$work/percolation-tiny/decks/p0-bed.data" ]; then
+    echo "== a bed from a LAMMPS dump"
+    mkdir -p "$work/dump"
+    cat > "$work/dump/dump.in" <<EOF
+units           si
+atom_style      sphere
+boundary        p p f
+read_data       $work/percolation-tiny/decks/p0-bed.data
+write_dump      all custom $work/dump/bed.lammpstrj id type x y z radius vx vy vz modify format float %.17g
+EOF
+    "$lmp" -in "$work/dump/dump.in" -log none -screen none
+    sed 's/solid_fraction = 0.6/from = "bed.lammpstrj"/' "$tiny" > "$work/dump/dump.scn"
+    grep -q 'from = "bed.lammpstrj"' "$work/dump/dump.scn"
+    "$percolate" run "$work/dump/dump.scn" --out "$work/dump/run" --cache "$work/cache" --quiet
+    "$python" - "$work/percolation-tiny/run" "$work/dump/run" <<'EOF'
+import sys
+import pyarrow.parquet as pq
+generated, dumped = sys.argv[1], sys.argv[2]
+for table in ["bed.parquet", "fines.parquet", "collisions.parquet"]:
+    a = pq.read_table(f"{generated}/{table}")
+    b = pq.read_table(f"{dumped}/{table}")
+    if not a.equals(b):
+        sys.exit(f"{table}: the run on LAMMPS's dump of the bed differs from the generated bed's")
+    print(f"{table}: {a.num_rows} rows, equal")
+EOF
+fi
 echo "LAMMPS cross-check took $((SECONDS - start)) s"

@@ -12,6 +12,7 @@
 
 use super::cells::wrap_coordinate;
 use super::checks::{OVERLAP_TOLERANCE, first_overlapping_pair};
+use super::dump;
 use super::{Bed, BedError, OverlapError};
 use arrow_array::{Array, Float32Array, Float64Array};
 use glam::DVec3;
@@ -146,7 +147,11 @@ fn load_bytes(
         read_parquet(path, bytes, diameter_hint)?
     } else {
         let text = text_of(path, bytes)?;
-        parse_csv(path, &text, diameter_hint)?
+        if dump::looks_like_dump(&text) {
+            dump_rows(path, &text, box_size, diameter_hint)?
+        } else {
+            parse_csv(path, &text, diameter_hint)?
+        }
     };
     from_rows(path, rows, box_size)
 }
@@ -435,6 +440,141 @@ fn read_parquet(
                 })?;
             }
         }
+    }
+    if rows.is_empty() {
+        return Err(BedError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(rows)
+}
+
+/// Relative difference allowed between a dump's sphere diameter and the bed particle's: a
+/// dump written with LAMMPS's default `%g` keeps 6 significant digits (4 mm / 7 is then
+/// off by 1.4e-6); anything larger is another particle or another unit.
+const DUMP_DIAMETER_TOLERANCE: f64 = 1e-5;
+/// Relative difference allowed between the dump's periodic box sides and the scene's.
+const DUMP_BOX_TOLERANCE: f64 = 1e-9;
+
+/// The rows of a one-frame LAMMPS dump (docs/language.md, "A bed from a file"): in SI units
+/// (`ITEM: UNITS`, when written, must say `si`), periodic and orthogonal in x and y with the
+/// scene's box sides, every diameter the bed particle's; x and y measured from the box's
+/// low corner, z as in the file; rows in atom-id order, whatever the dump's row order.
+fn dump_rows(
+    path: &Path,
+    text: &str,
+    box_size: [f64; 3],
+    diameter_hint: Option<f64>,
+) -> Result<Vec<Row>, BedError> {
+    let frames = dump::parse(text, MAX_BED_SPHERES).map_err(|error| BedError::Dump {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let frame = &frames[0];
+    let refuse = |line: usize, message: String| BedError::Dump {
+        path: path.to_path_buf(),
+        error: dump::DumpError {
+            line,
+            column: None,
+            frame: Some((0, frame.step)),
+            message,
+        },
+    };
+    if let [first, .., last] = frames.as_slice() {
+        return Err(refuse(
+            last.line,
+            format!(
+                "the dump holds {} frames (steps {} to {}): a bed from a dump is one frame,                  a static bed; write the frame you want with `write_dump all custom bed.lammpstrj                  id type x y z radius modify format float %.17g`",
+                frames.len(),
+                first.step,
+                last.step
+            ),
+        ));
+    }
+    if let Some((units, line)) = &frame.units
+        && units != "si"
+    {
+        return Err(refuse(
+            *line,
+            format!(
+                "the dump is in LAMMPS units `{units}`; a bed is read in metres: run LAMMPS with                  `units si`, or convert the positions and radii"
+            ),
+        ));
+    }
+    for (axis, name) in [(0, "x"), (1, "y")] {
+        if frame.boundary[axis] != "pp" {
+            return Err(refuse(
+                frame.box_line,
+                format!(
+                    "the dump's {name} boundary is `{}`; the bed is periodic sideways, so x and y                      must be `pp` (`boundary p p f`)",
+                    frame.boundary[axis]
+                ),
+            ));
+        }
+    }
+    if frame.tilt != [0.0; 3] {
+        return Err(refuse(
+            frame.box_line,
+            format!(
+                "the dump's box is triclinic (tilts xy, xz, yz = {}, {}, {}); a static bed's box is                  orthogonal",
+                frame.tilt[0], frame.tilt[1], frame.tilt[2]
+            ),
+        ));
+    }
+    for axis in 0..2 {
+        let side = frame.hi[axis] - frame.lo[axis];
+        if ((side - box_size[axis]) / box_size[axis]).abs() > DUMP_BOX_TOLERANCE {
+            return Err(refuse(
+                frame.box_line + 1 + axis,
+                format!(
+                    "the dump's box is {} × {} m sideways, the scene's bed box {} × {} m: give                      the bed the dump's box (`box = [{:.6}, {:.6}, …] * d_l` with d_l = {} m) or                      write the dump from a box of the scene's size",
+                    frame.hi[0] - frame.lo[0],
+                    frame.hi[1] - frame.lo[1],
+                    box_size[0],
+                    box_size[1],
+                    (frame.hi[0] - frame.lo[0]) / diameter_hint.unwrap_or(1.0),
+                    (frame.hi[1] - frame.lo[1]) / diameter_hint.unwrap_or(1.0),
+                    diameter_hint
+                        .map_or("the bed particle's diameter".to_string(), |d| d.to_string()),
+                ),
+            ));
+        }
+    }
+    let mut atoms: Vec<&dump::Atom> = frame.atoms.iter().collect();
+    atoms.sort_by_key(|a| a.id);
+    let mut rows = Vec::with_capacity(atoms.len());
+    for atom in atoms {
+        let d = match (atom.diameter, diameter_hint) {
+            (Some(d), Some(hint)) if ((d - hint) / hint).abs() > DUMP_DIAMETER_TOLERANCE => {
+                return Err(refuse(
+                    atom.line,
+                    format!(
+                        "atom {} has diameter {d} m, the bed particle {hint} m (ratio {:.6}): the                          dump is of another particle, or in other units than metres",
+                        atom.id,
+                        d / hint
+                    ),
+                ));
+            }
+            (Some(d), _) => d,
+            (None, Some(hint)) => hint,
+            (None, None) => {
+                return Err(refuse(
+                    atom.line,
+                    "the dump has no `radius` or `diameter` column, and the bed has no                      `particle` to take it from"
+                        .into(),
+                ));
+            }
+        };
+        rows.push(Row {
+            values: [
+                atom.centre.x - frame.lo[0],
+                atom.centre.y - frame.lo[1],
+                atom.centre.z,
+                d,
+            ],
+            line: Some(atom.line),
+            columns: [None; 4],
+        });
     }
     if rows.is_empty() {
         return Err(BedError::Empty {

@@ -9,6 +9,7 @@
 
 pub mod cells;
 pub mod checks;
+pub mod dump;
 pub mod growth;
 pub mod import;
 pub mod shear;
@@ -204,6 +205,11 @@ pub enum BedError {
         lz: f64,
         row_bottom: usize,
         row_top: usize,
+    },
+    #[error("bed file {} (a LAMMPS dump), {error}", .path.display())]
+    Dump {
+        path: PathBuf,
+        error: dump::DumpError,
     },
     #[error("{0}")]
     Overlap(Box<OverlapError>),

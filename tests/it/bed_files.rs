@@ -4,7 +4,7 @@
 use glam::DVec3;
 use percolate::bed::{self, Bed, BedError, checks::overlapping_pairs};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
 /// A fresh folder for one test, removed when the test ends.
 struct Scratch(PathBuf);
@@ -462,4 +462,225 @@ fn a_parquet_bed_under_another_name_reads_as_parquet() {
     let named_csv = dir.0.join("bed.csv");
     std::fs::write(&named_csv, &bytes).unwrap();
     assert_eq!(bed::load(&named_csv, bed.box_size, None).unwrap(), bed);
+}
+
+// A bed from a LAMMPS dump (`bed { from = "….lammpstrj" }`), the way a user brings one in:
+// a dump the project writes runs as the very bed it was written from, and a dump the scene
+// cannot use is refused at `check`, before any work, with the scenario's line, the dump's
+// line and frame, and the cause.
+
+fn percolate(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_percolate"))
+        .args(args)
+        .current_dir(dir)
+        .env("PERCOLATE_CACHE", dir.join("cache"))
+        .output()
+        .unwrap()
+}
+
+/// The quickstart scene on a 4 × 4 × 6 d_l bed with 24 fines: seconds to run.
+fn small_scene() -> String {
+    let quickstart = include_str!("../../scenarios/quickstart.scn");
+    let small = quickstart
+        .replace("count   = 1000", "count   = 24")
+        .replace(
+            "box            = [8, 8, 16] * d_l",
+            "box            = [4, 4, 6] * d_l",
+        );
+    assert_ne!(small, quickstart);
+    small
+}
+
+fn from_dump(scene: &str, file: &str) -> String {
+    let out = scene.replace("solid_fraction = 0.6", &format!("from = \"{file}\""));
+    assert_ne!(out, scene);
+    out
+}
+
+/// The generated bed, written by the project as a one-frame dump and read back through
+/// `from`, is the same bed bit for bit, and the same fines fall through it: the run's
+/// `bed.parquet` and `fines.parquet` equal the generated run's, column by column.
+#[test]
+fn a_bed_written_as_a_dump_runs_as_the_same_bed() {
+    let dir = scratch("dump-same");
+    let scene = small_scene();
+    std::fs::write(dir.0.join("gen.scn"), &scene).unwrap();
+    let o = percolate(&dir.0, &["run", "-q", "gen.scn", "--out", "gen"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d_l = 4e-3;
+    let generated = bed::load(
+        &dir.0.join("gen/bed.parquet"),
+        [4.0 * d_l, 4.0 * d_l, 6.0 * d_l],
+        None,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.0.join("bed.lammpstrj"),
+        bed::dump::to_dump(&generated, 0),
+    )
+    .unwrap();
+    std::fs::write(dir.0.join("dump.scn"), from_dump(&scene, "bed.lammpstrj")).unwrap();
+    let o = percolate(&dir.0, &["run", "-q", "dump.scn", "--out", "dump"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for table in ["bed.parquet", "fines.parquet"] {
+        let a = percolate::tables::read_parquet(&dir.0.join("gen").join(table)).unwrap();
+        let b = percolate::tables::read_parquet(&dir.0.join("dump").join(table)).unwrap();
+        assert_eq!(a, b, "{table}");
+        let names = a.column_names();
+        assert!(!names.is_empty());
+        assert_eq!(names, b.column_names(), "{table}");
+        for name in names {
+            if let (Some(x), Some(y)) = (a.floats(name), b.floats(name)) {
+                let (xb, yb): (Vec<u64>, Vec<u64>) = (
+                    x.iter().map(|v| v.to_bits()).collect(),
+                    y.iter().map(|v| v.to_bits()).collect(),
+                );
+                assert_eq!(xb, yb, "{table} column {name}");
+            }
+        }
+    }
+    // The dump's rows in another order (as several MPI ranks write them) read as the same bed:
+    // rows are taken in atom-id order.
+    let text = bed::dump::to_dump(&generated, 0);
+    let (head, rows) = text.split_at(text.find("ITEM: ATOMS").unwrap());
+    let mut lines: Vec<&str> = rows.lines().collect();
+    lines[1..].reverse();
+    let shuffled = format!("{head}{}\n", lines.join("\n"));
+    let path = dir.0.join("shuffled.lammpstrj");
+    std::fs::write(&path, shuffled).unwrap();
+    let reread = bed::load(&path, generated.box_size, Some(d_l)).unwrap();
+    assert_eq!(reread.centres, generated.centres);
+}
+
+/// Each kind of dump the scene cannot use, refused at `check` with the scenario's `from`
+/// (file:line:col), the dump's line (and frame, for a frame's fault) and what is valid.
+#[test]
+fn a_dump_the_scene_cannot_use_is_refused_at_check_with_its_cause() {
+    let dir = scratch("dump-refused");
+    let scene = small_scene();
+    let d_l = 4e-3;
+    // A hand-made bed of two spheres in the scene's 4 × 4 d_l box.
+    let good = format!(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp ff\n\
+         0 {l}\n0 {l}\n0 {h}\nITEM: ATOMS id type x y z radius vx vy vz\n\
+         1 1 0.002 0.002 0.002 0.002 0 0 0\n2 1 0.01 0.01 0.002 0.002 0 0 0\n",
+        l = 4.0 * d_l,
+        h = 6.0 * d_l
+    );
+    let frames = |n: usize, nan_in: Option<usize>, skip: Option<usize>| -> String {
+        (0..n)
+            .filter(|k| Some(*k) != skip)
+            .map(|k| {
+                let f = good.replace("TIMESTEP\n0\n", &format!("TIMESTEP\n{}\n", 100 * k));
+                if Some(k) == nan_in {
+                    f.replace("2 1 0.01 0.01 0.002", "2 1 0.01 0.01 nan")
+                } else {
+                    f
+                }
+            })
+            .collect()
+    };
+    std::fs::write(dir.0.join("s.scn"), from_dump(&scene, "bed.lammpstrj")).unwrap();
+    let from_at = {
+        let text = from_dump(&scene, "bed.lammpstrj");
+        let line = text.lines().position(|l| l.contains("from =")).unwrap() + 1;
+        format!("s.scn:{line}:")
+    };
+    // The good dump checks.
+    std::fs::write(dir.0.join("bed.lammpstrj"), &good).unwrap();
+    let o = percolate(&dir.0, &["check", "s.scn"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "three frames",
+            frames(3, None, None),
+            vec!["line 23", "holds 3 frames (steps 0 to 200)", "write_dump"],
+        ),
+        (
+            "NaN in the second frame",
+            frames(3, Some(1), None),
+            vec![
+                "line 22, column 15, frame 2 (step 100)",
+                "z = NaN is not finite",
+            ],
+        ),
+        (
+            "a missing frame",
+            frames(4, None, Some(2)),
+            vec!["frame 3 (step 300)", "1 frame(s) are missing"],
+        ),
+        (
+            "another box",
+            good.replacen(&format!("0 {}\n", 4.0 * d_l), "0 0.02\n", 1),
+            vec![
+                "line 6",
+                "0.02 × 0.016 m sideways",
+                "0.016 × 0.016 m",
+                "box = [5.000000, 4.000000",
+            ],
+        ),
+        (
+            "radii in millimetres",
+            good.replace(" 0.002 0 0 0", " 2 0 0 0"),
+            vec![
+                "line 10",
+                "atom 1 has diameter 4 m",
+                "other units than metres",
+            ],
+        ),
+        (
+            "lj units",
+            format!("ITEM: UNITS\nlj\n{good}"),
+            vec!["line 2", "LAMMPS units `lj`", "units si"],
+        ),
+        (
+            "walls in x",
+            good.replace("BOX BOUNDS pp pp ff", "BOX BOUNDS ff pp ff"),
+            vec!["line 5", "x boundary is `ff`", "boundary p p f"],
+        ),
+        (
+            "a tilted box",
+            good.replace("BOX BOUNDS pp pp ff", "BOX BOUNDS xy xz yz pp pp ff")
+                .replace(
+                    &format!("0 {}\n0 {}\n0 {}\n", 4.0 * d_l, 4.0 * d_l, 6.0 * d_l),
+                    &format!(
+                        "0 {} 0\n0 {} 0.001\n0 {} 0\n",
+                        4.0 * d_l,
+                        4.0 * d_l,
+                        6.0 * d_l
+                    ),
+                ),
+            vec!["line 5", "triclinic", "xz, yz = 0, 0.001, 0"],
+        ),
+        (
+            "a truncated frame",
+            good.replace("NUMBER OF ATOMS\n2\n", "NUMBER OF ATOMS\n3\n"),
+            vec!["frame 1 (step 0)", "truncated frame"],
+        ),
+        (
+            "an atom twice",
+            good.replace("2 1 0.01", "1 1 0.01"),
+            vec![
+                "line 11, column 1",
+                "atom id 1 appears twice in the frame (first on line 10)",
+            ],
+        ),
+    ];
+    for (what, text, wanted) in cases {
+        std::fs::write(dir.0.join("bed.lammpstrj"), &text).unwrap();
+        let o = percolate(&dir.0, &["check", "s.scn"]);
+        let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!o.status.success(), "{what}: accepted");
+        assert!(
+            stderr.contains(&from_at),
+            "{what}: want `{from_at}` in {stderr}"
+        );
+        assert!(
+            stderr.contains("bed.lammpstrj (a LAMMPS dump)"),
+            "{what}: {stderr}"
+        );
+        for w in wanted {
+            assert!(stderr.contains(w), "{what}: want `{w}` in {stderr}");
+        }
+    }
 }
