@@ -226,6 +226,11 @@ pub fn bed_file(
             }
         }
     }
+    if rng.random_range(0..4) == 0 {
+        let (bytes, dump_what) = lammps_dump(rng, &rows, box_dl, d);
+        what.push(dump_what);
+        return ("bed.lammpstrj".into(), bytes, box_dl, what.join("; "));
+    }
     let eol = ["\n", "\n", "\n", "\r\n", "\r"][rng.random_range(0..5)];
     let mut text = String::new();
     if !header.is_empty() {
@@ -540,4 +545,74 @@ pub fn copy_tree(from: &Path, to: &Path) {
             let _ = std::fs::copy(&src, &dst);
         }
     }
+}
+
+/// The rows (x, y, z, diameter as written, damaged or not) as a LAMMPS `dump custom` text of
+/// one or more frames, with damage of its own: another box, units or boundaries, a wrong
+/// atom count, a frame cut short, a missing frame.
+fn lammps_dump(rng: &mut Rng, rows: &[Vec<String>], box_dl: [f64; 3], d: f64) -> (Vec<u8>, String) {
+    let frames = [1, 1, 1, 2, 3][rng.random_range(0..5)];
+    let mut what = vec![format!("a LAMMPS dump of {frames} frame(s)")];
+    let mut side = [box_dl[0] * d, box_dl[1] * d, box_dl[2] * d];
+    let mut units = None;
+    let mut boundary = "pp pp ff";
+    let mut count_delta: i64 = 0;
+    let mut step_gap = 100;
+    match rng.random_range(0..8) {
+        0 => {
+            side[0] *= 1.5;
+            what.push("the dump's box 1.5× wider".into());
+        }
+        1 => {
+            units = Some(["si", "lj", "cgs", ""][rng.random_range(0..4)]);
+            what.push(format!("units {units:?}"));
+        }
+        2 => {
+            boundary = ["ff pp ff", "pp", "xy xz yz pp pp ff", "pp pp"][rng.random_range(0..4)];
+            what.push(format!("boundary {boundary:?}"));
+        }
+        3 => {
+            count_delta = [-1, 1, 1000][rng.random_range(0..3)];
+            what.push(format!("atom count off by {count_delta}"));
+        }
+        4 => {
+            step_gap = [0, 200][rng.random_range(0..2)];
+            what.push(format!("frames {step_gap} steps apart after the first"));
+        }
+        _ => {}
+    }
+    let mut text = String::new();
+    for f in 0..frames {
+        if let Some(u) = units {
+            text.push_str(&format!("ITEM: UNITS\n{u}\n"));
+        }
+        let step = if f == 0 { 0 } else { 100 + (f - 1) * step_gap };
+        let count = (rows.len() as i64 + count_delta).max(0);
+        text.push_str(&format!(
+            "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{count}\nITEM: BOX BOUNDS {boundary}\n"
+        ));
+        for s in side {
+            if boundary.starts_with("xy") {
+                text.push_str(&format!("0 {s} 0\n"));
+            } else {
+                text.push_str(&format!("0 {s}\n"));
+            }
+        }
+        text.push_str("ITEM: ATOMS id type x y z radius\n");
+        for (k, r) in rows.iter().enumerate() {
+            let radius = r.get(3).and_then(|v| v.parse::<f64>().ok()).map_or_else(
+                || r.get(3).cloned().unwrap_or_default(),
+                |v| format!("{}", 0.5 * v),
+            );
+            let xyz: Vec<&str> = r.iter().take(3).map(String::as_str).collect();
+            text.push_str(&format!("{} 1 {} {radius}\n", k + 1, xyz.join(" ")));
+        }
+    }
+    let mut bytes = text.into_bytes();
+    if rng.random_range(0..6) == 0 {
+        let cut = rng.random_range(0..=bytes.len());
+        bytes.truncate(cut);
+        what.push(format!("cut at byte {cut}"));
+    }
+    (bytes, what.join(", "))
 }
