@@ -327,60 +327,91 @@ fn dmt_energy(s: &Scene, t: &Trace, k: usize, bond: f64) -> f64 {
     t.mass * (0.5 * t.velocities[k].length_squared() + s.scales.g * t.positions[k].z) + u
 }
 
-/// Target: a cohesive fine sliding on a frictionless sphere (DMT Bo 100, no damping)
-/// conserves its energy to 1e-6 m_f g d_l over 1 s. The synchronized scheme applies F_n along n_half and gains energy (issue: +2.4e-2 of
-/// the impact energy per 0.35 s); here it must exceed the bound, so the test can fail.
-#[test]
-fn cohesive_fine_sliding_on_a_frictionless_sphere_conserves_energy() {
+/// A cohesive fine (DMT Bo 100, no damping) released at rest in the normal direction at 20°
+/// from the top of a frictionless sphere, at the overlap where the elastic force balances
+/// F_c + W cos θ: it slides down and swings about the bottom of the sphere, held by cohesion
+/// (F_c = 100 W exceeds W + m v²/R at the bottom). Its energy error at every step over
+/// `seconds`, in m_f g d_l.
+fn swing_energy_errors(integ: Integrator, seconds: f64) -> Vec<f64> {
     let bond = 100.0;
     let s = pair_scene(1e7, dmt(bond), 1.0);
-    let unit = {
-        let c = percolate::physics::params::PairConstants::new(&s.large, &s.fine);
-        c.fine_mass * s.scales.g * s.scales.d_l
-    };
-    let run = |integ, dt_tc: f64| {
-        let steps = (1.0 / (dt_tc * s.scales.t_c)).ceil() as u64;
-        // At rest in the normal direction at 20° from the top, at the overlap where the
-        // elastic force balances F_c + W cos θ: it slides down and swings about the bottom
-        // of the sphere, held by cohesion (F_c = 100 W exceeds W + m v²/R at the bottom).
-        let c = percolate::physics::params::PairConstants::new(&s.large, &s.fine);
-        let theta = 20f64.to_radians();
-        let w = c.fine_mass * s.scales.g;
-        let delta = ((bond * w + w * theta.cos()) / c.hertz_stiffness).powf(2.0 / 3.0);
-        let r = c.fine_radius + c.large_radius - delta;
-        let start = DVec3::new(r * theta.sin(), 0.0, r * theta.cos());
-        let reach = c.fine_radius + c.large_radius;
-        let t = visit_contact_law(
-            &s,
-            Drop {
-                scene: &s,
-                integrator: integ,
-                dt: dt_tc * s.scales.t_c,
-                drop: 0.0,
-                offset: start - DVec3::new(0.0, 0.0, reach),
-                velocity: DVec3::ZERO,
-                steps,
-            },
-        );
-        let k0 = 0;
-        assert!(t.contacts.iter().all(|&c| c > 0), "stays on the sphere");
-        assert!(
-            t.positions.iter().any(|x| x.z < 0.0),
-            "slides below the equator"
-        );
-        let e0 = dmt_energy(&s, &t, k0, bond);
-        let worst = (k0..t.contacts.len())
-            .map(|k| (dmt_energy(&s, &t, k, bond) - e0).abs())
-            .fold(0.0, f64::max);
-        worst / unit
-    };
-    let adaptive = run(ADAPTIVE, 0.1);
-    let sync = run(Integrator::Synchronized, 0.1);
+    let c = percolate::physics::params::PairConstants::new(&s.large, &s.fine);
+    let unit = c.fine_mass * s.scales.g * s.scales.d_l;
+    let dt_tc = 0.1;
+    let steps = (seconds / (dt_tc * s.scales.t_c)).ceil() as u64;
+    let theta = 20f64.to_radians();
+    let w = c.fine_mass * s.scales.g;
+    let delta = ((bond * w + w * theta.cos()) / c.hertz_stiffness).powf(2.0 / 3.0);
+    let r = c.fine_radius + c.large_radius - delta;
+    let start = DVec3::new(r * theta.sin(), 0.0, r * theta.cos());
+    let reach = c.fine_radius + c.large_radius;
+    let t = visit_contact_law(
+        &s,
+        Drop {
+            scene: &s,
+            integrator: integ,
+            dt: dt_tc * s.scales.t_c,
+            drop: 0.0,
+            offset: start - DVec3::new(0.0, 0.0, reach),
+            velocity: DVec3::ZERO,
+            steps,
+        },
+    );
+    assert!(t.contacts.iter().all(|&c| c > 0), "stays on the sphere");
+    assert!(
+        t.positions.iter().any(|x| x.z < 0.0),
+        "slides below the equator"
+    );
+    let e0 = dmt_energy(&s, &t, 0, bond);
+    (0..t.contacts.len())
+        .map(|k| (dmt_energy(&s, &t, k, bond) - e0) / unit)
+        .collect()
+}
+
+/// Target: the cohesive swing of [`swing_energy_errors`] conserves its energy to 1e-6
+/// m_f g d_l over 1 s. The synchronized scheme applies F_n along n_half and gains energy
+/// (+2.4e-2 of the impact energy per 0.35 s); here it must exceed the bound, so the test can
+/// fail.
+#[test]
+fn cohesive_fine_sliding_on_a_frictionless_sphere_conserves_energy() {
+    let worst = |e: Vec<f64>| e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let adaptive = worst(swing_energy_errors(ADAPTIVE, 1.0));
+    let sync = worst(swing_energy_errors(Integrator::Synchronized, 1.0));
     println!(
         "energy error over 1 s in m_f g d_l: adaptive {adaptive:.2e}, synchronized {sync:.2e}"
     );
     assert!(adaptive < 1e-6, "{adaptive}");
     assert!(sync > 1e-6, "{sync}");
+}
+
+/// Target (long undamped contact): the same swing over 20 s keeps its energy within 1e-5
+/// m_f g d_l with the default, and without secular drift: the mean error of the last second
+/// differs from the first second's by less than a tenth of that bound (a drift linear in
+/// time would show there 20 times its first second's share).
+#[test]
+#[ignore = "target not met: the worst error over 20 s is 6.8e-6 (within 1e-5), but the error \
+            control's variable steps drift (−5.9e-6 from the first second to the last)"]
+fn cohesive_swing_conserves_energy_over_20_s_without_drift() {
+    let e = swing_energy_errors(ADAPTIVE, 20.0);
+    let per_second = e.len() / 20;
+    let mean = |w: &[f64]| w.iter().sum::<f64>() / w.len() as f64;
+    let worst = e.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let drift = mean(&e[e.len() - per_second..]) - mean(&e[..per_second]);
+    let at = |k: usize| {
+        e[..k * per_second]
+            .iter()
+            .map(|x| x.abs())
+            .fold(0.0, f64::max)
+    };
+    println!(
+        "energy error in m_f g d_l, worst up to 1, 5, 10, 20 s: {:.2e} {:.2e} {:.2e} {worst:.2e}; \
+         drift (last second's mean − first second's) {drift:+.2e}",
+        at(1),
+        at(5),
+        at(10)
+    );
+    assert!(worst < 1e-5, "{worst}");
+    assert!(drift.abs() < 1e-6, "{drift}");
 }
 
 const GUARD_SCENE: &str = r#"
