@@ -1,5 +1,6 @@
 //! Checks of a built sweep point that `run` would otherwise fail on: the bed's inputs or file,
-//! the neighbour grid's box width, the pair experiment's start.
+//! the neighbour grid's box width, the pair experiment's start, a damping law that the
+//! normal law or the integrator does not support.
 
 use super::structure::Checked;
 use crate::diag::Diagnostics;
@@ -144,6 +145,57 @@ pub(super) fn experiment_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics)
             .and_then(|(_, body)| body.iter().find(|s| s.key.name == param))
             .map_or(0..0, |s| s.value.span.clone());
         d.error(&path, span, message);
+    }
+}
+
+/// The dashpot built from the net force (`restitution_net`, docs/physics.md §3.2) is
+/// defined for the laws whose force is `K δ^{3/2} − F_c` (`hertz`, `dmt`), and the adaptive
+/// integrator is calibrated and verified for `η_n = C δ^{1/4}` only: refuse it with `jkr`
+/// (at the contact's `damping`) and with `integrator = adaptive` (at the experiment's
+/// `integrator`, or its block when the default is taken).
+pub(super) fn damping_checks(c: &Checked, scene: &Scene, d: &mut Diagnostics) {
+    let Some(damping) = scene
+        .contact
+        .damping
+        .as_ref()
+        .filter(|s| s.from_net_force())
+    else {
+        return;
+    };
+    let path = c.prog.files[0].clone();
+    let e = damping.hertz_restitution().unwrap_or(0.8);
+    let label = damping.label(&|x| format!("{x}"));
+    if let NormalSpec::Jkr { .. } = scene.contact.normal {
+        let span = c.contact.as_ref().map_or(0..0, |b| {
+            b.get("damping")
+                .map_or(b.span.clone(), |s| s.value.span.clone())
+        });
+        d.error_with(
+            &path,
+            span,
+            format!(
+                "`{label}` builds the dashpot from the net force K δ^{{3/2}} − F_c, which is defined for `normal = hertz` or `dmt`, not for `jkr`"
+            ),
+            vec![format!(
+                "valid: `damping = restitution({e})` with `jkr`, or `normal = dmt(…)` or `hertz` with `{label}`"
+            )],
+        );
+    }
+    if let Some(Integrator::Adaptive { .. }) = scene.experiment.integrator() {
+        let span = c.experiment.as_ref().map_or(0..0, |(_, b)| {
+            b.get("integrator")
+                .map_or(b.span.clone(), |s| s.value.span.clone())
+        });
+        d.error_with(
+            &path,
+            span,
+            format!(
+                "`{label}` is not supported by the adaptive integrator (the default), which is calibrated and verified for the dashpot η_n = C δ^{{1/4}} of `restitution` only"
+            ),
+            vec![format!(
+                "valid: `integrator = synchronized` or `integrator = standard`, or `damping = restitution({e})`"
+            )],
+        );
     }
 }
 

@@ -3,7 +3,7 @@
 //! constructors.
 
 use super::eval::Evaluator;
-use super::point_checks::{BedFiles, bed_checks, experiment_checks};
+use super::point_checks::{BedFiles, bed_checks, damping_checks, experiment_checks};
 use super::program::BlockDef;
 use super::reader::Reader;
 use super::registry::{self, Build, Kind};
@@ -107,6 +107,7 @@ pub fn points(c: &Checked, d: &mut Diagnostics) -> Vec<Scene> {
         if let Some(scene) = build(c, &mut ev, point) {
             bed_checks(c, &scene, &mut beds, ev.diags);
             experiment_checks(c, &scene, ev.diags);
+            damping_checks(c, &scene, ev.diags);
             scenes.push(scene);
         }
         // Stop at the first point that fails: the others would mostly repeat it.

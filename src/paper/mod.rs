@@ -235,9 +235,10 @@ fn intro(md: &mut String, run: &FolderRun, supplements: bool) {
     );
     if supplements {
         md.push_str(
-            " Supplementary figures S1–S6 (appendix B) vary the contact parameters the study \
+            " Supplementary figures S1–S7 (appendix B) vary the contact parameters the study \
              does not give (rolling stiffness and damping, tangential damping, twisting \
-             stiffness), its time step and its rolling friction.",
+             stiffness, the reading of the normal dashpot), its time step and its rolling \
+             friction.",
         );
     }
     md.push_str("\n\n");

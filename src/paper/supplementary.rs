@@ -1,5 +1,6 @@
-//! Supplementary figures S1–S6: the headline statements against the contact parameters the
-//! study does not give (S1–S4), its time step (S5) and its rolling friction (S6) ("where a statement depends on a parameter the study does
+//! Supplementary figures S1–S7: the headline statements against the contact parameters the
+//! study does not give (S1–S4), its time step (S5), its rolling friction (S6) and the reading
+//! of its normal dashpot (S7) ("where a statement depends on a parameter the study does
 //! not give, add a figure that shows how the statement changes with that parameter").
 //!
 //! Each `figSn-…` scenario sweeps one unstated parameter (docs/physics.md §4–§6, §14.4) at
@@ -30,14 +31,14 @@ pub(crate) struct Supplement {
     pub default: &'static str,
     /// What the default is, for the legend.
     pub default_is: &'static str,
-    /// Whether the study leaves the parameter unstated (S1–S4): only those are offered as
+    /// Whether the study leaves the parameter unstated (S1–S4, S7): only those are offered as
     /// causes of a disagreement (a stated one, varied to show the study's sensitivity, is
     /// not a candidate for what the study might have used).
     pub unstated: bool,
     pub caption: &'static str,
 }
 
-pub(crate) const ALL: [Supplement; 6] = [
+pub(crate) const ALL: [Supplement; 7] = [
     Supplement {
         n: 1,
         unstated: true,
@@ -118,6 +119,22 @@ pub(crate) const ALL: [Supplement; 6] = [
                   points) for the SDS rolling friction μ_r = 0.25, 0.5 (the study's value) and \
                   1 (±1 SE): whether trapping is limited by the rolling cap.",
     },
+    Supplement {
+        n: 7,
+        unstated: true,
+        column: "dashpot",
+        parameter: "damping variant",
+        symbol: "η_n",
+        default: "restitution(0.8)",
+        default_is: "η_n = C δ^{1/4} from the Hertz stiffness (default)",
+        caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
+                  points) for the two readings of LAMMPS's `damping coeff_restitution` at \
+                  e_n = 0.8 (docs/physics.md §3.2): the dashpot η_n = C δ^{1/4} from the Hertz \
+                  stiffness alone (percolate's default) and the one from the net DMT force, \
+                  η_n = damp √(m max(0, K δ^{3/2} − F_c)/δ), which is zero until the Hertz \
+                  force exceeds the pull-off force and is the same law at Bo = 0 (±1 SE). The \
+                  study does not say which it used.",
+    },
 ];
 
 /// The run of supplementary figure `n`.
@@ -175,6 +192,12 @@ const NAMES: [(&str, &str, &str); 3] = [
     ),
 ];
 
+/// Readable names of the models a supplementary sweep sets beside the default's.
+const MODEL_NAMES: [(&str, &str); 1] = [(
+    "restitution_net",
+    "η_n from the net DMT force, max(0, Kδ^{3/2} − F_c)",
+)];
+
 /// A readable name of a variant: `sds(friction = 0.5, stiffness = 25)` (the canonical text,
 /// SI values) → `k_r = 25 N/m`; the default → the supplement's `default_is`.
 fn variant_name(s: &Supplement, text: &str) -> String {
@@ -184,6 +207,17 @@ fn variant_name(s: &Supplement, text: &str) -> String {
     let Some(open) = text.find('(') else {
         return format!("{} = {text}", s.symbol);
     };
+    // Another model than the default's (`restitution_net(0.8)` beside `restitution(0.8)`):
+    // its readable name, or its text.
+    if s.default
+        .find('(')
+        .is_some_and(|d| s.default[..d] != text[..open])
+    {
+        return MODEL_NAMES
+            .iter()
+            .find(|(model, _)| *model == &text[..open])
+            .map_or_else(|| text.to_string(), |(_, name)| name.to_string());
+    }
     let inner = text[open + 1..].trim_end_matches(')');
     let parts: Vec<String> = inner
         .split(", ")
@@ -437,9 +471,10 @@ pub(crate) fn write_all(data: &Data, out: &mut Out) -> Result<bool, String> {
     }
     out.text(
         "## Appendix B. Supplementary figures\n\n\
-         The study does not give the rolling stiffness and damping, the tangential damping or \
-         the twisting stiffness (docs/physics.md §14.4 lists what percolate uses instead); it \
-         gives its time step and the rolling friction. \
+         The study does not give the rolling stiffness and damping, the tangential damping, \
+         the twisting stiffness (docs/physics.md §14.4 lists what percolate uses instead) or \
+         which reading of its normal dashpot it used (§3.2); it gives its time step and the \
+         rolling friction. \
          Each supplementary figure sweeps one of them at the points the headline statements \
          rest on, everything else as in the study's figures (same bed, seed and release; \
          the default variant is the figures' own point), and says how far each statement's \
@@ -577,7 +612,7 @@ fn still_moving(run: &Run, s: &Supplement) -> String {
 }
 
 /// The sensitivity chart: how far each headline number moves, in the SE of the change, for
-/// each choice the study leaves open and that the set varies (figures S1–S6), and for the
+/// each choice the study leaves open and that the set varies (figures S1–S7), and for the
 /// bed and release (the realisation spread of the replicated anchors, in within-run SE).
 /// `bed_lambda`: the realisation SD of λ at Bo 24, μ 0.01 with its within-run SE, if the
 /// set has a replicated run there. Empty without supplementary runs.
@@ -711,6 +746,11 @@ mod tests {
         assert_eq!(
             variant_name(&ALL[3], "marshall(lammps_stiffness = true)"),
             "LAMMPS's k_tw = 0.5·8 G_eff a²"
+        );
+        assert_eq!(variant_name(&ALL[6], "restitution(0.8)"), ALL[6].default_is);
+        assert_eq!(
+            variant_name(&ALL[6], "restitution_net(0.8)"),
+            "η_n from the net DMT force, max(0, Kδ^{3/2} − F_c)"
         );
     }
 }

@@ -1,5 +1,6 @@
 //! The one-dimensional normal-collision equation (docs/physics.md §3, §12):
-//! `m δ̈ = −F_ne(δ) − C δ^{1/4} δ̇` (dissipative sign, §3.3), δ(0) = 0, δ̇(0) = v0.
+//! `m δ̈ = −F_ne(δ) − C δ^{1/4} δ̇` (dissipative sign, §3.3), δ(0) = 0, δ̇(0) = v0; with
+//! `restitution_net` the dashpot is `C √(max(0, F_ne)/(K δ)) δ̇` instead (§3.2).
 //!
 //! Solved in the scaled form of §12, `x'' = −F_ne(δ_s x) δ_s/(m v0²) − γ x^{1/4} x'`
 //! (for DMT `x'' = −x^{3/2} + β − γ x^{1/4} x'`), x = δ/δ_s, δ_s = (m v0²/K)^{2/5}, time unit
@@ -31,6 +32,9 @@ pub struct NormalCollision {
     mass: f64,
     /// C of η_n = C δ^{1/4}, N s m^-5/4 (0 without damping).
     damping: f64,
+    /// The dashpot is built from the net elastic force (`restitution_net`, §3.2):
+    /// η_n = C √(max(0, F_ne)/(K δ)), which is C δ^{1/4} for Hertz.
+    net_force: bool,
     /// Constant force pressing the fine into the contact, N (m_f g for a head-on drop onto
     /// the top of a sphere; 0 for the paper's ODE).
     external: f64,
@@ -118,12 +122,14 @@ impl NormalCollision {
         mass: f64,
     ) -> Self {
         // The declared law's own C with this mass (its file's `DescribeDamping`).
+        let net_force = damping.is_some_and(DampingSpec::from_net_force);
         let damping = damping.map_or(0.0, |d| d.collision_coefficient(c, mass));
         NormalCollision {
             normal: AnyNormal::new(normal, c),
             stiffness: c.hertz_stiffness,
             mass,
             damping,
+            net_force,
             external: 0.0,
             rtol: DEFAULT_RTOL,
         }
@@ -154,6 +160,7 @@ impl NormalCollision {
         let time = length / v0;
         let force_scale = length / (self.mass * v0 * v0);
         let gamma = self.damping / (self.mass * self.stiffness).sqrt();
+        let net_force = self.net_force;
         let normal = self.normal;
         // Scaled separation overlap: 0, or −δ_c/δ_s (JKR).
         let x_sep = normal.separation_overlap() / length;
@@ -167,10 +174,14 @@ impl NormalCollision {
                 // that crosses separation (the event is located on the dense output).
                 -((-x).powf(1.5)) + normal.elastic_force(f64::MIN_POSITIVE) * force_scale
             };
-            let damp = if x > 0.0 {
-                gamma * x.sqrt().sqrt()
-            } else {
+            // Scaled η_n: γ x^{1/4}, or from the net force γ √(max(0, f)/x) (f = x^{3/2} − β
+            // for DMT, so x^{1/4} for Hertz).
+            let damp = if x <= 0.0 {
                 0.0
+            } else if net_force {
+                gamma * (f.max(0.0) / x).sqrt()
+            } else {
+                gamma * x.sqrt().sqrt()
             };
             [u, -f - damp * u + push]
         };

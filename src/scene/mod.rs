@@ -262,6 +262,8 @@ contact_models! { $
     DampingSpec, damping_list {
         /// `restitution(e)`: η_n = C δ^{1/4} from the Hertz stiffness (§3.1, §14.3).
         Restitution { restitution: f64 } => restitution::Restitution,
+        /// `restitution_net(e)`: η_n from the net DMT force, zero until Kδ^{3/2} > F_c (§3.2).
+        RestitutionNet { restitution: f64 } => restitution_net::RestitutionNet,
     }
 
     /// Tangential model (docs/physics.md §4).

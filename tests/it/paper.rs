@@ -132,9 +132,9 @@ fn paper_folder_runs_end_to_end_and_an_edit_reruns_only_its_figure() {
             assert!(body.contains("<svg"), "{svg} is not an SVG");
         }
     }
-    // The supplementary figures S1–S6 after the 20, each with its SVG and a sentence that
+    // The supplementary figures S1–S7 after the 20, each with its SVG and a sentence that
     // states how far the statements move in SE.
-    for n in 1..=6 {
+    for n in 1..=7 {
         let heading = format!("### Supplementary figure S{n}. ");
         let pos = report[at..]
             .find(&heading)

@@ -288,3 +288,100 @@ fn accuracy_table_error_falls_with_tolerance() {
             .all(|w| w[1].steps_per_solve > w[0].steps_per_solve)
     );
 }
+
+/// A DMT scene at Bo with the dashpot from the net force (`restitution_net`, §3.2).
+fn dmt_net(bond: f64, e_n: f64) -> Scene {
+    let mut s = dmt(1e7, bond, e_n);
+    s.contact.damping = Some(DampingSpec::RestitutionNet { restitution: e_n });
+    s
+}
+
+/// For Hertz the dashpot from the net force is the same law: the solve gives e_n exactly.
+#[test]
+fn net_force_damping_is_the_hertz_dashpot_without_cohesion() {
+    for e_n in [0.2, 0.8] {
+        let mut s = scene(1e7, NormalSpec::Hertz, None);
+        s.contact.damping = Some(DampingSpec::RestitutionNet { restitution: e_n });
+        let c = NormalCollision::from_scene(&s);
+        for v0 in [1e-3, 0.15, 1.0] {
+            let sol = c.solve(v0);
+            assert!((sol.e_eff - e_n).abs() < 1e-8, "{e_n} {v0}: {}", sol.e_eff);
+        }
+    }
+}
+
+/// e_eff of the net-force dashpot with DMT against an independent fixed-step RK4 of the
+/// dimensional equation `m δ̈ = −(K δ^{3/2} − F_c) − damp √(m max(0, Kδ^{3/2} − F_c)/δ) δ̇`
+/// (m = m_eff), and v_cr against the Hertz-stiffness dashpot: the note's factor 2 at
+/// e_n = 0.8 and 3.6 at e_n = 0.2 (docs/physics.md §3.2), the same at every Bo.
+#[test]
+fn net_force_damping_collision_matches_an_independent_integration() {
+    let (bond, e_n) = (8.0, 0.8);
+    let s = dmt_net(bond, e_n);
+    let c = PairConstants::new(&s.large, &s.fine);
+    let (m, k) = (c.reduced_mass(), c.hertz_stiffness);
+    let f_c = 4.0 * PI * surface_energy(bond) * c.effective_radius;
+    let ln_e = f64::ln(e_n);
+    let damp =
+        1.5f64.sqrt() * 2.0 * (5.0f64 / 6.0).sqrt() * (-ln_e) / (PI * PI + ln_e * ln_e).sqrt();
+    let accel = |d: f64, v: f64| {
+        if d <= 0.0 {
+            return 0.0;
+        }
+        let net = k * d.powf(1.5) - f_c;
+        let eta = damp * (m * net.max(0.0) / d).sqrt();
+        (-net - eta * v) / m
+    };
+    let solver = NormalCollision::from_scene(&s);
+    let v_cr = solver.critical_velocity().v_cr;
+    for v0 in [1.5 * v_cr, 4.0 * v_cr, 20.0 * v_cr] {
+        let h = c.hertz_contact_time(m, v0) / 2e6;
+        let (mut d, mut v) = (0.0f64, v0);
+        let e_rk4 = loop {
+            let k1 = (v, accel(d, v));
+            let k2 = (
+                v + 0.5 * h * k1.1,
+                accel(d + 0.5 * h * k1.0, v + 0.5 * h * k1.1),
+            );
+            let k3 = (
+                v + 0.5 * h * k2.1,
+                accel(d + 0.5 * h * k2.0, v + 0.5 * h * k2.1),
+            );
+            let k4 = (v + h * k3.1, accel(d + h * k3.0, v + h * k3.1));
+            let d1 = d + h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+            let v1 = v + h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            if d1 <= 0.0 {
+                // Separation inside the step: the velocity at δ = 0, linearly.
+                let theta = d / (d - d1);
+                break -(v + theta * (v1 - v)) / v0;
+            }
+            assert!(
+                !(v < 0.0 && v1 >= 0.0),
+                "RK4 sticks at {v0}, above v_cr {v_cr}"
+            );
+            (d, v) = (d1, v1);
+        };
+        let e = solver.solve(v0).e_eff;
+        assert!((e - e_rk4).abs() < 2e-5, "v0 {v0}: solve {e}, RK4 {e_rk4}");
+        // The Hertz-stiffness dashpot gives a clearly different rebound at the same speed.
+        let e_hertz = NormalCollision::from_scene(&dmt(1e7, bond, e_n))
+            .solve(v0)
+            .e_eff;
+        assert!((e - e_hertz).abs() > 1e-3, "v0 {v0}: {e} {e_hertz}");
+    }
+    for (e_n, ratio) in [(0.8, 2.04), (0.2, 3.60)] {
+        for bond in [1.0, 8.0] {
+            let hertz = NormalCollision::from_scene(&dmt(1e7, bond, e_n))
+                .critical_velocity()
+                .v_cr;
+            let net = NormalCollision::from_scene(&dmt_net(bond, e_n))
+                .critical_velocity()
+                .v_cr;
+            assert!(
+                (hertz / net - ratio).abs() < 0.01,
+                "e_n {e_n} Bo {bond}: v_cr {hertz} against {net}, ratio {}",
+                hertz / net
+            );
+        }
+    }
+}

@@ -68,9 +68,30 @@ pub(super) fn pair_coeffs(
     let reach = c.fine_radius + c.large_radius;
     let contact = &scene.contact;
     let restitution = contact.damping.as_ref().map(|d| match d {
-        DampingSpec::Restitution { restitution } => *restitution,
+        DampingSpec::Restitution { restitution } | DampingSpec::RestitutionNet { restitution } => {
+            *restitution
+        }
     });
     let mut ok = true;
+    // The dashpot from the net force is LAMMPS's own coeff_restitution for Hertz (§3.2);
+    // stock LAMMPS refuses that with a cohesive law, and the overlaid drag is C δ^{1/4}.
+    if let Some(e) = contact
+        .damping
+        .as_ref()
+        .filter(|d| d.from_net_force())
+        .and_then(|d| d.hertz_restitution())
+        && !matches!(contact.normal, NormalSpec::Hertz)
+    {
+        ok = false;
+        refuse(
+            places.contact_key("damping"),
+            "stock LAMMPS has no dashpot built from the net cohesive force: its `damping coeff_restitution` refuses a cohesive normal law, and the drag percolate overlays is C δ^{1/4} (docs/physics.md §3.2)".to_string(),
+            vec![format!(
+                "valid for LAMMPS: `damping = restitution({})`, or `normal = hertz`",
+                num(e)
+            )],
+        );
+    }
 
     // Normal slot and its damping (§2, §3).
     let (normal, cohesive, separation) = match contact.normal {

@@ -210,7 +210,11 @@ impl<V: ContactVisitor> NormalVisitor for Chain<'_, (), (), V> {
             .damping
             .as_ref()
             .filter(|d| d.hertz_restitution() != Some(1.0));
-        damping::freeze_optional(damping, c, self.then((n,)))
+        let constants = damping::DampingConstants {
+            pair: *c,
+            pull_off_force: n.pull_off_force(),
+        };
+        damping::freeze_optional(damping, &constants, self.then((n,)))
     }
 }
 

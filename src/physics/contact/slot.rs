@@ -5,11 +5,24 @@ use crate::physics::params::PairConstants;
 use glam::DVec3;
 
 /// A sub-model built from its scene spec and the pair's constants: the one place where a
-/// model's frozen parameters are derived from the declared ones.
-pub trait FromSpec<Spec>: Sized {
+/// model's frozen parameters are derived from the declared ones. `Constants` is what the slot
+/// freezes from: the pair's constants, or for the damping slot those with the normal law's
+/// pull-off force (`damping::DampingConstants`).
+pub trait FromSpec<Spec, Constants = PairConstants>: Sized {
     /// `spec` is this model's own variant (the slot's generated `freeze` dispatches on it).
-    fn freeze(spec: &Spec, c: &PairConstants) -> Self;
+    fn freeze(spec: &Spec, c: &Constants) -> Self;
 }
+
+/// The constants a slot freezes from: [`PairConstants`] unless the slot names its own.
+macro_rules! slot_constants {
+    () => {
+        $crate::physics::params::PairConstants
+    };
+    ($constants:ty) => {
+        $constants
+    };
+}
+pub(crate) use slot_constants;
 
 /// How a report prints a number in a model's label (`report::context::fmt_number(x, 4)`):
 /// the physics layer does not format numbers, the report hands its formatter in.
@@ -23,15 +36,21 @@ pub type NumberFormat<'a> = &'a dyn Fn(f64) -> String;
 ///
 /// Generates the slot's visitor trait (`visit<M: Model>`), `freeze(spec, c, visitor)` and,
 /// for a slot that may be left out (`none NoModel`), `freeze_optional(Option<&Spec>, …)`.
+/// A slot whose models freeze from more than the pair's constants names them
+/// (`constants Type`, the `Constants` of [`FromSpec`]).
 macro_rules! slot_models {
     (
-        $spec:ident => $trait_:ident, visitor $visitor:ident $(, none $none:ident)?;
+        $spec:ident => $trait_:ident, visitor $visitor:ident $(, none $none:ident)?
+            $(, constants $constants:ty)?;
         $($variant:ident => $module:ident :: $model:ident),+ $(,)?
     ) => {
         $(
             pub mod $module;
             pub use $module::$model;
         )+
+
+        /// What the slot's models freeze from.
+        pub(crate) type SlotConstants = $crate::physics::contact::slot::slot_constants!($($constants)?);
 
         /// The slot's rows in the language, in list order (each model's file declares its own).
         pub const ROWS: &[&$crate::spec::ModelRow] = &[$(&$module::ROW),+];
@@ -45,12 +64,12 @@ macro_rules! slot_models {
         /// Freezes a declared spec with the pair's constants and hands the model to `visitor`.
         pub(crate) fn freeze<V: $visitor>(
             spec: &$spec,
-            c: &$crate::physics::params::PairConstants,
+            c: &SlotConstants,
             visitor: V,
         ) -> V::Output {
             match spec {
                 $($spec::$variant { .. } => visitor.visit(
-                    <$model as $crate::physics::contact::slot::FromSpec<$spec>>::freeze(spec, c),
+                    <$model as $crate::physics::contact::slot::FromSpec<$spec, SlotConstants>>::freeze(spec, c),
                 ),)+
             }
         }
@@ -59,7 +78,7 @@ macro_rules! slot_models {
             #[doc = concat!("[`freeze`], with a slot left out (`None`) as [`", stringify!($none), "`].")]
             pub(crate) fn freeze_optional<V: $visitor>(
                 spec: Option<&$spec>,
-                c: &$crate::physics::params::PairConstants,
+                c: &SlotConstants,
                 visitor: V,
             ) -> V::Output {
                 match spec {

@@ -17,7 +17,8 @@ use crate::scene::DampingSpec;
 macro_rules! damping_models {
     (; $($variant:ident => $module:ident :: $model:ident),+ $(,)?) => {
         slot_models! {
-            DampingSpec => DampingModel, visitor DampingVisitor, none NoDamping;
+            DampingSpec => DampingModel, visitor DampingVisitor, none NoDamping,
+                constants DampingConstants;
             $($variant => $module::$model),+
         }
 
@@ -51,11 +52,30 @@ macro_rules! damping_models {
                     })+
                 }
             }
+            /// Whether η_n is built from the normal law's net force (see
+            /// [`DescribeDamping::from_net_force`]).
+            pub fn from_net_force(&self) -> bool {
+                match self {
+                    $(DampingSpec::$variant { .. } => {
+                        <$model as DescribeDamping>::from_net_force(self)
+                    })+
+                }
+            }
         }
     };
 }
 
 crate::scene::damping_list!(damping_models! {});
+
+/// What a damping law is frozen from: the pair's constants and the pull-off force F_c of the
+/// contact's normal law (0 for Hertz; for DMT the constant of `F_ne = K δ^{3/2} − F_c`), which
+/// a dashpot built from the net force needs (`restitution_net`, docs/physics.md §3.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DampingConstants {
+    pub pair: PairConstants,
+    /// F_c of the normal law, N.
+    pub pull_off_force: f64,
+}
 
 /// What a damping law says about itself outside the contact law, from its declared spec:
 /// the reports' text and the dashpot of the 1-D two-body collision solve. One impl per
@@ -72,6 +92,11 @@ pub trait DescribeDamping {
     /// (§3.4), the exact reference of the solver-accuracy table; `None` when it depends on
     /// the speed (the table then compares with a tighter solve).
     fn hertz_restitution(spec: &DampingSpec) -> Option<f64>;
+    /// Whether η_n is built from the normal law's net elastic force F_ne (`restitution_net`:
+    /// `η_n = C √(max(0, F_ne)/(K δ))`, which is C δ^{1/4} for Hertz) rather than from the
+    /// Hertz stiffness alone; the 1-D collision solve then uses that form with the C of
+    /// [`DescribeDamping::collision_coefficient`] (docs/physics.md §3.2).
+    fn from_net_force(spec: &DampingSpec) -> bool;
 }
 
 /// A normal damping law: `F_damp = −η_n(δ) v_n`.

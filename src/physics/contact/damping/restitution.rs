@@ -3,7 +3,7 @@
 
 use crate::spec::{Build, Kind, ModelRow, Range, key};
 use crate::units::{DIMENSIONLESS};
-use super::{DampingModel, DescribeDamping};
+use super::{DampingConstants, DampingModel, DescribeDamping};
 use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::physics::params::PairConstants;
 use crate::scene::DampingSpec;
@@ -69,9 +69,11 @@ fn restitution(spec: &DampingSpec) -> f64 {
     restitution
 }
 
-impl FromSpec<DampingSpec> for Restitution {
-    /// Against a frozen sphere C uses the fine's mass m_f (docs/physics.md §14.2).
-    fn freeze(spec: &DampingSpec, c: &PairConstants) -> Self {
+impl FromSpec<DampingSpec, DampingConstants> for Restitution {
+    /// Against a frozen sphere C uses the fine's mass m_f (docs/physics.md §14.2); the
+    /// normal law's pull-off force plays no part.
+    fn freeze(spec: &DampingSpec, c: &DampingConstants) -> Self {
+        let c = &c.pair;
         Restitution {
             coefficient: restitution_damping_coefficient(
                 restitution(spec),
@@ -99,6 +101,10 @@ impl DescribeDamping for Restitution {
     /// e_n itself: C is chosen so that a Hertz impact rebounds at e_n whatever its speed (§3.4).
     fn hertz_restitution(spec: &DampingSpec) -> Option<f64> {
         Some(restitution(spec))
+    }
+    /// No: η_n = C δ^{1/4} from the Hertz stiffness alone, whatever the normal law.
+    fn from_net_force(_spec: &DampingSpec) -> bool {
+        false
     }
 }
 
