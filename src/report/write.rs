@@ -135,6 +135,12 @@ pub fn write_report(outputs: &RunOutputs, out_dir: &Path) -> Result<Vec<PathBuf>
         "figure_groups": groups,
         "sections": sections,
         "accuracy_table": "",
+        "net_damping": scenario.points.iter().any(|p| {
+            p.contact
+                .damping
+                .as_ref()
+                .is_some_and(|d| d.from_net_force())
+        }),
         "provenance": {
             "version": super::provenance::version(),
             "commit": super::provenance::git_commit(),

@@ -440,3 +440,68 @@ fn bed_from_file_is_hashed_and_missing_file_is_an_error() {
     assert!(err.render().contains("cannot read bed file"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every scenario of the study's set checks as well (the folder `percolate run
+/// scenarios/paper/` runs).
+#[test]
+fn every_paper_scenario_loads() {
+    for entry in std::fs::read_dir("scenarios/paper").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "scn") {
+            let s =
+                dsl::load_file(&path, &[]).unwrap_or_else(|d| panic!("{}:\n{d}", path.display()));
+            assert!(!s.points.is_empty());
+        }
+    }
+}
+
+/// Supplementary figure S7 sweeps the dashpot between `restitution(0.8)` and
+/// `restitution_net(0.8)` at the four points of the set; its default points are the set's own
+/// scenes (here figure S3's default ones, which are figure 6's and 8's), so they share their
+/// cache entries.
+#[test]
+fn damping_variant_default_points_are_the_set_scenes() {
+    let s7 = dsl::load_file(Path::new("scenarios/paper/figS7-damping-variant.scn"), &[])
+        .unwrap_or_else(|d| panic!("{d}"));
+    let s3 = dsl::load_file(
+        Path::new("scenarios/paper/figS3-tangential-damping.scn"),
+        &[],
+    )
+    .unwrap_or_else(|d| panic!("{d}"));
+    assert_eq!(s7.points.len(), 8);
+    let text = |s: &Scene| match var(s, "dashpot") {
+        VariableValue::Text(t) => t.clone(),
+        other => panic!("{other:?}"),
+    };
+    let defaults: Vec<&Scene> = s7
+        .points
+        .iter()
+        .filter(|p| text(p) == "restitution(0.8)")
+        .collect();
+    let variants: Vec<&Scene> = s7
+        .points
+        .iter()
+        .filter(|p| text(p) == "restitution_net(0.8)")
+        .collect();
+    let shared: Vec<&Scene> = s3
+        .points
+        .iter()
+        .filter(|p| matches!(var(p, "tangential_damping"), VariableValue::Number(x) if *x == 0.0))
+        .collect();
+    assert_eq!((defaults.len(), variants.len(), shared.len()), (4, 4, 4));
+    for (a, b) in defaults.iter().zip(&shared) {
+        assert_eq!(a.contact, b.contact);
+        assert_eq!(a.experiment, b.experiment);
+        assert_eq!(a.bed, b.bed);
+        assert_eq!(a.seed, b.seed);
+        assert_eq!(a.measures, b.measures);
+    }
+    for (v, d) in variants.iter().zip(&defaults) {
+        assert_eq!(
+            v.contact.damping,
+            Some(DampingSpec::RestitutionNet { restitution: 0.8 })
+        );
+        assert_eq!(v.contact.normal, d.contact.normal);
+        assert_eq!(v.experiment.integrator(), Some(Integrator::Synchronized));
+    }
+}

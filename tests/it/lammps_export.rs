@@ -248,6 +248,47 @@ fn hertz_uses_lammps_own_restitution_damping_and_mixes_unequal_materials() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The dashpot from the net force is LAMMPS's own `coeff_restitution` with Hertz (the same
+/// law as `restitution`, docs/physics.md §3.2); with DMT stock LAMMPS has none, so it is
+/// refused at the `damping` key with the valid form.
+#[test]
+fn the_net_force_dashpot_is_coeff_restitution_with_hertz_and_refused_with_dmt() {
+    let dir = temp_dir("net");
+    let file = scene(
+        &dir,
+        "net_hertz",
+        "  normal = hertz\n  damping = restitution_net(0.6)",
+        "integrator = standard",
+    );
+    let out_dir = dir.join("out");
+    let out = export(&file, &out_dir);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let deck = std::fs::read_to_string(out_dir.join("p0.lammps")).unwrap();
+    let granular = line(&deck, "pair_coeff      1 2");
+    assert_eq!(after(&granular, "hertz/material", 2), 0.6, "e_n");
+    assert_eq!(
+        granular[granular.iter().position(|w| *w == "damping").unwrap() + 1],
+        "coeff_restitution"
+    );
+    let file = scene(
+        &dir,
+        "net_dmt",
+        "  normal = dmt(bond = 4)\n  damping = restitution_net(0.8)",
+        "integrator = standard",
+    );
+    let refused = dir.join("refused");
+    let out = export(&file, &refused);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("net_dmt.scn:8:3: error: stock LAMMPS has no dashpot built from the net cohesive force")
+            && stderr.contains("help: valid for LAMMPS: `damping = restitution(0.8)`, or `normal = hertz`"),
+        "{stderr}"
+    );
+    assert!(!refused.exists(), "nothing written for a refused scene");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn another_integrator_is_exported_with_a_warning() {
     let dir = temp_dir("warn");

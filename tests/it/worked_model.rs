@@ -16,6 +16,8 @@ use percolate::scene::{DEFAULT_Z0_DL, RollingSpec, Scene};
 use std::path::Path;
 
 /// A pair scene whose contact block is `contact` (one fine of d_l/7 on a 4 mm sphere).
+/// (Synchronized: every registry row checks with it, `restitution_net` included, which the
+/// adaptive default refuses; nothing here runs the integrator.)
 fn scene_with(contact: &str) -> Scene {
     let source = format!(
         r#"name = "worked"
@@ -25,7 +27,7 @@ particle fine  {{ material = glass  diameter = d_l / 7 }}
 contact fine large {{
 {contact}
 }}
-pair {{ target = large  projectile = fine  drop = 0.25 d_f  offset = 0.1 d_l  until = 1 t_g  dt = 0.1 t_c }}
+pair {{ target = large  projectile = fine  drop = 0.25 d_f  offset = 0.1 d_l  until = 1 t_g  dt = 0.1 t_c  integrator = synchronized }}
 measure outcome
 "#
     );
@@ -327,7 +329,19 @@ fn every_registered_model_builds_its_own_spec() {
             serde_json::Value::Object(o) => o.keys().next().unwrap().clone(),
             other => panic!("`{}` built {other}", m.name),
         };
-        assert_eq!(variant.to_lowercase(), m.name, "`{}` built {built}", m.name);
+        // The variant in snake case is the keyword (`RestitutionNet` → `restitution_net`).
+        let snake: String = variant
+            .chars()
+            .enumerate()
+            .flat_map(|(i, ch)| {
+                let lower = ch.to_lowercase();
+                (i > 0 && ch.is_uppercase())
+                    .then_some('_')
+                    .into_iter()
+                    .chain(lower)
+            })
+            .collect();
+        assert_eq!(snake, m.name, "`{}` built {built}", m.name);
     }
 }
 
@@ -468,4 +482,33 @@ fn every_registered_measurement_builds_from_its_defaults() {
     let below =
         percolate::measure::trap_depth::below(&dsl::defaults::measure("trap_depth", &scene.scales));
     assert_eq!(below, DEFAULT_Z0_DL * scene.scales.d_l);
+}
+
+/// The dashpot from the net force, frozen in the 3-D law with DMT, is
+/// `damp √(m_f max(0, K δ^{3/2} − F_c)/δ)` with the law's own pull-off F_c: zero up to the
+/// overlap where the Hertz force reaches F_c, the definition beyond it (docs/physics.md §3.2).
+#[test]
+fn the_net_force_dashpot_uses_the_normal_laws_pull_off() {
+    use percolate::physics::contact::damping::restitution_net::net_restitution_damping;
+    let scene = scene_with("normal = dmt(bond = 8)\n damping = restitution_net(0.8)");
+    let c = PairConstants::new(&scene.large, &scene.fine);
+    let f_c = AnyNormal::new(&scene.contact.normal, &c).pull_off_force();
+    assert!((f_c / (8.0 * c.fine_mass * scene.scales.g) - 1.0).abs() < 1e-12);
+    let onset = (f_c / c.hertz_stiffness).powf(2.0 / 3.0);
+    for ratio in [0.5, 0.99, 1.01, 2.0, 10.0] {
+        let overlap = ratio * onset;
+        let mut k = kinematics(overlap, DVec3::Z, DVec3::ZERO, 1e-7);
+        k.velocity = -0.01 * DVec3::Z;
+        let eta = visit_contact_law(&scene, Once(k)).normal_damping;
+        let expected = net_restitution_damping(0.8, c.fine_mass, c.hertz_stiffness, f_c, overlap);
+        if ratio < 1.0 {
+            assert_eq!(eta, 0.0, "{ratio}");
+        } else {
+            assert!(expected > 0.0);
+            assert!(
+                (eta / expected - 1.0).abs() < 1e-12,
+                "{ratio}: {eta} against {expected}"
+            );
+        }
+    }
 }

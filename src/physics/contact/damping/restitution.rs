@@ -2,7 +2,7 @@
 //! Hertz stiffness for every normal law, so cohesion does not change the dashpot.
 
 use crate::spec::{Build, Kind, ModelRow, Range, key};
-use crate::units::{DIMENSIONLESS};
+use crate::units::DIMENSIONLESS;
 use super::{DampingConstants, DampingModel, DescribeDamping};
 use crate::physics::contact::slot::{FromSpec, NumberFormat};
 use crate::physics::params::PairConstants;
@@ -61,8 +61,6 @@ pub struct Restitution {
 
 /// e_n of this model's own spec (the damping dispatch hands each model its own variant).
 fn restitution(spec: &DampingSpec) -> f64 {
-    // Irrefutable while the slot has one model; a second one makes the `else` reachable.
-    #[allow(irrefutable_let_patterns)]
     let DampingSpec::Restitution { restitution } = *spec else {
         unreachable!("the damping dispatch hands each model its own spec")
     };
