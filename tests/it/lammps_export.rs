@@ -281,8 +281,10 @@ fn the_net_force_dashpot_is_coeff_restitution_with_hertz_and_refused_with_dmt() 
     assert_eq!(out.status.code(), Some(2));
     let stderr = text(&out.stderr);
     assert!(
-        stderr.contains("net_dmt.scn:8:3: error: stock LAMMPS has no dashpot built from the net cohesive force")
-            && stderr.contains("help: valid for LAMMPS: `damping = restitution(0.8)`, or `normal = hertz`"),
+        stderr.contains(
+            "net_dmt.scn:8:3: error: stock LAMMPS has no dashpot built from the net cohesive force"
+        ) && stderr
+            .contains("help: valid for LAMMPS: `damping = restitution(0.8)`, or `normal = hertz`"),
         "{stderr}"
     );
     assert!(!refused.exists(), "nothing written for a refused scene");
