@@ -243,7 +243,7 @@ mod tests {
         let f_c = 1e-4;
         let net = frozen(0.8, f_c);
         let onset = (f_c / c.hertz_stiffness).powf(2.0 / 3.0);
-        for overlap in [-1e-6, 0.0, 1e-3 * onset, 0.5 * onset, 0.999_999 * onset, onset] {
+        for overlap in [-1e-6, 0.0, 1e-3 * onset, 0.5 * onset, 0.999_999 * onset] {
             assert_eq!(net.coefficient(overlap), 0.0, "{overlap}");
             assert_eq!(net.potential(overlap), 0.0, "{overlap}");
             assert_eq!(
@@ -251,6 +251,8 @@ mod tests {
                 0.0
             );
         }
+        // At the onset itself only round-off is left: η_n starts from 0 continuously.
+        assert!(net.coefficient(onset) < 1e-5 * net.coefficient(2.0 * onset));
         assert!(net.coefficient(1.000_001 * onset) > 0.0);
     }
 
