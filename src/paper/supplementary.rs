@@ -126,7 +126,7 @@ pub(crate) const ALL: [Supplement; 7] = [
         parameter: "damping variant",
         symbol: "η_n",
         default: "restitution(0.8)",
-        default_is: "η_n = C δ^{1/4} from the Hertz stiffness (default)",
+        default_is: "η_n = C δ^{1/4} (default)",
         caption: "d_l/λ against Bo at μ = 0.1 (lines) and at Bo = 24, μ = 0.01 (single \
                   points) for the two readings of LAMMPS's `damping coeff_restitution` at \
                   e_n = 0.8 (docs/physics.md §3.2): the dashpot η_n = C δ^{1/4} from the Hertz \
@@ -193,10 +193,7 @@ const NAMES: [(&str, &str, &str); 3] = [
 ];
 
 /// Readable names of the models a supplementary sweep sets beside the default's.
-const MODEL_NAMES: [(&str, &str); 1] = [(
-    "restitution_net",
-    "η_n from the net DMT force, max(0, Kδ^{3/2} − F_c)",
-)];
+const MODEL_NAMES: [(&str, &str); 1] = [("restitution_net", "η_n from the net DMT force")];
 
 /// A readable name of a variant: `sds(friction = 0.5, stiffness = 25)` (the canonical text,
 /// SI values) → `k_r = 25 N/m`; the default → the supplement's `default_is`.
@@ -750,7 +747,7 @@ mod tests {
         assert_eq!(variant_name(&ALL[6], "restitution(0.8)"), ALL[6].default_is);
         assert_eq!(
             variant_name(&ALL[6], "restitution_net(0.8)"),
-            "η_n from the net DMT force, max(0, Kδ^{3/2} − F_c)"
+            "η_n from the net DMT force"
         );
     }
 }
