@@ -49,6 +49,7 @@ fn sample_context() -> Value {
             {"title": "Notes on the damping", "body": "η_n = C δ^{1/4}, independent of cohesion."},
         ],
         "accuracy_table": markdown(&accuracy, 50, 3),
+        "net_damping": false,
         "provenance": {
             "version": "0.1.0",
             "commit": "0123abcd",
@@ -174,6 +175,7 @@ fn collision_report_contains_every_section() {
 fn a_missing_field_is_an_error_naming_the_template() {
     for pointer in [
         "/accuracy_table",
+        "/net_damping",
         "/scenario/hash",
         "/main_figures/0/figures/0/file",
         "/provenance/stages/1/seconds",
@@ -198,6 +200,20 @@ fn a_missing_field_is_an_error_naming_the_template() {
             other => panic!("{pointer}: expected a template error, got {other:?}"),
         }
     }
+}
+
+/// The intro names the net-force dashpot only when a point uses it (`restitution_net`).
+#[test]
+fn collision_intro_names_the_net_force_dashpot_only_when_used() {
+    let plain = render("collision.md.j2", sample_context()).unwrap();
+    assert!(plain.contains("C δ^{1/4} δ̇ with constant-restitution damping.\n"));
+    assert!(!plain.contains("restitution_net"));
+    let mut ctx = sample_context();
+    ctx["net_damping"] = json!(true);
+    let net = render("collision.md.j2", ctx).unwrap();
+    assert!(net.contains(
+        "with constant-restitution damping (at the points with `restitution_net`, the dashpot from the net force"
+    ));
 }
 
 #[test]
