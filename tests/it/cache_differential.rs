@@ -365,10 +365,15 @@ impl Generator<'_> {
             } else {
                 format!("{other}({})", kept.join(", "))
             };
-            self.try_edit(
-                format!("{what} → {other}"),
-                vec![splice(base, call_span.clone(), &text)],
+            let swapped = splice(base, call_span.clone(), &text);
+            // A model the default integrator refuses (a dashpot only the fixed-step schemes
+            // take) is tried with the study's scheme too: the edit's second line.
+            let fixed_step = swapped.replacen(
+                "dt = 0.1 t_c }",
+                "dt = 0.1 t_c  integrator = synchronized }",
+                1,
             );
+            self.try_edit(format!("{what} → {other}"), vec![swapped, fixed_step]);
         }
     }
 }
