@@ -484,7 +484,7 @@ fn dump_rows(
         return Err(refuse(
             last.line,
             format!(
-                "the dump holds {} frames (steps {} to {}): a bed from a dump is one frame,                  a static bed; write the frame you want with `write_dump all custom bed.lammpstrj                  id type x y z radius modify format float %.17g`",
+                "the dump holds {} frames (steps {} to {}): a bed from a dump is one frame, a static bed; write the frame you want with `write_dump all custom bed.lammpstrj id type x y z radius modify format float %.17g`",
                 frames.len(),
                 first.step,
                 last.step
@@ -497,7 +497,7 @@ fn dump_rows(
         return Err(refuse(
             *line,
             format!(
-                "the dump is in LAMMPS units `{units}`; a bed is read in metres: run LAMMPS with                  `units si`, or convert the positions and radii"
+                "the dump is in LAMMPS units `{units}`; a bed is read in metres: run LAMMPS with `units si`, or convert the positions and radii"
             ),
         ));
     }
@@ -506,7 +506,7 @@ fn dump_rows(
             return Err(refuse(
                 frame.box_line,
                 format!(
-                    "the dump's {name} boundary is `{}`; the bed is periodic sideways, so x and y                      must be `pp` (`boundary p p f`)",
+                    "the dump's {name} boundary is `{}`; the bed is periodic sideways, so x and y must be `pp` (`boundary p p f`)",
                     frame.boundary[axis]
                 ),
             ));
@@ -516,7 +516,7 @@ fn dump_rows(
         return Err(refuse(
             frame.box_line,
             format!(
-                "the dump's box is triclinic (tilts xy, xz, yz = {}, {}, {}); a static bed's box is                  orthogonal",
+                "the dump's box is triclinic (tilts xy, xz, yz = {}, {}, {}); a static bed's box is orthogonal",
                 frame.tilt[0], frame.tilt[1], frame.tilt[2]
             ),
         ));
@@ -527,7 +527,7 @@ fn dump_rows(
             return Err(refuse(
                 frame.box_line + 1 + axis,
                 format!(
-                    "the dump's box is {} × {} m sideways, the scene's bed box {} × {} m: give                      the bed the dump's box (`box = [{:.6}, {:.6}, …] * d_l` with d_l = {} m) or                      write the dump from a box of the scene's size",
+                    "the dump's box is {} × {} m sideways, the scene's bed box {} × {} m: give the bed the dump's box (`box = [{:.6}, {:.6}, …] * d_l` with d_l = {} m) or write the dump from a box of the scene's size",
                     frame.hi[0] - frame.lo[0],
                     frame.hi[1] - frame.lo[1],
                     box_size[0],
@@ -549,7 +549,7 @@ fn dump_rows(
                 return Err(refuse(
                     atom.line,
                     format!(
-                        "atom {} has diameter {d} m, the bed particle {hint} m (ratio {:.6}): the                          dump is of another particle, or in other units than metres",
+                        "atom {} has diameter {d} m, the bed particle {hint} m (ratio {:.6}): the dump is of another particle, or in other units than metres",
                         atom.id,
                         d / hint
                     ),
@@ -560,7 +560,7 @@ fn dump_rows(
             (None, None) => {
                 return Err(refuse(
                     atom.line,
-                    "the dump has no `radius` or `diameter` column, and the bed has no                      `particle` to take it from"
+                    "the dump has no `radius` or `diameter` column, and the bed has no `particle` to take it from"
                         .into(),
                 ));
             }
