@@ -98,5 +98,54 @@ for table in ["bed.parquet", "fines.parquet", "collisions.parquet"]:
         sys.exit(f"{table}: the run on LAMMPS's dump of the bed differs from the generated bed's")
     print(f"{table}: {a.num_rows} rows, equal")
 EOF
+    # A moving bed from a dump LAMMPS writes (docs/language.md, "A moving bed from a dump"):
+    # LAMMPS translates the same bed rigidly at 1 cm/s along x (`fix move`, so the spheres
+    # cross the periodic sides) and dumps it every 10 steps with times, velocities and spins.
+    # Released at rest relative to the bed, the fines then see the static bed from a moving
+    # frame: with 400 fines each, the fractions trapped, exited and free and the mean
+    # collisions per fine of the moving run must agree with the static run's within 4
+    # combined SEs (a false alarm once in 16 000 checks per quantity).
+    echo "== a moving bed from a LAMMPS dump"
+    cat > "$work/dump/moving.in" <<EOF
+units           si
+atom_style      sphere
+boundary        p p f
+read_data       $work/percolation-tiny/decks/p0-bed.data
+timestep        1e-4
+fix             slide all move linear 0.01 0.0 0.0
+dump            frames all custom 10 $work/dump/moving.lammpstrj id type x y z vx vy vz omegax omegay omegaz radius
+dump_modify     frames units yes time yes format float %.17g
+run             5000
+EOF
+    "$lmp" -in "$work/dump/moving.in" -log none -screen none
+    for bed in bed moving; do
+        sed -e "s/solid_fraction = 0.6/from = \"$bed.lammpstrj\"/" -e 's/count      = 16/count      = 400/' \
+            "$tiny" > "$work/dump/$bed-400.scn"
+        grep -q 'count      = 400' "$work/dump/$bed-400.scn"
+        "$percolate" run "$work/dump/$bed-400.scn" --out "$work/dump/$bed-400" --cache "$work/cache" --quiet
+    done
+    "$python" - "$work/dump/bed-400" "$work/dump/moving-400" <<'EOF'
+import math, sys
+import pyarrow.parquet as pq
+still, moving = (pq.read_table(f"{d}/fines.parquet").to_pydict() for d in sys.argv[1:3])
+def fraction(t, state):
+    n = len(t["state"])
+    p = sum(s == state for s in t["state"]) / n
+    return p, max(math.sqrt(p * (1 - p) / n), 1 / n)
+def mean(t, column):
+    v = t[column]
+    m = sum(v) / len(v)
+    return m, math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1) / len(v))
+bad = []
+for what, a, b in [(s, fraction(still, s), fraction(moving, s)) for s in ("trapped", "exited", "free")] + [
+    ("collisions per fine", mean(still, "collisions"), mean(moving, "collisions"))
+]:
+    combined = math.hypot(a[1], b[1])
+    print(f"{what}: static {a[0]:.4f} ± {a[1]:.4f}, moving {b[0]:.4f} ± {b[1]:.4f}")
+    if abs(a[0] - b[0]) > 4 * combined:
+        bad.append(what)
+if bad:
+    sys.exit(f"the bed LAMMPS translates differs from the static bed in: {', '.join(bad)}")
+EOF
 fi
 echo "LAMMPS cross-check took $((SECONDS - start)) s"

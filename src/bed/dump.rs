@@ -23,6 +23,8 @@ pub struct Atom {
     pub diameter: Option<f64>,
     /// From `vx vy vz`, if the dump has them.
     pub velocity: Option<DVec3>,
+    /// From `omegax omegay omegaz`, if the dump has them.
+    pub spin: Option<DVec3>,
     /// 1-based line of its row.
     pub line: usize,
 }
@@ -36,6 +38,8 @@ pub struct Frame {
     /// `ITEM: UNITS` of the frame, if written (`dump_modify units yes`), with the 1-based
     /// line of its value.
     pub units: Option<(String, usize)>,
+    /// `ITEM: TIME` of the frame, if written (`dump_modify time yes`), s in `units si`.
+    pub time: Option<f64>,
     /// 1-based line of its `ITEM: BOX BOUNDS` (the bounds of x, y, z follow on the next three).
     pub box_line: usize,
     /// Box bounds (for a triclinic box, the bounds LAMMPS writes with the tilts).
@@ -82,6 +86,7 @@ struct Columns {
     scaled: bool,
     radius: Option<(usize, f64)>,
     velocity: Option<[usize; 3]>,
+    spin: Option<[usize; 3]>,
 }
 
 fn columns_of(names: &[&str]) -> Result<Columns, String> {
@@ -115,12 +120,19 @@ fn columns_of(names: &[&str]) -> Result<Columns, String> {
         (None, Some(d)) => Some((d, 1.0)),
         (None, None) => None,
     };
-    let v: Vec<Option<usize>> = ["vx", "vy", "vz"].iter().map(|n| find(n)).collect();
-    let velocity = match v.iter().filter(|c| c.is_some()).count() {
-        0 => None,
-        3 => Some([v[0].unwrap(), v[1].unwrap(), v[2].unwrap()]),
-        _ => return Err("the atoms have some of `vx vy vz`, not all three".into()),
+    let triple = |names: [&str; 3]| -> Result<Option<[usize; 3]>, String> {
+        let v: Vec<Option<usize>> = names.iter().map(|n| find(n)).collect();
+        match v.iter().filter(|c| c.is_some()).count() {
+            0 => Ok(None),
+            3 => Ok(Some([v[0].unwrap(), v[1].unwrap(), v[2].unwrap()])),
+            _ => Err(format!(
+                "the atoms have some of `{}`, not all three",
+                names.join(" ")
+            )),
+        }
     };
+    let velocity = triple(["vx", "vy", "vz"])?;
+    let spin = triple(["omegax", "omegay", "omegaz"])?;
     Ok(Columns {
         count: names.len(),
         id,
@@ -128,6 +140,7 @@ fn columns_of(names: &[&str]) -> Result<Columns, String> {
         scaled: family == 2,
         radius,
         velocity,
+        spin,
     })
 }
 
@@ -222,6 +235,7 @@ pub fn parse(text: &str, max_atoms: usize) -> Result<Vec<Frame>, DumpError> {
     };
     let mut frames: Vec<Frame> = Vec::new();
     let mut pending_units: Option<(String, usize)> = None;
+    let mut pending_time: Option<f64> = None;
     while let Some((k, line)) = lines.next() {
         let item = line.trim();
         let here = frames.len();
@@ -236,13 +250,22 @@ pub fn parse(text: &str, max_atoms: usize) -> Result<Vec<Frame>, DumpError> {
                 let (j, t) = lines.next().ok_or_else(|| {
                     err(k + 1, None, None, "`ITEM: TIME` without its value".into())
                 })?;
-                if t.trim().parse::<f64>().is_err() {
-                    return Err(err(j + 1, Some(1), None, "the time is not a number".into()));
+                match t.trim().parse::<f64>() {
+                    Ok(t) if t.is_finite() => pending_time = Some(t),
+                    _ => {
+                        return Err(err(
+                            j + 1,
+                            Some(1),
+                            None,
+                            "the time is not a finite number".into(),
+                        ));
+                    }
                 }
             }
             "ITEM: TIMESTEP" => {
                 let mut frame = parse_frame(&mut lines, k, here, max_atoms)?;
                 frame.units = pending_units.take();
+                frame.time = pending_time.take();
                 frames.push(frame);
             }
             _ => {
@@ -496,11 +519,16 @@ fn parse_frame(
             Some([a, b, c]) => Some(DVec3::new(number(a)?, number(b)?, number(c)?)),
             None => None,
         };
+        let spin = match columns.spin {
+            Some([a, b, c]) => Some(DVec3::new(number(a)?, number(b)?, number(c)?)),
+            None => None,
+        };
         atoms.push(Atom {
             id,
             centre: DVec3::from_array(centre),
             diameter,
             velocity,
+            spin,
             line: j + 1,
         });
     }
@@ -508,6 +536,7 @@ fn parse_frame(
         step,
         line: k + 1,
         units: None,
+        time: None,
         box_line,
         lo,
         hi,
@@ -588,6 +617,59 @@ pub fn looks_like_dump(text: &str) -> bool {
         .map(str::trim)
         .find(|l| !l.is_empty())
         .is_some_and(|l| l.starts_with("ITEM:"))
+}
+
+/// A moving bed as a multi-frame dump, the form [`super::import`] reads back (and LAMMPS
+/// writes with `dump … custom N file id type x y z vx vy vz omegax omegay omegaz radius`
+/// and `dump_modify … units yes time yes format float %.17g`): frame k at step
+/// `k × steps_per_frame` and time `k × interval`, centres wrapped into the periodic x, y
+/// box, one fixed box whose z bounds hold every frame.
+pub fn to_dump_trajectory(t: &super::trajectory::Trajectory, steps_per_frame: u64) -> String {
+    let (mut bottom, mut top) = (f64::INFINITY, f64::NEG_INFINITY);
+    for f in &t.frames {
+        for (c, d) in f.positions.iter().zip(&t.diameters) {
+            bottom = bottom.min(c.z - 0.5 * d);
+            top = top.max(c.z + 0.5 * d);
+        }
+    }
+    let [lx, ly, _] = t.box_size;
+    let mut out = String::new();
+    for (k, f) in t.frames.iter().enumerate() {
+        let _ = writeln!(out, "ITEM: UNITS\nsi");
+        let _ = writeln!(out, "ITEM: TIME\n{}", k as f64 * t.interval);
+        let _ = writeln!(out, "ITEM: TIMESTEP\n{}", k as u64 * steps_per_frame);
+        let _ = writeln!(out, "ITEM: NUMBER OF ATOMS\n{}", t.diameters.len());
+        let _ = writeln!(out, "ITEM: BOX BOUNDS pp pp ff");
+        let _ = writeln!(out, "0 {lx}\n0 {ly}\n{bottom} {top}");
+        let _ = writeln!(
+            out,
+            "ITEM: ATOMS id type x y z vx vy vz omegax omegay omegaz radius"
+        );
+        for (i, ((c, v), w)) in f
+            .positions
+            .iter()
+            .zip(&f.velocities)
+            .zip(&f.spins)
+            .enumerate()
+        {
+            let x = super::cells::wrap_coordinate(c.x, lx);
+            let y = super::cells::wrap_coordinate(c.y, ly);
+            let _ = writeln!(
+                out,
+                "{} 1 {x} {y} {} {} {} {} {} {} {} {}",
+                i + 1,
+                c.z,
+                v.x,
+                v.y,
+                v.z,
+                w.x,
+                w.y,
+                w.z,
+                0.5 * t.diameters[i]
+            );
+        }
+    }
+    out
 }
 
 /// `bed` as a one-frame dump at `step` (columns `id type x y z radius`, SI units, shortest

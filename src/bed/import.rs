@@ -143,17 +143,206 @@ fn load_bytes(
     let named_parquet = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
-    let rows = if bytes.starts_with(b"PAR1") || named_parquet {
-        read_parquet(path, bytes, diameter_hint)?
+    let (rows, tolerance) = if bytes.starts_with(b"PAR1") || named_parquet {
+        (read_parquet(path, bytes, diameter_hint)?, OVERLAP_TOLERANCE)
     } else {
         let text = text_of(path, bytes)?;
         if dump::looks_like_dump(&text) {
-            dump_rows(path, &text, box_size, diameter_hint)?
+            let frames = parse_dump(path, &text)?;
+            let tolerance = if frames.len() > 1 {
+                MOVING_OVERLAP_TOLERANCE
+            } else {
+                OVERLAP_TOLERANCE
+            };
+            (
+                dump_rows(path, &frames, 0, box_size, diameter_hint)?,
+                tolerance,
+            )
         } else {
-            parse_csv(path, &text, diameter_hint)?
+            (parse_csv(path, &text, diameter_hint)?, OVERLAP_TOLERANCE)
         }
     };
-    from_rows(path, rows, box_size)
+    from_rows(path, rows, box_size, tolerance)
+}
+
+/// Relative overlap allowed between the spheres of a moving bed's first frame: the frames
+/// of a soft-sphere DEM hold its contacts' overlaps (about 1e-3 d in a sheared Hertz bed of
+/// E = 10 MPa), which are physics, not a faulty packing; beyond 5 % the small-contact theory
+/// that wrote them no longer holds (Johnson, Contact Mechanics, §4.2).
+pub const MOVING_OVERLAP_TOLERANCE: f64 = 0.05;
+
+/// Relative disagreement allowed between a frame's `ITEM: TIME` and `t₀ + k Δt_frame`: LAMMPS
+/// writes the time with 16 significant digits, so anything larger is a frame missing or
+/// an uneven output interval.
+const FRAME_TIME_TOLERANCE: f64 = 1e-6;
+
+/// The frames of a LAMMPS dump, with the error naming the file.
+fn parse_dump(path: &Path, text: &str) -> Result<Vec<dump::Frame>, BedError> {
+    dump::parse(text, MAX_BED_SPHERES).map_err(|error| BedError::Dump {
+        path: path.to_path_buf(),
+        error,
+    })
+}
+
+/// [`load_trajectory_expecting`] without the hash check (the scenario checker's reading).
+pub fn load_trajectory(
+    path: &Path,
+    box_size: [f64; 3],
+    diameter_hint: Option<f64>,
+) -> Result<Option<super::trajectory::Trajectory>, BedError> {
+    let bytes = read_capped(path)?;
+    let hash = blake3::hash(&bytes).to_hex().to_string();
+    load_trajectory_expecting(path, box_size, diameter_hint, &hash)
+}
+
+/// The moving bed of a multi-frame LAMMPS dump (docs/language.md, "A moving bed from a
+/// dump"), refused unless the file's blake3 is still `content_hash`; `None` for a file that
+/// is not a dump of several frames (a static bed). Each frame must hold `ITEM: TIME`
+/// (`dump_modify time yes`), velocities `vx vy vz` and spins `omegax omegay omegaz`, the
+/// first frame's box, and the first frame's spheres; frame times must be evenly spaced.
+/// Frame 0 is at the fines' release. Centres are unwrapped across the periodic sides by
+/// their nearest image from one frame to the next.
+pub fn load_trajectory_expecting(
+    path: &Path,
+    box_size: [f64; 3],
+    diameter_hint: Option<f64>,
+    content_hash: &str,
+) -> Result<Option<super::trajectory::Trajectory>, BedError> {
+    let bytes = read_capped(path)?;
+    let found = blake3::hash(&bytes).to_hex().to_string();
+    if found != content_hash {
+        return Err(BedError::Changed {
+            path: path.to_path_buf(),
+        });
+    }
+    if bytes.starts_with(b"PAR1") {
+        return Ok(None);
+    }
+    let text = text_of(path, bytes)?;
+    if !dump::looks_like_dump(&text) {
+        return Ok(None);
+    }
+    let frames = parse_dump(path, &text)?;
+    if frames.len() < 2 {
+        return Ok(None);
+    }
+    trajectory_of(path, &frames, box_size, diameter_hint).map(Some)
+}
+
+fn trajectory_of(
+    path: &Path,
+    frames: &[dump::Frame],
+    box_size: [f64; 3],
+    diameter_hint: Option<f64>,
+) -> Result<super::trajectory::Trajectory, BedError> {
+    use super::trajectory::{Trajectory, TrajectoryFrame};
+    let refuse = |k: usize, line: usize, message: String| BedError::Dump {
+        path: path.to_path_buf(),
+        error: dump::DumpError {
+            line,
+            column: None,
+            frame: Some((k, frames[k].step)),
+            message,
+        },
+    };
+    let first = &frames[0];
+    let times: Vec<f64> = frames
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            f.time.ok_or_else(|| {
+                refuse(
+                    k,
+                    f.line,
+                    "a dump of several frames is a moving bed, and each frame needs its time: write it with `dump_modify … time yes`".into(),
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let last = frames.len() - 1;
+    let interval = (times[last] - times[0]) / last as f64;
+    if !(interval.is_finite() && interval > 0.0) {
+        return Err(refuse(
+            last,
+            frames[last].line,
+            format!(
+                "the frames' times run from {} s to {} s: they must increase",
+                times[0], times[last]
+            ),
+        ));
+    }
+    let mut out: Vec<TrajectoryFrame> = Vec::with_capacity(frames.len());
+    let mut diameters = Vec::new();
+    for (k, frame) in frames.iter().enumerate() {
+        let expected = times[0] + k as f64 * interval;
+        if ((times[k] - expected) / interval).abs() > FRAME_TIME_TOLERANCE {
+            return Err(refuse(
+                k,
+                frame.line,
+                format!(
+                    "frame time {} s, where even spacing from {} s by {} s puts {expected} s: the frames must be evenly spaced in time (one `dump` every N steps at a fixed timestep)",
+                    times[k], times[0], interval
+                ),
+            ));
+        }
+        if frame.lo != first.lo || frame.hi != first.hi || frame.tilt != first.tilt {
+            return Err(refuse(
+                k,
+                frame.box_line,
+                "the frame's box is not the first frame's: a moving bed keeps its box".into(),
+            ));
+        }
+        let rows = dump_rows(path, frames, k, box_size, diameter_hint)?;
+        let mut atoms: Vec<&dump::Atom> = frame.atoms.iter().collect();
+        atoms.sort_by_key(|a| a.id);
+        let mut positions = Vec::with_capacity(rows.len());
+        let mut velocities = Vec::with_capacity(rows.len());
+        let mut spins = Vec::with_capacity(rows.len());
+        for (i, (row, atom)) in rows.iter().zip(&atoms).enumerate() {
+            let (Some(v), Some(w)) = (atom.velocity, atom.spin) else {
+                return Err(refuse(
+                    k,
+                    atom.line,
+                    "a moving bed needs every sphere's velocity and spin: write the dump with `id type x y z vx vy vz omegax omegay omegaz radius`".into(),
+                ));
+            };
+            let mut c = DVec3::new(row.values[0], row.values[1], row.values[2]);
+            // Continuous in time: the image of this frame's centre nearest the last one.
+            if let Some(before) = out.last() {
+                let b = before.positions[i];
+                c.x -= ((c.x - b.x) / box_size[0]).round() * box_size[0];
+                c.y -= ((c.y - b.y) / box_size[1]).round() * box_size[1];
+            }
+            positions.push(c);
+            velocities.push(v);
+            spins.push(w);
+            if k == 0 {
+                diameters.push(row.values[3]);
+            } else if row.values[3] != diameters[i] {
+                return Err(refuse(
+                    k,
+                    atom.line,
+                    format!(
+                        "atom {} has diameter {} m here and {} m in the first frame: a moving bed keeps its spheres",
+                        atom.id, row.values[3], diameters[i]
+                    ),
+                ));
+            }
+        }
+        out.push(TrajectoryFrame {
+            positions,
+            velocities,
+            spins,
+        });
+    }
+    let trajectory = Trajectory {
+        box_size,
+        diameters,
+        interval,
+        frames: out,
+    };
+    trajectory.check().map_err(|m| refuse(0, first.line, m))?;
+    Ok(trajectory)
 }
 
 /// One data row: centre, diameter, the file line it came from and each value's column (CSV).
@@ -462,29 +651,28 @@ const DUMP_BOX_TOLERANCE: f64 = 1e-9;
 /// low corner, z as in the file; rows in atom-id order, whatever the dump's row order.
 fn dump_rows(
     path: &Path,
-    text: &str,
+    frames: &[dump::Frame],
+    index: usize,
     box_size: [f64; 3],
     diameter_hint: Option<f64>,
 ) -> Result<Vec<Row>, BedError> {
-    let frames = dump::parse(text, MAX_BED_SPHERES).map_err(|error| BedError::Dump {
-        path: path.to_path_buf(),
-        error,
-    })?;
-    let frame = &frames[0];
+    let frame = &frames[index];
     let refuse = |line: usize, message: String| BedError::Dump {
         path: path.to_path_buf(),
         error: dump::DumpError {
             line,
             column: None,
-            frame: Some((0, frame.step)),
+            frame: Some((index, frame.step)),
             message,
         },
     };
-    if let [first, .., last] = frames.as_slice() {
+    if let [first, .., last] = frames
+        && (first.time.is_none() || first.atoms.first().is_some_and(|a| a.velocity.is_none()))
+    {
         return Err(refuse(
             last.line,
             format!(
-                "the dump holds {} frames (steps {} to {}): a bed from a dump is one frame, a static bed; write the frame you want with `write_dump all custom bed.lammpstrj id type x y z radius modify format float %.17g`",
+                "the dump holds {} frames (steps {} to {}): a dump of several frames is a moving bed and needs each frame's time and every sphere's velocity and spin (`dump_modify … time yes`, columns `id type x y z vx vy vz omegax omegay omegaz radius`); for a static bed write one frame with `write_dump all custom bed.lammpstrj id type x y z radius modify format float %.17g`",
                 frames.len(),
                 first.step,
                 last.step
@@ -585,7 +773,12 @@ fn dump_rows(
 }
 
 /// Checks the rows and builds the bed: finite values, spheres within the box, no overlaps.
-fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, BedError> {
+fn from_rows(
+    path: &Path,
+    rows: Vec<Row>,
+    box_size: [f64; 3],
+    overlap_tolerance: f64,
+) -> Result<Bed, BedError> {
     let mut centres = Vec::with_capacity(rows.len());
     let mut diameters = Vec::with_capacity(rows.len());
     for (k, row) in rows.iter().enumerate() {
@@ -642,7 +835,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
             row_top,
         });
     }
-    if let Some(((i, j, overlap), count)) = first_overlapping_pair(&bed, OVERLAP_TOLERANCE) {
+    if let Some(((i, j, overlap), count)) = first_overlapping_pair(&bed, overlap_tolerance) {
         return Err(BedError::Overlap(Box::new(OverlapError {
             path: path.to_path_buf(),
             row_a: i + 1,
@@ -652,7 +845,7 @@ fn from_rows(path: &Path, rows: Vec<Row>, box_size: [f64; 3]) -> Result<Bed, Bed
             d_a: bed.diameters[i],
             d_b: bed.diameters[j],
             overlap,
-            tolerance: OVERLAP_TOLERANCE,
+            tolerance: overlap_tolerance,
             more: count,
         })));
     }

@@ -14,12 +14,13 @@ pub mod growth;
 pub mod import;
 pub mod shear;
 pub mod stats;
+pub mod trajectory;
 
 use glam::DVec3;
 use std::path::PathBuf;
 
 pub use growth::generate;
-pub use import::{load, load_expecting, to_csv};
+pub use import::{load, load_expecting, load_trajectory_expecting, to_csv};
 pub use stats::{BedStats, stats};
 
 /// A static packing of spheres.

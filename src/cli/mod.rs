@@ -788,6 +788,20 @@ fn describe(scenario: &Scenario, stages: &[PlannedStage], estimate: &Estimate) -
             frequency * first.scales.t_g,
         ));
     }
+    // A bed file of several frames: the spheres' own motion (docs/physics.md §16.4).
+    if let (Some(crate::scene::BedSpec::File { path, .. }), Some(m)) =
+        (&first.bed, crate::pipeline::moving_bed(first))
+    {
+        text.push_str(&format!(
+            "  motion      the frames of {}: {} frames {:.4e} s apart ({:.4e} s), spheres up \
+             to {:.3} v_g\n",
+            path.display(),
+            m.frames,
+            m.interval,
+            m.duration,
+            m.max_speed / first.scales.v_g,
+        ));
+    }
     let mut names: Vec<&str> = Vec::new();
     for s in stages {
         if !names.contains(&s.kind.name()) {

@@ -7,8 +7,9 @@ use crate::diag::Diagnostics;
 use crate::scene::*;
 
 /// A bed file's box and bed diameter (their bits), and what loading it gave: the largest
-/// sphere diameter, or the error message of `crate::bed::load`.
-type LoadedBed = (([u64; 3], u64), Result<f64, String>);
+/// sphere diameter and, for a moving bed, its frame count and interval (s); or the error
+/// message of `crate::bed::load`.
+type LoadedBed = (([u64; 3], u64), Result<(f64, Option<(usize, f64)>), String>);
 
 /// Bed files already loaded for the checks (a sweep loads each box once).
 #[derive(Default)]
@@ -70,13 +71,26 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
                 .map(|(_, r)| r.clone());
             let result = found.unwrap_or_else(|| {
                 let r = crate::bed::load(file, *box_size, Some(d_l))
-                    .map(|b| b.max_diameter())
+                    .and_then(|b| {
+                        let moving =
+                            crate::bed::import::load_trajectory(file, *box_size, Some(d_l))?
+                                .filter(|t| !t.is_static())
+                                .map(|t| (t.frames.len(), t.interval));
+                        Ok((b.max_diameter(), moving))
+                    })
                     .map_err(|e| e.to_string());
                 beds.0.push((key, r.clone()));
                 r
             });
             match result {
-                Ok(d_max) => (*box_size, 0.5 * d_max),
+                Ok((d_max, moving)) => {
+                    if let Some((frames, interval)) = moving {
+                        for message in moving_bed_problems(scene, frames, interval) {
+                            d.error(&path, span_of("from"), message);
+                        }
+                    }
+                    (*box_size, 0.5 * d_max)
+                }
                 Err(message) => {
                     d.error(&path, span_of("from"), message);
                     return;
@@ -87,6 +101,39 @@ pub(super) fn bed_checks(c: &Checked, scene: &Scene, beds: &mut BedFiles, d: &mu
     if let Err(message) = grid_fits(scene, box_size, r_max) {
         d.error(&path, span_of("box"), message);
     }
+}
+
+/// What a bed moving along a dump's frames does not support (docs/physics.md §16.4).
+fn moving_bed_problems(scene: &Scene, frames: usize, interval: f64) -> Vec<String> {
+    let what = format!(
+        "the bed file is a moving bed ({frames} frames, {interval:.4e} s apart, {:.4e} s in all)",
+        (frames - 1) as f64 * interval
+    );
+    let mut problems = Vec::new();
+    if let Some(Integrator::Adaptive { .. }) = scene.experiment.integrator() {
+        problems.push(format!(
+            "{what}; the default adaptive integrator calibrates its impacts on fixed spheres:              add `integrator = synchronized` (with `dt = 0.1 t_c`) to the experiment block"
+        ));
+    }
+    if !scene.motion.is_static() {
+        problems.push(format!(
+            "{what}, and the bed block also has a `motion`: remove the `motion` (a moving              bed moves as its frames say)"
+        ));
+    }
+    if let Some(until) = scene.experiment.until()
+        && until > (frames - 1) as f64 * interval * (1.0 + 1e-12)
+    {
+        problems.push(format!(
+            "{what}, and the run lasts until = {until:.4e} s, past its last frame: use              until ≤ {:.4e} s, or write more frames",
+            (frames - 1) as f64 * interval
+        ));
+    }
+    if scene.measures.iter().any(|m| m.is("energy")) {
+        problems.push(format!(
+            "{what}; `measure energy` balances a fine's energy among fixed spheres, and moving              spheres do work on it that the account does not hold: remove `measure energy`"
+        ));
+    }
+    problems
 }
 
 /// A vibration that the engine's staircase of frame gravity cannot resolve, or a

@@ -11,6 +11,7 @@
 use super::fine::FinalState;
 use super::fine::FineState;
 use super::grid::BedGrid;
+use crate::bed::trajectory::Trajectory;
 use glam::DVec3;
 
 /// Makes the per-fine observer of each fine.
@@ -40,6 +41,24 @@ pub struct Frame<'a> {
     pub gravity: DVec3,
     /// Steps of the at-rest window T_w (§14.5): a rest seen at step n began at n − window.
     pub window_steps: u64,
+    /// A moving bed's frame interval `(trajectory, k)`: `grid` holds frame k's centres, and
+    /// at step n a sphere has moved from there along the trajectory (docs/physics.md §16.4).
+    /// `None` for a static bed and for a vibration's frame.
+    pub moving: Option<(&'a Trajectory, usize)>,
+}
+
+impl Frame<'_> {
+    /// The centre at step `n` of sphere `id`, whose grid image is centred at `centre`.
+    #[inline]
+    pub fn centre_at(&self, id: u32, centre: DVec3, n: u64) -> DVec3 {
+        match self.moving {
+            None => centre,
+            Some((t, k)) => {
+                let s = ((n as f64 * self.dt - k as f64 * t.interval) / t.interval).clamp(0.0, 1.0);
+                centre + t.at(k, id as usize, s).displacement
+            }
+        }
+    }
 }
 
 /// A free-flight jump over `k` whole steps on the exact parabola (no contact possible).
@@ -89,7 +108,7 @@ impl ContactStart {
         let mut normal = DVec3::Z;
         frame.grid.candidates(position, |id, centre| {
             if id == self.sphere {
-                normal = (position - centre).normalize();
+                normal = (position - frame.centre_at(id, centre, self.n)).normalize();
             }
         });
         normal

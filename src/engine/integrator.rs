@@ -9,6 +9,29 @@ use glam::DVec3;
 
 pub use super::step::{ImpactSteps, StepEvents, StepParams};
 
+/// How the candidate spheres of a step move (docs/physics.md §16.4). The contact law sees
+/// the fine relative to the sphere it touches: `v − u − (R_f + R_s) Ω × n` and `ω − Ω` (the
+/// contact point's relative velocity is then the law's slip, `v_t − R_f ω × n`, of a
+/// fixed sphere), so every sub-model holds unchanged.
+pub trait SphereMotion {
+    /// `false` for a bed at rest: the step then compiles to the static bed's, op for op.
+    const MOVES: bool;
+    /// Centre velocity u and spin Ω of sphere `id` at the step's velocity time level.
+    fn motion(&self, id: u32) -> (DVec3, DVec3);
+}
+
+/// The static bed: every sphere at rest.
+#[derive(Clone, Copy, Debug)]
+pub struct AtRest;
+
+impl SphereMotion for AtRest {
+    const MOVES: bool = false;
+    #[inline(always)]
+    fn motion(&self, _: u32) -> (DVec3, DVec3) {
+        (DVec3::ZERO, DVec3::ZERO)
+    }
+}
+
 /// Contact forces at the current state (first force evaluation before the first step,
 /// with the velocities taken as they are): fills `fine.force`/`fine.torque`.
 pub fn initial_forces<L: ContactLaw>(
@@ -20,7 +43,7 @@ pub fn initial_forces<L: ContactLaw>(
 ) -> StepEvents {
     let mut p = *params;
     p.dt = 0.0;
-    contact_forces(law, fine, contacts, spheres, &p, 0.0)
+    contact_forces(law, fine, contacts, spheres, &p, 0.0, &AtRest)
 }
 
 /// Advance one fine by Δt. `spheres` must call its argument once per candidate sphere with
@@ -51,7 +74,26 @@ pub fn step_with<L: ContactLaw, const WORK: bool>(
     spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
     params: &StepParams,
 ) -> StepEvents {
+    step_among::<L, WORK, AtRest>(law, fine, contacts, spheres, params, &AtRest)
+}
+
+/// [`step_with`] among spheres that move as `motion` says (the fixed-step schemes only:
+/// the adaptive scheme's impact calibration and error estimate assume fixed spheres, and
+/// a scene asking for both is refused at check).
+#[inline]
+pub fn step_among<L: ContactLaw, const WORK: bool, S: SphereMotion>(
+    law: &L,
+    fine: &mut FineState,
+    contacts: &mut ActiveContacts<L::History>,
+    spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
+    params: &StepParams,
+    motion: &S,
+) -> StepEvents {
     if let Integrator::Adaptive { tolerance } = params.integrator {
+        assert!(
+            !S::MOVES,
+            "the adaptive integrator among moving spheres is refused at check"
+        );
         let mut spheres = spheres;
         // A scratch per step: these callers (pair drops, probes) are not the hot path; the
         // percolation engine keeps one per fine.
@@ -75,7 +117,7 @@ pub fn step_with<L: ContactLaw, const WORK: bool>(
     fine.velocity += half / params.fine_mass * fine.force;
     fine.position += params.dt * fine.velocity;
     fine.angular_velocity += half / params.fine_inertia * fine.torque;
-    let events = contact_forces(law, fine, contacts, spheres, params, params.dt);
+    let events = contact_forces(law, fine, contacts, spheres, params, params.dt, motion);
     fine.velocity += half / params.fine_mass * fine.force;
     fine.angular_velocity += half / params.fine_inertia * fine.torque;
     if WORK {
@@ -94,13 +136,14 @@ pub fn step_with<L: ContactLaw, const WORK: bool>(
 /// Force evaluation: contacts (created, updated, broken) and gravity. `dt` is the
 /// history increment (0 for the initial evaluation); `frame_dt` sets n_half.
 #[inline]
-fn contact_forces<L: ContactLaw>(
+fn contact_forces<L: ContactLaw, S: SphereMotion>(
     law: &L,
     fine: &mut FineState,
     contacts: &mut ActiveContacts<L::History>,
     mut spheres: impl FnMut(&mut dyn FnMut(u32, DVec3)),
     params: &StepParams,
     frame_dt: f64,
+    motion: &S,
 ) -> StepEvents {
     let mut events = StepEvents {
         contacts_before: contacts.len(),
@@ -137,17 +180,29 @@ fn contact_forces<L: ContactLaw>(
             },
         };
         let n_full = separation / r;
+        // The fine relative to the sphere (SphereMotion); the static bed's own values.
+        let (v_rel, w_rel, spin) = if S::MOVES {
+            let (u, spin) = motion.motion(id);
+            (v - u, w - spin, spin)
+        } else {
+            (v, w, DVec3::ZERO)
+        };
         let n_half = if synchronized {
-            (separation - 0.5 * frame_dt * v).normalize()
+            (separation - 0.5 * frame_dt * v_rel).normalize()
         } else {
             n_full
+        };
+        let velocity = if S::MOVES {
+            v_rel - (params.fine_radius + params.sphere_radius) * spin.cross(n_half)
+        } else {
+            v_rel
         };
         let kinematics = Kinematics {
             overlap,
             n_full,
             n_half,
-            velocity: v,
-            angular_velocity: w,
+            velocity,
+            angular_velocity: w_rel,
             dt: params.dt,
         };
         let out = law.compute(&kinematics, contacts.history_mut(slot));
@@ -156,7 +211,7 @@ fn contact_forces<L: ContactLaw>(
         }
         force += out.force;
         // F_n holds the dashpot −η_n v·n_half (frozen.rs): the rest is the law's U'(δ).
-        conservative += (out.normal_force + out.normal_damping * v.dot(n_half)) * n_half;
+        conservative += (out.normal_force + out.normal_damping * velocity.dot(n_half)) * n_half;
         torque += out.torque;
         kept |= 1 << slot;
         events.max_overlap = events.max_overlap.max(overlap);

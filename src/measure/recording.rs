@@ -53,12 +53,26 @@ pub fn run_percolation(
     settings: &EngineSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<PercolationRun, EngineError> {
+    run_percolation_among(scene, bed, None, recording, settings, progress)
+}
+
+/// [`run_percolation`] in a bed whose spheres move along `trajectory` (frame 0 is `bed`).
+pub fn run_percolation_among(
+    scene: &Scene,
+    bed: &Bed,
+    trajectory: Option<&crate::bed::trajectory::Trajectory>,
+    recording: &Recording,
+    settings: &EngineSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<PercolationRun, EngineError> {
     let recorders = Recorders::new(recording);
-    engine::run_percolation(scene, bed, &recorders, settings, progress).map(|run| PercolationRun {
-        fines: run.fines,
-        observed: run.observers,
-        stats: run.stats,
-    })
+    engine::run_percolation_among(scene, bed, trajectory, &recorders, settings, progress).map(
+        |run| PercolationRun {
+            fines: run.fines,
+            observed: run.observers,
+            stats: run.stats,
+        },
+    )
 }
 
 impl PercolationRun {

@@ -17,6 +17,7 @@ pub mod stage;
 pub mod store;
 
 pub use assemble::{ReportWriter, RunOutputs, publish_run};
+pub use experiments::percolation::{MovingBed, moving_bed};
 pub use experiments::plan_scene;
 pub use key::StageKey;
 pub use progress::Progress;

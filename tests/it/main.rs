@@ -33,6 +33,7 @@ mod input_limits;
 mod lammps_export;
 mod layers;
 mod moving_bed;
+mod moving_spheres;
 mod near_threshold;
 mod oblique;
 mod output_boundary;

@@ -16,6 +16,9 @@ pub(super) struct Context<'a, L: ContactLaw> {
     pub seed: u64,
     pub box_xy: [f64; 2],
     pub z_release: f64,
+    /// Velocity of the fines at release, m/s: at rest relative to the bed, so the bed's
+    /// mean velocity at t = 0 (zero for a static bed and for the frame of a vibration).
+    pub release_velocity: glam::DVec3,
     pub top: f64,
     pub bottom: f64,
     pub steps: u64,
@@ -23,6 +26,9 @@ pub(super) struct Context<'a, L: ContactLaw> {
     pub window_steps: u64,
     /// The frame gravity, piece by piece (constant for a static bed).
     pub forcing: super::motion::Forcing,
+    /// Retire fines that come to rest: asked for, and the bed never moves (a moving bed
+    /// can release a resting fine again).
+    pub retire: bool,
     pub rest_radius: f64,
     pub blow_up_overlap: f64,
     /// Set when some fine failed: the others stop early instead of finishing a doomed run.

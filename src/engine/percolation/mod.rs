@@ -37,6 +37,7 @@ use super::hooks::Hooks;
 use super::integrator::StepParams;
 use super::rest::REST_RADIUS_DF;
 use crate::bed::Bed;
+use crate::bed::trajectory::Trajectory;
 use crate::physics::contact::{ContactLaw, ContactVisitor, visit_contact_law};
 use crate::scene::{Experiment, Scene};
 use glam::DVec3;
@@ -194,6 +195,22 @@ pub fn run_percolation<H: Hooks>(
     settings: &EngineSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<EngineRun<H::Fine>, EngineError> {
+    run_percolation_among(scene, bed, None, hooks, settings, progress)
+}
+
+/// [`run_percolation`] in a bed whose spheres move along `trajectory` (frame 0 is `bed`,
+/// at the fines' release; docs/physics.md §16.4). A trajectory in which nothing moves runs
+/// as the static bed, bit for bit. Fines advance together through one frame interval at a
+/// time, each interval with its own candidate grid widened by the spheres' stray.
+pub fn run_percolation_among<H: Hooks>(
+    scene: &Scene,
+    bed: &Bed,
+    trajectory: Option<&Trajectory>,
+    hooks: &H,
+    settings: &EngineSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<EngineRun<H::Fine>, EngineError> {
+    let trajectory = trajectory.filter(|t| !t.is_static());
     let Experiment::Percolation {
         count,
         release,
@@ -228,9 +245,30 @@ pub fn run_percolation<H: Hooks>(
         .iter()
         .map(|c| c.z)
         .fold(f64::NEG_INFINITY, f64::max);
+    if let Some(t) = trajectory {
+        if matches!(integrator, crate::scene::Integrator::Adaptive { .. }) {
+            return Err(EngineError::Invalid {
+                what: "a fixed-step integrator among moving spheres (`integrator = synchronized`)",
+                value: f64::NAN,
+            });
+        }
+        if t.diameters.len() != bed.len() || t.check().is_err() {
+            return Err(EngineError::Invalid {
+                what: "a trajectory of the bed's spheres (as many, every frame whole)",
+                value: t.diameters.len() as f64,
+            });
+        }
+        if until > t.duration() * (1.0 + 1e-12) {
+            return Err(EngineError::Invalid {
+                what: "until within the moving bed's frames (s)",
+                value: until,
+            });
+        }
+    }
     let setup = Setup {
         scene,
         bed,
+        trajectory,
         hooks,
         settings,
         progress,
@@ -254,6 +292,7 @@ type FineOutput<F> = (FineRecord, EngineStats, F);
 struct Setup<'a, H> {
     scene: &'a Scene,
     bed: &'a Bed,
+    trajectory: Option<&'a Trajectory>,
     hooks: &'a H,
     settings: &'a EngineSettings,
     progress: &'a (dyn Fn(u64) + Sync),
@@ -284,12 +323,16 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
             seed: self.scene.seed,
             box_xy: [lx, ly],
             z_release: self.z_release,
+            release_velocity: self.trajectory.map_or(DVec3::ZERO, |t| t.mean_velocity(0)),
             top: self.bed.top(),
             bottom: self.bed.bottom(),
             steps: self.steps_per_fine,
             until: self.until,
             window_steps: (REST_WINDOW_TG * scales.t_g / self.params.dt).ceil() as u64,
             forcing: motion::Forcing::new(&self.scene.motion, self.params.gravity, self.params.dt),
+            retire: self.settings.retire
+                && self.scene.motion.is_static()
+                && self.trajectory.is_none(),
             rest_radius: REST_RADIUS_DF * scales.d_f,
             blow_up_overlap: BLOW_UP_OVERLAP_DF * scales.d_f,
             abort: AtomicBool::new(false),
@@ -302,19 +345,37 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
         {
             return Err(e);
         }
-        let finished = AtomicU64::new(0);
-        let outputs: Vec<Result<FineOutput<H::Fine>, EngineError>> = (0..self.count as u32)
-            .into_par_iter()
-            .map(|fine| {
-                let out = simulate::simulate_fine(&ctx, self.scene, self.hooks.fine(fine), fine);
-                if out.is_err() {
-                    // A blow-up stops the run: the other fines stop at their next check.
-                    ctx.abort.store(true, Ordering::Relaxed);
-                }
-                (self.progress)(finished.fetch_add(1, Ordering::Relaxed) + 1);
-                out
-            })
-            .collect();
+        let outputs: Vec<Result<FineOutput<H::Fine>, EngineError>> =
+            if let Some(trajectory) = self.trajectory {
+                let grids = MovingGrids {
+                    trajectory,
+                    fine_radius: self.params.fine_radius,
+                    margin,
+                };
+                moving_runs(
+                    &ctx,
+                    self.scene,
+                    self.hooks,
+                    self.count,
+                    &grids,
+                    self.progress,
+                )
+            } else {
+                let finished = AtomicU64::new(0);
+                (0..self.count as u32)
+                    .into_par_iter()
+                    .map(|fine| {
+                        let out =
+                            simulate::simulate_fine(&ctx, self.scene, self.hooks.fine(fine), fine);
+                        if out.is_err() {
+                            // A blow-up stops the run: the other fines stop at their next check.
+                            ctx.abort.store(true, Ordering::Relaxed);
+                        }
+                        (self.progress)(finished.fetch_add(1, Ordering::Relaxed) + 1);
+                        out
+                    })
+                    .collect()
+            };
         if ctx.abort.load(Ordering::Relaxed) {
             // The first failure in fine order, skipping the fines that were merely stopped.
             let first = outputs
@@ -336,4 +397,89 @@ impl<H: Hooks> ContactVisitor for Setup<'_, H> {
         }
         Ok(run)
     }
+}
+
+/// A fine in a moving bed between intervals, with the failure that stopped it.
+type FineSlot<L, F> = (simulate::FineRun<L, F>, Option<EngineError>);
+
+/// How the candidate grid of each frame interval of a moving bed is built.
+struct MovingGrids<'a> {
+    trajectory: &'a Trajectory,
+    fine_radius: f64,
+    /// The static grid's margin; each interval adds its spheres' stray.
+    margin: f64,
+}
+
+/// Every fine through the frame intervals of a moving bed, all fines through one interval
+/// before the next (one grid alive at a time); each fine's steps are its own, so the result
+/// does not depend on the thread count.
+fn moving_runs<L: ContactLaw, H: Hooks>(
+    ctx: &context::Context<'_, L>,
+    scene: &Scene,
+    hooks: &H,
+    count: usize,
+    grids: &MovingGrids<'_>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<Result<FineOutput<H::Fine>, EngineError>> {
+    use simulate::{FineRun, Interval, Spheres};
+    let trajectory = grids.trajectory;
+    let dt = ctx.params.dt;
+    let h = trajectory.interval;
+    let mut runs: Vec<FineSlot<L, H::Fine>> = (0..count as u32)
+        .into_par_iter()
+        .map(|fine| (FineRun::start(ctx, hooks.fine(fine), fine), None))
+        .collect();
+    let intervals = trajectory.frames.len() - 1;
+    let mut last_grid: Option<BedGrid> = None;
+    for k in 0..intervals {
+        let first = (k as f64 * h / dt).floor() as u64;
+        if first >= ctx.steps {
+            break;
+        }
+        // Step n evaluates forces at (n + 1) Δt: the interval holds the steps whose end
+        // lies in it; the last one also the (at most one) step past the last frame.
+        let stop = if k + 1 == intervals {
+            ctx.steps
+        } else {
+            ((k + 1) as f64 * h / dt).floor() as u64
+        };
+        let stray = trajectory.stray(k);
+        let grid = BedGrid::new(
+            &trajectory.bed_at(k),
+            grids.fine_radius,
+            grids.margin + stray,
+        );
+        let spheres = Spheres {
+            grid: &grid,
+            moving: Some(Interval {
+                trajectory,
+                k,
+                t0: k as f64 * h,
+                stray,
+            }),
+        };
+        runs.par_iter_mut().for_each(|(run, failure)| {
+            if failure.is_none()
+                && let Err(e) = run.advance(ctx, scene, spheres, stop)
+            {
+                ctx.abort.store(true, Ordering::Relaxed);
+                *failure = Some(e);
+            }
+        });
+        progress(runs.iter().filter(|(r, _)| r.done()).count() as u64);
+        last_grid = Some(grid);
+        if ctx.abort.load(Ordering::Relaxed) {
+            break;
+        }
+    }
+    let grid = last_grid.as_ref().unwrap_or(ctx.grid);
+    let outputs = runs
+        .into_iter()
+        .map(|(run, failure)| match failure {
+            Some(e) => Err(e),
+            None => Ok(run.finish(ctx, grid)),
+        })
+        .collect();
+    progress(count as u64);
+    outputs
 }

@@ -166,6 +166,37 @@ pub fn bed(input: &BedInput) -> Result<MeasureOutput, String> {
     })
 }
 
+/// A moving bed's frames, as `check` shows them (docs/physics.md §16.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MovingBed {
+    pub frames: usize,
+    /// s.
+    pub interval: f64,
+    /// s.
+    pub duration: f64,
+    /// The fastest sphere at any frame, m/s.
+    pub max_speed: f64,
+}
+
+/// The scene's bed file as a moving bed, when it is a dump of several frames in which the
+/// spheres move (`None` for any other bed, or a file that does not read).
+pub fn moving_bed(scene: &Scene) -> Option<MovingBed> {
+    let Some(BedSpec::File { path, box_size, .. }) = &scene.bed else {
+        return None;
+    };
+    let t = crate::bed::import::load_trajectory(path, *box_size, Some(scene.scales.d_l)).ok()??;
+    (!t.is_static()).then(|| MovingBed {
+        frames: t.frames.len(),
+        interval: t.interval,
+        duration: t.duration(),
+        max_speed: t
+            .frames
+            .iter()
+            .flat_map(|f| f.velocities.iter().map(|v| v.length()))
+            .fold(0.0, f64::max),
+    })
+}
+
 /// Rebuild the bed from the bed stage's table (the percolation stage's input).
 pub fn bed_from_output(scene: &Scene, output: &MeasureOutput) -> Result<crate::bed::Bed, String> {
     use schema::bed as b;
@@ -204,8 +235,30 @@ pub fn percolation(
     let bar = progress.start_work("percolation (fines)", count as u64);
     // The engine reports the running number of finished fines.
     let report = |done: u64| bar.set_done(done);
-    let result =
-        measure::recording::run_percolation(scene, &bed, recording, &input.settings, &report);
+    // A bed file of several frames is a moving bed (docs/physics.md §16.4): its trajectory
+    // is read from the bytes the scenario's key was made from.
+    let trajectory = match &scene.bed {
+        Some(BedSpec::File {
+            path,
+            box_size,
+            content_hash,
+        }) => crate::bed::load_trajectory_expecting(
+            path,
+            *box_size,
+            Some(scene.scales.d_l),
+            content_hash,
+        )
+        .map_err(|e| e.to_string())?,
+        _ => None,
+    };
+    let result = measure::recording::run_percolation_among(
+        scene,
+        &bed,
+        trajectory.as_ref(),
+        recording,
+        &input.settings,
+        &report,
+    );
     progress.end_work();
     let mut run = result.map_err(|e| e.to_string())?;
     let (d_l, top) = (scene.scales.d_l, bed.top());
