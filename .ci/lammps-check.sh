@@ -112,6 +112,7 @@ atom_style      sphere
 boundary        p p f
 read_data       $work/percolation-tiny/decks/p0-bed.data
 timestep        1e-4
+velocity        all set 0.01 0.0 0.0
 fix             slide all move linear 0.01 0.0 0.0
 dump            frames all custom 10 $work/dump/moving.lammpstrj id type x y z vx vy vz omegax omegay omegaz radius
 dump_modify     frames units yes time yes format float %.17g
