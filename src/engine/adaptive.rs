@@ -54,6 +54,10 @@ const EVENT_ITERATIONS: usize = 12;
 const MAX_SUBSTEPS: u32 = 200_000;
 /// Largest growth of the sub-step from one sub-step to the next.
 const GROWTH: f64 = 4.0;
+/// A ratio (tolerance / error) at and above which the proposal 0.9 ∛ratio exceeds [`GROWTH`]
+/// (0.9 ∛100 = 4.18).
+const GROWTH_CAPPED: f64 = 100.0;
+const _: () = assert!(0.9 * 4.6 > GROWTH && 4.6 * 4.6 * 4.6 < GROWTH_CAPPED);
 /// An event is located when δ is within this many R_f of its target (the force error it
 /// leaves is F_c × 1e-10 R_f: 1e-8 of the impact energy at Bo = 1000, 0.3 v_g).
 const EVENT_TOLERANCE_RF: f64 = 1e-10;
@@ -602,6 +606,17 @@ fn contact_extremes<L: ContactLaw>(
     (closest, deepest)
 }
 
+/// The largest overlap of the active contacts (−∞ without one), from the distances of the
+/// state's [`Geometry`]: the second half of [`contact_extremes`] (a contact without its
+/// sphere among the candidates has r = ∞ there and counts in neither).
+#[inline]
+fn deepest_overlap<L: ContactLaw>(s: &State<L::History>, reach: f64) -> f64 {
+    s.geometry[..s.contacts.len()]
+        .iter()
+        .filter(|(r, _)| r.is_finite())
+        .fold(f64::NEG_INFINITY, |deepest, &(r, _)| deepest.max(reach - r))
+}
+
 /// [`Geometry`] of the state's contacts at its position (the step's start, or a new
 /// candidate list), as a force evaluation would write it.
 fn measure_geometry<L: ContactLaw>(
@@ -893,7 +908,10 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         }
         // Accept; the error control's proposal for the next sub-step.
         if !impact {
-            let proposal = if err > 0.0 {
+            // The growth is capped at GROWTH, which 0.9 ∛r exceeds for every r ≥ GROWTH_CAPPED:
+            // the root is taken only below (the same value, without a software cube root
+            // in most resting sub-steps).
+            let proposal = if err > 0.0 && eps_x < GROWTH_CAPPED * err {
                 hs * (0.9 * (eps_x / err).cbrt()).min(GROWTH)
             } else {
                 hs * GROWTH
@@ -907,7 +925,14 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         s.fine.impact_left -= hs;
         // The largest overlap, and the contact closest to its end for the next sub-step's
         // grading (recomputed after an event changes the contact set).
-        let (closest, deepest) = contact_extremes::<L>(s, cands, reach, sep);
+        // Outside an impact only the largest overlap is needed (the next sub-step is not
+        // graded: an impact starts only at an event, which clears `ending`), and it comes
+        // from the evaluation's distances without the centres.
+        let (closest, deepest) = if impact {
+            contact_extremes::<L>(s, cands, reach, sep)
+        } else {
+            ((f64::INFINITY, 0.0), deepest_overlap::<L>(s, reach))
+        };
         events.max_overlap = events.max_overlap.max(deepest);
         if impact {
             // Captured: the separating contact approaches again (IMPACT_SPAN).
@@ -917,7 +942,11 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
                 s.fine.impact_left = 0.0;
             }
         }
-        ending = if event.is_some() { None } else { Some(closest) };
+        ending = if event.is_some() || !impact {
+            None
+        } else {
+            Some(closest)
+        };
         match event {
             Some((k, true)) => {
                 let id = cands.ids[k];
