@@ -554,7 +554,7 @@ const GRADE_FLOOR: f64 = 1e-3;
 /// The sub-step `h` (at most the impact step `h_i`) near the ends of a contact:
 /// `min(h, h_i √(d_mid / (K |v| h_i)))`, floored at [`GRADE_FLOOR`] `h_i`, with K =
 /// [`GRADE_STEPS`] and `d_mid` the distance of the overlap from its separation value
-/// (δ − δ_sep of the contact closest to its end, [`contact_extremes`]) predicted at the sub-step's
+/// (δ − δ_sep of the contact closest to its end, [`ending_contact`]) predicted at the sub-step's
 /// midpoint from its rate.
 ///
 /// Why: the Hertz force δ^{3/2} (and the JKR curve at pull-off) is not smooth where the
@@ -580,35 +580,32 @@ fn graded_step(hi: f64, (distance, rate): (f64, f64), h: f64) -> f64 {
 }
 
 /// Over the active contacts: (δ − δ_sep, dδ/dt) of the one closest to its end (∞ without
-/// one), for [`graded_step`], and the largest overlap (−∞ without one).
-fn contact_extremes<L: ContactLaw>(
+/// one), for [`graded_step`].
+fn ending_contact<L: ContactLaw>(
     s: &State<L::History>,
     cands: &Candidates,
     reach: f64,
     sep: f64,
-) -> ((f64, f64), f64) {
+) -> (f64, f64) {
     let mut closest = (f64::INFINITY, 0.0);
-    let mut deepest = f64::NEG_INFINITY;
     for (k, &id) in s.contacts.ids().iter().enumerate() {
         let r = s.geometry[k].0;
         if r.is_finite()
+            && reach - r - sep < closest.0
             && let Some(c) = cands.centre(id)
         {
-            deepest = deepest.max(reach - r);
-            if reach - r - sep < closest.0 {
-                closest = (
-                    reach - r - sep,
-                    -s.fine.velocity.dot((s.fine.position - c) / r),
-                );
-            }
+            closest = (
+                reach - r - sep,
+                -s.fine.velocity.dot((s.fine.position - c) / r),
+            );
         }
     }
-    (closest, deepest)
+    closest
 }
 
 /// The largest overlap of the active contacts (−∞ without one), from the distances of the
-/// state's [`Geometry`]: the second half of [`contact_extremes`] (a contact without its
-/// sphere among the candidates has r = ∞ there and counts in neither).
+/// state's [`Geometry`] (a contact without its sphere among the candidates has r = ∞ there
+/// and does not count).
 #[inline]
 fn deepest_overlap<L: ContactLaw>(s: &State<L::History>, reach: f64) -> f64 {
     s.geometry[..s.contacts.len()]
@@ -828,7 +825,7 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
             h.min(h_max)
         };
         if impact && p.impact_steps.graded {
-            let end = *ending.get_or_insert_with(|| contact_extremes::<L>(s, cands, reach, sep).0);
+            let end = *ending.get_or_insert_with(|| ending_contact::<L>(s, cands, reach, sep));
             hs = graded_step(s.fine.impact_step, end, hs);
         }
         if margin.is_finite() {
@@ -925,15 +922,14 @@ pub fn advance_with<L: ContactLaw, const WORK: bool>(
         s.fine.impact_left -= hs;
         // The largest overlap, and the contact closest to its end for the next sub-step's
         // grading (recomputed after an event changes the contact set).
-        // Outside an impact only the largest overlap is needed (the next sub-step is not
-        // graded: an impact starts only at an event, which clears `ending`), and it comes
-        // from the evaluation's distances without the centres.
-        let (closest, deepest) = if impact {
-            contact_extremes::<L>(s, cands, reach, sep)
+        // The contact closest to its end only inside an impact: outside one the next
+        // sub-step is not graded (an impact starts only at an event, which clears `ending`).
+        let closest = if impact {
+            ending_contact::<L>(s, cands, reach, sep)
         } else {
-            ((f64::INFINITY, 0.0), deepest_overlap::<L>(s, reach))
+            (f64::INFINITY, 0.0)
         };
-        events.max_overlap = events.max_overlap.max(deepest);
+        events.max_overlap = events.max_overlap.max(deepest_overlap::<L>(s, reach));
         if impact {
             // Captured: the separating contact approaches again (IMPACT_SPAN).
             if closest.1 < 0.0 {
